@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.18)
+project(hpfvva VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+
+option(HPFVVA_BUILD_TESTS "Build the C++ unit tests (googletest, ctest)" OFF)
+
+find_package(Eigen3 3.3 REQUIRED CONFIG)
+find_package(SUNDIALS 6 REQUIRED CONFIG)
+find_package(CHOLMOD REQUIRED)
+
+# The pure C++ core: no Python in here.
+add_library(hpfvva_core STATIC
+  cpp/src/geometry.cpp
+  cpp/src/grid.cpp
+  cpp/src/cholmod_factor.cpp
+  cpp/src/harmonic.cpp
+  cpp/src/field.cpp
+  cpp/src/path.cpp
+  cpp/src/planner.cpp)
+target_include_directories(hpfvva_core PUBLIC cpp/include)
+target_link_libraries(hpfvva_core PUBLIC
+  Eigen3::Eigen CHOLMOD::CHOLMOD
+  SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
+target_compile_options(hpfvva_core PRIVATE -Wall -Wextra)
+
+if(SKBUILD)
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(pybind11 CONFIG REQUIRED)
+  pybind11_add_module(_core MODULE
+    python/bindings/module.cpp
+    python/bindings/bind_geometry.cpp
+    python/bindings/bind_planner.cpp)
+  target_link_libraries(_core PRIVATE hpfvva_core)
+  install(TARGETS _core LIBRARY DESTINATION hpfvva)
+endif()
+
+if(HPFVVA_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_executable(hpfvva_tests
+    tests/cpp/test_assembly.cpp
+    tests/cpp/test_solver.cpp
+    tests/cpp/test_field.cpp
+    tests/cpp/test_geometry.cpp
+    tests/cpp/test_path.cpp)
+  target_link_libraries(hpfvva_tests PRIVATE hpfvva_core GTest::gtest_main)
+  include(GoogleTest)
+  gtest_discover_tests(hpfvva_tests DISCOVERY_TIMEOUT 60)
+endif()

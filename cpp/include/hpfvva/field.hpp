@@ -1,0 +1,48 @@
+// The reference velocity field of a solved harmonic potential: -grad V made continuous between nodes by
+// tensor-product Catmull-Rom interpolation (C1 values, continuous gradient) of W = 1 - V.
+#pragma once
+#include <vector>
+
+#include "hpfvva/grid.hpp"
+#include "hpfvva/xfloat.hpp"
+
+namespace hpfvva {
+
+enum NodeKind : std::uint8_t { kFree = 0, kObstacle = 1, kGoal = 2, kUnreached = 3 };
+
+class HarmonicField {
+ public:
+  // w: W = 1 - V at every node (extended range); kind: NodeKind per node.
+  HarmonicField(Grid grid, std::vector<XFloat> w, std::vector<std::uint8_t> kind, bool open_boundary);
+
+  const Grid& grid() const { return grid_; }
+  const std::vector<XFloat>& attraction() const { return w_; }
+  const std::vector<std::uint8_t>& kind() const { return kind_; }
+  bool open_boundary() const { return open_; }
+
+  // Interpolated W at p and its gradient, both times 2^(-256 e) for the returned exponent e (the largest
+  // node exponent of the stencil). Directions are invariant to that scale.
+  struct Sample {
+    double value = 0.0;
+    Vec3 gradient{0.0, 0.0, 0.0};
+    std::int64_t exponent = 0;
+  };
+  Sample sample(const Vec3& p) const;
+  // Unit vector of -grad V = grad W at p (over the first dims axes); false where the gradient vanishes.
+  bool direction(const Vec3& p, Vec3& out) const;
+  // V at each node in the paper's convention (1 - W, rounded to double).
+  std::vector<double> potential() const;
+  // ln W at each node (-inf where W = 0).
+  std::vector<double> log_attraction() const;
+  // Free nodes connected to the goal without a neighbour whose W exceeds theirs by more than
+  // `tolerance` relative to `scale` (W itself when relative, 1 otherwise): no usable direction there.
+  std::int64_t count_flat(double tolerance, bool relative) const;
+
+ private:
+  Grid grid_;
+  std::vector<XFloat> w_;
+  std::vector<std::uint8_t> kind_;
+  bool open_;
+};
+
+}  // namespace hpfvva

@@ -1,0 +1,82 @@
+// Obstacle geometry as given in the scenario (not its rasterization): signed distances.
+#pragma once
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hpfvva/grid.hpp"
+
+namespace hpfvva {
+
+struct Bounds {
+  Vec3 lo, hi;
+};
+
+class Shape {
+ public:
+  virtual ~Shape() = default;
+  // Signed Euclidean distance to the shape: negative inside, positive outside (over the first dims axes).
+  virtual double signed_distance(const Vec3& p) const = 0;
+  virtual Bounds bounds() const = 0;
+  virtual std::string kind() const = 0;
+  int dims = 2;
+};
+
+class BoxShape : public Shape {
+ public:
+  BoxShape(int dims, const Vec3& min, const Vec3& max);
+  double signed_distance(const Vec3& p) const override;
+  Bounds bounds() const override { return {min_, max_}; }
+  std::string kind() const override { return "box"; }
+  Vec3 min_, max_;
+};
+
+class SphereShape : public Shape {  // a disk when dims == 2
+ public:
+  SphereShape(int dims, const Vec3& center, double radius);
+  double signed_distance(const Vec3& p) const override;
+  Bounds bounds() const override;
+  std::string kind() const override { return "sphere"; }
+  Vec3 center_;
+  double radius_;
+};
+
+class CylinderShape : public Shape {  // vertical, dims == 3
+ public:
+  CylinderShape(double cx, double cy, double radius, double z_min, double z_max);
+  double signed_distance(const Vec3& p) const override;
+  Bounds bounds() const override;
+  std::string kind() const override { return "cylinder"; }
+  double cx_, cy_, radius_, z_min_, z_max_;
+};
+
+// An occupancy map: occupied[row * cols + col], row 0 at y = y_max, spanning [x_min, x_max] x [y_min, y_max];
+// in 3-D extruded between z_min and z_max. Each occupied pixel is a closed square.
+class ImageShape : public Shape {
+ public:
+  ImageShape(int dims, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied, double x_min,
+             double x_max, double y_min, double y_max, double z_min, double z_max);
+  double signed_distance(const Vec3& p) const override;
+  Bounds bounds() const override;
+  std::string kind() const override { return "image"; }
+  // Distance in the x-y plane to the union of occupied squares (0 inside one).
+  double planar_distance(double x, double y) const;
+  bool occupied(std::int64_t r, std::int64_t c) const { return occ_[r * cols_ + c] != 0; }
+  Bounds pixel_bounds(std::int64_t r, std::int64_t c) const;
+  std::int64_t rows_, cols_;
+  std::vector<std::uint8_t> occ_;
+  double x_min_, x_max_, y_min_, y_max_, z_min_, z_max_, px_, py_;
+
+ private:
+  std::vector<double> center_dist_;  // Euclidean distance transform to occupied pixel centers (world units)
+};
+
+using ShapeList = std::vector<std::shared_ptr<const Shape>>;
+
+// min over shapes of the signed distance (+inf without shapes).
+double signed_distance(const ShapeList& shapes, const Vec3& p);
+
+// Node mask: 1 where a node lies within `inflation` of any shape (closed test: sd < inflation).
+std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation);
+
+}  // namespace hpfvva

@@ -1,0 +1,35 @@
+// Eq. (2): the kinematic path P' = -grad V / |grad V| (unit speed, so t is arc length) from the start,
+// integrated by SUNDIALS ARKODE (explicit Dormand-Prince 5(4)) until it enters the goal region.
+#pragma once
+#include <string>
+#include <vector>
+
+#include "hpfvva/field.hpp"
+#include "hpfvva/geometry.hpp"
+
+namespace hpfvva {
+
+struct PathSettings {
+  double rtol = 1e-7;
+  double atol = 0.0;            // 0: 1e-6 grid cells
+  double output_spacing = 0.0;  // arc length between stored points; 0: half a grid cell
+  double max_length = 0.0;      // 0: derived from the number of reachable nodes
+  long max_steps = 200000;      // integrator steps over the whole path
+  PathSettings() = default;
+};
+
+struct KinematicPath {
+  std::vector<double> s;         // arc length at each stored point
+  std::vector<Vec3> points;
+  std::string status;            // reached | stalled | collided | left_world | length_limit | failed
+  std::string message;
+  double length = 0.0;
+  double min_clearance;          // to the obstacles as given (+inf without obstacles)
+  double min_boundary_clearance;  // to the outer box
+  long steps = 0, rhs_evals = 0;
+};
+
+KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstacles, const Vec3& start,
+                             const Vec3& goal, double goal_radius, const PathSettings& settings);
+
+}  // namespace hpfvva

@@ -1,0 +1,49 @@
+// The harmonic potential planner of eq. (1)-(2): obstacles and outer boundary at V = 1, the goal region
+// at V = 0, Laplace's equation between. Solved for W = 1 - V in extended-exponent arithmetic so that
+// every free node connected to the goal keeps a resolvable descent direction at any maze depth.
+#pragma once
+#include <memory>
+#include <string>
+
+#include "hpfvva/field.hpp"
+#include "hpfvva/geometry.hpp"
+#include "hpfvva/harmonic.hpp"
+#include "hpfvva/path.hpp"
+
+namespace hpfvva {
+
+struct PlannerSettings {
+  Grid grid;
+  bool open_boundary = false;
+  ShapeList obstacles;
+  Vec3 start{0.0, 0.0, 0.0};
+  Vec3 goal{0.0, 0.0, 0.0};
+  double goal_radius = 0.0;          // 0: two grid cells
+  std::string formulation = "scaled";  // "scaled" (W = 1 - V, extended range) or "direct" (eq. (1) as printed)
+  double margin = -1.0;              // obstacle inflation for node marking; < 0: half a cell diagonal
+  double flat_tolerance = 1e-12;
+  bool compute_path = true;
+  PathSettings path;
+  PlannerSettings() = default;
+};
+
+struct PlanResult {
+  std::shared_ptr<const HarmonicField> field;
+  KinematicPath path;
+  std::string status;  // reached | not_reached
+  std::string message;
+  bool start_connected = false;
+  std::int64_t cells = 0, free_cells = 0, reachable_cells = 0, goal_cells = 0, unknowns = 0, flat_cells = 0;
+  double margin = 0.0, goal_radius = 0.0;
+  int levels = 0;                    // solves: 1 + the deep-maze levels re-solved
+  std::int64_t deep_unknowns = 0;     // unknowns of those extra solves
+  double factor_nonzeros = 0.0;
+  std::string ordering;
+  double assemble_seconds = 0.0, factor_seconds = 0.0, triangular_seconds = 0.0, solve_seconds = 0.0,
+         path_seconds = 0.0;
+};
+
+double default_margin(const Grid& grid);
+PlanResult plan(const PlannerSettings& settings);
+
+}  // namespace hpfvva

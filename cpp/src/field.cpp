@@ -1,0 +1,167 @@
+#include "hpfvva/field.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace hpfvva {
+namespace {
+// Catmull-Rom weights and their derivatives for the four nodes i0-1 .. i0+2 at offset t in [0, 1].
+void catmull_rom(double t, double w[4], double dw[4]) {
+  const double t2 = t * t, t3 = t2 * t;
+  w[0] = 0.5 * (-t3 + 2.0 * t2 - t);
+  w[1] = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
+  w[2] = 0.5 * (-3.0 * t3 + 4.0 * t2 + t);
+  w[3] = 0.5 * (t3 - t2);
+  dw[0] = 0.5 * (-3.0 * t2 + 4.0 * t - 1.0);
+  dw[1] = 0.5 * (9.0 * t2 - 10.0 * t);
+  dw[2] = 0.5 * (-9.0 * t2 + 8.0 * t + 1.0);
+  dw[3] = 0.5 * (3.0 * t2 - 2.0 * t);
+}
+
+// One axis of the stencil folded onto real nodes: ghost nodes beyond the grid are the linear
+// extrapolation (Dirichlet boundary) or the mirror image (zero-flux boundary) of the inner ones.
+struct AxisStencil {
+  std::int64_t idx[4];
+  double w[4], dw[4];
+  int count = 0;
+  void add(std::int64_t i, double a, double da) {
+    for (int q = 0; q < count; ++q)
+      if (idx[q] == i) {
+        w[q] += a;
+        dw[q] += da;
+        return;
+      }
+    idx[count] = i;
+    w[count] = a;
+    dw[count] = da;
+    ++count;
+  }
+};
+
+AxisStencil axis_stencil(double x, double lower, double h, std::int64_t n, bool open) {
+  AxisStencil s;
+  double u = (x - lower) / h;
+  std::int64_t i0 = static_cast<std::int64_t>(std::floor(u));
+  i0 = std::clamp<std::int64_t>(i0, 0, n - 2);
+  const double t = std::clamp(u - static_cast<double>(i0), 0.0, 1.0);
+  double w[4], dw[4];
+  catmull_rom(t, w, dw);
+  for (int q = 0; q < 4; ++q) {
+    const std::int64_t i = i0 - 1 + q;
+    const double a = w[q], da = dw[q] / h;
+    if (i < 0) {
+      if (open) {
+        s.add(1, a, da);
+      } else {
+        s.add(0, 2.0 * a, 2.0 * da);
+        s.add(1, -a, -da);
+      }
+    } else if (i >= n) {
+      if (open) {
+        s.add(n - 2, a, da);
+      } else {
+        s.add(n - 1, 2.0 * a, 2.0 * da);
+        s.add(n - 2, -a, -da);
+      }
+    } else {
+      s.add(i, a, da);
+    }
+  }
+  return s;
+}
+}  // namespace
+
+HarmonicField::HarmonicField(Grid grid, std::vector<XFloat> w, std::vector<std::uint8_t> kind, bool open_boundary)
+    : grid_(std::move(grid)), w_(std::move(w)), kind_(std::move(kind)), open_(open_boundary) {
+  if (static_cast<std::int64_t>(w_.size()) != grid_.size() || w_.size() != kind_.size())
+    throw std::invalid_argument("HarmonicField: one value per node expected");
+}
+
+HarmonicField::Sample HarmonicField::sample(const Vec3& p) const {
+  AxisStencil ax[3];
+  for (int k = 0; k < 3; ++k) {
+    if (k < grid_.dims) {
+      ax[k] = axis_stencil(p[k], grid_.lower[k], grid_.spacing, grid_.shape[k], open_);
+    } else {
+      ax[k].add(0, 1.0, 0.0);
+    }
+  }
+  Sample out;
+  std::int64_t emax = std::numeric_limits<std::int64_t>::min();
+  bool any = false;
+  for (int a = 0; a < ax[0].count; ++a)
+    for (int b = 0; b < ax[1].count; ++b)
+      for (int c = 0; c < ax[2].count; ++c) {
+        const XFloat& v = w_[grid_.index(ax[0].idx[a], ax[1].idx[b], ax[2].idx[c])];
+        if (v.m != 0.0) {
+          emax = std::max(emax, v.e);
+          any = true;
+        }
+      }
+  if (!any) return out;
+  out.exponent = emax;
+  for (int a = 0; a < ax[0].count; ++a)
+    for (int b = 0; b < ax[1].count; ++b)
+      for (int c = 0; c < ax[2].count; ++c) {
+        const double v = w_[grid_.index(ax[0].idx[a], ax[1].idx[b], ax[2].idx[c])].relative(emax);
+        if (v == 0.0) continue;
+        out.value += ax[0].w[a] * ax[1].w[b] * ax[2].w[c] * v;
+        out.gradient[0] += ax[0].dw[a] * ax[1].w[b] * ax[2].w[c] * v;
+        out.gradient[1] += ax[0].w[a] * ax[1].dw[b] * ax[2].w[c] * v;
+        out.gradient[2] += ax[0].w[a] * ax[1].w[b] * ax[2].dw[c] * v;
+      }
+  return out;
+}
+
+bool HarmonicField::direction(const Vec3& p, Vec3& out) const {
+  const Sample s = sample(p);
+  double norm = 0.0;
+  for (int k = 0; k < grid_.dims; ++k) norm += s.gradient[k] * s.gradient[k];
+  norm = std::sqrt(norm);
+  out = {0.0, 0.0, 0.0};
+  if (!(norm > 0.0) || !std::isfinite(norm)) return false;
+  for (int k = 0; k < grid_.dims; ++k) out[k] = s.gradient[k] / norm;
+  return true;
+}
+
+std::vector<double> HarmonicField::potential() const {
+  std::vector<double> v(w_.size());
+  for (std::size_t i = 0; i < w_.size(); ++i) v[i] = 1.0 - w_[i].to_double();
+  return v;
+}
+
+std::vector<double> HarmonicField::log_attraction() const {
+  std::vector<double> v(w_.size());
+  for (std::size_t i = 0; i < w_.size(); ++i)
+    v[i] = w_[i].m == 0.0 ? -std::numeric_limits<double>::infinity() : w_[i].log();
+  return v;
+}
+
+std::int64_t HarmonicField::count_flat(double tolerance, bool relative) const {
+  std::int64_t flat = 0;
+  const std::int64_t stride[3] = {grid_.shape[1] * grid_.shape[2], grid_.shape[2], 1};
+  for (std::int64_t n = 0; n < grid_.size(); ++n) {
+    if (kind_[n] != kFree) continue;
+    const XFloat& wn = w_[n];
+    if (wn.m == 0.0) {
+      ++flat;
+      continue;
+    }
+    const Index3 a = grid_.unravel(n);
+    double best = -std::numeric_limits<double>::infinity();
+    for (int k = 0; k < grid_.dims; ++k)
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const std::int64_t i = a[k] + sgn;
+        if (i < 0 || i >= grid_.shape[k]) continue;
+        best = std::max(best, w_[n + sgn * stride[k]].relative(wn.e) - wn.m);
+      }
+    // wn.m is W_n in units of 2^(256 e_n); the absolute scale 1 is 2^(-256 e_n) in those units.
+    const double scale = relative ? std::abs(wn.m) : std::ldexp(1.0, static_cast<int>(-XFloat::kShift * std::clamp<std::int64_t>(wn.e, -3, 3)));
+    if (!(best > tolerance * scale)) ++flat;
+  }
+  return flat;
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,244 @@
+#include "hpfvva/geometry.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace hpfvva {
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Signed distance of a point to an axis-aligned box over n axes, from per-axis offsets q = |p-c| - half.
+double box_sdf(const double* q, int n) {
+  double outside = 0.0, inside = -kInf;
+  for (int k = 0; k < n; ++k) {
+    outside += std::max(q[k], 0.0) * std::max(q[k], 0.0);
+    inside = std::max(inside, q[k]);
+  }
+  return std::sqrt(outside) + std::min(inside, 0.0);
+}
+
+// 1-D squared distance transform (Felzenszwalb & Huttenlocher) on f, in place, unit spacing `s`.
+void edt_1d(std::vector<double>& f, double s) {
+  const std::size_t n = f.size();
+  std::vector<double> d(n), z(n + 1);
+  std::vector<std::size_t> v(n);
+  std::size_t k = 0;
+  std::size_t first = n;
+  for (std::size_t q = 0; q < n; ++q)
+    if (std::isfinite(f[q])) {
+      first = q;
+      break;
+    }
+  if (first == n) return;  // all infinite
+  v[0] = first;
+  z[0] = -kInf;
+  z[1] = kInf;
+  for (std::size_t q = first + 1; q < n; ++q) {
+    if (!std::isfinite(f[q])) continue;
+    double sq;
+    while (true) {
+      const double qq = q * s, vv = v[k] * s;
+      sq = ((f[q] + qq * qq) - (f[v[k]] + vv * vv)) / (2.0 * (qq - vv));
+      if (sq <= z[k] && k > 0) {
+        --k;
+        continue;
+      }
+      break;
+    }
+    if (sq <= z[k]) {  // k == 0
+      v[0] = q;
+      z[0] = -kInf;
+      z[1] = kInf;
+      continue;
+    }
+    ++k;
+    v[k] = q;
+    z[k] = sq;
+    z[k + 1] = kInf;
+  }
+  k = 0;
+  for (std::size_t q = 0; q < n; ++q) {
+    while (z[k + 1] < q * s) ++k;
+    const double dq = (q * s) - (v[k] * s);
+    d[q] = dq * dq + f[v[k]];
+  }
+  f = d;
+}
+}  // namespace
+
+BoxShape::BoxShape(int d, const Vec3& mn, const Vec3& mx) : min_(mn), max_(mx) {
+  dims = d;
+  for (int k = 0; k < d; ++k)
+    if (!(mx[k] > mn[k])) throw std::invalid_argument("box max must exceed min on every axis");
+}
+
+double BoxShape::signed_distance(const Vec3& p) const {
+  double q[3];
+  for (int k = 0; k < dims; ++k) {
+    const double c = 0.5 * (min_[k] + max_[k]), h = 0.5 * (max_[k] - min_[k]);
+    q[k] = std::abs(p[k] - c) - h;
+  }
+  return box_sdf(q, dims);
+}
+
+SphereShape::SphereShape(int d, const Vec3& c, double r) : center_(c), radius_(r) {
+  dims = d;
+  if (!(r > 0.0)) throw std::invalid_argument("radius must be positive");
+}
+
+double SphereShape::signed_distance(const Vec3& p) const {
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (p[k] - center_[k]) * (p[k] - center_[k]);
+  return std::sqrt(s) - radius_;
+}
+
+Bounds SphereShape::bounds() const {
+  Bounds b{center_, center_};
+  for (int k = 0; k < dims; ++k) {
+    b.lo[k] -= radius_;
+    b.hi[k] += radius_;
+  }
+  return b;
+}
+
+CylinderShape::CylinderShape(double cx, double cy, double r, double z0, double z1)
+    : cx_(cx), cy_(cy), radius_(r), z_min_(z0), z_max_(z1) {
+  dims = 3;
+  if (!(r > 0.0)) throw std::invalid_argument("radius must be positive");
+  if (!(z1 > z0)) throw std::invalid_argument("z_max must exceed z_min");
+}
+
+double CylinderShape::signed_distance(const Vec3& p) const {
+  const double q[2] = {std::hypot(p[0] - cx_, p[1] - cy_) - radius_,
+                       std::abs(p[2] - 0.5 * (z_min_ + z_max_)) - 0.5 * (z_max_ - z_min_)};
+  return box_sdf(q, 2);
+}
+
+Bounds CylinderShape::bounds() const {
+  return {{cx_ - radius_, cy_ - radius_, z_min_}, {cx_ + radius_, cy_ + radius_, z_max_}};
+}
+
+ImageShape::ImageShape(int d, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied, double x0,
+                       double x1, double y0, double y1, double z0, double z1)
+    : rows_(rows), cols_(cols), occ_(std::move(occupied)), x_min_(x0), x_max_(x1), y_min_(y0), y_max_(y1),
+      z_min_(z0), z_max_(z1) {
+  dims = d;
+  if (rows < 1 || cols < 1 || static_cast<std::int64_t>(occ_.size()) != rows * cols)
+    throw std::invalid_argument("image size does not match its occupancy data");
+  if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("image extent must be positive");
+  if (d == 3 && !(z1 > z0)) throw std::invalid_argument("z_max must exceed z_min");
+  px_ = (x1 - x0) / cols;
+  py_ = (y1 - y0) / rows;
+  // Exact EDT to occupied pixel centres (rows spaced py_, columns px_).
+  center_dist_.assign(rows * cols, kInf);
+  for (std::int64_t i = 0; i < rows * cols; ++i)
+    if (occ_[i]) center_dist_[i] = 0.0;
+  std::vector<double> line;
+  for (std::int64_t r = 0; r < rows; ++r) {
+    line.assign(center_dist_.begin() + r * cols, center_dist_.begin() + (r + 1) * cols);
+    edt_1d(line, px_);
+    std::copy(line.begin(), line.end(), center_dist_.begin() + r * cols);
+  }
+  line.resize(rows);
+  for (std::int64_t c = 0; c < cols; ++c) {
+    for (std::int64_t r = 0; r < rows; ++r) line[r] = center_dist_[r * cols + c];
+    edt_1d(line, py_);
+    for (std::int64_t r = 0; r < rows; ++r) center_dist_[r * cols + c] = std::sqrt(line[r]);
+  }
+}
+
+Bounds ImageShape::pixel_bounds(std::int64_t r, std::int64_t c) const {
+  const double x = x_min_ + c * px_, y = y_max_ - (r + 1) * py_;
+  return {{x, y, z_min_}, {x + px_, y + py_, z_max_}};
+}
+
+double ImageShape::planar_distance(double x, double y) const {
+  // Pixel holding (x, y), clamped to the image; beyond the image the distance is measured from its edge.
+  const std::int64_t c0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((x - x_min_) / px_)), 0, cols_ - 1);
+  const std::int64_t r0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((y_max_ - y) / py_)), 0, rows_ - 1);
+  const double dc = center_dist_[r0 * cols_ + c0];
+  if (!std::isfinite(dc)) return kInf;
+  const double cx = x_min_ + (c0 + 0.5) * px_, cy = y_max_ - (r0 + 0.5) * py_;
+  // Every occupied square closer than the best bound has its centre within this radius of the point.
+  const double radius = dc + std::hypot(x - cx, y - cy) + std::hypot(px_, py_);
+  const std::int64_t cr = static_cast<std::int64_t>(std::ceil(radius / px_)) + 1;
+  const std::int64_t rr = static_cast<std::int64_t>(std::ceil(radius / py_)) + 1;
+  double best = kInf;
+  for (std::int64_t r = std::max<std::int64_t>(0, r0 - rr); r <= std::min(rows_ - 1, r0 + rr); ++r)
+    for (std::int64_t c = std::max<std::int64_t>(0, c0 - cr); c <= std::min(cols_ - 1, c0 + cr); ++c) {
+      if (!occ_[r * cols_ + c]) continue;
+      const Bounds b = pixel_bounds(r, c);
+      const double dx = std::max({b.lo[0] - x, 0.0, x - b.hi[0]});
+      const double dy = std::max({b.lo[1] - y, 0.0, y - b.hi[1]});
+      best = std::min(best, std::hypot(dx, dy));
+    }
+  return best;
+}
+
+double ImageShape::signed_distance(const Vec3& p) const {
+  // Outside-only distance (0 inside an occupied square): enough for collision tests and clearance.
+  const double dxy = planar_distance(p[0], p[1]);
+  if (dims == 2) return dxy;
+  const double dz = std::max({z_min_ - p[2], 0.0, p[2] - z_max_});
+  return std::hypot(dxy, dz);
+}
+
+Bounds ImageShape::bounds() const { return {{x_min_, y_min_, z_min_}, {x_max_, y_max_, z_max_}}; }
+
+double signed_distance(const ShapeList& shapes, const Vec3& p) {
+  double d = kInf;
+  for (const auto& s : shapes) d = std::min(d, s->signed_distance(p));
+  return d;
+}
+
+namespace {
+// Visit the node index range covering [lo - pad, hi + pad] on each axis.
+template <class F>
+void for_nodes_in(const Grid& g, const Vec3& lo, const Vec3& hi, double pad, F&& f) {
+  std::int64_t a[3], b[3];
+  for (int k = 0; k < 3; ++k) {
+    if (k >= g.dims) {
+      a[k] = 0;
+      b[k] = 0;
+      continue;
+    }
+    a[k] = std::max<std::int64_t>(0, static_cast<std::int64_t>(std::floor((lo[k] - pad - g.lower[k]) / g.spacing)));
+    b[k] = std::min<std::int64_t>(g.shape[k] - 1,
+                                  static_cast<std::int64_t>(std::ceil((hi[k] + pad - g.lower[k]) / g.spacing)));
+  }
+  for (std::int64_t i = a[0]; i <= b[0]; ++i)
+    for (std::int64_t j = a[1]; j <= b[1]; ++j)
+      for (std::int64_t k = a[2]; k <= b[2]; ++k) f(g.index(i, j, k), g.node(i, j, k));
+}
+}  // namespace
+
+std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation) {
+  std::vector<std::uint8_t> mask(grid.size(), 0);
+  for (const auto& s : shapes) {
+    if (const auto* img = dynamic_cast<const ImageShape*>(s.get())) {
+      // Per occupied pixel: nodes within `inflation` of its square (and of its z extent in 3-D).
+      for (std::int64_t r = 0; r < img->rows_; ++r)
+        for (std::int64_t c = 0; c < img->cols_; ++c) {
+          if (!img->occupied(r, c)) continue;
+          const Bounds b = img->pixel_bounds(r, c);
+          for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
+            if (mask[n]) return;
+            double q[3];
+            for (int k = 0; k < grid.dims; ++k)
+              q[k] = std::abs(p[k] - 0.5 * (b.lo[k] + b.hi[k])) - 0.5 * (b.hi[k] - b.lo[k]);
+            if (box_sdf(q, grid.dims) < inflation) mask[n] = 1;
+          });
+        }
+      continue;
+    }
+    const Bounds b = s->bounds();
+    for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
+      if (!mask[n] && s->signed_distance(p) < inflation) mask[n] = 1;
+    });
+  }
+  return mask;
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,65 @@
+#include "hpfvva/grid.hpp"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+namespace hpfvva {
+
+Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spacing) {
+  if (dims != 2 && dims != 3) throw std::invalid_argument("dims must be 2 or 3");
+  if (!(spacing > 0.0) || !std::isfinite(spacing))
+    throw std::invalid_argument("resolution must be a positive number");
+  Grid g;
+  g.dims = dims;
+  g.lower = lower;
+  g.upper = upper;
+  g.spacing = spacing;
+  const char* names = "xyz";
+  for (int k = 0; k < 3; ++k) {
+    if (k >= dims) {
+      g.shape[k] = 1;
+      g.lower[k] = g.upper[k] = 0.0;
+      continue;
+    }
+    const double extent = upper[k] - lower[k];
+    if (!(extent > 0.0)) {
+      std::ostringstream msg;
+      msg << "upper must exceed lower on axis " << names[k];
+      throw std::invalid_argument(msg.str());
+    }
+    const double cells = extent / spacing;
+    const double rounded = std::round(cells);
+    if (rounded < 2.0 || std::abs(cells - rounded) > 1e-6 * std::max(1.0, rounded)) {
+      std::ostringstream msg;
+      msg << "must divide the extent of axis " << names[k] << " into at least 2 cells (" << extent << " / "
+          << spacing << " = " << cells << ")";
+      throw std::invalid_argument(msg.str());
+    }
+    g.shape[k] = static_cast<std::int64_t>(rounded) + 1;
+  }
+  return g;
+}
+
+bool Grid::on_boundary(std::int64_t n) const {
+  const Index3 a = unravel(n);
+  for (int k = 0; k < dims; ++k)
+    if (a[k] == 0 || a[k] == shape[k] - 1) return true;
+  return false;
+}
+
+bool Grid::contains(const Vec3& p, double slack) const {
+  for (int k = 0; k < dims; ++k)
+    if (p[k] < lower[k] - slack || p[k] > upper[k] + slack) return false;
+  return true;
+}
+
+double estimate_plan_memory(int dims, const Index3& shape) {
+  // Fitted to measured nested-dissection factor sizes (bench/factor_fill.py): nnz(L) ~ a n log2 n in
+  // 2-D and ~ b n^(4/3) in 3-D; 8 bytes a factor entry, plus the per-node arrays.
+  const double n = static_cast<double>(shape[0]) * shape[1] * shape[2];
+  const double fill = dims == 2 ? 1.6 * n * std::log2(std::max(n, 2.0)) : 6.0 * std::pow(n, 4.0 / 3.0);
+  return 10.0 * fill + 400.0 * n;
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,120 @@
+#include "hpfvva/harmonic.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+
+namespace hpfvva {
+
+double LaplacianSystem::edge_weight(std::int64_t a, std::int64_t b, int axis) const {
+  double w = 1.0;
+  if (!conductivity.empty()) {
+    const double sa = conductivity[a], sb = conductivity[b];
+    w = (sa > 0.0 && sb > 0.0) ? 2.0 * sa * sb / (sa + sb) : 0.0;
+  }
+  if (open_boundary) {
+    const Index3 ia = grid.unravel(a);
+    for (int k = 0; k < grid.dims; ++k)
+      if (k != axis && (ia[k] == 0 || ia[k] == grid.shape[k] - 1)) w *= 0.5;
+  }
+  return w;
+}
+
+LaplacianSystem LaplacianSystem::assemble(const Grid& grid, const std::vector<std::uint8_t>& dirichlet,
+                                          bool open_boundary, const std::vector<double>& conductivity) {
+  LaplacianSystem s;
+  s.grid = grid;
+  s.open_boundary = open_boundary;
+  s.conductivity = conductivity;
+  const std::int64_t n = grid.size();
+  if (static_cast<std::int64_t>(dirichlet.size()) != n) throw std::invalid_argument("assemble: mask size");
+  if (!conductivity.empty() && static_cast<std::int64_t>(conductivity.size()) != n)
+    throw std::invalid_argument("assemble: conductivity size");
+  s.unknown_of_node.assign(n, -1);
+  for (std::int64_t i = 0; i < n; ++i)
+    if (!dirichlet[i]) {
+      s.unknown_of_node[i] = static_cast<std::int64_t>(s.node_of_unknown.size());
+      s.node_of_unknown.push_back(i);
+    }
+  const std::int64_t m = static_cast<std::int64_t>(s.node_of_unknown.size());
+  SymmetricCsc& a = s.matrix;
+  a.n = m;
+  a.colptr.assign(m + 1, 0);
+  a.rowind.reserve(m * (grid.dims + 1));
+  a.values.reserve(m * (grid.dims + 1));
+  std::vector<std::pair<std::int64_t, double>> upper;
+  for (std::int64_t u = 0; u < m; ++u) {
+    const std::int64_t node = s.node_of_unknown[u];
+    double diag = 0.0;
+    upper.clear();
+    s.for_neighbours(node, [&](std::int64_t nb, int axis) {
+      const double w = s.edge_weight(node, nb, axis);
+      if (w == 0.0) return;
+      diag += w;
+      const std::int64_t v = s.unknown_of_node[nb];
+      if (v >= 0 && v < u) upper.emplace_back(v, -w);
+    });
+    std::sort(upper.begin(), upper.end());
+    for (const auto& [v, w] : upper) {
+      a.rowind.push_back(v);
+      a.values.push_back(w);
+    }
+    a.rowind.push_back(u);
+    a.values.push_back(diag);
+    a.colptr[u + 1] = static_cast<std::int64_t>(a.rowind.size());
+  }
+  return s;
+}
+
+std::vector<double> LaplacianSystem::rhs(const std::vector<double>& values) const {
+  std::vector<double> b(node_of_unknown.size(), 0.0);
+  for (std::size_t u = 0; u < node_of_unknown.size(); ++u) {
+    const std::int64_t node = node_of_unknown[u];
+    double acc = 0.0;
+    for_neighbours(node, [&](std::int64_t nb, int axis) {
+      if (unknown_of_node[nb] < 0 && values[nb] != 0.0) acc += edge_weight(node, nb, axis) * values[nb];
+    });
+    b[u] = acc;
+  }
+  return b;
+}
+
+HarmonicSolver::HarmonicSolver(LaplacianSystem system) : system_(std::move(system)) {
+  if (system_.matrix.n == 0) throw std::invalid_argument("HarmonicSolver: no unknowns");
+  factor_ = std::make_unique<CholmodFactor>(system_.matrix);
+}
+
+std::vector<double> HarmonicSolver::solve(const std::vector<double>& values) {
+  if (static_cast<std::int64_t>(values.size()) != system_.grid.size())
+    throw std::invalid_argument("HarmonicSolver::solve: one value per node expected");
+  const std::vector<double> x = factor_->solve(system_.rhs(values));
+  std::vector<double> out(values);
+  for (std::size_t u = 0; u < x.size(); ++u) out[system_.node_of_unknown[u]] = x[u];
+  return out;
+}
+
+std::vector<XFloat> HarmonicSolver::solve_extended(const std::vector<double>& values) const {
+  if (static_cast<std::int64_t>(values.size()) != system_.grid.size())
+    throw std::invalid_argument("HarmonicSolver::solve_extended: one value per node expected");
+  for (double v : values)
+    if (!(v >= 0.0)) throw std::invalid_argument("HarmonicSolver::solve_extended: Dirichlet values must be >= 0");
+  const std::vector<XFloat> x = factor_->solve_extended(system_.rhs(values));
+  std::vector<XFloat> out(values.size());
+  for (std::size_t i = 0; i < values.size(); ++i) out[i] = XFloat::from_double(values[i]);
+  for (std::size_t u = 0; u < x.size(); ++u) out[system_.node_of_unknown[u]] = x[u];
+  return out;
+}
+
+void HarmonicSolver::refactor(const std::vector<double>& conductivity) {
+  system_.conductivity = conductivity;
+  LaplacianSystem fresh = LaplacianSystem::assemble(system_.grid, [&] {
+    std::vector<std::uint8_t> d(system_.grid.size(), 1);
+    for (std::int64_t node : system_.node_of_unknown) d[node] = 0;
+    return d;
+  }(), system_.open_boundary, conductivity);
+  if (fresh.matrix.rowind != system_.matrix.rowind)
+    throw std::invalid_argument("HarmonicSolver::refactor: conductivity changes the sparsity pattern");
+  system_.matrix.values = fresh.matrix.values;
+  factor_->refactor(system_.matrix.values);
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,243 @@
+#include "hpfvva/planner.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <algorithm>
+#include <deque>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace hpfvva {
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double distance(const Vec3& a, const Vec3& b, int dims) {
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+
+// Nodes of the grid cell holding p.
+std::vector<std::int64_t> cell_corners(const Grid& g, const Vec3& p) {
+  std::int64_t i0[3] = {0, 0, 0};
+  for (int k = 0; k < g.dims; ++k) {
+    const auto i = static_cast<std::int64_t>(std::floor((p[k] - g.lower[k]) / g.spacing));
+    i0[k] = std::clamp<std::int64_t>(i, 0, g.shape[k] - 2);
+  }
+  std::vector<std::int64_t> out;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < (g.dims == 3 ? 2 : 1); ++c) out.push_back(g.index(i0[0] + a, i0[1] + b, i0[2] + c));
+  return out;
+}
+
+const char* ordering_name(int o) {
+  switch (o) {
+    case CHOLMOD_NATURAL: return "natural";
+    case CHOLMOD_AMD: return "amd";
+    case CHOLMOD_METIS: return "metis";
+    case CHOLMOD_NESDIS: return "nesdis";
+    case CHOLMOD_COLAMD: return "colamd";
+    default: return "other";
+  }
+}
+// Deep mazes: the factorization's couplings across long corridors underflow double precision, which
+// leaves W = 0 (or values resting on denormal factor entries) far down the maze. Nodes with
+// W < 1e-200 * scale are solved again, as their own Dirichlet problem with the resolved values around
+// them as boundary data rescaled to O(1), until every connected free node is resolved. W on a region is
+// fixed by its boundary values alone, so the peeled solves are the same discrete solution.
+void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
+                          PlanResult& res) {
+  const std::int64_t n = g.size();
+  const double log_floor = std::log(1e-200), ln2 = std::log(2.0);
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  // Level 0 (the global solve) resolves W >= 1e-200 (the goal holds W = 1).
+  std::vector<std::uint8_t> deep(n, 0);
+  std::int64_t count = 0;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kFree && (w[i].m == 0.0 || w[i].log() < log_floor)) {
+      deep[i] = 1;
+      ++count;
+    }
+  for (int level = 1; count > 0 && level < 256; ++level) {
+    // Boundary data: resolved nodes next to the deep region, rescaled by the largest exponent among them.
+    std::vector<double> values(n, 0.0);
+    std::int64_t emax = std::numeric_limits<std::int64_t>::min();
+    std::vector<std::int64_t> ring;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (deep[i] || w[i].m == 0.0) continue;
+      const Index3 a = g.unravel(i);
+      bool touches = false;
+      for (int k = 0; k < g.dims && !touches; ++k)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const std::int64_t c = a[k] + sgn;
+          if (c >= 0 && c < g.shape[k] && deep[i + sgn * stride[k]]) touches = true;
+        }
+      if (touches) {
+        ring.push_back(i);
+        emax = std::max(emax, w[i].e);
+      }
+    }
+    if (ring.empty()) return;
+    for (auto i : ring) values[i] = w[i].relative(emax);
+    std::vector<std::uint8_t> dirichlet(n);
+    for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
+    HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open));
+    const std::vector<XFloat> x = sub.solve_extended(values);
+    res.levels = level + 1;
+    res.deep_unknowns += count;
+    const double level_floor = log_floor + static_cast<double>(emax * XFloat::kShift) * ln2;
+    std::int64_t left = 0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!deep[i]) continue;
+      XFloat v = x[i];
+      if (v.m != 0.0) v.e += emax;
+      w[i] = v;
+      if (v.m != 0.0 && v.log() >= level_floor) {
+        deep[i] = 0;
+      } else {
+        ++left;
+      }
+    }
+    if (left == count) return;  // no progress: flat_cells reports what is left
+    count = left;
+  }
+}
+}  // namespace
+
+double default_margin(const Grid& grid) { return 0.5 * grid.spacing * std::sqrt(static_cast<double>(grid.dims)); }
+
+PlanResult plan(const PlannerSettings& st) {
+  const Grid& g = st.grid;
+  PlanResult res;
+  if (st.formulation != "scaled" && st.formulation != "direct")
+    throw std::invalid_argument("formulation must be \"scaled\" or \"direct\"");
+  res.margin = st.margin < 0.0 ? default_margin(g) : st.margin;
+  res.goal_radius = st.goal_radius > 0.0 ? st.goal_radius : 2.0 * g.spacing;
+  if (!g.contains(st.goal)) throw std::invalid_argument("goal lies outside the world");
+  if (!g.contains(st.start)) throw std::invalid_argument("start lies outside the world");
+  if (!st.obstacles.empty() && signed_distance(st.obstacles, st.goal) <= 0.0)
+    throw std::invalid_argument("goal lies inside an obstacle");
+  if (!st.obstacles.empty() && signed_distance(st.obstacles, st.start) <= 0.0)
+    throw std::invalid_argument("start lies inside an obstacle");
+
+  const auto t_assemble = Clock::now();
+  std::vector<std::uint8_t> kind = mark_nodes(g, st.obstacles, res.margin);
+  const std::int64_t n = g.size();
+  if (!st.open_boundary)
+    for (std::int64_t i = 0; i < n; ++i)
+      if (g.on_boundary(i)) kind[i] = kObstacle;
+  res.cells = n;
+  for (std::int64_t i = 0; i < n; ++i) res.free_cells += (kind[i] == kFree);
+
+  // Goal region: free nodes within goal_radius of the goal.
+  std::deque<std::int64_t> queue;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= res.goal_radius) {
+      kind[i] = kGoal;
+      queue.push_back(i);
+    }
+  res.goal_cells = static_cast<std::int64_t>(queue.size());
+  if (queue.empty()) {
+    std::ostringstream msg;
+    msg << "the goal region (radius " << res.goal_radius << ") holds no free grid node; increase goal_radius or refine the resolution";
+    throw std::invalid_argument(msg.str());
+  }
+  // Free nodes connected to the goal (breadth-first over the stencil's neighbours); the others are cut off.
+  std::vector<std::uint8_t> seen(n, 0);
+  for (auto i : queue) seen[i] = 1;
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  while (!queue.empty()) {
+    const std::int64_t i = queue.front();
+    queue.pop_front();
+    const Index3 a = g.unravel(i);
+    for (int k = 0; k < g.dims; ++k)
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const std::int64_t c = a[k] + sgn;
+        if (c < 0 || c >= g.shape[k]) continue;
+        const std::int64_t j = i + sgn * stride[k];
+        if (!seen[j] && kind[j] == kFree) {
+          seen[j] = 1;
+          queue.push_back(j);
+        }
+      }
+  }
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (kind[i] == kFree && !seen[i]) kind[i] = kUnreached;
+    res.reachable_cells += (kind[i] == kFree || kind[i] == kGoal);
+  }
+
+  bool any_open_corner = false;
+  for (auto c : cell_corners(g, st.start)) {
+    if (kind[c] == kFree || kind[c] == kGoal) res.start_connected = true;
+    if (kind[c] != kObstacle) any_open_corner = true;
+  }
+  if (!any_open_corner) {
+    std::ostringstream msg;
+    msg << "start lies within the obstacle margin (" << res.margin
+        << ") at this resolution: every node of its grid cell is an obstacle node; refine the resolution or move the start";
+    throw std::invalid_argument(msg.str());
+  }
+
+  std::vector<std::uint8_t> dirichlet(n);
+  for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = kind[i] != kFree;
+  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, st.open_boundary);
+  res.unknowns = system.matrix.n;
+  res.assemble_seconds = seconds_since(t_assemble);
+
+  std::vector<XFloat> w(n);
+  if (res.unknowns == 0) {
+    for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : 0.0);
+  } else {
+    const auto t_factor = Clock::now();
+    HarmonicSolver solver(std::move(system));
+    res.factor_seconds = seconds_since(t_factor);
+    res.factor_nonzeros = solver.factor().factor_nonzeros();
+    res.ordering = ordering_name(solver.factor().ordering());
+    const auto t_solve = Clock::now();
+    if (st.formulation == "scaled") {
+      // W = 1 - V: W = 1 on the goal, 0 on obstacles and the outer boundary (eq. (1) rewritten).
+      std::vector<double> values(n);
+      for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
+      w = solver.solve_extended(values);
+      res.levels = 1;
+      resolve_deep_regions(g, kind, st.open_boundary, w, res);
+    } else {
+      // Eq. (1) as printed: V = 1 on obstacles, 0 on the goal, in double precision.
+      std::vector<double> values(n);
+      for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
+      const std::vector<double> v = solver.solve(values);
+      for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
+    }
+    res.triangular_seconds = seconds_since(t_solve);
+  }
+  res.solve_seconds = res.assemble_seconds + res.factor_seconds + res.triangular_seconds;
+
+  auto field = std::make_shared<HarmonicField>(g, std::move(w), std::move(kind), st.open_boundary);
+  res.flat_cells = field->count_flat(st.flat_tolerance, st.formulation == "scaled");
+  res.field = field;
+
+  if (!res.start_connected) {
+    res.status = "not_reached";
+    res.message = "the start is not connected to the goal: no free route exists at this resolution";
+    res.path.points.push_back(st.start);
+    res.path.s.push_back(0.0);
+    res.path.status = "unreachable";
+    res.path.min_clearance = st.obstacles.empty() ? std::numeric_limits<double>::infinity()
+                                                  : signed_distance(st.obstacles, st.start);
+    res.path.min_boundary_clearance = std::numeric_limits<double>::infinity();
+    return res;
+  }
+  if (st.compute_path) {
+    const auto t_path = Clock::now();
+    res.path = integrate_path(*field, st.obstacles, st.start, st.goal, res.goal_radius, st.path);
+    res.path_seconds = seconds_since(t_path);
+    res.status = res.path.status == "reached" ? "reached" : "not_reached";
+    res.message = res.path.message;
+  }
+  return res;
+}
+
+}  // namespace hpfvva

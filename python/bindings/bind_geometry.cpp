@@ -1,0 +1,62 @@
+#include "hpfvva/geometry.hpp"
+#include "hpfvva/grid.hpp"
+#include "pybind.hpp"
+
+namespace hpfvva_py {
+using namespace hpfvva;
+
+void bind_geometry(py::module_& m) {
+  py::class_<Grid>(m, "Grid")
+      .def_static("from_box", &Grid::from_box, py::arg("dims"), py::arg("lower"), py::arg("upper"), py::arg("spacing"))
+      .def_readonly("dims", &Grid::dims)
+      .def_readonly("lower", &Grid::lower)
+      .def_readonly("upper", &Grid::upper)
+      .def_readonly("spacing", &Grid::spacing)
+      .def_property_readonly("shape", [](const Grid& g) -> py::tuple {
+        if (g.dims == 2) return py::make_tuple(g.shape[0], g.shape[1]);
+        return py::make_tuple(g.shape[0], g.shape[1], g.shape[2]);
+      })
+      .def_property_readonly("size", &Grid::size);
+
+  m.def("estimate_plan_memory", &estimate_plan_memory, py::arg("dims"), py::arg("shape"),
+        "Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries).");
+
+  py::class_<Shape, std::shared_ptr<Shape>>(m, "Shape")
+      .def("signed_distance", &Shape::signed_distance, py::arg("point"))
+      .def_property_readonly("kind", &Shape::kind);
+  py::class_<BoxShape, Shape, std::shared_ptr<BoxShape>>(m, "BoxShape")
+      .def(py::init<int, const Vec3&, const Vec3&>(), py::arg("dims"), py::arg("min"), py::arg("max"));
+  py::class_<SphereShape, Shape, std::shared_ptr<SphereShape>>(m, "SphereShape")
+      .def(py::init<int, const Vec3&, double>(), py::arg("dims"), py::arg("center"), py::arg("radius"));
+  py::class_<CylinderShape, Shape, std::shared_ptr<CylinderShape>>(m, "CylinderShape")
+      .def(py::init<double, double, double, double, double>(), py::arg("cx"), py::arg("cy"), py::arg("radius"),
+           py::arg("z_min"), py::arg("z_max"));
+  py::class_<ImageShape, Shape, std::shared_ptr<ImageShape>>(m, "ImageShape")
+      .def(py::init([](int dims, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> occ, double x0,
+                       double x1, double y0, double y1, double z0, double z1) {
+             if (occ.ndim() != 2) throw std::invalid_argument("occupancy must be a 2-D array");
+             std::vector<std::uint8_t> data(occ.data(), occ.data() + occ.size());
+             return std::make_shared<ImageShape>(dims, occ.shape(0), occ.shape(1), std::move(data), x0, x1, y0, y1, z0, z1);
+           }),
+           py::arg("dims"), py::arg("occupied"), py::arg("x_min"), py::arg("x_max"), py::arg("y_min"), py::arg("y_max"),
+           py::arg("z_min") = 0.0, py::arg("z_max") = 0.0);
+
+  m.def(
+      "signed_distances",
+      [](const std::vector<std::shared_ptr<Shape>>& shapes, py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
+        if (pts.ndim() != 2 || pts.shape(1) < 2 || pts.shape(1) > 3) throw std::invalid_argument("points must be N x 2 or N x 3");
+        ShapeList list(shapes.begin(), shapes.end());
+        const auto n = pts.shape(0), d = pts.shape(1);
+        py::array_t<double> out(n);
+        auto o = out.mutable_unchecked<1>();
+        auto p = pts.unchecked<2>();
+        for (py::ssize_t i = 0; i < n; ++i) {
+          Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0};
+          o(i) = signed_distance(list, q);
+        }
+        return out;
+      },
+      py::arg("shapes"), py::arg("points"), "Smallest signed distance to the shapes at each point (+inf without shapes).");
+}
+
+}  // namespace hpfvva_py

@@ -1,0 +1,7 @@
+#include "pybind.hpp"
+
+PYBIND11_MODULE(_core, m) {
+  m.doc() = "hpfvva C++ core: harmonic potential planner and virtual velocity attractor";
+  hpfvva_py::bind_geometry(m);
+  hpfvva_py::bind_planner(m);
+}
