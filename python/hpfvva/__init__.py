@@ -1,5 +1,17 @@
-"""hpfvva: harmonic potential field planning and virtual-velocity-attractor control of UAVs."""
+"""hpfvva: harmonic potential field planning and virtual-velocity-attractor control of UAVs.
+
+    >>> import hpfvva
+    >>> sc = hpfvva.load_scenario("scenarios/maze-2d.toml")
+    >>> p = hpfvva.plan(sc)
+    >>> p.status, p.summary()["flat_cells"]
+    >>> p.field.sample([[0.5, 0.5]])["reference_velocity"]
+"""
 
 from . import _core
+from .errors import ScenarioError
+from .expect import check_expectations
+from .planning import Field, Plan, plan
+from .scenario import Scenario, load_scenario
 
 __version__ = "0.1.0"
+__all__ = ["Field", "Plan", "Scenario", "ScenarioError", "check_expectations", "load_scenario", "plan", "_core"]

@@ -1,0 +1,15 @@
+"""Exceptions of the Python layer."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class ScenarioError(ValueError):
+    """Bad input: the message is one line naming the file, the table and the key."""
+
+    def __init__(self, message: str, path: Path | None = None, table: str = "", key: str | None = None):
+        super().__init__(message)
+        self.path = path
+        self.table = table
+        self.key = key

@@ -1,0 +1,160 @@
+"""Figures (matplotlib, Agg backend: no display needed)."""
+
+from __future__ import annotations
+
+import math
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib import patches  # noqa: E402
+
+
+def _draw_obstacles_2d(ax, world, z: float | None = None) -> None:
+    for ob in world.obstacles:
+        style = {"facecolor": "0.35", "edgecolor": "black", "alpha": 0.85, "zorder": 3}
+        if z is not None and ob.shape in ("box",) and not (ob.min[2] <= z <= ob.max[2]):
+            continue
+        if ob.shape == "box":
+            ax.add_patch(patches.Rectangle(ob.min[:2], *(ob.max[:2] - ob.min[:2]), **style))
+        elif ob.shape == "sphere":
+            if z is not None and world.dims == 3:
+                dz = z - ob.center[2]
+                if abs(dz) >= ob.radius:
+                    continue
+                r = math.sqrt(ob.radius**2 - dz**2)
+            else:
+                r = ob.radius
+            ax.add_patch(patches.Circle(ob.center[:2], r, **style))
+        elif ob.shape == "cylinder":
+            if z is not None and not (ob.z_min <= z <= ob.z_max):
+                continue
+            ax.add_patch(patches.Circle(ob.center[:2], ob.radius, **style))
+        elif ob.shape == "image":
+            z0 = ob.z_min if ob.z_min is not None else -math.inf
+            z1 = ob.z_max if ob.z_max is not None else math.inf
+            if z is not None and not (z0 <= z <= z1):
+                continue
+            rgba = np.zeros(ob.occupied.shape + (4,))
+            rgba[ob.occupied] = (0.35, 0.35, 0.35, 0.9)
+            ax.imshow(rgba, extent=(world.lower[0], world.upper[0], world.lower[1], world.upper[1]), origin="upper",
+                      zorder=3, interpolation="nearest")
+
+
+def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, xs, ys, title: str,
+                     z: float | None = None, stream: bool = True) -> None:
+    world = plan.scenario.world
+    log10w = field_slice / math.log(10.0)
+    masked = np.ma.masked_invalid(np.where(kind_slice == 1, np.nan, log10w))
+    extent = (xs[0], xs[-1], ys[0], ys[-1])
+    im = ax.imshow(masked.T, origin="lower", extent=extent, cmap="viridis", aspect="equal", interpolation="nearest")
+    cb = plt.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
+    cb.set_label("log10(1 - V)")
+    finite = masked.compressed()
+    if finite.size and finite.max() > finite.min():
+        levels = np.linspace(finite.min(), finite.max(), 14)[1:-1]
+        ax.contour(xs, ys, masked.T, levels=levels, colors="white", linewidths=0.5, alpha=0.7,
+                   linestyles="solid")
+    if stream:
+        m = 48
+        gx = np.linspace(xs[0], xs[-1], m)
+        gy = np.linspace(ys[0], ys[-1], m)
+        X, Y = np.meshgrid(gx, gy)
+        pts = np.column_stack([X.ravel(), Y.ravel()])
+        if plan.field.dims == 3:
+            pts = np.column_stack([pts, np.full(len(pts), z)])
+        d, ok = plan.field.direction(pts)
+        U = np.where(ok, d[:, 0], 0.0).reshape(X.shape)
+        W = np.where(ok, d[:, 1], 0.0).reshape(X.shape)
+        if np.any(ok):
+            ax.streamplot(gx, gy, U, W, color="white", linewidth=0.5, density=1.2, arrowsize=0.6, zorder=2)
+    _draw_obstacles_2d(ax, world, z)
+    path = plan.path
+    ax.plot(path[:, 0], path[:, 1], color="orangered", lw=2, zorder=4, label="path (eq. 2)")
+    ax.plot(*path[0, :2], "o", color="orangered", mec="black", zorder=5, label="start")
+    goal = plan.field.spec.goal
+    ax.add_patch(patches.Circle(goal[:2], plan.field.goal_radius, facecolor="gold", edgecolor="black", zorder=5))
+    ax.plot([], [], "o", color="gold", mec="black", label="goal")
+    ax.set_xlim(world.lower[0], world.upper[0])
+    ax.set_ylim(world.lower[1], world.upper[1])
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_title(title, fontsize=10)
+    ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+
+
+def _box_edges(lo, hi):
+    xs = [lo[0], hi[0]]
+    ys = [lo[1], hi[1]]
+    zs = [lo[2], hi[2]]
+    for a in xs:
+        for b in ys:
+            yield [a, a], [b, b], zs
+    for a in xs:
+        for c in zs:
+            yield [a, a], ys, [c, c]
+    for b in ys:
+        for c in zs:
+            yield xs, [b, b], [c, c]
+
+
+def draw_obstacles_3d(ax, world) -> None:
+    for ob in world.obstacles:
+        if ob.shape == "box":
+            for e in _box_edges(ob.min, ob.max):
+                ax.plot(*e, color="0.3", lw=0.8)
+        elif ob.shape == "sphere":
+            u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
+            ax.plot_wireframe(ob.center[0] + ob.radius * np.cos(u) * np.sin(v),
+                              ob.center[1] + ob.radius * np.sin(u) * np.sin(v),
+                              ob.center[2] + ob.radius * np.cos(v), color="0.4", lw=0.5)
+        elif ob.shape == "cylinder":
+            t = np.linspace(0, 2 * np.pi, 24)
+            for zc in (ob.z_min, ob.z_max):
+                ax.plot(ob.center[0] + ob.radius * np.cos(t), ob.center[1] + ob.radius * np.sin(t), zc,
+                        color="0.4", lw=0.8)
+            for a in t[::4]:
+                ax.plot([ob.center[0] + ob.radius * np.cos(a)] * 2, [ob.center[1] + ob.radius * np.sin(a)] * 2,
+                        [ob.z_min, ob.z_max], color="0.4", lw=0.5)
+
+
+def plan_figure(plan):
+    """Potential contours, streamlines, obstacles and path; for 3-D, slices through start and goal and a 3-D view."""
+    f = plan.field
+    coords = f.node_coordinates()
+    r = plan.result
+    head = (f"{plan.scenario.name}: {r.status} - path length {r.path.length:.3g}, flat cells {r.flat_cells}, "
+            f"solve {r.solve_seconds:.2g} s")
+    if f.dims == 2:
+        fig, ax = plt.subplots(figsize=(7.5, 6.5))
+        _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1], "harmonic potential, eq. (1)")
+        fig.suptitle(head, fontsize=10)
+        fig.tight_layout()
+        return fig
+    fig = plt.figure(figsize=(15, 5))
+    zs = coords[2]
+    for i, (label, z) in enumerate((("start", plan.path[0, 2]), ("goal", f.spec.goal[2]))):
+        k = int(np.clip(round((z - zs[0]) / f.spacing), 0, len(zs) - 1))
+        ax = fig.add_subplot(1, 3, i + 1)
+        _potential_panel(ax, plan, f.log_attraction[:, :, k], f.kind[:, :, k], coords[0], coords[1],
+                         f"slice z = {zs[k]:.3g} (through the {label})", z=zs[k])
+    ax = fig.add_subplot(1, 3, 3, projection="3d")
+    draw_obstacles_3d(ax, plan.scenario.world)
+    p = plan.path
+    ax.plot(p[:, 0], p[:, 1], p[:, 2], color="orangered", lw=2, label="path (eq. 2)")
+    ax.scatter(*p[0], color="orangered", edgecolor="black", s=40, label="start")
+    ax.scatter(*f.spec.goal, color="gold", edgecolor="black", s=60, label="goal")
+    w = plan.scenario.world
+    ax.set_xlim(w.lower[0], w.upper[0])
+    ax.set_ylim(w.lower[1], w.upper[1])
+    ax.set_zlim(w.lower[2], w.upper[2])
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.legend(fontsize=7)
+    ax.set_title("3-D path", fontsize=10)
+    fig.suptitle(head, fontsize=10)
+    fig.tight_layout()
+    return fig
