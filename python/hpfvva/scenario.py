@@ -501,7 +501,10 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: TOML syntax error: {exc}", path, "", None) from None
+        msg = str(exc)
+        if "at end of document" in msg:
+            msg = msg.replace("at end of document", f"at end of document, line {text.count(chr(10)) + 1}")
+        raise ScenarioError(f"{path}: TOML syntax error: {msg}", path, "", None) from None
     return parse_scenario(raw, path)
 
 

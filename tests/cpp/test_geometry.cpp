@@ -1,0 +1,70 @@
+// Obstacle geometry: signed distances against closed forms and brute force; conservative node marking.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hpfvva/geometry.hpp"
+
+using namespace hpfvva;
+
+TEST(Geometry, ClosedFormDistances) {
+  const BoxShape box(2, {1, 1, 0}, {3, 2, 0});
+  EXPECT_NEAR(box.signed_distance({0, 0, 0}), std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(box.signed_distance({2, 1.5, 0}), -0.5, 1e-15);
+  EXPECT_NEAR(box.signed_distance({4, 1.5, 0}), 1.0, 1e-15);
+  const SphereShape disk(2, {0, 0, 0}, 1.0);
+  EXPECT_NEAR(disk.signed_distance({3, 4, 9}), 4.0, 1e-15);  // z ignored in 2-D
+  const SphereShape ball(3, {0, 0, 0}, 1.0);
+  EXPECT_NEAR(ball.signed_distance({0, 0, 3}), 2.0, 1e-15);
+  const CylinderShape cyl(0, 0, 1.0, 0.0, 2.0);
+  EXPECT_NEAR(cyl.signed_distance({3, 0, 1}), 2.0, 1e-15);
+  EXPECT_NEAR(cyl.signed_distance({0, 0, 3}), 1.0, 1e-15);
+  EXPECT_NEAR(cyl.signed_distance({4, 0, 5}), 3.0 * std::sqrt(2.0), 1e-15);
+  EXPECT_NEAR(cyl.signed_distance({0.5, 0, 1}), -0.5, 1e-15);
+}
+
+TEST(Geometry, ImageDistanceMatchesBruteForce) {
+  std::mt19937 rng(3);
+  std::bernoulli_distribution dark(0.03);
+  const std::int64_t rows = 37, cols = 53;
+  std::vector<std::uint8_t> occ(rows * cols);
+  for (auto& o : occ) o = dark(rng);
+  const ImageShape img(2, rows, cols, occ, 0.0, 5.3, 0.0, 3.7, 0, 0);
+  std::uniform_real_distribution<double> ux(-0.5, 5.8), uy(-0.5, 4.2);
+  for (int t = 0; t < 300; ++t) {
+    const double x = ux(rng), y = uy(rng);
+    double best = 1e300;
+    for (std::int64_t r = 0; r < rows; ++r)
+      for (std::int64_t c = 0; c < cols; ++c) {
+        if (!occ[r * cols + c]) continue;
+        const Bounds b = img.pixel_bounds(r, c);
+        best = std::min(best, std::hypot(std::max({b.lo[0] - x, 0.0, x - b.hi[0]}), std::max({b.lo[1] - y, 0.0, y - b.hi[1]})));
+      }
+    ASSERT_NEAR(img.signed_distance({x, y, 0}), best, 1e-12) << x << ", " << y;
+  }
+}
+
+TEST(Geometry, NodeMarkingIsConservative) {
+  const Grid g = Grid::from_box(2, {0, 0, 0}, {4, 4, 0}, 0.1);
+  ShapeList shapes{std::make_shared<SphereShape>(2, Vec3{2.03, 1.97, 0}, 0.61),
+                   std::make_shared<BoxShape>(2, Vec3{0.52, 2.71, 0}, Vec3{1.33, 3.14, 0})};
+  const double margin = 0.5 * 0.1 * std::sqrt(2.0);
+  const auto mask = mark_nodes(g, shapes, margin);
+  for (std::int64_t i = 0; i < g.size(); ++i) {
+    const double d = signed_distance(shapes, g.node(i));
+    EXPECT_EQ(mask[i] != 0, d < margin) << i;
+  }
+  // Every cell whose four nodes are free lies outside the geometry: sample points inside such cells.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  for (std::int64_t i = 0; i + 1 < g.shape[0]; ++i)
+    for (std::int64_t j = 0; j + 1 < g.shape[1]; ++j) {
+      if (mask[g.index(i, j, 0)] || mask[g.index(i + 1, j, 0)] || mask[g.index(i, j + 1, 0)] || mask[g.index(i + 1, j + 1, 0)])
+        continue;
+      for (int t = 0; t < 4; ++t) {
+        const Vec3 p = {g.lower[0] + (i + u(rng)) * 0.1, g.lower[1] + (j + u(rng)) * 0.1, 0};
+        ASSERT_GT(signed_distance(shapes, p), 0.0);
+      }
+    }
+}

@@ -1,0 +1,86 @@
+// Eq. (2): kinematic paths reach the goal, stay outside obstacles as given, and unreachable goals are said so.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hpfvva/planner.hpp"
+
+using namespace hpfvva;
+
+TEST(Path, AroundADiskToTheGoal) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {10, 6, 0}, 0.05);
+  st.obstacles = {std::make_shared<SphereShape>(2, Vec3{5.0, 3.05, 0}, 1.2)};
+  st.start = {1.0, 3.0, 0};
+  st.goal = {9.0, 3.0, 0};
+  st.goal_radius = 0.2;
+  const PlanResult r = plan(st);
+  ASSERT_EQ(r.status, "reached") << r.message;
+  EXPECT_EQ(r.flat_cells, 0);
+  EXPECT_GT(r.path.min_clearance, 0.0);
+  // Longer than the straight line, shorter than half way around the disk and back.
+  EXPECT_GT(r.path.length, 7.8);
+  EXPECT_LT(r.path.length, 7.8 + M_PI * 1.2);
+  const Vec3 last = r.path.points.back();
+  EXPECT_NEAR(std::hypot(last[0] - 9.0, last[1] - 3.0), 0.2, 1e-6);
+}
+
+TEST(Path, NeverEntersObstaclesOnRandomScenes) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(2.0, 8.0), uy(0.5, 5.5), ur(0.2, 0.8);
+  int reached = 0;
+  for (int scene = 0; scene < 12; ++scene) {
+    PlannerSettings st;
+    st.grid = Grid::from_box(2, {0, 0, 0}, {10, 6, 0}, 0.05);
+    for (int k = 0; k < 8; ++k) {
+      if (k % 2)
+        st.obstacles.push_back(std::make_shared<SphereShape>(2, Vec3{ux(rng), uy(rng), 0}, ur(rng)));
+      else {
+        const double x = ux(rng), y = uy(rng), a = ur(rng), b = ur(rng);
+        st.obstacles.push_back(std::make_shared<BoxShape>(2, Vec3{x - a, y - b, 0}, Vec3{x + a, y + b, 0}));
+      }
+    }
+    st.start = {0.7, 3.0, 0};
+    st.goal = {9.3, 3.0, 0};
+    const PlanResult r = plan(st);
+    if (!r.start_connected) {
+      EXPECT_EQ(r.status, "not_reached");
+      continue;
+    }
+    EXPECT_EQ(r.status, "reached") << r.message;
+    EXPECT_EQ(r.flat_cells, 0);
+    for (const auto& p : r.path.points) ASSERT_GT(signed_distance(st.obstacles, p), 0.0);
+    reached += r.status == "reached";
+  }
+  EXPECT_GE(reached, 6);
+}
+
+TEST(Path, UnreachableGoalIsReportedWithoutIntegrating) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 6, 0}, 0.1);
+  // A closed square ring around the goal.
+  st.obstacles = {std::make_shared<BoxShape>(2, Vec3{3, 3, 0}, Vec3{5, 3.3, 0}),
+                  std::make_shared<BoxShape>(2, Vec3{3, 4.7, 0}, Vec3{5, 5, 0}),
+                  std::make_shared<BoxShape>(2, Vec3{3, 3, 0}, Vec3{3.3, 5, 0}),
+                  std::make_shared<BoxShape>(2, Vec3{4.7, 3, 0}, Vec3{5, 5, 0})};
+  st.start = {1, 1, 0};
+  st.goal = {4, 4, 0};
+  const PlanResult r = plan(st);
+  EXPECT_FALSE(r.start_connected);
+  EXPECT_EQ(r.status, "not_reached");
+  EXPECT_NE(r.message.find("not connected"), std::string::npos);
+  EXPECT_EQ(r.path.points.size(), 1u);
+}
+
+TEST(Path, BadPlacementsThrow) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 6, 0}, 0.1);
+  st.obstacles = {std::make_shared<SphereShape>(2, Vec3{3, 3, 0}, 1.0)};
+  st.start = {3, 3, 0};
+  st.goal = {5, 5, 0};
+  EXPECT_THROW(plan(st), std::invalid_argument);
+  st.start = {1, 1, 0};
+  st.goal = {7, 5, 0};
+  EXPECT_THROW(plan(st), std::invalid_argument);
+}

@@ -1,0 +1,144 @@
+"""The Python API on the harmonic planner: mazes, image maps, sampling the field anywhere."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import hpfvva
+
+
+def maze_scenario(tmp_path, n_walls: int, cells: int, formulation: str = "scaled"):
+    """A zig-zag maze on the unit square (the NOTES.md item 7 construction), as a scenario file."""
+    h = 1.0 / cells
+    lines = [f'name = "maze{n_walls}"', "[world]", "dims = 2", "lower = [0.0, 0.0]", "upper = [1.0, 1.0]",
+             f"resolution = {h!r}"]
+    gap = 0.12
+    for w in range(n_walls):
+        y = (w + 1) / (n_walls + 1)
+        x0, x1 = (-0.0, 1.0 - gap) if w % 2 == 0 else (gap, 1.0)
+        lines += ["[[world.obstacles]]", 'shape = "box"', f"min = [{x0!r}, {y - h!r}]", f"max = [{x1!r}, {y + h!r}]"]
+    lines += ["[field]", 'type = "harmonic"', f"goal = [0.5, {1 - 0.5 / (n_walls + 1)!r}]", f"goal_radius = {3 * h!r}",
+              f'formulation = "{formulation}"', "[vehicle]", 'model = "spherical"',
+              f"position = [0.5, {0.5 / (n_walls + 1)!r}, 0.0]"]
+    path = tmp_path / f"maze{n_walls}-{formulation}.toml"
+    path.write_text("\n".join(lines) + "\n")
+    return hpfvva.load_scenario(path)
+
+
+@pytest.mark.parametrize("walls,cells", [(4, 128), (16, 512)])
+def test_maze_has_no_flat_cells_and_reaches(tmp_path, walls, cells):
+    p = hpfvva.plan(maze_scenario(tmp_path, walls, cells))
+    s = p.summary()
+    assert s["flat_cells"] == 0
+    assert s["status"] == "reached"
+    # The information is far below double precision: V itself rounds to 1 there.
+    assert s["solver"]["min_log_attraction"] < math.log(1e-30)
+    if walls == 16:
+        assert s["solver"]["min_log_attraction"] < math.log(1e-308)
+
+
+def test_printed_formulation_goes_flat_on_the_maze(tmp_path):
+    # Eq. (1) as printed (V = 1 on walls, 0 at the goal, in double): most of the maze has no direction,
+    # which flat_cells must report (NOTES.md item 7), and the path cannot arrive.
+    p = hpfvva.plan(maze_scenario(tmp_path, 4, 128, "direct"))
+    s = p.summary()
+    assert s["flat_cells"] > 0.4 * s["reachable_cells"]
+    assert s["status"] == "not_reached"
+    assert s["message"]
+
+
+def test_field_sampling_matches_finite_differences(tmp_path, scenarios_dir):
+    sc = hpfvva.load_scenario(scenarios_dir / "room-3d.toml")
+    p = hpfvva.plan(sc)
+    f = p.field
+    # At free interior nodes away from walls, the direction is that of the central-difference gradient
+    # of ln(1 - V) (an independent estimate from the node values).
+    lw = f.log_attraction
+    rng = np.random.default_rng(0)
+    free = np.argwhere(f.kind == 0)
+    free = free[np.all((free > 2) & (free < np.array(f.kind.shape) - 3), axis=1)]
+    picked = free[rng.choice(len(free), 200, replace=False)]
+    steps = [s * e for e in np.eye(3, dtype=int) for s in (-1, 1)]
+    ok_nodes = [i for i in picked if all(f.kind[tuple(i + st)] == 0 for st in steps)]
+    assert len(ok_nodes) > 100
+    idx = np.array(ok_nodes)
+    grad = np.stack([(lw[tuple((idx + e).T)] - lw[tuple((idx - e).T)]) for e in np.eye(3, dtype=int)], axis=1)
+    grad /= np.linalg.norm(grad, axis=1, keepdims=True)
+    pts = f.lower + idx * f.spacing
+    d, ok = f.direction(pts)
+    assert ok.all()
+    cosines = np.sum(d * grad, axis=1)
+    assert np.median(cosines) > 0.999
+    assert cosines.min() > 0.95
+    # Reference velocity: speed times the ramp, along the direction.
+    sample = f.sample(pts)
+    speed = np.linalg.norm(sample["reference_velocity"], axis=1)
+    dist = np.linalg.norm(pts - sc.vehicle.field.goal, axis=1)
+    assert np.allclose(speed, sc.vehicle.field.speed * np.minimum(1, dist / sc.vehicle.field.slow_radius))
+    assert np.all(sample["potential"] <= 1.0) and np.all(sample["potential"] >= 0.0)
+
+
+def test_image_map_path_avoids_dark_pixels(tmp_path):
+    img = np.full((60, 100), 255, np.uint8)
+    img[0:42, 30:36] = 0
+    img[18:60, 62:68] = 0
+    Image.fromarray(img).save(tmp_path / "map.png")
+    (tmp_path / "img.toml").write_text("""
+[world]
+dims = 2
+lower = [0.0, 0.0]
+upper = [10.0, 6.0]
+resolution = 0.05
+[[world.obstacles]]
+shape = "image"
+file = "map.png"
+[field]
+type = "harmonic"
+goal = [9.0, 3.0]
+[vehicle]
+model = "spherical"
+position = [1.0, 3.0, 0.0]
+""")
+    p = hpfvva.plan(hpfvva.load_scenario(tmp_path / "img.toml"))
+    assert p.status == "reached"
+    # Independent check on the pixel grid: no path point lies in a dark pixel (row 0 at y = upper).
+    cols = np.floor(p.path[:, 0] / 0.1).astype(int)
+    rows = np.floor((6.0 - p.path[:, 1]) / 0.1).astype(int)
+    assert np.all(img[rows.clip(0, 59), cols.clip(0, 99)] == 255)
+    # The path threads both gaps: the first wall (x 3.0-3.6) covers y >= 1.8, the second (x 6.2-6.8) y <= 4.2.
+    y_at = np.interp([3.3, 6.5], p.path[:, 0], p.path[:, 1])
+    assert y_at[0] < 1.8 and y_at[1] > 4.2
+
+
+def test_open_boundary_and_unreachable(tmp_path):
+    (tmp_path / "open.toml").write_text("""
+[world]
+dims = 2
+lower = [0.0, 0.0]
+upper = [6.0, 6.0]
+resolution = 0.1
+boundary = "open"
+[[world.obstacles]]
+shape = "box"
+min = [2.5, 0.0]
+max = [3.5, 5.0]
+[field]
+type = "harmonic"
+goal = [5.0, 1.0]
+[vehicle]
+model = "spherical"
+position = [1.0, 1.0, 0.0]
+""")
+    p = hpfvva.plan(hpfvva.load_scenario(tmp_path / "open.toml"))
+    assert p.status == "reached"
+    assert p.path[:, 1].max() > 5.0  # over the top of the wall
+    text = (tmp_path / "open.toml").read_text().replace("max = [3.5, 5.0]", "max = [3.5, 6.0]")
+    (tmp_path / "closed.toml").write_text(text)
+    p = hpfvva.plan(hpfvva.load_scenario(tmp_path / "closed.toml"))
+    assert p.status == "not_reached"
+    assert "not connected" in p.summary()["message"]
+    assert p.path.shape[0] == 1
