@@ -22,7 +22,7 @@ CholmodCommon::CholmodCommon() {
 
 CholmodCommon::~CholmodCommon() { cholmod_l_finish(&c_); }
 
-CholmodFactor::CholmodFactor(const SymmetricCsc& m) : n_(m.n) {
+CholmodFactor::CholmodFactor(const SymmetricCsc& m, const std::vector<std::int64_t>& ordering) : n_(m.n) {
   cholmod_common* c = common_.get();
   const std::int64_t nnz = m.colptr.at(m.n);
   a_ = cholmod_l_allocate_sparse(m.n, m.n, nnz, /*sorted=*/1, /*packed=*/1, /*stype=*/1, CHOLMOD_REAL, c);
@@ -38,12 +38,21 @@ CholmodFactor::CholmodFactor(const SymmetricCsc& m) : n_(m.n) {
     i[k] = m.rowind[k];
     x[k] = m.values[k];
   }
-  // Fill-reducing ordering: AMD for small systems, nested dissection (METIS) where it pays off.
-  c->nmethods = 1;
-  c->method[0].ordering = m.n > 20000 ? CHOLMOD_METIS : CHOLMOD_AMD;
   c->postorder = 1;
-  l_ = cholmod_l_analyze(a_, c);
-  check(c, "cholmod_l_analyze");
+  if (!ordering.empty()) {
+    if (static_cast<std::int64_t>(ordering.size()) != m.n)
+      throw std::invalid_argument("CholmodFactor: ordering must be a permutation of the rows");
+    std::vector<Long> perm(ordering.begin(), ordering.end());
+    c->nmethods = 1;
+    c->method[0].ordering = CHOLMOD_GIVEN;
+    l_ = cholmod_l_analyze_p(a_, perm.data(), nullptr, 0, c);
+    check(c, "cholmod_l_analyze_p");
+  } else {
+    c->nmethods = 1;
+    c->method[0].ordering = CHOLMOD_AMD;
+    l_ = cholmod_l_analyze(a_, c);
+    check(c, "cholmod_l_analyze");
+  }
   if (!l_) throw std::runtime_error("cholmod_l_analyze: no factor returned");
   ++analyze_count_;
   factorize();

@@ -55,11 +55,12 @@ bool Grid::contains(const Vec3& p, double slack) const {
 }
 
 double estimate_plan_memory(int dims, const Index3& shape) {
-  // Fitted to measured nested-dissection factor sizes (bench/factor_fill.py): nnz(L) ~ a n log2 n in
-  // 2-D and ~ b n^(4/3) in 3-D; 8 bytes a factor entry, plus the per-node arrays.
+  // Calibrated on bench/planner_vs_spsolve.py (grid nested dissection, supernodal CHOLMOD): the factor held
+  // 2.7 n log2 n entries at 513^2 and 1025^2 and 7.7 n^(4/3) at 65^3; peak resident memory was 851 MiB at
+  // 1025^2 and 1495 MiB at 65^3. 12 bytes a factor entry and 500 bytes a node bound both from above.
   const double n = static_cast<double>(shape[0]) * shape[1] * shape[2];
-  const double fill = dims == 2 ? 1.6 * n * std::log2(std::max(n, 2.0)) : 6.0 * std::pow(n, 4.0 / 3.0);
-  return 10.0 * fill + 400.0 * n;
+  const double fill = dims == 2 ? 2.8 * n * std::log2(std::max(n, 2.0)) : 8.0 * std::pow(n, 4.0 / 3.0);
+  return 12.0 * fill + 500.0 * n;
 }
 
 }  // namespace hpfvva

@@ -1,6 +1,7 @@
 #include "hpfvva/harmonic.hpp"
 
 #include <algorithm>
+#include <array>
 #include <stdexcept>
 
 namespace hpfvva {
@@ -78,9 +79,50 @@ std::vector<double> LaplacianSystem::rhs(const std::vector<double>& values) cons
   return b;
 }
 
+namespace {
+void dissect(const LaplacianSystem& s, std::array<std::int64_t, 3> lo, std::array<std::int64_t, 3> hi,
+             std::vector<std::int64_t>& out) {
+  const Grid& g = s.grid;
+  std::int64_t count = 1;
+  int axis = 0;
+  for (int k = 0; k < 3; ++k) {
+    count *= hi[k] - lo[k];
+    if (hi[k] - lo[k] > hi[axis] - lo[axis]) axis = k;
+  }
+  auto emit = [&](const std::array<std::int64_t, 3>& a, const std::array<std::int64_t, 3>& b) {
+    for (std::int64_t i = a[0]; i < b[0]; ++i)
+      for (std::int64_t j = a[1]; j < b[1]; ++j)
+        for (std::int64_t k = a[2]; k < b[2]; ++k) {
+          const std::int64_t u = s.unknown_of_node[g.index(i, j, k)];
+          if (u >= 0) out.push_back(u);
+        }
+  };
+  if (count <= 64 || hi[axis] - lo[axis] < 3) {
+    emit(lo, hi);
+    return;
+  }
+  const std::int64_t mid = (lo[axis] + hi[axis]) / 2;
+  auto left_hi = hi, right_lo = lo, sep_lo = lo, sep_hi = hi;
+  left_hi[axis] = mid;
+  right_lo[axis] = mid + 1;
+  sep_lo[axis] = mid;
+  sep_hi[axis] = mid + 1;
+  dissect(s, lo, left_hi, out);
+  dissect(s, right_lo, hi, out);
+  emit(sep_lo, sep_hi);
+}
+}  // namespace
+
+std::vector<std::int64_t> grid_nested_dissection(const LaplacianSystem& system) {
+  std::vector<std::int64_t> out;
+  out.reserve(system.node_of_unknown.size());
+  dissect(system, {0, 0, 0}, system.grid.shape, out);
+  return out;
+}
+
 HarmonicSolver::HarmonicSolver(LaplacianSystem system) : system_(std::move(system)) {
   if (system_.matrix.n == 0) throw std::invalid_argument("HarmonicSolver: no unknowns");
-  factor_ = std::make_unique<CholmodFactor>(system_.matrix);
+  factor_ = std::make_unique<CholmodFactor>(system_.matrix, grid_nested_dissection(system_));
 }
 
 std::vector<double> HarmonicSolver::solve(const std::vector<double>& values) {

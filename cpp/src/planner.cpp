@@ -40,6 +40,7 @@ const char* ordering_name(int o) {
     case CHOLMOD_METIS: return "metis";
     case CHOLMOD_NESDIS: return "nesdis";
     case CHOLMOD_COLAMD: return "colamd";
+    case CHOLMOD_GIVEN: return "grid nested dissection";
     default: return "other";
   }
 }

@@ -33,7 +33,9 @@ struct SymmetricCsc {
 // repeats the numeric factorization.
 class CholmodFactor {
  public:
-  explicit CholmodFactor(const SymmetricCsc& a);
+  // `ordering`: a fill-reducing permutation (ordering[k] = the row eliminated k-th); empty lets CHOLMOD
+  // choose (AMD).
+  explicit CholmodFactor(const SymmetricCsc& a, const std::vector<std::int64_t>& ordering = {});
   ~CholmodFactor();
   CholmodFactor(const CholmodFactor&) = delete;
   CholmodFactor& operator=(const CholmodFactor&) = delete;

@@ -38,6 +38,11 @@ struct LaplacianSystem {
   }
 };
 
+// Geometric nested dissection of the grid restricted to the unknowns: recursive bisection of the index
+// box across its longest axis, the separating plane ordered after both halves. For stencil graphs it
+// gives the fill of METIS at a fraction of the ordering time.
+std::vector<std::int64_t> grid_nested_dissection(const LaplacianSystem& system);
+
 // Solves the system once assembled; the factor is kept, so new Dirichlet values on the same node
 // partition cost two triangular solves and new conductivities on the same pattern one refactorization.
 class HarmonicSolver {
