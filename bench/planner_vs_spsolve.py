@@ -22,7 +22,6 @@ GRIDS = [(2, 257), (2, 513), (2, 1025), (3, 33), (3, 65)]
 
 def problem(dims: int, n: int):
     import numpy as np
-
     from hpfvva import _core
 
     h = 1.0 / (n - 1)
@@ -43,7 +42,6 @@ def problem(dims: int, n: int):
 
 def run_one(solver: str, dims: int, n: int) -> dict:
     import numpy as np
-
     from hpfvva import _core
 
     grid, dirichlet, values, _obstacle, goal, centre = problem(dims, n)
@@ -138,10 +136,11 @@ def main() -> None:
         def fmt(v, spec=".3f"):
             return "-" if v is None else format(v, spec)
 
+        ref_s = fmt(ref.get("seconds")) if ref.get("seconds") else ref.get("note")
         print(f"{label:>8} {ours.get('nodes', 0):>9} {fmt(ours.get('solve_seconds')):>10} "
               f"{fmt(ours.get('factor_seconds')):>9} {fmt(ours.get('triangular_seconds')):>18} "
-              f"{fmt(plain.get('seconds')):>10} {fmt(ref.get('seconds')) if ref.get('seconds') else ref.get('note'):>10} "
-              f"{fmt(ratio, '.1f'):>9} {fmt(ours.get('peak_rss_mib'), '.0f'):>12} {fmt(ref.get('peak_rss_mib'), '.0f'):>12}",
+              f"{fmt(plain.get('seconds')):>10} {ref_s:>10} {fmt(ratio, '.1f'):>9} "
+              f"{fmt(ours.get('peak_rss_mib'), '.0f'):>12} {fmt(ref.get('peak_rss_mib'), '.0f'):>12}",
               flush=True)
         rows.append({"grid": label, "planner": ours, "cholmod_plain": plain, "spsolve": ref, "speedup": ratio})
     if args.json:

@@ -26,7 +26,7 @@ def cli() -> None:
 @cli.command("plan")
 @click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")
-@click.option("--check", is_flag=True, help="Compare the outcome with the scenario's [expect] table (exit 1 on a miss).")
+@click.option("--check", is_flag=True, help="Compare the outcome with [expect] (exit 1 on a miss).")
 @click.option("--no-plots", is_flag=True, help="Skip plan.png.")
 def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> None:
     """Solve the harmonic planner of SCENARIO: field.npz, path.csv, plan.png, summary.json."""

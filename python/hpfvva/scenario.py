@@ -9,12 +9,12 @@ from __future__ import annotations
 import difflib
 import math
 import os
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+import tomllib
 
 from .errors import ScenarioError
 
@@ -156,7 +156,8 @@ def _name_table(ctx: _Ctx, table: dict, key: str) -> dict[str, Any]:
             try:
                 arr = np.asarray(v, dtype=float)
             except (TypeError, ValueError):
-                raise ctx.error(f"{key}.{name}", f"must be a number or a matrix of numbers, got {_describe(v)}") from None
+                problem = f"must be a number or a matrix of numbers, got {_describe(v)}"
+                raise ctx.error(f"{key}.{name}", problem) from None
             if not np.all(np.isfinite(arr)):
                 raise ctx.error(f"{key}.{name}", "must hold finite numbers")
             out[name] = arr
@@ -276,8 +277,8 @@ def _parse_obstacle(ctx: _Ctx, table: dict, dims: int, index: int, base: Path) -
         "cylinder": ["shape", "center", "radius", "z_min", "z_max"],
         "image": ["shape", "file", "threshold", "z_min", "z_max"],
     }[shape]
-    required = {"box": ("min", "max"), "sphere": ("center", "radius"), "cylinder": ("center", "radius", "z_min", "z_max"),
-                "image": ("file",)}[shape]
+    required = {"box": ("min", "max"), "sphere": ("center", "radius"),
+                "cylinder": ("center", "radius", "z_min", "z_max"), "image": ("file",)}[shape]
     _check_keys(ctx, table, known, required)
     ob = Obstacle(shape=shape, index=index)
     if shape == "box":
@@ -285,7 +286,8 @@ def _parse_obstacle(ctx: _Ctx, table: dict, dims: int, index: int, base: Path) -
         ob.max = _vector(ctx, table, "max", dims, required=True)
         for k in range(dims):
             if not ob.max[k] > ob.min[k]:
-                raise ctx.error("max", f"must exceed min on every axis (axis {'xyz'[k]}: {ob.max[k]:g} <= {ob.min[k]:g})")
+                axis = "xyz"[k]
+                raise ctx.error("max", f"must exceed min on every axis (axis {axis}: {ob.max[k]:g} <= {ob.min[k]:g})")
     elif shape == "sphere":
         ob.center = _vector(ctx, table, "center", dims, required=True)
         ob.radius = _number(ctx, table, "radius", required=True, positive=True)
@@ -343,8 +345,8 @@ def _parse_world(ctx: _Ctx, table: dict, base: Path) -> World:
     for k in range(dims):
         cells = (upper[k] - lower[k]) / resolution
         if round(cells) < 2 or abs(cells - round(cells)) > 1e-6 * max(1.0, round(cells)):
-            raise ctx.error("resolution", f"must divide the extent of axis {'xyz'[k]} into a whole number of at least 2 "
-                                          f"cells ({upper[k] - lower[k]:g} / {resolution:g} = {cells:.6g})")
+            raise ctx.error("resolution", f"must divide the extent of axis {'xyz'[k]} into a whole number of "
+                                          f"at least 2 cells ({upper[k] - lower[k]:g} / {resolution:g} = {cells:.6g})")
     boundary = _string(ctx, table, "boundary", "obstacle", choices=("obstacle", "open"))
     margin = _number(ctx, table, "margin", nonneg=True)
     obstacles = []
@@ -515,7 +517,7 @@ def parse_scenario(raw: dict[str, Any], path: Path) -> Scenario:
     if multi:
         for key in ("vehicle", "field", "controller"):
             if key in raw:
-                raise top.error(key, "a scenario with [[vehicles]] takes no top-level [vehicle], [field] or [controller]")
+                raise top.error(key, "a scenario with [[vehicles]] takes no top-level [vehicle], [field], [controller]")
     _check_keys(top, raw, known)
     name = _string(top, raw, "name", path.stem)
     base = path.parent

@@ -5,10 +5,9 @@ from __future__ import annotations
 import csv
 import json
 
+import hpfvva
 import numpy as np
 import pytest
-
-import hpfvva
 from geometry_ref import signed_distance
 
 

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import math
 
+import hpfvva
 import numpy as np
 import pytest
 from PIL import Image
-
-import hpfvva
 
 
 def maze_scenario(tmp_path, n_walls: int, cells: int, formulation: str = "scaled"):
