@@ -23,7 +23,10 @@ add_library(hpfvva_core STATIC
   cpp/src/harmonic.cpp
   cpp/src/field.cpp
   cpp/src/path.cpp
-  cpp/src/planner.cpp)
+  cpp/src/planner.cpp
+  cpp/src/models.cpp
+  cpp/src/reference.cpp
+  cpp/src/controller.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
   Eigen3::Eigen CHOLMOD::CHOLMOD
@@ -37,7 +40,9 @@ if(SKBUILD)
   pybind11_add_module(_core MODULE
     python/bindings/module.cpp
     python/bindings/bind_geometry.cpp
-    python/bindings/bind_planner.cpp)
+    python/bindings/bind_planner.cpp
+    python/bindings/bind_models.cpp
+    python/bindings/bind_controller.cpp)
   target_link_libraries(_core PRIVATE hpfvva_core)
   install(TARGETS _core LIBRARY DESTINATION hpfvva)
 endif()

@@ -9,4 +9,6 @@ namespace py = pybind11;
 namespace hpfvva_py {
 void bind_geometry(py::module_& m);
 void bind_planner(py::module_& m);
+void bind_models(py::module_& m);
+void bind_controller(py::module_& m);
 }  // namespace hpfvva_py

@@ -1,0 +1,59 @@
+// Two-stage vehicle models of eq. (5): P' = G(lambda), lambda' = F(lambda, u). The Jacobians
+// J_lambda = dG/dlambda (eq. 10) and J_u = dF/du (eq. 12) are exact, by automatic differentiation
+// (Eigen's AutoDiff module) of the same templated code that evaluates G and F.
+#pragma once
+#include <Eigen/Dense>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace hpfvva {
+
+using Eigen::MatrixXd;
+using Eigen::Vector3d;
+using Eigen::VectorXd;
+
+struct ParamInfo {
+  std::string name;
+  double default_value;
+  std::string meaning;
+};
+
+class VehicleModel {
+ public:
+  virtual ~VehicleModel() = default;
+  virtual std::string name() const = 0;
+  virtual std::vector<std::string> state_names() const = 0;    // lambda, the local state
+  virtual std::vector<std::string> control_names() const = 0;  // u
+  int n_state() const { return static_cast<int>(state_names().size()); }
+  int n_control() const { return static_cast<int>(control_names().size()); }
+
+  virtual Vector3d global_velocity(const VectorXd& local_state) const = 0;                          // G
+  virtual VectorXd local_dynamics(const VectorXd& local_state, const VectorXd& control) const = 0;  // F
+  virtual MatrixXd state_jacobian(const VectorXd& local_state) const = 0;                           // J_lambda
+  virtual MatrixXd actuation_jacobian(const VectorXd& local_state, const VectorXd& control) const = 0;  // J_u
+  // Values that must stay positive (the model's equations are singular where one reaches 0), with names.
+  virtual std::vector<double> regularity(const VectorXd& /*local_state*/) const { return {}; }
+  virtual std::vector<std::string> regularity_names() const { return {}; }
+  // Index of the radial speed in lambda (for the stall test); -1 when there is none.
+  virtual int speed_index() const { return 0; }
+};
+
+// Parameters by name; matrices (the spherical model's actuation) separately.
+struct ModelParams {
+  std::map<std::string, double> scalars;
+  MatrixXd actuation;  // empty: the model's default
+};
+
+struct ModelDescription {
+  std::string name, description;
+  std::vector<std::string> states, controls;
+  std::vector<ParamInfo> params;
+};
+
+std::vector<ModelDescription> list_models();
+// Throws std::invalid_argument naming the unknown model or parameter, or a bad actuation shape.
+std::shared_ptr<const VehicleModel> make_model(const std::string& name, const ModelParams& params);
+
+}  // namespace hpfvva

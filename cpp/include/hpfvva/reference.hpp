@@ -1,0 +1,92 @@
+// Reference velocity fields P_r_dot(P) (contract v1, "Exact definitions"; orbit and spiral in docs/).
+#pragma once
+#include <memory>
+#include <string>
+
+#include "hpfvva/field.hpp"
+#include "hpfvva/models.hpp"
+
+namespace hpfvva {
+
+class ReferenceField {
+ public:
+  virtual ~ReferenceField() = default;
+  virtual Vector3d velocity(const Vector3d& p) const = 0;  // P_r_dot
+  // Distance used by the run status: to the target or goal (point fields) or to the path (line, orbit, spiral).
+  virtual double distance(const Vector3d& p) const = 0;
+  virtual std::string kind() const = 0;
+  double speed = 1.0;
+};
+
+class AttractorField : public ReferenceField {
+ public:
+  AttractorField(Vector3d target, double speed, double slow_radius);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override { return (target_ - p).norm(); }
+  std::string kind() const override { return "attractor"; }
+  Vector3d target_;
+  double slow_radius_;
+};
+
+class LineField : public ReferenceField {
+ public:
+  LineField(Vector3d point, Vector3d direction, double speed, double approach_angle, double gain);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override;
+  std::string kind() const override { return "line"; }
+  Vector3d point_, q_;
+  double approach_angle_, gain_;
+};
+
+// A horizontal loiter circle of radius R about (cx, cy) at altitude h, flown counter-clockwise (seen from
+// +z) or clockwise: v_xy = speed (cos a t + sin a r_in), a = approach_angle (2/pi) atan(gain (rho - R)),
+// t the tangent, r_in the inward radial unit; v_z = altitude_gain (h - z).
+class OrbitField : public ReferenceField {
+ public:
+  OrbitField(double cx, double cy, double radius, double altitude, double speed, bool clockwise, double approach_angle,
+             double gain, double altitude_gain);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override;
+  std::string kind() const override { return "orbit"; }
+  double cx_, cy_, radius_, altitude_;
+  bool clockwise_;
+  double approach_angle_, gain_, altitude_gain_;
+};
+
+// Climb to altitude h, then an expanding Archimedean search spiral about (cx, cy), arms `spacing` apart:
+// v_z = clamp(altitude_gain (h - z), -speed, speed); the horizontal part, of magnitude
+// sqrt(speed^2 - v_z^2), runs along the spiral's tangent (rho t + spacing/(2 pi) r_out) / |...|.
+class SpiralField : public ReferenceField {
+ public:
+  SpiralField(double cx, double cy, double altitude, double spacing, double speed, double altitude_gain);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override;  // altitude error (the pattern covers the plane)
+  std::string kind() const override { return "spiral"; }
+  double cx_, cy_, altitude_, spacing_, altitude_gain_;
+};
+
+// The harmonic field of eq. (1): speed * ramp * (-grad V / |grad V|), ramp = min(1, d / slow_radius); on a
+// 2-D world the z part is altitude_gain (altitude - z).
+class HarmonicReference : public ReferenceField {
+ public:
+  HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double speed, double slow_radius,
+                    double altitude, double altitude_gain);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override;
+  std::string kind() const override { return "harmonic"; }
+  std::shared_ptr<const HarmonicField> field_;
+  Vector3d goal_;
+  double slow_radius_, altitude_, altitude_gain_;
+};
+
+// A constant reference velocity (the "frozen reference" of the proofs).
+class UniformField : public ReferenceField {
+ public:
+  explicit UniformField(Vector3d v) : v_(v) { speed = v.norm(); }
+  Vector3d velocity(const Vector3d&) const override { return v_; }
+  double distance(const Vector3d&) const override { return 0.0; }
+  std::string kind() const override { return "uniform"; }
+  Vector3d v_;
+};
+
+}  // namespace hpfvva

@@ -1,0 +1,319 @@
+#include "hpfvva/controller.hpp"
+
+#include <cvode/cvode.h>
+#include <cvode/cvode_ls.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+#include "hpfvva/sundials.hpp"
+
+namespace hpfvva {
+namespace {
+
+struct DenseMatrix {
+  DenseMatrix(sunindextype n, SUNContext ctx) : m(SUNDenseMatrix(n, n, ctx)) {
+    if (!m) throw std::runtime_error("SUNDenseMatrix failed");
+  }
+  ~DenseMatrix() { SUNMatDestroy(m); }
+  SUNMatrix m;
+};
+struct DenseSolver {
+  DenseSolver(N_Vector y, SUNMatrix a, SUNContext ctx) : s(SUNLinSol_Dense(y, a, ctx)) {
+    if (!s) throw std::runtime_error("SUNLinSol_Dense failed");
+  }
+  ~DenseSolver() { SUNLinSolFree(s); }
+  SUNLinearSolver s;
+};
+
+struct Rates {
+  Vector3d g, pr;
+  VectorXd f, lam_r, q;
+};
+
+struct RunContext {
+  const VehicleModel* model;
+  const ReferenceField* field;
+  const ShapeList* obstacles;
+  const ControllerSettings* c;
+  int n, m;
+  std::vector<int> bounded;  // indices of bounded controls
+  std::vector<int> mode;     // per control: 0 free, +1 held at u_max, -1 held at u_min
+  VectorXd noise;
+  int n_regular = 0;
+
+  // Eq. (14): u' = K_u J_u^T [K_lambda J_lambda^T (P_r_dot - G) - F]; the actuated control is u + noise.
+  Rates rates(const double* y) const {
+    Rates r;
+    const Eigen::Map<const Vector3d> p(y);
+    const Eigen::Map<const VectorXd> lam(y + 3, n), u(y + 3 + n, m);
+    const VectorXd ua = u + noise;
+    r.g = model->global_velocity(lam);
+    r.f = model->local_dynamics(lam, ua);
+    r.pr = field->velocity(p);
+    r.lam_r = c->frozen_local_reference ? c->local_reference
+                                        : VectorXd(c->k_lambda * model->state_jacobian(lam).transpose() * (r.pr - r.g));
+    r.q = c->k_u * model->actuation_jacobian(lam, ua).transpose() * (r.lam_r - r.f);
+    return r;
+  }
+};
+
+int vva_rhs(double /*t*/, N_Vector yv, N_Vector ydot, void* data) {
+  const auto* ctx = static_cast<const RunContext*>(data);
+  const double* y = N_VGetArrayPointer(yv);
+  double* d = N_VGetArrayPointer(ydot);
+  const Rates r = ctx->rates(y);
+  for (int k = 0; k < 3; ++k) d[k] = r.g[k];
+  for (int k = 0; k < ctx->n; ++k) d[3 + k] = r.f[k];
+  for (int k = 0; k < ctx->m; ++k) d[3 + ctx->n + k] = ctx->mode[k] != 0 ? 0.0 : r.q[k];  // eq. (15): chi = -Q there
+  for (int k = 0; k < 3 + ctx->n + ctx->m; ++k)
+    if (!std::isfinite(d[k])) return 1;  // recoverable: CVODE retries with a smaller step
+  return 0;
+}
+
+// Root functions: per bounded control two slots (bounds while free; the outward push while held), then the
+// model's regularity conditions, then the clearance to the obstacles.
+int vva_roots(double /*t*/, N_Vector yv, double* g, void* data) {
+  const auto* ctx = static_cast<const RunContext*>(data);
+  const double* y = N_VGetArrayPointer(yv);
+  const double* u = y + 3 + ctx->n;
+  int k = 0;
+  Rates r;
+  bool have_rates = false;
+  for (int i : ctx->bounded) {
+    const double lo = ctx->c->u_min[i], hi = ctx->c->u_max[i];
+    if (ctx->mode[i] == 0) {
+      g[k++] = std::isfinite(hi) ? hi - u[i] : 1.0;
+      g[k++] = std::isfinite(lo) ? u[i] - lo : 1.0;
+    } else {
+      if (!have_rates) {
+        r = ctx->rates(y);
+        have_rates = true;
+      }
+      g[k++] = ctx->mode[i] * r.q[i];  // positive while the attractor pushes outward
+      g[k++] = 1.0;
+    }
+  }
+  const Eigen::Map<const VectorXd> lam(y + 3, ctx->n);
+  for (double v : ctx->model->regularity(lam)) g[k++] = v;
+  if (!ctx->obstacles->empty()) g[k++] = signed_distance(*ctx->obstacles, {y[0], y[1], y[2]});
+  return 0;
+}
+
+std::string where(double t, const double* y) {
+  std::ostringstream s;
+  s << "t = " << t << ", P = (" << y[0] << ", " << y[1] << ", " << y[2] << ")";
+  return s.str();
+}
+
+struct Stats {
+  long steps = 0, rhs = 0, jac = 0, jac_rhs = 0, etf = 0, nni = 0;
+  void add(void* mem) {
+    long v = 0;
+    CVodeGetNumSteps(mem, &v);
+    steps += v;
+    CVodeGetNumRhsEvals(mem, &v);
+    rhs += v;
+    CVodeGetNumJacEvals(mem, &v);
+    jac += v;
+    CVodeGetNumLinRhsEvals(mem, &v);
+    jac_rhs += v;
+    CVodeGetNumErrTestFails(mem, &v);
+    etf += v;
+    CVodeGetNumNonlinSolvIters(mem, &v);
+    nni += v;
+  }
+};
+}  // namespace
+
+VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                        const Vector3d& p, const VectorXd& lam, const VectorXd& u) {
+  RunContext ctx{&model, &field, nullptr, &c, model.n_state(), model.n_control(), {}, {}, VectorXd::Zero(u.size())};
+  VectorXd y(3 + lam.size() + u.size());
+  y << p, lam, u;
+  return ctx.rates(y.data()).q;
+}
+
+SimulationResult simulate(const VehicleModel& model, const ReferenceField& field, const ShapeList& obstacles,
+                          const Vector3d& position, const VectorXd& local_state, const VectorXd& control,
+                          const ControllerSettings& c, const SimulationSettings& s) {
+  const int n = model.n_state(), m = model.n_control(), dim = 3 + n + m;
+  if (local_state.size() != n) throw std::invalid_argument("simulate: local state has the wrong size");
+  if (control.size() != m) throw std::invalid_argument("simulate: control has the wrong size");
+  if (!(s.t_end > 0.0) || !(s.output_dt > 0.0) || !(s.rtol > 0.0) || !(s.atol > 0.0))
+    throw std::invalid_argument("simulate: t_end, output_dt, rtol and atol must be positive");
+  ControllerSettings cs = c;
+  if (cs.u_min.size() == 0) cs.u_min = VectorXd::Constant(m, -std::numeric_limits<double>::infinity());
+  if (cs.u_max.size() == 0) cs.u_max = VectorXd::Constant(m, std::numeric_limits<double>::infinity());
+  if (cs.u_min.size() != m || cs.u_max.size() != m) throw std::invalid_argument("simulate: bounds have the wrong size");
+  for (int i = 0; i < m; ++i) {
+    if (cs.u_min[i] > cs.u_max[i]) throw std::invalid_argument("simulate: u_min exceeds u_max");
+    if (control[i] < cs.u_min[i] || control[i] > cs.u_max[i])
+      throw std::invalid_argument("simulate: the initial control " + model.control_names()[i] + " lies outside its bounds");
+  }
+  const auto reg0 = model.regularity(local_state);
+  for (std::size_t k = 0; k < reg0.size(); ++k)
+    if (!(reg0[k] > 0.0))
+      throw std::invalid_argument("simulate: the initial local state violates " + model.regularity_names()[k]);
+
+  RunContext ctx{&model, &field, &obstacles, &cs, n, m, {}, std::vector<int>(m, 0), VectorXd::Zero(m)};
+  for (int i = 0; i < m; ++i)
+    if (std::isfinite(cs.u_min[i]) || std::isfinite(cs.u_max[i])) ctx.bounded.push_back(i);
+  ctx.n_regular = static_cast<int>(reg0.size());
+  const int nroots = 2 * static_cast<int>(ctx.bounded.size()) + ctx.n_regular + (obstacles.empty() ? 0 : 1);
+
+  std::mt19937_64 rng(s.noise_seed);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const bool noisy = s.noise_std.size() == m && s.noise_std.cwiseAbs().maxCoeff() > 0.0;
+  auto draw_noise = [&] {
+    for (int i = 0; i < m; ++i) ctx.noise[i] = noisy ? s.noise_std[i] * normal(rng) : 0.0;
+  };
+  draw_noise();
+
+  SimulationResult res;
+  res.min_clearance = std::numeric_limits<double>::infinity();
+  const auto t_wall = std::chrono::steady_clock::now();
+  SunContext sun;
+  SerialVector y(dim, sun);
+  double* yd = y.data();
+  for (int k = 0; k < 3; ++k) yd[k] = position[k];
+  for (int k = 0; k < n; ++k) yd[3 + k] = local_state[k];
+  for (int k = 0; k < m; ++k) yd[3 + n + k] = control[k];
+
+  const long n_out = static_cast<long>(std::floor(s.t_end / s.output_dt + 1e-9));
+  std::vector<double> times;
+  for (long k = 0; k <= n_out; ++k) times.push_back(k * s.output_dt);
+  if (s.t_end - times.back() > 1e-9 * s.t_end) times.push_back(s.t_end);
+  std::vector<VectorXd> rows;
+  rows.reserve(times.size());
+  auto record = [&](double t) {
+    const Rates r = ctx.rates(yd);
+    VectorXd row(dim + 3);
+    for (int k = 0; k < dim; ++k) row[k] = yd[k];
+    row.tail(3) = r.pr;
+    rows.push_back(row);
+    res.t.push_back(t);
+    res.e_p.push_back((r.pr - r.g).squaredNorm());           // eq. (27)
+    res.e_lambda.push_back((r.lam_r - r.f).squaredNorm());   // eq. (20)
+    res.distance.push_back(field.distance(Eigen::Map<const Vector3d>(yd)));
+    for (int i = 0; i < m; ++i) res.max_abs_q = std::max(res.max_abs_q, std::abs(r.q[i]));
+    for (int i : ctx.bounded) res.max_abs_q_bounded = std::max(res.max_abs_q_bounded, std::abs(r.q[i]));
+    if (!obstacles.empty()) res.min_clearance = std::min(res.min_clearance, signed_distance(obstacles, {yd[0], yd[1], yd[2]}));
+  };
+  record(0.0);
+
+  IntegratorMemory<CVodeFree> mem(CVodeCreate(CV_BDF, sun));
+  DenseMatrix a(dim, sun);
+  DenseSolver ls(y, a.m, sun);
+  sundials_check(CVodeInit(mem.get(), vva_rhs, 0.0, y), "CVodeInit");
+  sundials_check(CVodeSetUserData(mem.get(), &ctx), "CVodeSetUserData");
+  sundials_check(CVodeSStolerances(mem.get(), s.rtol, s.atol), "CVodeSStolerances");
+  sundials_check(CVodeSetLinearSolver(mem.get(), ls.s, a.m), "CVodeSetLinearSolver");
+  sundials_check(CVodeSetMaxNumSteps(mem.get(), s.max_steps), "CVodeSetMaxNumSteps");
+  if (nroots > 0) {
+    sundials_check(CVodeRootInit(mem.get(), nroots, vva_roots), "CVodeRootInit");
+    sundials_check(CVodeSetNoInactiveRootWarn(mem.get()), "CVodeSetNoInactiveRootWarn");
+  }
+  Stats stats;
+  auto reinit = [&](double t) {
+    stats.add(mem.get());
+    sundials_check(CVodeReInit(mem.get(), t, y), "CVodeReInit");
+  };
+  const double noise_period = noisy ? 1.0 / s.noise_rate : std::numeric_limits<double>::infinity();
+  long segment = 1;
+  double t = 0.0;
+  std::size_t next = 1;
+  while (next < times.size()) {
+    const double tout = times[next];
+    const double t_noise = segment * noise_period;
+    const bool stop_at_noise = noisy && t_noise < tout - 1e-12 * std::max(1.0, tout);
+    if (noisy) sundials_check(CVodeSetStopTime(mem.get(), t_noise), "CVodeSetStopTime");
+    const int flag = CVode(mem.get(), stop_at_noise ? t_noise : tout, y, &t, CV_NORMAL);
+    if (flag < 0) {
+      res.end = "failed";
+      res.message = std::string("CVode failed (") + CVodeGetReturnFlagName(flag) + ") at " + where(t, yd);
+      break;
+    }
+    if (flag == CV_ROOT_RETURN) {
+      std::vector<int> info(nroots, 0);
+      sundials_check(CVodeGetRootInfo(mem.get(), info.data()), "CVodeGetRootInfo");
+      int k = 2 * static_cast<int>(ctx.bounded.size());
+      bool stop = false;
+      for (int r = 0; r < ctx.n_regular; ++r, ++k)
+        if (info[k]) {
+          res.end = "failed";
+          res.message = "the model reached its singular set (" + model.regularity_names()[r] + " violated) at " + where(t, yd);
+          stop = true;
+        }
+      if (!obstacles.empty() && info[k]) {
+        res.end = "collided";
+        res.message = "entered an obstacle at " + where(t, yd);
+        stop = true;
+      }
+      if (stop) {
+        record(t);
+        break;
+      }
+      for (std::size_t b = 0; b < ctx.bounded.size(); ++b) {
+        const int i = ctx.bounded[b];
+        double& ui = yd[3 + n + i];
+        if (ctx.mode[i] == 0 && (info[2 * b] || info[2 * b + 1])) {
+          const int side = info[2 * b] ? +1 : -1;
+          ui = side > 0 ? cs.u_max[i] : cs.u_min[i];
+          const Rates r = ctx.rates(yd);
+          if (side * r.q[i] > 0.0) ctx.mode[i] = side;  // hold while the attractor pushes outward
+        } else if (ctx.mode[i] != 0 && info[2 * b]) {
+          ctx.mode[i] = 0;  // the push turned inward: release
+        }
+      }
+      if (++res.barrier_events > s.max_events) {
+        res.end = "failed";
+        res.message = "the barrier switched more than " + std::to_string(s.max_events) + " times (chattering) by " + where(t, yd);
+        break;
+      }
+      reinit(t);
+      continue;
+    }
+    if (stop_at_noise && flag == CV_TSTOP_RETURN) {
+      ++segment;
+      draw_noise();
+      reinit(t);
+      continue;
+    }
+    record(tout);
+    ++next;
+    if (noisy && std::abs(tout - t_noise) <= 1e-12 * std::max(1.0, tout)) {
+      ++segment;
+      draw_noise();
+      reinit(tout);
+    }
+  }
+  stats.add(mem.get());
+  res.t_final = res.t.back();
+  res.steps = stats.steps;
+  res.rhs_evals = stats.rhs;
+  res.jac_evals = stats.jac;
+  res.jac_rhs_evals = stats.jac_rhs;
+  res.error_test_fails = stats.etf;
+  res.nonlinear_iterations = stats.nni;
+  res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall).count();
+  res.rows.resize(static_cast<Eigen::Index>(rows.size()), dim + 3);
+  for (std::size_t r = 0; r < rows.size(); ++r) res.rows.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
+  if (!ctx.bounded.empty()) {
+    res.barrier_gain = cs.barrier_gain > 0.0 ? cs.barrier_gain : 1.05 * res.max_abs_q_bounded;
+    res.barrier_condition_held = res.barrier_gain >= res.max_abs_q_bounded;
+  }
+  // Never report a state that left its bounds by rounding: clamp held components exactly.
+  for (int i : ctx.bounded)
+    for (Eigen::Index r = 0; r < res.rows.rows(); ++r)
+      res.rows(r, 3 + n + i) = std::clamp(res.rows(r, 3 + n + i), cs.u_min[i], cs.u_max[i]);
+  return res;
+}
+
+}  // namespace hpfvva

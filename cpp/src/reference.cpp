@@ -1,0 +1,114 @@
+#include "hpfvva/reference.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace hpfvva {
+
+AttractorField::AttractorField(Vector3d target, double s, double slow) : target_(target), slow_radius_(slow) { speed = s; }
+
+Vector3d AttractorField::velocity(const Vector3d& p) const {
+  const Vector3d e = target_ - p;
+  const double d = e.norm();
+  if (d == 0.0) return Vector3d::Zero();
+  const double ramp = slow_radius_ > 0.0 ? std::min(1.0, d / slow_radius_) : 1.0;
+  return speed * ramp * e / d;
+}
+
+LineField::LineField(Vector3d point, Vector3d direction, double s, double a, double k)
+    : point_(point), q_(direction.normalized()), approach_angle_(a), gain_(k) {
+  speed = s;
+  if (!(direction.norm() > 0.0)) throw std::invalid_argument("line direction must not be zero");
+}
+
+Vector3d LineField::velocity(const Vector3d& p) const {
+  const Vector3d foot = point_ + (p - point_).dot(q_) * q_;
+  const Vector3d w = foot - p;
+  const double d = w.norm();
+  const Vector3d e = d > 0.0 ? Vector3d(w / d) : Vector3d::Zero();
+  const double a = approach_angle_ * (2.0 / M_PI) * std::atan(gain_ * d);
+  return speed * (std::cos(a) * q_ + std::sin(a) * e);
+}
+
+double LineField::distance(const Vector3d& p) const {
+  const Vector3d foot = point_ + (p - point_).dot(q_) * q_;
+  return (foot - p).norm();
+}
+
+OrbitField::OrbitField(double cx, double cy, double r, double h, double s, bool cw, double a, double k, double kz)
+    : cx_(cx), cy_(cy), radius_(r), altitude_(h), clockwise_(cw), approach_angle_(a), gain_(k), altitude_gain_(kz) {
+  speed = s;
+  if (!(r > 0.0)) throw std::invalid_argument("orbit radius must be positive");
+}
+
+Vector3d OrbitField::velocity(const Vector3d& p) const {
+  const double dx = p[0] - cx_, dy = p[1] - cy_, rho = std::hypot(dx, dy);
+  Vector3d out = Vector3d::Zero();
+  if (rho > 0.0) {
+    const Vector3d r_out(dx / rho, dy / rho, 0.0);
+    const Vector3d t = clockwise_ ? Vector3d(r_out[1], -r_out[0], 0.0) : Vector3d(-r_out[1], r_out[0], 0.0);
+    const double a = approach_angle_ * (2.0 / M_PI) * std::atan(gain_ * (rho - radius_));
+    out = speed * (std::cos(a) * t - std::sin(a) * r_out);
+  } else {
+    out = Vector3d(speed, 0.0, 0.0);  // at the centre: leave along +x
+  }
+  out[2] = altitude_gain_ * (altitude_ - p[2]);
+  return out;
+}
+
+double OrbitField::distance(const Vector3d& p) const {
+  return std::hypot(std::hypot(p[0] - cx_, p[1] - cy_) - radius_, p[2] - altitude_);
+}
+
+SpiralField::SpiralField(double cx, double cy, double h, double spacing, double s, double kz)
+    : cx_(cx), cy_(cy), altitude_(h), spacing_(spacing), altitude_gain_(kz) {
+  speed = s;
+  if (!(spacing > 0.0)) throw std::invalid_argument("spiral spacing must be positive");
+}
+
+Vector3d SpiralField::velocity(const Vector3d& p) const {
+  const double vz = std::clamp(altitude_gain_ * (altitude_ - p[2]), -speed, speed);
+  const double vh = std::sqrt(std::max(0.0, speed * speed - vz * vz));
+  const double dx = p[0] - cx_, dy = p[1] - cy_, rho = std::hypot(dx, dy);
+  Vector3d dir;
+  if (rho > 0.0) {
+    const Vector3d r_out(dx / rho, dy / rho, 0.0), t(-dy / rho, dx / rho, 0.0);
+    dir = (rho * t + spacing_ / (2.0 * M_PI) * r_out).normalized();
+  } else {
+    dir = Vector3d(1.0, 0.0, 0.0);
+  }
+  Vector3d out = vh * dir;
+  out[2] = vz;
+  return out;
+}
+
+double SpiralField::distance(const Vector3d& p) const { return std::abs(p[2] - altitude_); }
+
+HarmonicReference::HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double s, double slow,
+                                     double altitude, double kz)
+    : field_(std::move(field)), goal_(goal), slow_radius_(slow), altitude_(altitude), altitude_gain_(kz) {
+  speed = s;
+}
+
+Vector3d HarmonicReference::velocity(const Vector3d& p) const {
+  const int dims = field_->grid().dims;
+  Vec3 q{p[0], p[1], dims == 3 ? p[2] : 0.0}, dir;
+  Vector3d out = Vector3d::Zero();
+  if (field_->direction(q, dir)) {
+    const double d = distance(p);
+    const double ramp = slow_radius_ > 0.0 ? std::min(1.0, d / slow_radius_) : 1.0;
+    for (int k = 0; k < dims; ++k) out[k] = speed * ramp * dir[k];
+  }
+  if (dims == 2) out[2] = altitude_gain_ * (altitude_ - p[2]);
+  return out;
+}
+
+double HarmonicReference::distance(const Vector3d& p) const {
+  const int dims = field_->grid().dims;
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (p[k] - goal_[k]) * (p[k] - goal_[k]);
+  return std::sqrt(s);
+}
+
+}  // namespace hpfvva

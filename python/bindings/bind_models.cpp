@@ -1,0 +1,43 @@
+#include <pybind11/eigen.h>
+
+#include "hpfvva/models.hpp"
+#include "pybind.hpp"
+
+namespace hpfvva_py {
+using namespace hpfvva;
+
+void bind_models(py::module_& m) {
+  py::class_<ParamInfo>(m, "ParamInfo")
+      .def_readonly("name", &ParamInfo::name)
+      .def_readonly("default", &ParamInfo::default_value)
+      .def_readonly("meaning", &ParamInfo::meaning);
+  py::class_<ModelDescription>(m, "ModelDescription")
+      .def_readonly("name", &ModelDescription::name)
+      .def_readonly("description", &ModelDescription::description)
+      .def_readonly("states", &ModelDescription::states)
+      .def_readonly("controls", &ModelDescription::controls)
+      .def_readonly("params", &ModelDescription::params);
+  py::class_<VehicleModel, std::shared_ptr<VehicleModel>>(m, "VehicleModel")
+      .def_property_readonly("name", &VehicleModel::name)
+      .def_property_readonly("state_names", &VehicleModel::state_names)
+      .def_property_readonly("control_names", &VehicleModel::control_names)
+      .def("global_velocity", &VehicleModel::global_velocity, py::arg("local_state"), "G(lambda), eq. (5)")
+      .def("local_dynamics", &VehicleModel::local_dynamics, py::arg("local_state"), py::arg("control"), "F(lambda, u), eq. (5)")
+      .def("state_jacobian", &VehicleModel::state_jacobian, py::arg("local_state"), "J_lambda = dG/dlambda, eq. (10)")
+      .def("actuation_jacobian", &VehicleModel::actuation_jacobian, py::arg("local_state"), py::arg("control"),
+           "J_u = dF/du, eq. (12)")
+      .def("regularity", &VehicleModel::regularity, py::arg("local_state"))
+      .def_property_readonly("regularity_names", &VehicleModel::regularity_names);
+  m.def("list_models", &list_models);
+  m.def(
+      "make_model",
+      [](const std::string& name, const std::map<std::string, double>& scalars, const Eigen::MatrixXd& actuation) {
+        ModelParams p;
+        p.scalars = scalars;
+        p.actuation = actuation;
+        return std::const_pointer_cast<VehicleModel>(make_model(name, p));
+      },
+      py::arg("name"), py::arg("params") = std::map<std::string, double>{}, py::arg("actuation") = Eigen::MatrixXd());
+}
+
+}  // namespace hpfvva_py
