@@ -55,6 +55,62 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
             sys.exit(1)
 
 
+@cli.command("run")
+@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path), required=False)
+@click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")
+@click.option("--check", is_flag=True, help="Compare the outcome with [expect] (exit 1 on a miss).")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
+def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool) -> None:
+    """Fly SCENARIO (default: the bundled quick-start scenario) with the VVA controller."""
+    import hpfvva
+
+    if scenario is None:
+        scenario = hpfvva.quickstart_scenario()
+    try:
+        sc = hpfvva.load_scenario(scenario)
+        result = hpfvva.run(sc)
+    except hpfvva.ScenarioError as exc:
+        _fail(str(exc))
+    except RuntimeError as exc:
+        _fail(f"{scenario}: solver failure: {exc}", 1)
+    target = _out_dir(out, sc.name)
+    result.write(target, plots=not no_plots)
+    s = result.summary()
+    controls = ", ".join(f"{k} {v:.3g}" for k, v in s["max_abs_control"].items())
+    click.echo(f"{sc.name}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "
+               f"integration {s['integrator']['wall_seconds'] * 1e3:.1f} ms ({s['integrator']['steps']} steps)  "
+               f"-> {target}")
+    click.echo(f"  max |u|: {controls}")
+    if s.get("barrier"):
+        b = s["barrier"]
+        click.echo(f"  barrier: K = {b['barrier_gain']:.3g}, max |Q| = {b['max_abs_Q']:.3g}, "
+                   f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}")
+    if s["message"]:
+        click.echo(f"  {s['message']}")
+    if check:
+        failures = hpfvva.check_expectations(sc.expect, s)
+        for f in failures:
+            click.echo(f"  expectation not met: {f}", err=True)
+        if failures:
+            sys.exit(1)
+
+
+@cli.command("models")
+def models_cmd() -> None:
+    """List every vehicle model with its states, controls and parameters."""
+    from hpfvva import _core
+
+    for d in _core.list_models():
+        click.echo(f"{d.name}: {d.description}")
+        click.echo(f"  states (lambda): {', '.join(d.states)}")
+        click.echo(f"  controls (u):    {', '.join(d.controls)}")
+        if d.params:
+            click.echo("  params:          " + ", ".join(f"{p.name} = {p.default:g} ({p.meaning})" for p in d.params))
+        if d.name == "spherical":
+            click.echo("  params:          actuation = 3 x m matrix B (default eq. (57): "
+                       "[[1,0,0,1,0,0],[0,1,1,0,1,0],[0,1,0,1,0,1]])")
+
+
 def main() -> None:  # pragma: no cover
     cli()
 

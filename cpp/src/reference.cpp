@@ -85,9 +85,10 @@ Vector3d SpiralField::velocity(const Vector3d& p) const {
 
 double SpiralField::distance(const Vector3d& p) const { return std::abs(p[2] - altitude_); }
 
-HarmonicReference::HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double s, double slow,
-                                     double altitude, double kz)
-    : field_(std::move(field)), goal_(goal), slow_radius_(slow), altitude_(altitude), altitude_gain_(kz) {
+HarmonicReference::HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double goal_radius,
+                                     double s, double slow, double altitude, double kz)
+    : field_(std::move(field)), goal_(goal), goal_radius_(goal_radius), slow_radius_(slow), altitude_(altitude),
+      altitude_gain_(kz) {
   speed = s;
 }
 
@@ -95,9 +96,12 @@ Vector3d HarmonicReference::velocity(const Vector3d& p) const {
   const int dims = field_->grid().dims;
   Vec3 q{p[0], p[1], dims == 3 ? p[2] : 0.0}, dir;
   Vector3d out = Vector3d::Zero();
-  if (field_->direction(q, dir)) {
-    const double d = distance(p);
-    const double ramp = slow_radius_ > 0.0 ? std::min(1.0, d / slow_radius_) : 1.0;
+  const double d = distance(p);
+  const double ramp = slow_radius_ > 0.0 ? std::min(1.0, d / slow_radius_) : 1.0;
+  if (d <= goal_radius_) {
+    if (d > 0.0)
+      for (int k = 0; k < dims; ++k) out[k] = speed * ramp * (goal_[k] - p[k]) / d;
+  } else if (field_->direction(q, dir)) {
     for (int k = 0; k < dims; ++k) out[k] = speed * ramp * dir[k];
   }
   if (dims == 2) out[2] = altitude_gain_ * (altitude_ - p[2]);

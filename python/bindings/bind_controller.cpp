@@ -25,10 +25,12 @@ void bind_controller(py::module_& m) {
       .def(py::init<double, double, double, double, double, double>(), py::arg("cx"), py::arg("cy"), py::arg("altitude"),
            py::arg("spacing"), py::arg("speed"), py::arg("altitude_gain"));
   py::class_<HarmonicReference, ReferenceField, std::shared_ptr<HarmonicReference>>(m, "HarmonicReference")
-      .def(py::init([](std::shared_ptr<HarmonicField> f, Vector3d goal, double speed, double slow, double alt, double kz) {
-             return std::make_shared<HarmonicReference>(f, goal, speed, slow, alt, kz);
+      .def(py::init([](std::shared_ptr<HarmonicField> f, Vector3d goal, double goal_radius, double speed, double slow,
+                       double alt, double kz) {
+             return std::make_shared<HarmonicReference>(f, goal, goal_radius, speed, slow, alt, kz);
            }),
-           py::arg("field"), py::arg("goal"), py::arg("speed"), py::arg("slow_radius"), py::arg("altitude"),
+           py::arg("field"), py::arg("goal"), py::arg("goal_radius"), py::arg("speed"), py::arg("slow_radius"),
+           py::arg("altitude"),
            py::arg("altitude_gain"));
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));

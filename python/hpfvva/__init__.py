@@ -12,6 +12,15 @@ from .errors import ScenarioError
 from .expect import check_expectations
 from .planning import Field, Plan, plan
 from .scenario import Scenario, load_scenario
+from .simulation import Run, RunResult, run
 
 __version__ = "0.1.0"
-__all__ = ["Field", "Plan", "Scenario", "ScenarioError", "check_expectations", "load_scenario", "plan", "_core"]
+
+
+def quickstart_scenario():
+    """Path of the bundled quick-start scenario (what `hpfvva run` flies without arguments)."""
+    from pathlib import Path
+
+    return Path(__file__).with_name("data") / "quickstart.toml"
+
+__all__ = ["Field", "Plan", "Run", "RunResult", "run", "Scenario", "ScenarioError", "check_expectations", "quickstart_scenario", "load_scenario", "plan", "_core"]

@@ -158,3 +158,114 @@ def plan_figure(plan):
     fig.suptitle(head, fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def _target_point(run):
+    spec = run.setup.vehicle.field
+    if spec.type == "attractor":
+        return spec.target
+    if spec.goal is not None:
+        g = np.zeros(3)
+        g[: len(spec.goal)] = spec.goal
+        if len(spec.goal) == 2:
+            g[2] = spec.altitude if spec.altitude is not None else run.setup.vehicle.position[2]
+        return g
+    return None
+
+
+def run_figures(result):
+    """The paper's figures for a run: 3-D trajectory, x/y/z, speed, orientation, controls, E_lambda and E_P."""
+    figs = []
+    sc = result.scenario
+    for run in result.runs:
+        t = run.t
+        rows = run.rows
+        m = run.setup.model
+        n, k = len(m.state_names), len(m.control_names)
+        p = rows[:, :3]
+        lam = rows[:, 3 : 3 + n]
+        u = rows[:, 3 + n : 3 + n + k]
+        title = f"{sc.name}: {run.status}"
+
+        fig = plt.figure(figsize=(7, 6))
+        ax = fig.add_subplot(projection="3d")
+        if sc.world is not None:
+            draw_obstacles_3d(ax, sc.world)
+        if run.setup.plan is not None:
+            ref = run.setup.plan.path
+            z = np.full(len(ref), run.setup.vehicle.position[2]) if ref.shape[1] == 2 else ref[:, 2]
+            ax.plot(ref[:, 0], ref[:, 1], z, "--", color="0.3", lw=1, label="kinematic path (eq. 2)")
+        spec = run.setup.vehicle.field
+        if spec.type == "line":
+            q = spec.direction / np.linalg.norm(spec.direction)
+            s = np.array([np.dot(p[0] - spec.point, q), np.dot(p[-1] - spec.point, q)])
+            line = spec.point[None, :] + s[:, None] * q[None, :]
+            ax.plot(line[:, 0], line[:, 1], line[:, 2], "--", color="0.3", lw=1, label="reference line")
+        ax.plot(p[:, 0], p[:, 1], p[:, 2], color="orangered", lw=1.8, label="trajectory")
+        ax.scatter(*p[0], color="orangered", edgecolor="black", s=30, label="start")
+        tgt = _target_point(run)
+        if tgt is not None:
+            ax.scatter(*tgt, color="gold", edgecolor="black", s=60, label="target")
+        ax.set_xlabel("x")
+        ax.set_ylabel("y")
+        ax.set_zlabel("z")
+        ax.legend(fontsize=7)
+        ax.set_title(f"{title} - spatial trajectory", fontsize=10)
+        figs.append(("trajectory_3d.png", fig))
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for i, name in enumerate("xyz"):
+            ax.plot(t, p[:, i], label=name)
+        ax.set_xlabel("t")
+        ax.set_ylabel("position")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} - x, y, z", fontsize=10)
+        figs.append(("position.png", fig))
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in lam]), axis=1)
+        ax.plot(t, speed, label="|P'| (radial speed)")
+        ax.plot(t, np.linalg.norm(rows[:, -3:], axis=1), "--", label="|P_r'| (reference)")
+        ax.set_xlabel("t")
+        ax.set_ylabel("speed")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} - speed", fontsize=10)
+        figs.append(("speed.png", fig))
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        for i, name in enumerate(m.state_names[1:], start=1):
+            ax.plot(t, lam[:, i], label=name)
+        ax.set_xlabel("t")
+        ax.set_ylabel("angle [rad]")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} - orientation", fontsize=10)
+        figs.append(("orientation.png", fig))
+
+        fig, axes = plt.subplots(k, 1, figsize=(7, 1.6 * k + 1), sharex=True, squeeze=False)
+        for i, name in enumerate(m.control_names):
+            a = axes[i, 0]
+            a.plot(t, u[:, i], lw=1)
+            for bound in (run.setup.u_min[i], run.setup.u_max[i]):
+                if np.isfinite(bound):
+                    a.axhline(bound, color="red", ls="--", lw=0.8)
+            a.set_ylabel(name)
+            a.grid(alpha=0.3)
+        axes[-1, 0].set_xlabel("t")
+        axes[0, 0].set_title(f"{title} - controls (bounds dashed)", fontsize=10)
+        figs.append(("controls.png", fig))
+
+        fig, ax = plt.subplots(figsize=(7, 4))
+        floor = 1e-300
+        ax.semilogy(t, np.maximum(run.result.e_lambda, floor), label="E_lambda, eq. (20)")
+        ax.semilogy(t, np.maximum(run.result.e_p, floor), label="E_P, eq. (27)")
+        ax.set_xlabel("t")
+        ax.legend()
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{title} - velocity errors", fontsize=10)
+        figs.append(("errors.png", fig))
+        for _, f in figs[-6:]:
+            f.tight_layout()
+    return figs

@@ -370,8 +370,8 @@ _FIELD_KEYS = {
     "harmonic": ["goal", "goal_radius", "slow_radius", "formulation"],
     "attractor": ["target", "slow_radius"],
     "line": ["point", "direction", "approach_angle", "gain"],
-    "orbit": ["center", "radius", "altitude", "clockwise", "capture_gain"],
-    "spiral": ["center", "altitude", "spacing", "climb_gain", "start_radius"],
+    "orbit": ["center", "radius", "altitude", "clockwise", "approach_angle", "gain"],
+    "spiral": ["center", "altitude", "spacing"],
     "directional": ["goal", "goal_radius", "slow_radius", "sigma_forward", "sigma_backward", "regions"],
     "weighted": ["goal", "goal_radius", "slow_radius", "start_radius", "fitness", "default_fitness",
                  "fitness_regions"],
@@ -397,7 +397,7 @@ def _parse_field(ctx: _Ctx, table: dict, world: World | None) -> FieldSpec:
         spec.formulation = _string(ctx, table, "formulation", "scaled", choices=("scaled", "direct"))
         if ftype not in PLANNER_FIELDS:
             raise ctx.error("type", f"the {ftype!r} planner is not available in this release (available: "
-                                    f"{', '.join(PLANNER_FIELDS + ('attractor', 'line'))})")
+                                    f"{', '.join(PLANNER_FIELDS + ('attractor', 'line', 'orbit', 'spiral'))})")
     elif ftype == "attractor":
         spec.target = _vector(ctx, table, "target", 3, required=True)
         spec.slow_radius = _number(ctx, table, "slow_radius", 1.0, nonneg=True)
@@ -408,8 +408,17 @@ def _parse_field(ctx: _Ctx, table: dict, world: World | None) -> FieldSpec:
             raise ctx.error("direction", "must not be the zero vector")
         spec.approach_angle = _number(ctx, table, "approach_angle", math.pi / 3)
         spec.gain = _number(ctx, table, "gain", 1.0, nonneg=True)
-    else:
-        raise ctx.error("type", f"the {ftype!r} field is not available in this release")
+    elif ftype == "orbit":
+        spec.extra["center"] = _vector(ctx, table, "center", 2, required=True)
+        spec.extra["radius"] = _number(ctx, table, "radius", required=True, positive=True)
+        spec.altitude = _number(ctx, table, "altitude", required=True)
+        spec.extra["clockwise"] = _bool(ctx, table, "clockwise", False)
+        spec.approach_angle = _number(ctx, table, "approach_angle", math.pi / 3)
+        spec.gain = _number(ctx, table, "gain", 1.0, nonneg=True)
+    else:  # spiral
+        spec.extra["center"] = _vector(ctx, table, "center", 2, required=True)
+        spec.altitude = _number(ctx, table, "altitude", required=True)
+        spec.extra["spacing"] = _number(ctx, table, "spacing", 1.0, positive=True)
     return spec
 
 

@@ -66,17 +66,18 @@ class SpiralField : public ReferenceField {
 };
 
 // The harmonic field of eq. (1): speed * ramp * (-grad V / |grad V|), ramp = min(1, d / slow_radius); on a
-// 2-D world the z part is altitude_gain (altitude - z).
+// 2-D world the z part is altitude_gain (altitude - z). Inside the goal region, where V = 0 and the
+// gradient vanishes, the direction is the attractor's, (goal - P) / |goal - P|.
 class HarmonicReference : public ReferenceField {
  public:
-  HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double speed, double slow_radius,
-                    double altitude, double altitude_gain);
+  HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double goal_radius, double speed,
+                    double slow_radius, double altitude, double altitude_gain);
   Vector3d velocity(const Vector3d& p) const override;
   double distance(const Vector3d& p) const override;
   std::string kind() const override { return "harmonic"; }
   std::shared_ptr<const HarmonicField> field_;
   Vector3d goal_;
-  double slow_radius_, altitude_, altitude_gain_;
+  double goal_radius_, slow_radius_, altitude_, altitude_gain_;
 };
 
 // A constant reference velocity (the "frozen reference" of the proofs).
