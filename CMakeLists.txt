@@ -55,7 +55,8 @@ if(HPFVVA_BUILD_TESTS)
     tests/cpp/test_solver.cpp
     tests/cpp/test_field.cpp
     tests/cpp/test_geometry.cpp
-    tests/cpp/test_path.cpp)
+    tests/cpp/test_path.cpp
+    tests/cpp/test_controller.cpp)
   target_link_libraries(hpfvva_tests PRIVATE hpfvva_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hpfvva_tests DISCOVERY_TIMEOUT 60)

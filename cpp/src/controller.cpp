@@ -34,7 +34,7 @@ struct DenseSolver {
 
 struct Rates {
   Vector3d g, pr;
-  VectorXd f, lam_r, q;
+  SmallVector f, lam_r, q;
 };
 
 struct RunContext {
@@ -52,14 +52,19 @@ struct RunContext {
   Rates rates(const double* y) const {
     Rates r;
     const Eigen::Map<const Vector3d> p(y);
-    const Eigen::Map<const VectorXd> lam(y + 3, n), u(y + 3 + n, m);
-    const VectorXd ua = u + noise;
-    r.g = model->global_velocity(lam);
-    r.f = model->local_dynamics(lam, ua);
+    double ua[16];
+    for (int i = 0; i < m; ++i) ua[i] = y[3 + n + i] + noise[i];
+    ModelEvaluation e;
+    model->evaluate(y + 3, ua, e);
+    r.g = e.g;
+    r.f = e.f;
     r.pr = field->velocity(p);
-    r.lam_r = c->frozen_local_reference ? c->local_reference
-                                        : VectorXd(c->k_lambda * model->state_jacobian(lam).transpose() * (r.pr - r.g));
-    r.q = c->k_u * model->actuation_jacobian(lam, ua).transpose() * (r.lam_r - r.f);
+    if (c->frozen_local_reference) {
+      r.lam_r = c->local_reference;
+    } else {
+      r.lam_r.noalias() = c->k_lambda * e.jl.transpose() * (r.pr - r.g);  // lambda_r_dot, eq. (10)
+    }
+    r.q.noalias() = c->k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
     return r;
   }
 };
@@ -190,14 +195,17 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   std::vector<double> times;
   for (long k = 0; k <= n_out; ++k) times.push_back(k * s.output_dt);
   if (s.t_end - times.back() > 1e-9 * s.t_end) times.push_back(s.t_end);
-  std::vector<VectorXd> rows;
-  rows.reserve(times.size());
+  const int width = dim + 3;
+  std::vector<double> rows;  // row-major, `width` values a row
+  rows.reserve(times.size() * width);
+  res.t.reserve(times.size());
+  res.e_p.reserve(times.size());
+  res.e_lambda.reserve(times.size());
+  res.distance.reserve(times.size());
   auto record = [&](double t) {
     const Rates r = ctx.rates(yd);
-    VectorXd row(dim + 3);
-    for (int k = 0; k < dim; ++k) row[k] = yd[k];
-    row.tail(3) = r.pr;
-    rows.push_back(row);
+    rows.insert(rows.end(), yd, yd + dim);
+    rows.insert(rows.end(), r.pr.data(), r.pr.data() + 3);
     res.t.push_back(t);
     res.e_p.push_back((r.pr - r.g).squaredNorm());           // eq. (27)
     res.e_lambda.push_back((r.lam_r - r.f).squaredNorm());   // eq. (20)
@@ -303,8 +311,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   res.error_test_fails = stats.etf;
   res.nonlinear_iterations = stats.nni;
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall).count();
-  res.rows.resize(static_cast<Eigen::Index>(rows.size()), dim + 3);
-  for (std::size_t r = 0; r < rows.size(); ++r) res.rows.row(static_cast<Eigen::Index>(r)) = rows[r].transpose();
+  const auto nrows = static_cast<Eigen::Index>(res.t.size());
+  res.rows = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(rows.data(), nrows, width);
   if (!ctx.bounded.empty()) {
     res.barrier_gain = cs.barrier_gain > 0.0 ? cs.barrier_gain : 1.05 * res.max_abs_q_bounded;
     res.barrier_condition_held = res.barrier_gain >= res.max_abs_q_bounded;

@@ -8,7 +8,9 @@
 
 namespace hpfvva {
 namespace {
-using AD = Eigen::AutoDiffScalar<Eigen::VectorXd>;
+// Derivative vectors live on the stack (up to 16 entries: no heap traffic in the right-hand side).
+using Deriv = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
+using AD = Eigen::AutoDiffScalar<Deriv>;
 
 // CRTP base: Derived supplies templated g(lam, out) and f(lam, u, out); Jacobians come from AutoDiff.
 template <class Derived>
@@ -28,6 +30,7 @@ class AutoDiffModel : public VehicleModel {
     const int n = n_state();
     std::vector<AD> x(n), out(3);
     for (int i = 0; i < n; ++i) x[i] = AD(lam[i], n, i);
+    static_assert(Deriv::MaxRowsAtCompileTime == 16, "stack derivatives");
     self().g(x.data(), out.data());
     MatrixXd j(3, n);
     for (int r = 0; r < 3; ++r) {
@@ -42,7 +45,7 @@ class AutoDiffModel : public VehicleModel {
   MatrixXd actuation_jacobian(const VectorXd& lam, const VectorXd& u) const override {  // eq. (12)
     const int n = n_state(), m = n_control();
     std::vector<AD> l(n), c(m), out(n);
-    for (int i = 0; i < n; ++i) l[i] = AD(lam[i], VectorXd::Zero(m));
+    for (int i = 0; i < n; ++i) l[i] = AD(lam[i], Deriv::Zero(m));
     for (int i = 0; i < m; ++i) c[i] = AD(u[i], m, i);
     self().f(l.data(), c.data(), out.data());
     MatrixXd j(n, m);
@@ -54,6 +57,35 @@ class AutoDiffModel : public VehicleModel {
       }
     }
     return j;
+  }
+
+  void evaluate(const double* lam, const double* u, ModelEvaluation& e) const override {
+    const int n = n_state(), m = n_control();
+    AD x[16], c[16], out[16];
+    for (int i = 0; i < n; ++i) x[i] = AD(lam[i], n, i);
+    self().g(x, out);
+    e.jl.resize(3, n);
+    for (int r = 0; r < 3; ++r) {
+      e.g[r] = out[r].value();
+      if (out[r].derivatives().size() == n) {
+        e.jl.row(r) = out[r].derivatives().transpose();
+      } else {
+        e.jl.row(r).setZero();
+      }
+    }
+    for (int i = 0; i < n; ++i) x[i] = AD(lam[i], Deriv::Zero(m));
+    for (int i = 0; i < m; ++i) c[i] = AD(u[i], m, i);
+    self().f(x, c, out);
+    e.f.resize(n);
+    e.ju.resize(n, m);
+    for (int r = 0; r < n; ++r) {
+      e.f[r] = out[r].value();
+      if (out[r].derivatives().size() == m) {
+        e.ju.row(r) = out[r].derivatives().transpose();
+      } else {
+        e.ju.row(r).setZero();
+      }
+    }
   }
 
  private:
@@ -72,6 +104,8 @@ class FixedWing : public AutoDiffModel<FixedWing> {
     if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
   }
   std::string name() const override { return "fixed_wing"; }
+  int n_state() const override { return 3; }
+  int n_control() const override { return 3; }
   std::vector<std::string> state_names() const override { return {"v", "gamma", "psi"}; }
   std::vector<std::string> control_names() const override { return {"F_T", "F_N", "sigma"}; }
   template <class T>
@@ -104,6 +138,8 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
     if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
   }
   std::string name() const override { return "fixed_wing_aero"; }
+  int n_state() const override { return 3; }
+  int n_control() const override { return 3; }
   std::vector<std::string> state_names() const override { return {"v", "gamma", "psi"}; }
   std::vector<std::string> control_names() const override { return {"T", "epsilon", "sigma"}; }
   template <class T>
@@ -137,13 +173,15 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
 class Spherical : public AutoDiffModel<Spherical> {
  public:
   explicit Spherical(MatrixXd b) : b_(std::move(b)) {
-    if (b_.rows() != 3 || b_.cols() < 1) {
+    if (b_.rows() != 3 || b_.cols() < 1 || b_.cols() > 16) {
       std::ostringstream msg;
-      msg << "params.actuation: must be a 3 x m matrix (rows v, theta, phi), got " << b_.rows() << " x " << b_.cols();
+      msg << "params.actuation: must be a 3 x m matrix (rows v, theta, phi; 1 <= m <= 16), got " << b_.rows() << " x " << b_.cols();
       throw std::invalid_argument(msg.str());
     }
   }
   std::string name() const override { return "spherical"; }
+  int n_state() const override { return 3; }
+  int n_control() const override { return static_cast<int>(b_.cols()); }
   std::vector<std::string> state_names() const override { return {"v", "theta", "phi"}; }
   std::vector<std::string> control_names() const override {
     std::vector<std::string> out;

@@ -100,11 +100,20 @@ def _box_edges(lo, hi):
             yield xs, [b, b], [c, c]
 
 
-def draw_obstacles_3d(ax, world) -> None:
+def draw_obstacles_3d(ax, world, z_span: tuple[float, float] = (0.0, 1.0)) -> None:
+    """Obstacles as wireframes; those of a 2-D world as prisms over z_span."""
+    flat = world.dims == 2
     for ob in world.obstacles:
         if ob.shape == "box":
-            for e in _box_edges(ob.min, ob.max):
+            lo = np.append(ob.min, z_span[0]) if flat else ob.min
+            hi = np.append(ob.max, z_span[1]) if flat else ob.max
+            for e in _box_edges(lo, hi):
                 ax.plot(*e, color="0.3", lw=0.8)
+        elif ob.shape == "sphere" and flat:
+            t = np.linspace(0, 2 * np.pi, 24)
+            for zc in z_span:
+                ax.plot(ob.center[0] + ob.radius * np.cos(t), ob.center[1] + ob.radius * np.sin(t), zc,
+                        color="0.4", lw=0.8)
         elif ob.shape == "sphere":
             u, v = np.mgrid[0 : 2 * np.pi : 16j, 0 : np.pi : 9j]
             ax.plot_wireframe(ob.center[0] + ob.radius * np.cos(u) * np.sin(v),
@@ -190,7 +199,7 @@ def run_figures(result):
         fig = plt.figure(figsize=(7, 6))
         ax = fig.add_subplot(projection="3d")
         if sc.world is not None:
-            draw_obstacles_3d(ax, sc.world)
+            draw_obstacles_3d(ax, sc.world, (float(p[:, 2].min()) - 0.25, float(p[:, 2].max()) + 0.25))
         if run.setup.plan is not None:
             ref = run.setup.plan.path
             z = np.full(len(ref), run.setup.vehicle.position[2]) if ref.shape[1] == 2 else ref[:, 2]

@@ -20,19 +20,31 @@ struct ParamInfo {
   std::string meaning;
 };
 
+// Fixed-capacity storage (no heap) for the per-step evaluations: at most 16 states and 16 controls.
+using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
+using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;
+struct ModelEvaluation {
+  Vector3d g;                                              // G(lambda)
+  SmallVector f;                                           // F(lambda, u)
+  Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16> jl;  // J_lambda
+  SmallMatrix ju;                                          // J_u
+};
+
 class VehicleModel {
  public:
   virtual ~VehicleModel() = default;
   virtual std::string name() const = 0;
   virtual std::vector<std::string> state_names() const = 0;    // lambda, the local state
   virtual std::vector<std::string> control_names() const = 0;  // u
-  int n_state() const { return static_cast<int>(state_names().size()); }
-  int n_control() const { return static_cast<int>(control_names().size()); }
+  virtual int n_state() const { return static_cast<int>(state_names().size()); }
+  virtual int n_control() const { return static_cast<int>(control_names().size()); }
 
   virtual Vector3d global_velocity(const VectorXd& local_state) const = 0;                          // G
   virtual VectorXd local_dynamics(const VectorXd& local_state, const VectorXd& control) const = 0;  // F
   virtual MatrixXd state_jacobian(const VectorXd& local_state) const = 0;                           // J_lambda
   virtual MatrixXd actuation_jacobian(const VectorXd& local_state, const VectorXd& control) const = 0;  // J_u
+  // G, F and both Jacobians at once, without heap allocation (the integrator's right-hand side).
+  virtual void evaluate(const double* local_state, const double* control, ModelEvaluation& out) const = 0;
   // Values that must stay positive (the model's equations are singular where one reaches 0), with names.
   virtual std::vector<double> regularity(const VectorXd& /*local_state*/) const { return {}; }
   virtual std::vector<std::string> regularity_names() const { return {}; }

@@ -1,0 +1,166 @@
+// Models and the VVA controller: exact Jacobians, propositions 1 and 2, the barrier, singular sets.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "hpfvva/controller.hpp"
+
+using namespace hpfvva;
+
+namespace {
+std::vector<std::shared_ptr<const VehicleModel>> all_models() {
+  ModelParams under;
+  under.actuation = MatrixXd(3, 2);
+  under.actuation << 1, 0, 0, 1, 0, 1;  // eq. (59)
+  return {make_model("fixed_wing", {}), make_model("fixed_wing_aero", {}), make_model("spherical", {}),
+          make_model("spherical", under)};
+}
+}  // namespace
+
+TEST(Models, JacobiansMatchFiniteDifferences) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> ang(-1.2, 1.2), spd(0.3, 3.0), ctl(-2.0, 2.0);
+  for (const auto& model : all_models()) {
+    const int n = model->n_state(), m = model->n_control();
+    for (int trial = 0; trial < 20; ++trial) {
+      VectorXd lam(n), u(m);
+      lam << spd(rng), ang(rng), ang(rng);
+      for (int i = 0; i < m; ++i) u[i] = ctl(rng);
+      const MatrixXd jl = model->state_jacobian(lam), ju = model->actuation_jacobian(lam, u);
+      const double h = 1e-6;
+      for (int j = 0; j < n; ++j) {
+        VectorXd a = lam, b = lam;
+        a[j] += h;
+        b[j] -= h;
+        const Vector3d fd = (model->global_velocity(a) - model->global_velocity(b)) / (2 * h);
+        EXPECT_LT((fd - jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_lambda col " << j;
+      }
+      for (int j = 0; j < m; ++j) {
+        VectorXd a = u, b = u;
+        a[j] += h;
+        b[j] -= h;
+        const VectorXd fd = (model->local_dynamics(lam, a) - model->local_dynamics(lam, b)) / (2 * h);
+        EXPECT_LT((fd - ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_u col " << j;
+      }
+    }
+  }
+}
+
+TEST(Models, PrintedJacobianErratumIsNotReproduced) {
+  // NOTES.md item 1: eq. (55) prints J_lambda(2,2) = -v sin(gamma) cos(psi); the derivative of
+  // v cos(gamma) sin(psi) in gamma is -v sin(gamma) sin(psi).
+  const auto fw = make_model("fixed_wing", {});
+  VectorXd lam(3);
+  lam << 2.0, 0.4, 0.9;
+  EXPECT_NEAR(fw->state_jacobian(lam)(1, 1), -2.0 * std::sin(0.4) * std::sin(0.9), 1e-14);
+  EXPECT_THROW(make_model("glider", {}), std::invalid_argument);
+  ModelParams bad;
+  bad.actuation = MatrixXd::Ones(2, 4);
+  EXPECT_THROW(make_model("spherical", bad), std::invalid_argument);
+  ModelParams unknown;
+  unknown.scalars["wingspan"] = 3.0;
+  EXPECT_THROW(make_model("fixed_wing", unknown), std::invalid_argument);
+}
+
+TEST(Controller, Proposition2ZeroErrorsStayZero) {
+  // Fixed wing on the line y = z = 2 at the commanded speed, trimmed (F_N = M g): P_e(0) = lambda_e(0) = 0.
+  const auto fw = make_model("fixed_wing", {});
+  LineField line({0, 2, 2}, {1, 0, 0}, 1.0, M_PI / 3, 1.0);
+  ControllerSettings c;
+  c.k_u = 1.0;
+  c.k_lambda = 2.0;
+  SimulationSettings s;
+  s.t_end = 40.0;
+  s.output_dt = 0.1;
+  VectorXd lam(3), u(3);
+  lam << 1.0, 0.0, 0.0;
+  u << 0.0, 9.81, 0.0;
+  const auto r = simulate(*fw, line, {}, {0, 2, 2}, lam, u, c, s);
+  ASSERT_EQ(r.end, "completed") << r.message;
+  double worst_e = 0.0, worst_d = 0.0;
+  for (std::size_t i = 0; i < r.t.size(); ++i) {
+    worst_e = std::max({worst_e, r.e_p[i], r.e_lambda[i]});
+    worst_d = std::max(worst_d, r.distance[i]);
+  }
+  EXPECT_LT(worst_e, 1e-24);
+  EXPECT_LT(worst_d, 1e-12);
+  EXPECT_NEAR(r.rows(r.rows.rows() - 1, 0), 40.0, 1e-9);
+}
+
+TEST(Controller, Proposition1DecayBoundAtFrozenReference) {
+  // Fully actuated spherical model (eq. 57), lambda_r_dot frozen: E_lambda(t) <= exp(-2 K_u eta t) E_lambda(0),
+  // eta the smallest eigenvalue of J_u J_u^T = B B^T (eq. 36-37).
+  const auto sph = make_model("spherical", {});
+  UniformField uniform({0.3, 0.1, -0.2});
+  ControllerSettings c;
+  c.k_u = 0.7;
+  c.frozen_local_reference = true;
+  c.local_reference = (VectorXd(3) << 0.5, -0.3, 0.2).finished();
+  SimulationSettings s;
+  s.t_end = 8.0;
+  s.output_dt = 0.05;
+  s.rtol = 1e-10;
+  s.atol = 1e-13;
+  VectorXd lam(3), u(6);
+  lam << 0.4, 1.0, 0.3;
+  u << 0.8, -0.5, 0.3, -0.9, 0.6, 0.1;
+  const auto r = simulate(*sph, uniform, {}, {0, 0, 0}, lam, u, c, s);
+  ASSERT_EQ(r.end, "completed") << r.message;
+  VectorXd lam0(3);
+  lam0 << 0.4, 1.0, 0.3;
+  const MatrixXd b = sph->actuation_jacobian(lam0, u);
+  const double eta = Eigen::SelfAdjointEigenSolver<MatrixXd>(b * b.transpose()).eigenvalues().minCoeff();
+  ASSERT_GT(eta, 0.0);
+  for (std::size_t i = 0; i < r.t.size(); ++i) {
+    const double bound = std::exp(-2.0 * c.k_u * eta * r.t[i]) * r.e_lambda[0];
+    EXPECT_LE(r.e_lambda[i], bound * (1.0 + 1e-6) + 1e-18) << "t = " << r.t[i];
+  }
+  // ...and the bound is not vacuous: the error does decay by orders of magnitude.
+  EXPECT_LT(r.e_lambda.back(), 1e-4 * r.e_lambda.front());
+}
+
+TEST(Controller, BarrierKeepsControlsInsideTheBox) {
+  const auto sph = make_model("spherical", {});
+  AttractorField target({2, 2, 2}, 1.0, 1.0);
+  ControllerSettings c;
+  c.k_u = 2.0;
+  c.k_lambda = 2.0;
+  c.u_min = VectorXd::Constant(6, -0.4);
+  c.u_max = VectorXd::Constant(6, 0.4);
+  SimulationSettings s;
+  s.t_end = 30.0;
+  s.output_dt = 0.01;
+  VectorXd lam(3);
+  lam << 0.0, M_PI / 2, M_PI / 2;
+  const auto r = simulate(*sph, target, {}, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
+  ASSERT_EQ(r.end, "completed") << r.message;
+  EXPECT_GT(r.barrier_events, 0);
+  const auto u = r.rows.middleCols(6, 6);
+  EXPECT_LE(u.maxCoeff(), 0.4);
+  EXPECT_GE(u.minCoeff(), -0.4);
+  EXPECT_NEAR(u.cwiseAbs().maxCoeff(), 0.4, 1e-12);  // the bound was reached, and held
+  EXPECT_TRUE(r.barrier_condition_held);
+  EXPECT_LT(r.distance.back(), 0.05);
+}
+
+TEST(Controller, SingularSetEndsTheRunWithWhere) {
+  // Fixed wing braking hard with a sluggish controller: v reaches 0, where eq. (6) divides by zero.
+  const auto fw = make_model("fixed_wing", {});
+  LineField line({0, 0, 0}, {1, 0, 0}, 1.0, M_PI / 3, 1.0);
+  ControllerSettings c;
+  c.k_u = 1e-3;
+  SimulationSettings s;
+  s.t_end = 5.0;
+  VectorXd lam(3), u(3);
+  lam << 0.5, 0.0, 0.0;
+  u << -10.0, 9.81, 0.0;
+  const auto r = simulate(*fw, line, {}, {0, 0, 0}, lam, u, c, s);
+  EXPECT_EQ(r.end, "failed");
+  EXPECT_NE(r.message.find("v > 0"), std::string::npos) << r.message;
+  EXPECT_NE(r.message.find("t = "), std::string::npos);
+  EXPECT_NEAR(r.t_final, 0.05, 1e-3);
+  for (Eigen::Index i = 0; i < r.rows.size(); ++i) EXPECT_TRUE(std::isfinite(r.rows.data()[i]));
+  lam[0] = 0.0;
+  EXPECT_THROW(simulate(*fw, line, {}, {0, 0, 0}, lam, u, c, s), std::invalid_argument);
+}
