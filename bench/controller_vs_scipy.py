@@ -17,9 +17,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests" / "python"))
-import test_run as ref  # noqa: E402
-
 import hpfvva  # noqa: E402
+import test_run as ref  # noqa: E402
 
 CASES = {
     "fixed-wing line, 60 s": (ref.FW_LINE.replace("t_end = 20.0", "t_end = 60.0"), "fw"),

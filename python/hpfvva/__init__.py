@@ -23,4 +23,7 @@ def quickstart_scenario():
 
     return Path(__file__).with_name("data") / "quickstart.toml"
 
-__all__ = ["Field", "Plan", "Run", "RunResult", "run", "Scenario", "ScenarioError", "check_expectations", "quickstart_scenario", "load_scenario", "plan", "_core"]
+__all__ = [
+    "Field", "Plan", "Run", "RunResult", "Scenario", "ScenarioError", "check_expectations", "load_scenario", "plan",
+    "quickstart_scenario", "run", "_core",
+]

@@ -9,12 +9,12 @@ from __future__ import annotations
 import difflib
 import math
 import os
+import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-import tomllib
 
 from .errors import ScenarioError
 

@@ -37,7 +37,7 @@ def build_model(sc: Scenario, veh: Vehicle) -> _core.VehicleModel:
         if k != "actuation" or veh.model != "spherical":
             raise sc.error(veh.table, f"params.{k}", f"model {veh.model} takes no matrix parameter {k!r}")
         if v.ndim != 2:
-            raise sc.error(veh.table, "params.actuation", f"must be a 3 x m matrix (a list of 3 rows), got shape {v.shape}")
+            raise sc.error(veh.table, "params.actuation", f"must be a 3 x m matrix (3 rows), got shape {v.shape}")
         actuation = v
     try:
         return _core.make_model(veh.model, scalars, actuation)
@@ -109,7 +109,7 @@ def setup_vehicle(sc: Scenario, veh: Vehicle) -> VehicleSetup:
     lam0 = _named_vector(sc, veh.table, "state", veh.state, states, 0.0, "state")
     u0 = _named_vector(sc, veh.table, "control", veh.control, controls, 0.0, "control")
     reg = model.regularity(lam0)
-    for ok, name in zip(reg, model.regularity_names):
+    for ok, name in zip(reg, model.regularity_names, strict=True):
         if not ok > 0:
             key = "state.v" if "v >" in name else "state.gamma"
             raise sc.error(veh.table, key, f"the start must satisfy {name} (the model is singular there)")

@@ -6,11 +6,10 @@ import csv
 import json
 import math
 
+import hpfvva
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
-import hpfvva
 
 G0 = 9.81
 
@@ -247,7 +246,8 @@ RUN_BAD = {
     "unknown param": ('model = "spherical"', 'model = "spherical"\nparams = { mass = 2.0 }', ["[vehicle] params.mass"]),
     "actuation shape": ('model = "spherical"', 'model = "spherical"\nparams = { actuation = [[1.0, 0.0], [0.0, 1.0]] }',
                         ["[vehicle] params.actuation", "3 x m"]),
-    "u_min above u_max": ("k_u = 2.0", "k_u = 2.0\nu_min = { u1 = 1.0 }\nu_max = { u1 = 0.5 }", ["[controller] u_min.u1"]),
+    "u_min above u_max": ("k_u = 2.0", "k_u = 2.0\nu_min = { u1 = 1.0 }\nu_max = { u1 = 0.5 }",
+                          ["[controller] u_min.u1"]),
     "t_end zero": ("t_end = 15.0", "t_end = 0.0", ["[simulation] t_end", "positive"]),
     "output_dt negative": ("output_dt = 0.05", "output_dt = -0.05", ["[simulation] output_dt"]),
     "rtol zero": ("rtol = 1e-10", "rtol = 0.0", ["[simulation] rtol"]),
