@@ -74,7 +74,10 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool)
     except RuntimeError as exc:
         _fail(f"{scenario}: solver failure: {exc}", 1)
     target = _out_dir(out, sc.name)
-    result.write(target, plots=not no_plots)
+    try:
+        result.write(target, plots=not no_plots)
+    except RuntimeError as exc:
+        _fail(str(exc), 1)
     s = result.summary()
     controls = ", ".join(f"{k} {v:.3g}" for k, v in s["max_abs_control"].items())
     click.echo(f"{sc.name}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "

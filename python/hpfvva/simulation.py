@@ -301,6 +301,13 @@ class RunResult:
 
     def write(self, out: str | os.PathLike, plots: bool = True) -> Path:
         out = Path(out)
+        for r in self.runs:  # refuse before writing anything: no NaN ever reaches a file
+            res = r.result
+            for label, arr in (("trajectory", r.table()), ("E_lambda", res.e_lambda), ("E_P", res.e_p),
+                               ("distance", res.distance)):
+                if not np.all(np.isfinite(np.asarray(arr))):
+                    raise RuntimeError(f"{self.scenario.path}: the run produced a non-finite {label} value; "
+                                       "nothing was written")
         figs = []
         if plots:
             from .plotting import run_figures
