@@ -202,20 +202,22 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   res.e_p.reserve(times.size());
   res.e_lambda.reserve(times.size());
   res.distance.reserve(times.size());
-  auto record = [&](double t) {
-    const Rates r = ctx.rates(yd);
-    rows.insert(rows.end(), yd, yd + dim);
+  auto record = [&](double t, const double* state) {
+    const Rates r = ctx.rates(state);
+    rows.insert(rows.end(), state, state + dim);
     rows.insert(rows.end(), r.pr.data(), r.pr.data() + 3);
     res.t.push_back(t);
     res.e_p.push_back((r.pr - r.g).squaredNorm());           // eq. (27)
     res.e_lambda.push_back((r.lam_r - r.f).squaredNorm());   // eq. (20)
-    res.distance.push_back(field.distance(Eigen::Map<const Vector3d>(yd)));
+    res.distance.push_back(field.distance(Eigen::Map<const Vector3d>(state)));
     for (int i = 0; i < m; ++i) res.max_abs_q = std::max(res.max_abs_q, std::abs(r.q[i]));
     for (int i : ctx.bounded) res.max_abs_q_bounded = std::max(res.max_abs_q_bounded, std::abs(r.q[i]));
-    if (!obstacles.empty()) res.min_clearance = std::min(res.min_clearance, signed_distance(obstacles, {yd[0], yd[1], yd[2]}));
+    if (!obstacles.empty())
+      res.min_clearance = std::min(res.min_clearance, signed_distance(obstacles, {state[0], state[1], state[2]}));
   };
-  record(0.0);
+  record(0.0, yd);
 
+  sundials_check(N_VEnableFusedOps_Serial(y, SUNTRUE), "N_VEnableFusedOps_Serial");
   IntegratorMemory<CVodeFree> mem(CVodeCreate(CV_BDF, sun));
   DenseMatrix a(dim, sun);
   DenseSolver ls(y, a.m, sun);
@@ -237,16 +239,23 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   long segment = 1;
   double t = 0.0;
   std::size_t next = 1;
+  SerialVector dense(dim, sun);
+  // One step at a time; output rows come from CVODE's interpolant of the step just taken (CVodeGetDky),
+  // which avoids stopping the integrator at every output time.
   while (next < times.size()) {
-    const double tout = times[next];
     const double t_noise = segment * noise_period;
-    const bool stop_at_noise = noisy && t_noise < tout - 1e-12 * std::max(1.0, tout);
-    if (noisy) sundials_check(CVodeSetStopTime(mem.get(), t_noise), "CVodeSetStopTime");
-    const int flag = CVode(mem.get(), stop_at_noise ? t_noise : tout, y, &t, CV_NORMAL);
+    const double tstop = std::min(t_noise, s.t_end);
+    sundials_check(CVodeSetStopTime(mem.get(), tstop), "CVodeSetStopTime");
+    const int flag = CVode(mem.get(), tstop, y, &t, CV_ONE_STEP);
     if (flag < 0) {
       res.end = "failed";
       res.message = std::string("CVode failed (") + CVodeGetReturnFlagName(flag) + ") at " + where(t, yd);
       break;
+    }
+    while (next < times.size() && times[next] <= t + 1e-12 * std::max(1.0, t)) {
+      sundials_check(CVodeGetDky(mem.get(), std::min(times[next], t), 0, dense), "CVodeGetDky");
+      record(times[next], dense.data());
+      ++next;
     }
     if (flag == CV_ROOT_RETURN) {
       std::vector<int> info(nroots, 0);
@@ -265,7 +274,7 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
         stop = true;
       }
       if (stop) {
-        record(t);
+        if (res.t.back() < t) record(t, yd);
         break;
       }
       for (std::size_t b = 0; b < ctx.bounded.size(); ++b) {
@@ -288,18 +297,10 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
       reinit(t);
       continue;
     }
-    if (stop_at_noise && flag == CV_TSTOP_RETURN) {
+    if (flag == CV_TSTOP_RETURN && noisy && t_noise <= s.t_end && std::abs(t - t_noise) <= 1e-12 * std::max(1.0, t)) {
       ++segment;
       draw_noise();
       reinit(t);
-      continue;
-    }
-    record(tout);
-    ++next;
-    if (noisy && std::abs(tout - t_noise) <= 1e-12 * std::max(1.0, tout)) {
-      ++segment;
-      draw_noise();
-      reinit(tout);
     }
   }
   stats.add(mem.get());
