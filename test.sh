@@ -7,3 +7,5 @@ cmake -S . -B build/tests -G Ninja -DCMAKE_BUILD_TYPE=Release -DHPFVVA_BUILD_TES
 cmake --build build/tests
 ctest --test-dir build/tests --output-on-failure
 "$PY" -m pytest -q
+# The scenario regression: every bundled scenario against its [expect] table.
+"$(dirname "$PY")/hpfvva" batch scenarios --check --no-plots -o build/batch

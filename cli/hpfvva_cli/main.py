@@ -98,6 +98,49 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool)
             sys.exit(1)
 
 
+@cli.command("batch")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(path_type=Path))
+@click.option("-o", "--out", type=click.Path(file_okay=False), default="results/batch", show_default=True,
+              help="Output folder: one sub-folder per scenario, plus batch.csv and batch.json.")
+@click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, help="Parallel processes (default: cores).")
+@click.option("--check", is_flag=True, help="Exit 1 when any [expect] entry is not met.")
+@click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
+def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, no_plots: bool) -> None:
+    """Run scenario files and folders (every *.toml below) in parallel; print and write the table."""
+    import concurrent.futures as cf
+    import os
+
+    from hpfvva import batch
+
+    files = batch.collect(list(paths))
+    missing = [p for p in files if not p.exists()]
+    if missing:
+        _fail(f"{missing[0]}: no such scenario file or folder")
+    if not files:
+        _fail("no scenario files (*.toml) found in " + ", ".join(map(str, paths)))
+    jobs = jobs or os.cpu_count() or 1
+    rows: dict[str, dict] = {}
+    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
+        futures = {pool.submit(batch.run_one, str(p), out, not no_plots): str(p) for p in files}
+        with click.progressbar(length=len(files), label="scenarios", file=sys.stderr) as bar:
+            for fut in cf.as_completed(futures):
+                rows[futures[fut]] = fut.result()
+                bar.update(1)
+    ordered = [rows[str(p)] for p in files]
+    click.echo(batch.format_table(ordered))
+    for r in ordered:
+        for f in r["failures"]:
+            click.echo(f"  {r['name']}: {f.splitlines()[0]}", err=True)
+    batch.write_tables(ordered, Path(out))
+    bad = sum(r["status"] in ("bad_input", "error") for r in ordered)
+    unmet = sum(r["expect"] == "NOT met" for r in ordered)
+    click.echo(f"{len(ordered)} scenarios, {unmet} with expectations not met, {bad} bad input or errors -> {out}")
+    if bad:
+        sys.exit(2 if all(r["status"] != "error" for r in ordered) else 1)
+    if check and unmet:
+        sys.exit(1)
+
+
 @cli.command("models")
 def models_cmd() -> None:
     """List every vehicle model with its states, controls and parameters."""

@@ -522,13 +522,15 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
 def parse_scenario(raw: dict[str, Any], path: Path) -> Scenario:
     top = _Ctx(path, "")
     multi = "vehicles" in raw
-    known = ["name", "world", "simulation", "expect"] + (["vehicles"] if multi else ["vehicle", "field", "controller"])
+    known = ["name", "command", "world", "simulation", "expect"] + (
+        ["vehicles"] if multi else ["vehicle", "field", "controller"])
     if multi:
         for key in ("vehicle", "field", "controller"):
             if key in raw:
                 raise top.error(key, "a scenario with [[vehicles]] takes no top-level [vehicle], [field], [controller]")
     _check_keys(top, raw, known)
     name = _string(top, raw, "name", path.stem)
+    _string(top, raw, "command", "run", choices=("run", "plan"))
     base = path.parent
     world_t = _table(top, raw, "world")
     world = _parse_world(_Ctx(path, "world"), world_t, base) if world_t is not None else None

@@ -1,0 +1,39 @@
+"""`hpfvva batch`: parallel runs, the table, CSV/JSON, exit status."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+
+
+def test_batch_table_and_exit_status(cli, scenarios_dir, tmp_path):
+    src = tmp_path / "sc"
+    src.mkdir()
+    shutil.copy(scenarios_dir / "paper" / "fig47-48-underactuated.toml", src)
+    shutil.copy(scenarios_dir / "paper" / "fig25-29-printed-stalls.toml", src / "sub.toml")
+    out = tmp_path / "out"
+    res = cli("batch", str(src), "-o", str(out), "--jobs", "2", "--check", "--no-plots")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "fig47-48-underactuated" in res.stdout and "trapped" in res.stdout
+    rows = json.loads((out / "batch.json").read_text())["scenarios"]
+    assert {r["status"] for r in rows} == {"trapped", "stalled"}
+    with open(out / "batch.csv") as fh:
+        table = list(csv.DictReader(fh))
+    assert len(table) == 2 and all(r["expect"] == "met" for r in table)
+    assert (out / "fig47-48-underactuated" / "summary.json").exists()
+
+    # An expectation that fails: exit 1 with --check, 0 without.
+    text = (src / "sub.toml").read_text().replace('status = "stalled"', 'status = "converged"')
+    (src / "sub.toml").write_text(text)
+    res = cli("batch", str(src), "-o", str(out), "--check", "--no-plots")
+    assert res.returncode == 1
+    assert "expected converged, got stalled" in res.stderr
+    assert cli("batch", str(src), "-o", str(out), "--no-plots").returncode == 0
+
+    # Bad input in one file: reported in its row, exit 2, the others still run.
+    (src / "bad.toml").write_text("[world]\ndims = 4\n")
+    res = cli("batch", str(src), "-o", str(out), "--no-plots")
+    assert res.returncode == 2
+    assert "bad_input" in res.stdout and "trapped" in res.stdout
+    assert "[world] dims" in res.stderr
