@@ -36,4 +36,4 @@ def test_batch_table_and_exit_status(cli, scenarios_dir, tmp_path):
     res = cli("batch", str(src), "-o", str(out), "--no-plots")
     assert res.returncode == 2
     assert "bad_input" in res.stdout and "trapped" in res.stdout
-    assert "[world] dims" in res.stderr
+    assert "bad.toml: [world]" in res.stderr
