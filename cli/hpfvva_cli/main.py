@@ -47,6 +47,12 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
                f"flat cells {s['flat_cells']}  solve {s['solve_seconds']:.3g} s  -> {target}")
     if s["message"]:
         click.echo(f"  {s['message']}")
+    d = s.get("directional")
+    if d:
+        period = f", period {d['cycle_period']}" if d["cycle_period"] else ""
+        click.echo(f"  directional iteration (eq. 3): {d['status']}{period} after {d['iterations']} iterations; "
+                   f"{d['backward_nodes']} of {d['region_nodes']} region nodes against the direction, "
+                   f"last change {d['changed_nodes']} nodes, {d['final_change']:.3g} in W")
     if check:
         failures = hpfvva.check_expectations(sc.expect, s)
         for f in failures:

@@ -50,7 +50,7 @@ const char* ordering_name(int o) {
 // them as boundary data rescaled to O(1), until every connected free node is resolved. W on a region is
 // fixed by its boundary values alone, so the peeled solves are the same discrete solution.
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res) {
+                          PlanResult& res, const std::vector<double>& conductivity) {
   const std::int64_t n = g.size();
   const double log_floor = std::log(1e-200), ln2 = std::log(2.0);
   const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
@@ -85,7 +85,7 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     for (auto i : ring) values[i] = w[i].relative(emax);
     std::vector<std::uint8_t> dirichlet(n);
     for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
-    HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open));
+    HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open, conductivity));
     const std::vector<XFloat> x = sub.solve_extended(values);
     res.levels = level + 1;
     res.deep_unknowns += count;
@@ -105,6 +105,70 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     if (left == count) return;  // no progress: flat_cells reports what is left
     count = left;
   }
+}
+// Forward (1) where -grad V . Lambda = grad W . Lambda > 0 at the node, by central differences of W
+// (one-sided at the grid's edge), in the node's own scale.
+std::vector<std::uint8_t> forward_flags(const Grid& g, const std::vector<XFloat>& w, const std::vector<std::int64_t>& nodes,
+                                        const std::vector<Vec3>& dirs) {
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  std::vector<std::uint8_t> out(nodes.size());
+  for (std::size_t q = 0; q < nodes.size(); ++q) {
+    const std::int64_t i = nodes[q];
+    const Index3 a = g.unravel(i);
+    std::int64_t emax = w[i].e;
+    std::int64_t lo[3], hi[3];
+    for (int k = 0; k < g.dims; ++k) {
+      lo[k] = a[k] > 0 ? i - stride[k] : i;
+      hi[k] = a[k] + 1 < g.shape[k] ? i + stride[k] : i;
+      emax = std::max({emax, w[lo[k]].e, w[hi[k]].e});
+    }
+    double dot = 0.0;
+    for (int k = 0; k < g.dims; ++k) dot += (w[hi[k]].relative(emax) - w[lo[k]].relative(emax)) * dirs[q][k];
+    out[q] = dot > 0.0;
+  }
+  return out;
+}
+
+// Eq. (3) is nonlinear: sigma depends on the solution. Fixed-point iteration on the forward/backward
+// pattern; each step only refactors (the sparsity pattern is fixed because sigma > 0). Stops when the pattern
+// repeats itself (settled), when it returns to an earlier pattern (a cycle), or after the iteration limit.
+void directional_iteration(const PlannerSettings& st, const Grid& g, const std::vector<std::uint8_t>& kind,
+                           const std::vector<std::int64_t>& nodes, const std::vector<Vec3>& dirs,
+                           const std::vector<double>& values, std::vector<double>& cond, HarmonicSolver& solver,
+                           std::vector<XFloat>& w, PlanResult& res) {
+  std::vector<std::vector<std::uint8_t>> history;
+  std::vector<std::uint8_t> current(nodes.size(), 1);
+  res.directional_status = "not_settled";
+  for (int it = 1; it <= st.max_directional_iterations; ++it) {
+    const std::vector<std::uint8_t> flags = forward_flags(g, w, nodes, dirs);
+    std::int64_t changed = 0;
+    for (std::size_t q = 0; q < flags.size(); ++q) changed += flags[q] != current[q];
+    res.directional_iterations = it;
+    if (changed == 0) {
+      res.directional_status = "settled";
+      break;
+    }
+    history.push_back(current);
+    for (std::size_t h = 0; h < history.size(); ++h)
+      if (history[h] == flags) {
+        res.directional_status = "cycle";
+        res.directional_period = static_cast<int>(history.size() - h);
+      }
+    res.directional_changed = changed;
+    if (res.directional_status == "cycle") break;
+    current = flags;
+    for (std::size_t q = 0; q < nodes.size(); ++q) cond[nodes[q]] = flags[q] ? st.sigma_forward : st.sigma_backward;
+    solver.refactor(cond);
+    std::vector<XFloat> next = solver.solve_extended(values);
+    resolve_deep_regions(g, kind, st.open_boundary, next, res, cond);
+    double change = 0.0;
+    for (std::size_t i = 0; i < w.size(); ++i)
+      if (w[i].m != 0.0 && next[i].m != 0.0) change = std::max(change, std::abs(std::expm1(next[i].log() - w[i].log())));
+    res.directional_change = change;
+    w = std::move(next);
+  }
+  res.directional_backward = 0;
+  for (auto f : current) res.directional_backward += f == 0;
 }
 }  // namespace
 
@@ -182,9 +246,31 @@ PlanResult plan(const PlannerSettings& st) {
     throw std::invalid_argument(msg.str());
   }
 
+  // Directional regions (eq. 3): their nodes start at sigma_forward.
+  std::vector<double> cond;
+  std::vector<std::int64_t> region_nodes;
+  std::vector<Vec3> region_dirs;
+  if (!st.regions.empty()) {
+    if (!(st.sigma_forward > 0.0) || !(st.sigma_backward > 0.0))
+      throw std::invalid_argument("sigma_forward and sigma_backward must be positive");
+    cond.assign(n, 1.0);
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (kind[i] != kFree && kind[i] != kGoal) continue;
+      const Vec3 p = g.node(i);
+      for (const auto& r : st.regions)
+        if (r.shape->signed_distance(p) <= 0.0) {
+          region_nodes.push_back(i);
+          region_dirs.push_back(r.direction);
+          cond[i] = st.sigma_forward;
+          break;
+        }
+    }
+    res.directional_nodes = static_cast<std::int64_t>(region_nodes.size());
+  }
+
   std::vector<std::uint8_t> dirichlet(n);
   for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = kind[i] != kFree;
-  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, st.open_boundary);
+  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, st.open_boundary, cond);
   res.unknowns = system.matrix.n;
   res.assemble_seconds = seconds_since(t_assemble);
 
@@ -204,7 +290,8 @@ PlanResult plan(const PlannerSettings& st) {
       for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
       w = solver.solve_extended(values);
       res.levels = 1;
-      resolve_deep_regions(g, kind, st.open_boundary, w, res);
+      resolve_deep_regions(g, kind, st.open_boundary, w, res, cond);
+      if (!region_nodes.empty()) directional_iteration(st, g, kind, region_nodes, region_dirs, values, cond, solver, w, res);
     } else {
       // Eq. (1) as printed: V = 1 on obstacles, 0 on the goal, in double precision.
       std::vector<double> values(n);

@@ -40,6 +40,14 @@ void bind_planner(py::module_& m) {
       .def_readwrite("max_length", &PathSettings::max_length)
       .def_readwrite("max_steps", &PathSettings::max_steps);
 
+  py::class_<DirectionalRegion>(m, "DirectionalRegion")
+      .def(py::init([](std::shared_ptr<Shape> shape, const Vec3& direction) {
+             return DirectionalRegion{shape, direction};
+           }),
+           py::arg("shape"), py::arg("direction"))
+      .def_property_readonly("shape", [](const DirectionalRegion& r) { return std::const_pointer_cast<Shape>(r.shape); })
+      .def_readonly("direction", &DirectionalRegion::direction);
+
   py::class_<PlannerSettings>(m, "PlannerSettings")
       .def(py::init<>())
       .def_readwrite("grid", &PlannerSettings::grid)
@@ -59,7 +67,11 @@ void bind_planner(py::module_& m) {
       .def_readwrite("margin", &PlannerSettings::margin)
       .def_readwrite("flat_tolerance", &PlannerSettings::flat_tolerance)
       .def_readwrite("compute_path", &PlannerSettings::compute_path)
-      .def_readwrite("path", &PlannerSettings::path);
+      .def_readwrite("path", &PlannerSettings::path)
+      .def_readwrite("regions", &PlannerSettings::regions)
+      .def_readwrite("sigma_forward", &PlannerSettings::sigma_forward)
+      .def_readwrite("sigma_backward", &PlannerSettings::sigma_backward)
+      .def_readwrite("max_directional_iterations", &PlannerSettings::max_directional_iterations);
 
   py::class_<HarmonicField, std::shared_ptr<HarmonicField>>(m, "HarmonicField")
       .def_property_readonly("grid", &HarmonicField::grid)
@@ -140,6 +152,13 @@ void bind_planner(py::module_& m) {
       .def_readonly("unknowns", &PlanResult::unknowns)
       .def_readonly("flat_cells", &PlanResult::flat_cells)
       .def_readonly("levels", &PlanResult::levels)
+      .def_readonly("directional_status", &PlanResult::directional_status)
+      .def_readonly("directional_iterations", &PlanResult::directional_iterations)
+      .def_readonly("directional_nodes", &PlanResult::directional_nodes)
+      .def_readonly("directional_changed", &PlanResult::directional_changed)
+      .def_readonly("directional_backward", &PlanResult::directional_backward)
+      .def_readonly("directional_period", &PlanResult::directional_period)
+      .def_readonly("directional_change", &PlanResult::directional_change)
       .def_readonly("deep_unknowns", &PlanResult::deep_unknowns)
       .def_readonly("margin", &PlanResult::margin)
       .def_readonly("goal_radius", &PlanResult::goal_radius)

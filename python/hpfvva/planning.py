@@ -168,6 +168,12 @@ class Plan:
             "solver": {"unknowns": r.unknowns, "factor_nonzeros": r.factor_nonzeros, "ordering": r.ordering,
                        "levels": r.levels, "deep_unknowns": r.deep_unknowns,
                        "min_log_attraction": _min_finite(self.field.log_attraction[self.field.kind == 0])},
+            "directional": None if not r.directional_status else {
+                "status": r.directional_status, "iterations": r.directional_iterations,
+                "region_nodes": r.directional_nodes, "backward_nodes": r.directional_backward,
+                "changed_nodes": r.directional_changed, "cycle_period": r.directional_period or None,
+                "final_change": r.directional_change, "sigma_forward": spec.extra.get("sigma_forward"),
+                "sigma_backward": spec.extra.get("sigma_backward")},
             "timings": {"assemble": r.assemble_seconds, "factor": r.factor_seconds,
                         "triangular": r.triangular_seconds, "path": r.path_seconds},
             "integrator": {"method": "ARKODE ERK Dormand-Prince 5(4)", "steps": r.path.steps,
@@ -221,8 +227,9 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
     veh = scenario.vehicles[vehicle]
     spec = veh.field
     table = "field" if veh.table == "vehicle" else f"{veh.table}.field"
-    if spec is None or spec.type not in ("harmonic",):
-        raise scenario.error(table, "type", f"`plan` needs a harmonic field, got {spec.type if spec else None!r}")
+    if spec is None or spec.type not in ("harmonic", "directional"):
+        raise scenario.error(table, "type", f"`plan` needs a harmonic or directional field, got "
+                                            f"{spec.type if spec else None!r}")
     world = scenario.world
     check_grid_memory(scenario)
     grid = _grid(world)
@@ -238,6 +245,15 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
     st.formulation = spec.formulation
     if world.margin is not None:
         st.margin = world.margin
+    if spec.type == "directional":
+        from .scenario import World as _World
+
+        region_world = _World(dims=world.dims, lower=world.lower, upper=world.upper, resolution=world.resolution,
+                              obstacles=[ob for ob, _ in spec.extra["regions"]])
+        st.regions = [_core.DirectionalRegion(shape, _pad3(d))
+                      for shape, (_, d) in zip(build_shapes(region_world), spec.extra["regions"], strict=True)]
+        st.sigma_forward = spec.extra["sigma_forward"]
+        st.sigma_backward = spec.extra["sigma_backward"]
     try:
         result = _core.plan(st)
     except ValueError as exc:

@@ -71,6 +71,18 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
         if np.any(ok):
             ax.streamplot(gx, gy, U, W, color="white", linewidth=0.5, density=1.2, arrowsize=0.6, zorder=2)
     _draw_obstacles_2d(ax, world, z)
+    spec = plan.field.spec
+    if spec.type == "directional":
+        for ob, d in spec.extra["regions"]:
+            if ob.shape == "box":
+                lo, hi = ob.min[:2], ob.max[:2]
+                ax.add_patch(patches.Rectangle(lo, *(hi - lo), fill=False, ls="--", ec="cyan", lw=1.2, zorder=4))
+                c = 0.5 * (lo + hi)
+            else:
+                c = ob.center[:2]
+                ax.add_patch(patches.Circle(c, ob.radius, fill=False, ls="--", ec="cyan", lw=1.2, zorder=4))
+            ax.annotate("", xy=c + 0.4 * d[:2], xytext=c - 0.4 * d[:2],
+                        arrowprops={"arrowstyle": "->", "color": "cyan", "lw": 2}, zorder=5)
     path = plan.path
     ax.plot(path[:, 0], path[:, 1], color="orangered", lw=2, zorder=4, label="path (eq. 2)")
     ax.plot(*path[0, :2], "o", color="orangered", mec="black", zorder=5, label="start")

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import ScenarioError
 
 FIELD_TYPES = ("harmonic", "directional", "weighted", "attractor", "line", "orbit", "spiral")
-PLANNER_FIELDS = ("harmonic",)  # field types whose planner this release solves
+PLANNER_FIELDS = ("harmonic", "directional")  # field types whose planner this release solves
 SHAPES = ("box", "sphere", "cylinder", "image")
 
 
@@ -395,6 +395,27 @@ def _parse_field(ctx: _Ctx, table: dict, world: World | None) -> FieldSpec:
         spec.goal_radius = _number(ctx, table, "goal_radius", positive=True)
         spec.slow_radius = _number(ctx, table, "slow_radius", 1.0, nonneg=True)
         spec.formulation = _string(ctx, table, "formulation", "scaled", choices=("scaled", "direct"))
+        if ftype == "directional":
+            spec.formulation = "scaled"
+            spec.extra["sigma_forward"] = _number(ctx, table, "sigma_forward", 1.0, positive=True)
+            spec.extra["sigma_backward"] = _number(ctx, table, "sigma_backward", 0.01, positive=True)
+            regions = table.get("regions", [])
+            if not isinstance(regions, list) or not regions or any(not isinstance(r, dict) for r in regions):
+                raise ctx.error("regions", "must be a non-empty array of tables ([[field.regions]])")
+            parsed = []
+            for i, reg in enumerate(regions):
+                rctx = ctx.sub(f"regions.{i}")
+                if "direction" not in reg:
+                    raise rctx.error("direction", "missing required key")
+                direction = _vector(rctx, reg, "direction", world.dims, required=True)
+                if not np.linalg.norm(direction) > 0:
+                    raise rctx.error("direction", "must not be the zero vector")
+                shape_table = {k: v for k, v in reg.items() if k != "direction"}
+                if shape_table.get("shape") == "image":
+                    raise rctx.error("shape", "directional regions take box, sphere or cylinder")
+                ob = _parse_obstacle(rctx, shape_table, world.dims, i, Path("."))
+                parsed.append((ob, direction / np.linalg.norm(direction)))
+            spec.extra["regions"] = parsed
         if ftype not in PLANNER_FIELDS:
             raise ctx.error("type", f"the {ftype!r} planner is not available in this release (available: "
                                     f"{', '.join(PLANNER_FIELDS + ('attractor', 'line', 'orbit', 'spiral'))})")

@@ -76,7 +76,7 @@ class VehicleSetup:
 
 def _reference(sc: Scenario, veh: Vehicle, table: str) -> tuple[_core.ReferenceField, Plan | None]:
     spec = veh.field
-    if spec.type == "harmonic":
+    if spec.type in ("harmonic", "directional"):
         p = plan(sc, sc.vehicles.index(veh))
         altitude = spec.altitude if spec.altitude is not None else float(veh.position[2])
         goal = np.zeros(3)
@@ -230,7 +230,8 @@ def _summary(run: Run, obstacles: list) -> dict[str, Any]:
     if setup.plan is not None:
         ps = setup.plan.summary()
         field_info.update({key: ps[key] for key in ("status", "path_length", "cells", "free_cells", "flat_cells",
-                                                    "solve_seconds", "formulation", "grid", "solver")})
+                                                    "solve_seconds", "formulation", "grid", "solver",
+                                                    "directional")})
         field_info["plan_status"] = field_info.pop("status")
     e_lam = np.asarray(r.e_lambda)
     e_p = np.asarray(r.e_p)

@@ -141,3 +141,24 @@ position = [1.0, 1.0, 0.0]
     assert p.status == "not_reached"
     assert "not connected" in p.summary()["message"]
     assert p.path.shape[0] == 1
+
+
+def test_one_way_corridor_is_taken_with_its_direction_and_refused_against_it(scenarios_dir):
+    fwd = hpfvva.plan(hpfvva.load_scenario(scenarios_dir / "one-way-forward.toml"))
+    back = hpfvva.plan(hpfvva.load_scenario(scenarios_dir / "one-way-against.toml"))
+    assert fwd.status == "reached" and back.status == "reached"
+
+    def y_at_wall(path):  # where the path crosses the wall's plane x = 5
+        i = np.argmax(np.diff(np.sign(path[:, 0] - 5.0)) != 0)
+        return path[i, 1]
+
+    assert 1.0 < y_at_wall(fwd.path) < 2.0  # through the one-way corridor
+    assert y_at_wall(back.path) > 4.5  # around through the wide gap
+    d_f, d_b = fwd.summary()["directional"], back.summary()["directional"]
+    # With the trip, the iteration ends in the 2-cycle on a few nodes that NOTES.md item 9 measured; it is
+    # detected and reported, not iterated forever.
+    assert d_f["status"] == "cycle" and d_f["cycle_period"] == 2 and d_f["changed_nodes"] <= 4
+    # Against the trip, most of the corridor's nodes end up at sigma_backward; with it, few do.
+    assert d_b["backward_nodes"] > 0.8 * d_b["region_nodes"]
+    assert d_f["backward_nodes"] < 0.2 * d_f["region_nodes"]
+    assert fwd.summary()["flat_cells"] == 0 and back.summary()["flat_cells"] == 0

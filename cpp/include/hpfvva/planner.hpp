@@ -12,6 +12,12 @@
 
 namespace hpfvva {
 
+// Eq. (3): a region Omega' where motion along `direction` (Lambda) is preferred.
+struct DirectionalRegion {
+  std::shared_ptr<const Shape> shape;
+  Vec3 direction{1.0, 0.0, 0.0};
+};
+
 struct PlannerSettings {
   Grid grid;
   bool open_boundary = false;
@@ -24,6 +30,11 @@ struct PlannerSettings {
   double flat_tolerance = 1e-12;
   bool compute_path = true;
   PathSettings path;
+  // Directional constraints (eq. 3): conductivity sigma_forward where -grad V . Lambda > 0, else sigma_backward.
+  std::vector<DirectionalRegion> regions;
+  double sigma_forward = 1.0;
+  double sigma_backward = 0.01;
+  int max_directional_iterations = 50;
   PlannerSettings() = default;
 };
 
@@ -38,6 +49,12 @@ struct PlanResult {
   int levels = 0;                    // solves: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;     // unknowns of those extra solves
   double factor_nonzeros = 0.0;
+  // Directional iteration (eq. 3): settled | cycle | not_settled ("" without regions).
+  std::string directional_status;
+  int directional_iterations = 0;
+  std::int64_t directional_nodes = 0, directional_changed = 0, directional_backward = 0;
+  int directional_period = 0;
+  double directional_change = 0.0;  // max relative change of W in the last iteration
   std::string ordering;
   double assemble_seconds = 0.0, factor_seconds = 0.0, triangular_seconds = 0.0, solve_seconds = 0.0,
          path_seconds = 0.0;
