@@ -115,7 +115,26 @@ HarmonicField::Sample HarmonicField::sample(const Vec3& p) const {
   return out;
 }
 
+void HarmonicField::set_start_region(const Vec3& center, double radius, const Vec3& exit) {
+  has_start_ = true;
+  start_center_ = center;
+  start_radius_ = radius;
+  start_exit_ = exit;
+}
+
 bool HarmonicField::direction(const Vec3& p, Vec3& out) const {
+  if (has_start_) {
+    double d2 = 0.0, e2 = 0.0;
+    for (int k = 0; k < grid_.dims; ++k) {
+      d2 += (p[k] - start_center_[k]) * (p[k] - start_center_[k]);
+      e2 += (start_exit_[k] - p[k]) * (start_exit_[k] - p[k]);
+    }
+    if (d2 <= start_radius_ * start_radius_ && e2 > 0.0) {
+      out = {0.0, 0.0, 0.0};
+      for (int k = 0; k < grid_.dims; ++k) out[k] = (start_exit_[k] - p[k]) / std::sqrt(e2);
+      return true;
+    }
+  }
   const Sample s = sample(p);
   double norm = 0.0;
   for (int k = 0; k < grid_.dims; ++k) norm += s.gradient[k] * s.gradient[k];

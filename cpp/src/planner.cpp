@@ -160,7 +160,7 @@ void directional_iteration(const PlannerSettings& st, const Grid& g, const std::
     for (std::size_t q = 0; q < nodes.size(); ++q) cond[nodes[q]] = flags[q] ? st.sigma_forward : st.sigma_backward;
     solver.refactor(cond);
     std::vector<XFloat> next = solver.solve_extended(values);
-    resolve_deep_regions(g, kind, st.open_boundary, next, res, cond);
+    resolve_deep_regions(g, kind, solver.system().open_boundary, next, res, cond);
     double change = 0.0;
     for (std::size_t i = 0; i < w.size(); ++i)
       if (w[i].m != 0.0 && next[i].m != 0.0) change = std::max(change, std::abs(std::expm1(next[i].log() - w[i].log())));
@@ -191,9 +191,29 @@ PlanResult plan(const PlannerSettings& st) {
   const auto t_assemble = Clock::now();
   std::vector<std::uint8_t> kind = mark_nodes(g, st.obstacles, res.margin);
   const std::int64_t n = g.size();
-  if (!st.open_boundary)
+  const bool weighted = !st.fitness.empty();
+  if (weighted && static_cast<std::int64_t>(st.fitness.size()) != n)
+    throw std::invalid_argument("fitness must have one value per grid node");
+  if (!st.open_boundary && !weighted)
     for (std::int64_t i = 0; i < n; ++i)
       if (g.on_boundary(i)) kind[i] = kObstacle;
+  const bool open = st.open_boundary || weighted;  // eq. (4): zero flux on the outer boundary
+  const double start_radius = st.start_radius > 0.0 ? st.start_radius : 2.0 * g.spacing;
+  if (weighted) {
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!(st.fitness[i] >= 0.0 && st.fitness[i] <= 1.0)) throw std::invalid_argument("fitness must lie in [0, 1]");
+      if (kind[i] == kFree && st.fitness[i] == 0.0) kind[i] = kExcluded;
+    }
+    std::int64_t start_nodes = 0;
+    for (std::int64_t i = 0; i < n; ++i)
+      if (kind[i] == kFree && distance(g.node(i), st.start, g.dims) <= start_radius) {
+        kind[i] = kStart;
+        ++start_nodes;
+      }
+    if (start_nodes == 0)
+      throw std::invalid_argument("the start region (radius " + std::to_string(start_radius) +
+                                  ") holds no free grid node; increase start_radius or refine the resolution");
+  }
   res.cells = n;
   for (std::int64_t i = 0; i < n; ++i) res.free_cells += (kind[i] == kFree);
 
@@ -239,6 +259,21 @@ PlanResult plan(const PlannerSettings& st) {
     if (kind[c] == kFree || kind[c] == kGoal) res.start_connected = true;
     if (kind[c] != kObstacle) any_open_corner = true;
   }
+  Vec3 exit = st.start;
+  if (weighted) {  // connected when a start-region node touches a reachable node
+    res.start_connected = false;
+    const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+    for (std::int64_t i = 0; i < n && !res.start_connected; ++i) {
+      if (kind[i] != kStart) continue;
+      const Index3 a = g.unravel(i);
+      for (int k = 0; k < g.dims; ++k)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const std::int64_t c = a[k] + sgn;
+          if (c >= 0 && c < g.shape[k] && (kind[i + sgn * stride[k]] == kFree || kind[i + sgn * stride[k]] == kGoal))
+            res.start_connected = true;
+        }
+    }
+  }
   if (!any_open_corner) {
     std::ostringstream msg;
     msg << "start lies within the obstacle margin (" << res.margin
@@ -250,7 +285,13 @@ PlanResult plan(const PlannerSettings& st) {
   std::vector<double> cond;
   std::vector<std::int64_t> region_nodes;
   std::vector<Vec3> region_dirs;
+  if (weighted) {
+    cond = st.fitness;  // beta as the conductivity of eq. (4); beta = 0 nodes carry no edge
+    for (std::int64_t i = 0; i < n; ++i)
+      if (kind[i] == kExcluded) cond[i] = 0.0;
+  }
   if (!st.regions.empty()) {
+    if (weighted) throw std::invalid_argument("directional regions and a fitness map cannot be combined");
     if (!(st.sigma_forward > 0.0) || !(st.sigma_backward > 0.0))
       throw std::invalid_argument("sigma_forward and sigma_backward must be positive");
     cond.assign(n, 1.0);
@@ -270,7 +311,7 @@ PlanResult plan(const PlannerSettings& st) {
 
   std::vector<std::uint8_t> dirichlet(n);
   for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = kind[i] != kFree;
-  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, st.open_boundary, cond);
+  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, open, cond);
   res.unknowns = system.matrix.n;
   res.assemble_seconds = seconds_since(t_assemble);
 
@@ -290,7 +331,7 @@ PlanResult plan(const PlannerSettings& st) {
       for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
       w = solver.solve_extended(values);
       res.levels = 1;
-      resolve_deep_regions(g, kind, st.open_boundary, w, res, cond);
+      resolve_deep_regions(g, kind, open, w, res, cond);
       if (!region_nodes.empty()) directional_iteration(st, g, kind, region_nodes, region_dirs, values, cond, solver, w, res);
     } else {
       // Eq. (1) as printed: V = 1 on obstacles, 0 on the goal, in double precision.
@@ -303,7 +344,47 @@ PlanResult plan(const PlannerSettings& st) {
   }
   res.solve_seconds = res.assemble_seconds + res.factor_seconds + res.triangular_seconds;
 
-  auto field = std::make_shared<HarmonicField>(g, std::move(w), std::move(kind), st.open_boundary);
+  if (weighted) {
+    // Excluded (beta = 0) nodes take their free neighbours' mean, two layers deep, so that the interpolated
+    // gradient next to them is one-sided (zero normal flux) instead of crossing into them.
+    const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+    std::vector<std::uint8_t> filled(n, 0);
+    for (std::int64_t i = 0; i < n; ++i) filled[i] = kind[i] != kExcluded;
+    for (int layer = 0; layer < 2; ++layer) {
+      std::vector<std::pair<std::int64_t, XFloat>> updates;
+      for (std::int64_t i = 0; i < n; ++i) {
+        if (filled[i]) continue;
+        const Index3 a = g.unravel(i);
+        std::vector<const XFloat*> nb;
+        for (int k = 0; k < g.dims; ++k)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const std::int64_t c = a[k] + sgn;
+            if (c >= 0 && c < g.shape[k] && filled[i + sgn * stride[k]] && kind[i + sgn * stride[k]] != kObstacle)
+              nb.push_back(&w[i + sgn * stride[k]]);
+          }
+        if (nb.empty()) continue;
+        XFloat acc;
+        for (const XFloat* v : nb) acc.add(*v);
+        updates.emplace_back(i, acc.scaled(1.0 / static_cast<double>(nb.size())));
+      }
+      for (const auto& [i, v] : updates) {
+        w[i] = v;
+        filled[i] = 1;
+      }
+    }
+    // Exit of the start region: its rim node of largest W (steepest ascent from the start).
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (kind[i] != kFree || w[i].m == 0.0) continue;
+      const double d = distance(g.node(i), st.start, g.dims);
+      if (d <= start_radius + 1.5 * g.spacing && w[i].log() > best) {
+        best = w[i].log();
+        exit = g.node(i);
+      }
+    }
+  }
+  auto field = std::make_shared<HarmonicField>(g, std::move(w), std::move(kind), open);
+  if (weighted) field->set_start_region(st.start, start_radius, exit);
   res.flat_cells = field->count_flat(st.flat_tolerance, st.formulation == "scaled");
   res.field = field;
 
@@ -320,7 +401,9 @@ PlanResult plan(const PlannerSettings& st) {
   }
   if (st.compute_path) {
     const auto t_path = Clock::now();
-    res.path = integrate_path(*field, st.obstacles, st.start, st.goal, res.goal_radius, st.path);
+    ShapeList avoid = st.obstacles;
+    avoid.insert(avoid.end(), st.forbidden.begin(), st.forbidden.end());
+    res.path = integrate_path(*field, avoid, st.start, st.goal, res.goal_radius, st.path);
     res.path_seconds = seconds_since(t_path);
     res.status = res.path.status == "reached" ? "reached" : "not_reached";
     res.message = res.path.message;

@@ -71,7 +71,17 @@ void bind_planner(py::module_& m) {
       .def_readwrite("regions", &PlannerSettings::regions)
       .def_readwrite("sigma_forward", &PlannerSettings::sigma_forward)
       .def_readwrite("sigma_backward", &PlannerSettings::sigma_backward)
-      .def_readwrite("max_directional_iterations", &PlannerSettings::max_directional_iterations);
+      .def_readwrite("max_directional_iterations", &PlannerSettings::max_directional_iterations)
+      .def_readwrite("fitness", &PlannerSettings::fitness)
+      .def_readwrite("start_radius", &PlannerSettings::start_radius)
+      .def_property(
+          "forbidden",
+          [](const PlannerSettings& s) {
+            std::vector<std::shared_ptr<Shape>> out;
+            for (const auto& p : s.forbidden) out.push_back(std::const_pointer_cast<Shape>(p));
+            return out;
+          },
+          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) { s.forbidden.assign(v.begin(), v.end()); });
 
   py::class_<HarmonicField, std::shared_ptr<HarmonicField>>(m, "HarmonicField")
       .def_property_readonly("grid", &HarmonicField::grid)

@@ -26,6 +26,9 @@ def check_expectations(expect: dict[str, Any], summary: dict[str, Any]) -> list[
             continue
         base, _, bound = key.rpartition("_")
         got = value(base)
+        if got is None and base.startswith("kinematic_deviation"):
+            dev = (summary.get("field") or {}).get("kinematic_deviation") or {}
+            got = dev.get(base.removeprefix("kinematic_deviation_"))
         if got is None:
             failures.append(f"{key}: the run reports no {base}")
         elif bound == "max" and not got <= want:

@@ -43,6 +43,37 @@ def check_grid_memory(scenario: Scenario) -> float:
     return need
 
 
+def fitness_map(world: World, spec: FieldSpec) -> tuple[np.ndarray, list]:
+    """beta at every node (eq. 4), and the beta = 0 parts as shapes that the path may never enter."""
+    from .scenario import World as _World
+
+    axes = [world.lower[k] + world.resolution * np.arange(n) for k, n in enumerate(world.shape())]
+    pts = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    beta = np.full(len(pts), spec.extra["default_fitness"])
+    forbidden = []
+    img = spec.extra["fitness_image"]
+    if img is not None:
+        rows, cols = img.shape
+        c = np.clip(np.floor((pts[:, 0] - world.lower[0]) / (world.upper[0] - world.lower[0]) * cols), 0, cols - 1)
+        r = np.clip(np.floor((world.upper[1] - pts[:, 1]) / (world.upper[1] - world.lower[1]) * rows), 0, rows - 1)
+        beta = img[r.astype(int), c.astype(int)].astype(float)
+        if np.any(img == 0.0):
+            forbidden.append(_core.ImageShape(world.dims, (img == 0.0).astype(np.uint8), world.lower[0], world.upper[0],
+                                              world.lower[1], world.upper[1],
+                                              world.lower[2] if world.dims == 3 else 0.0,
+                                              world.upper[2] if world.dims == 3 else 0.0))
+    regions = spec.extra["fitness_regions"]
+    if regions:
+        shapes = build_shapes(_World(dims=world.dims, lower=world.lower, upper=world.upper,
+                                     resolution=world.resolution, obstacles=[ob for ob, _ in regions]))
+        for shape, (_, value) in zip(shapes, regions, strict=True):
+            inside = _core.signed_distances([shape], np.ascontiguousarray(pts)) <= 0.0
+            beta[inside] = value
+            if value == 0.0:
+                forbidden.append(shape)
+    return beta, forbidden
+
+
 def _grid(world: World) -> _core.Grid:
     lo = [0.0, 0.0, 0.0]
     hi = [0.0, 0.0, 0.0]
@@ -133,6 +164,7 @@ class Plan:
     path: np.ndarray  # N x dims
     arc_length: np.ndarray
     shapes: list
+    forbidden: list
 
     @property
     def status(self) -> str:
@@ -143,7 +175,7 @@ class Plan:
         world = self.scenario.world
         spec = self.field.spec
         final = self.path[-1]
-        has_obstacles = bool(world.obstacles)
+        has_obstacles = bool(world.obstacles) or bool(self.forbidden)
         return {
             "name": self.scenario.name,
             "status": r.status,
@@ -174,6 +206,12 @@ class Plan:
                 "changed_nodes": r.directional_changed, "cycle_period": r.directional_period or None,
                 "final_change": r.directional_change, "sigma_forward": spec.extra.get("sigma_forward"),
                 "sigma_backward": spec.extra.get("sigma_backward")},
+            "weighted": None if spec.type != "weighted" else {
+                "start_radius": spec.extra["start_radius"] or 2 * world.resolution,
+                "default_fitness": spec.extra["default_fitness"],
+                "excluded_cells": int(np.sum(self.field.kind == 4)),
+                "fitness_image": spec.extra["fitness_image"] is not None,
+                "fitness_regions": len(spec.extra["fitness_regions"])},
             "timings": {"assemble": r.assemble_seconds, "factor": r.factor_seconds,
                         "triangular": r.triangular_seconds, "path": r.path_seconds},
             "integrator": {"method": "ARKODE ERK Dormand-Prince 5(4)", "steps": r.path.steps,
@@ -227,7 +265,7 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
     veh = scenario.vehicles[vehicle]
     spec = veh.field
     table = "field" if veh.table == "vehicle" else f"{veh.table}.field"
-    if spec is None or spec.type not in ("harmonic", "directional"):
+    if spec is None or spec.type not in ("harmonic", "directional", "weighted"):
         raise scenario.error(table, "type", f"`plan` needs a harmonic or directional field, got "
                                             f"{spec.type if spec else None!r}")
     world = scenario.world
@@ -254,6 +292,11 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
                       for shape, (_, d) in zip(build_shapes(region_world), spec.extra["regions"], strict=True)]
         st.sigma_forward = spec.extra["sigma_forward"]
         st.sigma_backward = spec.extra["sigma_backward"]
+    if spec.type == "weighted":
+        beta, forbidden = fitness_map(world, spec)
+        st.fitness = beta
+        st.forbidden = forbidden
+        st.start_radius = spec.extra["start_radius"] or 0.0
     try:
         result = _core.plan(st)
     except ValueError as exc:
@@ -262,7 +305,7 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
         raise scenario.error(where, key, str(exc)) from None
     field = Field(result.field, spec, world, veh.position, result.goal_radius)
     return Plan(scenario=scenario, field=field, result=result, path=np.asarray(result.points),
-                arc_length=np.asarray(result.path.s), shapes=shapes)
+                arc_length=np.asarray(result.path.s), shapes=shapes, forbidden=list(st.forbidden))
 
 
 __all__ = ["Field", "Plan", "plan", "check_grid_memory", "ScenarioError"]

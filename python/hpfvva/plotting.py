@@ -72,6 +72,20 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
             ax.streamplot(gx, gy, U, W, color="white", linewidth=0.5, density=1.2, arrowsize=0.6, zorder=2)
     _draw_obstacles_2d(ax, world, z)
     spec = plan.field.spec
+    if spec.type == "weighted":
+        img = spec.extra["fitness_image"]
+        if img is not None:
+            ax.imshow(img, extent=(world.lower[0], world.upper[0], world.lower[1], world.upper[1]), origin="upper",
+                      cmap="gray", vmin=0, vmax=1, alpha=0.35, zorder=2, interpolation="nearest")
+        for ob, value in spec.extra["fitness_regions"]:
+            if ob.shape == "box":
+                ax.add_patch(patches.Rectangle(ob.min[:2], *(ob.max[:2] - ob.min[:2]), fill=False, ls="--",
+                                               ec="magenta", lw=1.2, zorder=4))
+                ax.text(*(0.5 * (ob.min[:2] + ob.max[:2])), f"beta = {value:g}", color="magenta", ha="center",
+                        fontsize=8, zorder=5)
+            else:
+                ax.add_patch(patches.Circle(ob.center[:2], ob.radius, fill=False, ls="--", ec="magenta", lw=1.2,
+                                            zorder=4))
     if spec.type == "directional":
         for ob, d in spec.extra["regions"]:
             if ob.shape == "box":
@@ -150,7 +164,8 @@ def plan_figure(plan):
             f"solve {r.solve_seconds:.2g} s")
     if f.dims == 2:
         fig, ax = plt.subplots(figsize=(7.5, 6.5))
-        _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1], "harmonic potential, eq. (1)")
+        eq = {"directional": "eq. (3)", "weighted": "eq. (4)"}.get(f.spec.type, "eq. (1)")
+        _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1], f"harmonic potential, {eq}")
         fig.suptitle(head, fontsize=10)
         fig.tight_layout()
         return fig
@@ -233,6 +248,22 @@ def run_figures(result):
         ax.legend(fontsize=7)
         ax.set_title(f"{title} - spatial trajectory", fontsize=10)
         figs.append(("trajectory_3d.png", fig))
+
+        plan = run.setup.plan
+        if plan is not None and plan.field.dims == 2:
+            fig, ax = plt.subplots(figsize=(7.5, 6.5))
+            f = plan.field
+            coords = f.node_coordinates()
+            _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1],
+                             "dynamic (solid) and kinematic (eq. 2) paths", stream=False)
+            ax.plot(p[:, 0], p[:, 1], color="deepskyblue", lw=1.8, zorder=6, label="trajectory (dynamic)")
+            dev = run.summary_fields.get("field", {}).get("kinematic_deviation") if run.summary_fields else None
+            if dev:
+                ax.set_title(f"{title}: deviation from the kinematic path max {dev['max']:.3g}, "
+                             f"mean {dev['mean']:.3g}", fontsize=9)
+            ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
+            fig.tight_layout()
+            figs.append(("trajectory_xy.png", fig))
 
         fig, ax = plt.subplots(figsize=(7, 4))
         for i, name in enumerate("xyz"):

@@ -19,7 +19,7 @@ import numpy as np
 from .errors import ScenarioError
 
 FIELD_TYPES = ("harmonic", "directional", "weighted", "attractor", "line", "orbit", "spiral")
-PLANNER_FIELDS = ("harmonic", "directional")  # field types whose planner this release solves
+PLANNER_FIELDS = ("harmonic", "directional", "weighted")  # field types whose planner this release solves
 SHAPES = ("box", "sphere", "cylinder", "image")
 
 
@@ -316,18 +316,23 @@ def _parse_obstacle(ctx: _Ctx, table: dict, dims: int, index: int, base: Path) -
 
 def load_occupancy(ctx: _Ctx, path: Path, threshold: float) -> np.ndarray:
     """Occupancy from an image: pixels darker than threshold (grey level / 255) are obstacles."""
+    return load_grey(ctx, path, "file") < threshold
+
+
+def load_grey(ctx: _Ctx, path: Path, key: str) -> np.ndarray:
+    """An image as grey levels / 255 in [0, 1], rows top (y = upper) to bottom."""
     from PIL import Image, UnidentifiedImageError
 
     try:
         with Image.open(path) as img:
             grey = np.asarray(img.convert("L"), dtype=float) / 255.0
     except FileNotFoundError:
-        raise ctx.error("file", f"image file not found: {path}") from None
+        raise ctx.error(key, f"image file not found: {path}") from None
     except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise ctx.error("file", f"cannot read image {path}: {exc}") from None
+        raise ctx.error(key, f"cannot read image {path}: {exc}") from None
     if grey.ndim != 2 or grey.size == 0:
-        raise ctx.error("file", f"image {path} has no pixels")
-    return grey < threshold
+        raise ctx.error(key, f"image {path} has no pixels")
+    return grey
 
 
 def _parse_world(ctx: _Ctx, table: dict, base: Path) -> World:
@@ -378,7 +383,7 @@ _FIELD_KEYS = {
 }
 
 
-def _parse_field(ctx: _Ctx, table: dict, world: World | None) -> FieldSpec:
+def _parse_field(ctx: _Ctx, table: dict, world: World | None, base: Path = Path(".")) -> FieldSpec:
     ftype = _string(ctx, table, "type", required=True, choices=FIELD_TYPES)
     known = ["type", "speed", "altitude_gain"] + _FIELD_KEYS[ftype]
     if "altitude" not in known:
@@ -416,6 +421,31 @@ def _parse_field(ctx: _Ctx, table: dict, world: World | None) -> FieldSpec:
                 ob = _parse_obstacle(rctx, shape_table, world.dims, i, Path("."))
                 parsed.append((ob, direction / np.linalg.norm(direction)))
             spec.extra["regions"] = parsed
+        if ftype == "weighted":
+            spec.formulation = "scaled"
+            spec.extra["start_radius"] = _number(ctx, table, "start_radius", None, positive=True)
+            spec.extra["default_fitness"] = _number(ctx, table, "default_fitness", 1.0, nonneg=True)
+            if spec.extra["default_fitness"] > 1.0:
+                raise ctx.error("default_fitness", f"must lie in [0, 1], got {spec.extra['default_fitness']:g}")
+            spec.extra["fitness_image"] = None
+            if "fitness" in table:
+                name = _string(ctx, table, "fitness")
+                fpath = (base / name).resolve() if not os.path.isabs(name) else Path(name)
+                spec.extra["fitness_image"] = load_grey(ctx, fpath, "fitness")
+            regions = table.get("fitness_regions", [])
+            if not isinstance(regions, list) or any(not isinstance(r, dict) for r in regions):
+                raise ctx.error("fitness_regions", "must be an array of tables ([[field.fitness_regions]])")
+            parsed = []
+            for i, reg in enumerate(regions):
+                rctx = ctx.sub(f"fitness_regions.{i}")
+                value = _number(rctx, reg, "value", required=True, nonneg=True)
+                if value > 1.0:
+                    raise rctx.error("value", f"must lie in [0, 1], got {value:g}")
+                shape_table = {k: v for k, v in reg.items() if k != "value"}
+                if shape_table.get("shape") == "image":
+                    raise rctx.error("shape", "fitness regions take box, sphere or cylinder (use `fitness` for an image)")
+                parsed.append((_parse_obstacle(rctx, shape_table, world.dims, i, base), value))
+            spec.extra["fitness_regions"] = parsed
         if ftype not in PLANNER_FIELDS:
             raise ctx.error("type", f"the {ftype!r} planner is not available in this release (available: "
                                     f"{', '.join(PLANNER_FIELDS + ('attractor', 'line', 'orbit', 'spiral'))})")
@@ -500,7 +530,8 @@ def _parse_simulation(ctx: _Ctx, table: dict) -> Simulation:
 
 
 _EXPECT_KEYS = ["status", "final_distance_max", "max_abs_control_max", "min_separation_min", "min_clearance_min",
-                "flat_cells_max", "path_length_max"]
+                "flat_cells_max", "path_length_max", "kinematic_deviation_max_max", "kinematic_deviation_mean_max",
+                "kinematic_deviation_max_min"]
 
 
 def _parse_expect(ctx: _Ctx, table: dict) -> dict[str, Any]:
@@ -573,7 +604,7 @@ def parse_scenario(raw: dict[str, Any], path: Path) -> Scenario:
                 raise ctx.error("name", f"duplicate vehicle name {veh.name!r}")
             seen.add(veh.name)
             f_t = _table(ctx, item, "field", required=True)
-            veh.field = _parse_field(ctx.sub("field"), f_t, world)
+            veh.field = _parse_field(ctx.sub("field"), f_t, world, base)
             c_t = _table(ctx, item, "controller")
             veh.controller = _parse_controller(ctx.sub("controller"), c_t or {})
             vehicles.append(veh)
@@ -581,7 +612,7 @@ def parse_scenario(raw: dict[str, Any], path: Path) -> Scenario:
         v_t = _table(top, raw, "vehicle", required=True)
         veh = _parse_vehicle(_Ctx(path, "vehicle"), v_t, world, False, 0)
         f_t = _table(top, raw, "field", required=True)
-        veh.field = _parse_field(_Ctx(path, "field"), f_t, world)
+        veh.field = _parse_field(_Ctx(path, "field"), f_t, world, base)
         c_t = _table(top, raw, "controller")
         veh.controller = _parse_controller(_Ctx(path, "controller"), c_t or {})
         vehicles.append(veh)

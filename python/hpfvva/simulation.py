@@ -76,7 +76,7 @@ class VehicleSetup:
 
 def _reference(sc: Scenario, veh: Vehicle, table: str) -> tuple[_core.ReferenceField, Plan | None]:
     spec = veh.field
-    if spec.type in ("harmonic", "directional"):
+    if spec.type in ("harmonic", "directional", "weighted"):
         p = plan(sc, sc.vehicles.index(veh))
         altitude = spec.altitude if spec.altitude is not None else float(veh.position[2])
         goal = np.zeros(3)
@@ -233,6 +233,13 @@ def _summary(run: Run, obstacles: list) -> dict[str, Any]:
                                                     "solve_seconds", "formulation", "grid", "solver",
                                                     "directional")})
         field_info["plan_status"] = field_info.pop("status")
+    if setup.plan is not None:
+        # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2)
+        # (distance from each trajectory row to the path polyline, over the planner's dims). The path stops
+        # at the goal region's rim; inside the region the field points at the goal, so the polyline is
+        # continued to the goal itself.
+        ref_path = np.vstack([setup.plan.path, spec.goal[None, :]])
+        field_info["kinematic_deviation"] = path_deviation(rows[:, : setup.plan.field.dims], ref_path)
     e_lam = np.asarray(r.e_lambda)
     e_p = np.asarray(r.e_p)
     c = setup.controller
@@ -270,6 +277,22 @@ def _summary(run: Run, obstacles: list) -> dict[str, Any]:
             "events": int(r.barrier_events),
         }
     return out
+
+
+def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
+    """Max and mean distance from each point to the polyline `path` (None for a one-point path)."""
+    if len(path) < 2:
+        return None
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(points), 256):
+        p = points[start : start + 256, None, :]
+        t = np.clip(np.sum((p - a[None]) * ab[None], axis=2) / L2[None], 0.0, 1.0)
+        d = np.linalg.norm(p - (a[None] + t[..., None] * ab[None]), axis=2)
+        best[start : start + 256] = d.min(axis=1)
+    return {"max": float(best.max()), "mean": float(best.mean())}
 
 
 def _atomic_dir_ready(out: Path) -> None:

@@ -162,3 +162,24 @@ def test_one_way_corridor_is_taken_with_its_direction_and_refused_against_it(sce
     assert d_b["backward_nodes"] > 0.8 * d_b["region_nodes"]
     assert d_f["backward_nodes"] < 0.2 * d_f["region_nodes"]
     assert fwd.summary()["flat_cells"] == 0 and back.summary()["flat_cells"] == 0
+
+
+def test_weighted_planner_detours_around_low_fitness_and_never_enters_zero_fitness(scenarios_dir, tmp_path):
+    text = (scenarios_dir / "weighted-detour.toml").read_text()
+    p = hpfvva.plan(hpfvva.load_scenario(scenarios_dir / "weighted-detour.toml"))
+    assert p.status == "reached" and p.summary()["flat_cells"] == 0
+    inside = (p.path[:, 0] > 3.0) & (p.path[:, 0] < 7.0) & (p.path[:, 1] < 4.6)
+    assert not inside.any()  # the long bright detour, not the short dark crossing
+    assert p.summary()["path_length"] > 10.0
+    # With a uniform fitness the same trip is (close to) the straight line.
+    (tmp_path / "flat.toml").write_text(text.replace("value = 0.05", "value = 1.0"))
+    flat = hpfvva.plan(hpfvva.load_scenario(tmp_path / "flat.toml"))
+    assert flat.summary()["path_length"] < 8.3
+    # beta = 0: the region drops out of the problem and the path never enters it.
+    (tmp_path / "zero.toml").write_text(text.replace("value = 0.05", "value = 0.0"))
+    z = hpfvva.plan(hpfvva.load_scenario(tmp_path / "zero.toml"))
+    assert z.status == "reached"
+    assert z.summary()["weighted"]["excluded_cells"] > 0
+    inside = (z.path[:, 0] >= 3.0) & (z.path[:, 0] <= 7.0) & (z.path[:, 1] <= 4.6)
+    assert not inside.any()
+    assert z.summary()["min_clearance"] > 0  # measured to the beta = 0 region as given

@@ -8,7 +8,8 @@
 
 namespace hpfvva {
 
-enum NodeKind : std::uint8_t { kFree = 0, kObstacle = 1, kGoal = 2, kUnreached = 3 };
+// kExcluded: fitness beta = 0 (eq. 4), out of the problem; kStart: the start region of eq. (4), V = 1.
+enum NodeKind : std::uint8_t { kFree = 0, kObstacle = 1, kGoal = 2, kUnreached = 3, kExcluded = 4, kStart = 5 };
 
 class HarmonicField {
  public:
@@ -28,6 +29,9 @@ class HarmonicField {
     std::int64_t exponent = 0;
   };
   Sample sample(const Vec3& p) const;
+  // Eq. (4) fixes V = 1 on a start region, where the gradient vanishes: inside it the direction is the
+  // straight line to `exit`, the point of steepest ascent on its rim.
+  void set_start_region(const Vec3& center, double radius, const Vec3& exit);
   // Unit vector of -grad V = grad W at p (over the first dims axes); false where the gradient vanishes.
   bool direction(const Vec3& p, Vec3& out) const;
   // V at each node in the paper's convention (1 - W, rounded to double).
@@ -39,6 +43,9 @@ class HarmonicField {
   std::int64_t count_flat(double tolerance, bool relative) const;
 
  private:
+  bool has_start_ = false;
+  Vec3 start_center_{}, start_exit_{};
+  double start_radius_ = 0.0;
   Grid grid_;
   std::vector<XFloat> w_;
   std::vector<std::uint8_t> kind_;

@@ -35,6 +35,12 @@ struct PlannerSettings {
   double sigma_forward = 1.0;
   double sigma_backward = 0.01;
   int max_directional_iterations = 50;
+  // The weighted ("G-harmonic") planner of eq. (4): div(beta grad V) = 0, V = 1 on the start region, V = 0 on
+  // the goal, zero flux on the outer boundary. One fitness beta in [0, 1] per node (empty: eq. (1)); beta = 0
+  // nodes drop out of the problem. `forbidden`: the beta = 0 regions as given, never entered by the path.
+  std::vector<double> fitness;
+  double start_radius = 0.0;  // 0: two grid cells
+  ShapeList forbidden;
   PlannerSettings() = default;
 };
 
