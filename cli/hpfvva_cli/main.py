@@ -147,6 +147,20 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
         sys.exit(1)
 
 
+@cli.command("report")
+@click.argument("out", type=click.Path(file_okay=False, path_type=Path))
+def report_cmd(out: Path) -> None:
+    """Write OUT/report.html: the table and every plot of a batch (or of one run) in one self-contained page."""
+    import hpfvva
+    from hpfvva.report import build_report
+
+    try:
+        target = build_report(out)
+    except hpfvva.ScenarioError as exc:
+        _fail(str(exc))
+    click.echo(f"report -> {target}")
+
+
 @cli.command("models")
 def models_cmd() -> None:
     """List every vehicle model with its states, controls and parameters."""

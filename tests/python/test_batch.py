@@ -37,3 +37,21 @@ def test_batch_table_and_exit_status(cli, scenarios_dir, tmp_path):
     assert res.returncode == 2
     assert "bad_input" in res.stdout and "trapped" in res.stdout
     assert "bad.toml: [world]" in res.stderr
+
+
+def test_report_is_one_self_contained_page(cli, scenarios_dir, tmp_path):
+    src = tmp_path / "sc"
+    src.mkdir()
+    shutil.copy(scenarios_dir / "paper" / "fig47-48-underactuated.toml", src)
+    shutil.copy(scenarios_dir / "one-way-forward.toml", src)
+    out = tmp_path / "out"
+    assert cli("batch", str(src), "-o", str(out)).returncode == 0
+    res = cli("report", str(out))
+    assert res.returncode == 0, res.stderr
+    page = (out / "report.html").read_text()
+    assert "fig47-48-underactuated" in page and "one-way-forward" in page
+    pngs = list((out / "fig47-48-underactuated").glob("*.png")) + list((out / "one-way-forward").glob("*.png"))
+    assert page.count("data:image/png;base64,") == len(pngs) >= 7
+    assert "src=\"http" not in page and "<link" not in page  # nothing outside the file
+    bad = cli("report", str(tmp_path / "nothing"))
+    assert bad.returncode == 2 and "batch.json" in bad.stderr
