@@ -215,6 +215,16 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
     if (!obstacles.empty())
       res.min_clearance = std::min(res.min_clearance, signed_distance(obstacles, {state[0], state[1], state[2]}));
   };
+  // A control that starts on its bound with the attractor pushing outward starts held (a run continued
+  // from an earlier one keeps its barrier state this way).
+  {
+    const Rates r0 = ctx.rates(yd);
+    for (int i : ctx.bounded) {
+      const double ui = yd[3 + n + i];
+      if (ui == cs.u_max[i] && r0.q[i] > 0.0) ctx.mode[i] = +1;
+      if (ui == cs.u_min[i] && r0.q[i] < 0.0) ctx.mode[i] = -1;
+    }
+  }
   record(0.0, yd);
 
   sundials_check(N_VEnableFusedOps_Serial(y, SUNTRUE), "N_VEnableFusedOps_Serial");

@@ -188,6 +188,24 @@ void bind_planner(py::module_& m) {
       },
       py::arg("settings"), "Solve the harmonic potential of eq. (1) and trace the kinematic path of eq. (2).");
   m.def("default_margin", &default_margin, py::arg("grid"));
+  py::class_<Replanner>(m, "Replanner")
+      .def(py::init<const PlannerSettings&>(), py::arg("settings"))
+      .def(
+          "replan",
+          [](Replanner& r, const std::vector<Vec3>& centers, const std::vector<double>& radii) {
+            if (centers.size() != radii.size()) throw std::invalid_argument("one radius per centre");
+            std::shared_ptr<const HarmonicField> f;
+            {
+              py::gil_scoped_release release;
+              f = r.replan(centers, radii);
+            }
+            return std::const_pointer_cast<HarmonicField>(f);
+          },
+          py::arg("centers"), py::arg("radii"), "The field with these spheres as obstacles (refactorization only).")
+      .def_property_readonly("replans", &Replanner::replans)
+      .def_property_readonly("analyses", &Replanner::analyses)
+      .def_property_readonly("last_flat_cells", &Replanner::last_flat_cells)
+      .def_property_readonly("seconds", &Replanner::seconds);
 
   m.def(
       "assemble_laplacian",

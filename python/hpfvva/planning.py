@@ -260,16 +260,11 @@ def _min_finite(a: np.ndarray) -> float | None:
     return float(a.min()) if a.size else None
 
 
-def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
-    """Solve the scenario's harmonic field (eq. 1) and trace the kinematic path (eq. 2) from the vehicle."""
+def planner_settings(scenario: Scenario, vehicle: int = 0) -> _core.PlannerSettings:
+    """The C++ planner's settings for one vehicle of the scenario (its field must be a planner field)."""
     veh = scenario.vehicles[vehicle]
     spec = veh.field
-    table = "field" if veh.table == "vehicle" else f"{veh.table}.field"
-    if spec is None or spec.type not in ("harmonic", "directional", "weighted"):
-        raise scenario.error(table, "type", f"`plan` needs a harmonic or directional field, got "
-                                            f"{spec.type if spec else None!r}")
     world = scenario.world
-    check_grid_memory(scenario)
     grid = _grid(world)
     shapes = build_shapes(world)
     st = _core.PlannerSettings()
@@ -297,6 +292,21 @@ def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
         st.fitness = beta
         st.forbidden = forbidden
         st.start_radius = spec.extra["start_radius"] or 0.0
+    return st
+
+
+def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
+    """Solve the scenario's harmonic field (eq. 1) and trace the kinematic path (eq. 2) from the vehicle."""
+    veh = scenario.vehicles[vehicle]
+    spec = veh.field
+    table = "field" if veh.table == "vehicle" else f"{veh.table}.field"
+    if spec is None or spec.type not in ("harmonic", "directional", "weighted"):
+        raise scenario.error(table, "type", f"`plan` needs a harmonic, directional or weighted field, got "
+                                            f"{spec.type if spec else None!r}")
+    world = scenario.world
+    check_grid_memory(scenario)
+    st = planner_settings(scenario, vehicle)
+    shapes = list(st.obstacles)
     try:
         result = _core.plan(st)
     except ValueError as exc:

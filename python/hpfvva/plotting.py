@@ -242,6 +242,7 @@ def run_figures(result):
         tgt = _target_point(run)
         if tgt is not None:
             ax.scatter(*tgt, color="gold", edgecolor="black", s=60, label="target")
+        _pad_z(ax, p)
         ax.set_xlabel("x")
         ax.set_ylabel("y")
         ax.set_zlabel("z")
@@ -320,4 +321,70 @@ def run_figures(result):
         figs.append(("errors.png", fig))
         for _, f in figs[-6:]:
             f.tight_layout()
+    return figs
+
+
+def _pad_z(ax, pts) -> None:
+    """Keep a flat flight from being drawn as a wiggle: at least one unit of z range."""
+    z0, z1 = float(pts[:, 2].min()), float(pts[:, 2].max())
+    if z1 - z0 < 1.0:
+        mid = 0.5 * (z0 + z1)
+        ax.set_zlim(mid - 0.5, mid + 0.5)
+
+
+def multi_figures(result):
+    """Several vehicles: all trajectories (fig. 21), the distances between them (fig. 22), speeds (figs. 23-24)."""
+    sc = result.scenario
+    figs = []
+    fig = plt.figure(figsize=(7.5, 6))
+    ax = fig.add_subplot(projection="3d")
+    allp = np.vstack([r.rows[:, :3] for r in result.runs])
+    if sc.world is not None:
+        draw_obstacles_3d(ax, sc.world, (float(allp[:, 2].min()) - 0.25, float(allp[:, 2].max()) + 0.25))
+    for r in result.runs:
+        p = r.rows[:, :3]
+        name = r.setup.vehicle.name
+        tag = "avoids" if r.setup.vehicle.avoid else "non-cooperative"
+        line, = ax.plot(p[:, 0], p[:, 1], p[:, 2], lw=1.8, label=f"{name} ({tag}): {r.status}")
+        ax.scatter(*p[0], color=line.get_color(), edgecolor="black", s=30)
+        tgt = _target_point(r)
+        if tgt is not None:
+            ax.scatter(*tgt, color=line.get_color(), marker="*", s=120, edgecolor="black")
+    _pad_z(ax, allp)
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    ax.set_zlabel("z")
+    ax.legend(fontsize=7)
+    ax.set_title(f"{sc.name}: trajectories", fontsize=10)
+    fig.tight_layout()
+    figs.append(("trajectories_3d.png", fig))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    t = result.t
+    for k, (a, b) in enumerate(result.pairs):
+        ax.plot(t, result.separation[:, k], label=f"|P_{a} - P_{b}|")
+    radii = {r.setup.vehicle.name: r.setup.vehicle.radius for r in result.runs}
+    for a, b in result.pairs:
+        ax.axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8)
+    ax.set_xlabel("t")
+    ax.set_ylabel("distance")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{sc.name}: distance between the vehicles (dashed: sum of radii)", fontsize=10)
+    fig.tight_layout()
+    figs.append(("separation.png", fig))
+
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in result.runs:
+        m = r.setup.model
+        n = len(m.state_names)
+        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.rows[:, 3 : 3 + n]]), axis=1)
+        ax.plot(r.t, speed, label=r.setup.vehicle.name)
+    ax.set_xlabel("t")
+    ax.set_ylabel("radial speed")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{sc.name}: radial speeds", fontsize=10)
+    fig.tight_layout()
+    figs.append(("speeds.png", fig))
     return figs

@@ -321,7 +321,7 @@ class RunResult:
         return self.summary()["status"]
 
     def summary(self) -> dict[str, Any]:
-        return self.runs[0].summary()  # run() refuses several vehicles in this release
+        return self.runs[0].summary()
 
     def write(self, out: str | os.PathLike, plots: bool = True) -> Path:
         out = Path(out)
@@ -353,9 +353,11 @@ class RunResult:
 
 def run(scenario: Scenario) -> RunResult:
     """Fly the scenario: plan where the field is harmonic, then integrate eq. (14)-(18) with CVODE."""
-    if len(scenario.vehicles) != 1:
-        raise scenario.error("vehicles", None, "several vehicles are not available in this release (issue 4)")
     obstacles = build_shapes(scenario.world) if scenario.world is not None else []
+    if len(scenario.vehicles) > 1 or scenario.vehicles[0].table != "vehicle":
+        from .multi import run_multi
+
+        return run_multi(scenario, obstacles)
     setup = setup_vehicle(scenario, scenario.vehicles[0])
     return RunResult(scenario, [run_vehicle(scenario, setup, obstacles)])
 

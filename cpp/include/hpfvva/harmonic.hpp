@@ -55,6 +55,7 @@ class HarmonicSolver {
   std::vector<XFloat> solve_extended(const std::vector<double>& dirichlet_values) const;
   void refactor(const std::vector<double>& conductivity);
   const CholmodFactor& factor() const { return *factor_; }
+  CholmodFactor& factor() { return *factor_; }
 
  private:
   LaplacianSystem system_;

@@ -1,0 +1,50 @@
+"""Several vehicles (figs. 21-24): replanned avoidance of a non-cooperative vehicle, outputs."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+
+import hpfvva
+
+
+def test_avoiding_vehicle_keeps_its_distance_and_the_analysis_is_reused(cli, scenarios_dir, tmp_path):
+    path = scenarios_dir / "paper" / "fig21-24-antipodal.toml"
+    out = tmp_path / "anti"
+    res = cli("run", str(path), "-o", str(out), "--check")
+    assert res.returncode == 0, res.stdout + res.stderr
+    s = json.loads((out / "summary.json").read_text())
+    assert set(s["vehicles"]) == {"a", "b"}
+    assert s["min_separation"] >= 1.5
+    rp = s["replanning"]["a"]
+    assert rp["replans"] >= 50 and rp["symbolic_analyses"] == 1  # one symbolic analysis for every replan
+    for name in ("a", "b"):
+        with open(out / f"trajectory-{name}.csv") as fh:
+            rows = list(csv.reader(fh))
+        assert rows[0] == ["t", "x", "y", "z", "v", "gamma", "psi", "F_T", "F_N", "sigma", "vx_ref", "vy_ref",
+                           "vz_ref"]
+    sep = np.genfromtxt(out / "separation.csv", delimiter=",", names=True)
+    a = np.genfromtxt(out / "trajectory-a.csv", delimiter=",", names=True)
+    b = np.genfromtxt(out / "trajectory-b.csv", delimiter=",", names=True)
+    d = np.hypot(a["x"] - b["x"], a["y"] - b["y"])
+    assert np.allclose(sep["d_a_b"], d)  # the separation file is the distance of the two trajectory files
+    assert sep["d_a_b"].min() == s["min_separation"] or abs(sep["d_a_b"].min() - s["min_separation"]) < 1e-9
+    assert {"trajectories_3d.png", "separation.png", "speeds.png"} <= {p.name for p in out.iterdir()}
+
+
+def test_without_avoidance_the_vehicles_meet(scenarios_dir, tmp_path):
+    text = (scenarios_dir / "paper" / "fig21-24-antipodal.toml").read_text().replace("avoid = true", "avoid = false")
+    (tmp_path / "s.toml").write_text(text)
+    r = hpfvva.run(hpfvva.load_scenario(tmp_path / "s.toml"))
+    assert r.summary()["min_separation"] < 0.5  # the avoidance above is what kept them apart
+
+
+def test_avoid_needs_a_harmonic_field(cli, scenarios_dir, tmp_path):
+    text = (scenarios_dir / "paper" / "fig21-24-antipodal.toml").read_text().replace(
+        "avoid = false", "avoid = true")
+    (tmp_path / "s.toml").write_text(text)
+    res = cli("run", str(tmp_path / "s.toml"), "-o", str(tmp_path / "o"))
+    assert res.returncode == 2
+    assert "[vehicles.1] avoid" in res.stderr
