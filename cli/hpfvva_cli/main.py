@@ -66,7 +66,8 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
 @click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")
 @click.option("--check", is_flag=True, help="Compare the outcome with [expect] (exit 1 on a miss).")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
-def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool) -> None:
+@click.option("--animate", is_flag=True, help="Also write animation.gif, a top view of the flight.")
+def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool, animate: bool) -> None:
     """Fly SCENARIO (default: the bundled quick-start scenario) with the VVA controller."""
     import hpfvva
 
@@ -84,6 +85,10 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool)
         result.write(target, plots=not no_plots)
     except RuntimeError as exc:
         _fail(str(exc), 1)
+    if animate:
+        from hpfvva.plotting import write_animation
+
+        write_animation(result, target / "animation.gif")
     s = result.summary()
     controls = ", ".join(f"{k} {v:.3g}" for k, v in s["max_abs_control"].items())
     click.echo(f"{sc.name}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "
@@ -94,6 +99,10 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool)
         b = s["barrier"]
         click.echo(f"  barrier: K = {b['barrier_gain']:.3g}, max |Q| = {b['max_abs_Q']:.3g}, "
                    f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}")
+    if s.get("min_separation") is not None:
+        click.echo(f"  min separation {s['min_separation']:.4g}; " + ", ".join(
+            f"{k}: {v['replans']} replans, {v['symbolic_analyses']} symbolic analysis, {v['seconds']:.2g} s"
+            for k, v in s["replanning"].items()))
     if s["message"]:
         click.echo(f"  {s['message']}")
     if check:

@@ -388,3 +388,74 @@ def multi_figures(result):
     fig.tight_layout()
     figs.append(("speeds.png", fig))
     return figs
+
+
+def write_animation(result, path, frames: int = 120, fps: int = 20) -> None:
+    """A top view (x-y) of the run as an animated GIF: trajectories growing, vehicles as markers (with their
+    radius for several vehicles). Written to a temporary name in the folder, then renamed."""
+    import os
+    import tempfile
+
+    from matplotlib.animation import FuncAnimation, PillowWriter
+
+    sc = result.scenario
+    runs = result.runs
+    t = max((r.t for r in runs), key=len)
+    idx = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).astype(int))
+    fig, ax = plt.subplots(figsize=(6.5, 5.5))
+    if sc.world is not None:
+        _draw_obstacles_2d(ax, sc.world)
+    allp = np.vstack([r.rows[:, :2] for r in runs])
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    if sc.world is not None:
+        lo = np.minimum(lo, sc.world.lower[:2])
+        hi = np.maximum(hi, sc.world.upper[:2])
+    pad = 0.05 * max(hi - lo)
+    ax.set_xlim(lo[0] - pad, hi[0] + pad)
+    ax.set_ylim(lo[1] - pad, hi[1] + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x")
+    ax.set_ylabel("y")
+    lines, dots, rings = [], [], []
+    for r in runs:
+        (line,) = ax.plot([], [], lw=1.6, label=r.setup.vehicle.name)
+        (dot,) = ax.plot([], [], "o", color=line.get_color(), mec="black")
+        lines.append(line)
+        dots.append(dot)
+        ring = patches.Circle((0, 0), r.setup.vehicle.radius, fill=False, ec=line.get_color(), ls="--") \
+            if len(runs) > 1 else None
+        if ring is not None:
+            ax.add_patch(ring)
+        rings.append(ring)
+        tgt = _target_point(r)
+        if tgt is not None:
+            ax.plot(tgt[0], tgt[1], "*", color=line.get_color(), ms=12, mec="black")
+    title = ax.set_title("")
+    ax.legend(loc="upper right", fontsize=8)
+
+    def draw(k):
+        j = idx[k]
+        for r, line, dot, ring in zip(runs, lines, dots, rings, strict=True):
+            jj = min(j, len(r.t) - 1)
+            p = r.rows[: jj + 1, :2]
+            line.set_data(p[:, 0], p[:, 1])
+            dot.set_data([p[-1, 0]], [p[-1, 1]])
+            if ring is not None:
+                ring.center = (p[-1, 0], p[-1, 1])
+        title.set_text(f"{sc.name}: t = {t[j]:.2f}")
+        return [*lines, *dots, title]
+
+    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
+    path = os.fspath(path)
+    folder = os.path.dirname(path) or "."
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=".animation.", suffix=".gif", dir=folder)
+    os.close(fd)
+    try:
+        anim.save(tmp, writer=PillowWriter(fps=fps))
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        plt.close(fig)

@@ -5,9 +5,8 @@ from __future__ import annotations
 import csv
 import json
 
-import numpy as np
-
 import hpfvva
+import numpy as np
 
 
 def test_avoiding_vehicle_keeps_its_distance_and_the_analysis_is_reused(cli, scenarios_dir, tmp_path):
@@ -48,3 +47,14 @@ def test_avoid_needs_a_harmonic_field(cli, scenarios_dir, tmp_path):
     res = cli("run", str(tmp_path / "s.toml"), "-o", str(tmp_path / "o"))
     assert res.returncode == 2
     assert "[vehicles.1] avoid" in res.stderr
+
+
+def test_animation_gif(scenarios_dir, tmp_path):
+    from hpfvva.plotting import write_animation
+    from PIL import Image
+
+    r = hpfvva.run(hpfvva.load_scenario(scenarios_dir / "paper" / "fig21-24-antipodal.toml"))
+    write_animation(r, tmp_path / "a.gif", frames=8, fps=4)
+    with Image.open(tmp_path / "a.gif") as im:
+        assert im.n_frames == 8
+    assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]  # no temporary left behind
