@@ -443,7 +443,7 @@ def _parse_field(ctx: _Ctx, table: dict, world: World | None, base: Path = Path(
                     raise rctx.error("value", f"must lie in [0, 1], got {value:g}")
                 shape_table = {k: v for k, v in reg.items() if k != "value"}
                 if shape_table.get("shape") == "image":
-                    raise rctx.error("shape", "fitness regions take box, sphere or cylinder (use `fitness` for an image)")
+                    raise rctx.error("shape", "fitness regions take box, sphere or cylinder (images: `fitness`)")
                 parsed.append((_parse_obstacle(rctx, shape_table, world.dims, i, base), value))
             spec.extra["fitness_regions"] = parsed
         if ftype not in PLANNER_FIELDS:
