@@ -52,6 +52,13 @@ class PathSettings:
     max_steps: int
     def __init__(self) -> None: ...
 
+class DirectionalRegion:
+    def __init__(self, shape: Shape, direction: Vec3) -> None: ...
+    @property
+    def shape(self) -> Shape: ...
+    @property
+    def direction(self) -> list[float]: ...
+
 class PlannerSettings:
     grid: Grid
     open_boundary: bool
@@ -64,6 +71,13 @@ class PlannerSettings:
     flat_tolerance: float
     compute_path: bool
     path: PathSettings
+    regions: list[DirectionalRegion]
+    sigma_forward: float
+    sigma_backward: float
+    max_directional_iterations: int
+    fitness: list[float]
+    start_radius: float
+    forbidden: list[Shape]
     def __init__(self) -> None: ...
 
 class HarmonicField:
@@ -103,6 +117,13 @@ class PlanResult:
     flat_cells: int
     levels: int
     deep_unknowns: int
+    directional_status: str
+    directional_iterations: int
+    directional_nodes: int
+    directional_changed: int
+    directional_backward: int
+    directional_period: int
+    directional_change: float
     margin: float
     goal_radius: float
     factor_nonzeros: float
@@ -119,3 +140,126 @@ def assemble_laplacian(grid: Grid, dirichlet: npt.ArrayLike, open_boundary: bool
     npt.NDArray[np.int64], npt.NDArray[np.int64], npt.NDArray[np.float64], npt.NDArray[np.int64]]: ...
 def solve_laplacian(grid: Grid, dirichlet: npt.ArrayLike, values: npt.ArrayLike, open_boundary: bool = False,
                     extended: bool = False) -> npt.NDArray[np.float64]: ...
+
+class Replanner:
+    def __init__(self, settings: PlannerSettings) -> None: ...
+    def replan(self, centers: list[Vec3], radii: list[float]) -> HarmonicField: ...
+    @property
+    def replans(self) -> int: ...
+    @property
+    def analyses(self) -> int: ...
+    @property
+    def last_flat_cells(self) -> int: ...
+    @property
+    def seconds(self) -> float: ...
+
+class ParamInfo:
+    name: str
+    default: float
+    meaning: str
+
+class ModelDescription:
+    name: str
+    description: str
+    states: list[str]
+    controls: list[str]
+    params: list[ParamInfo]
+
+class VehicleModel:
+    @property
+    def name(self) -> str: ...
+    @property
+    def state_names(self) -> list[str]: ...
+    @property
+    def control_names(self) -> list[str]: ...
+    @property
+    def regularity_names(self) -> list[str]: ...
+    def global_velocity(self, local_state: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def local_dynamics(self, local_state: npt.ArrayLike, control: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def state_jacobian(self, local_state: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def actuation_jacobian(self, local_state: npt.ArrayLike, control: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def regularity(self, local_state: npt.ArrayLike) -> list[float]: ...
+
+def list_models() -> list[ModelDescription]: ...
+def make_model(name: str, params: dict[str, float] = ..., actuation: npt.ArrayLike = ...) -> VehicleModel: ...
+
+class ReferenceField:
+    speed: float
+    @property
+    def kind(self) -> str: ...
+    def velocity(self, position: npt.ArrayLike) -> npt.NDArray[np.float64]: ...
+    def distance(self, position: npt.ArrayLike) -> float: ...
+
+class AttractorField(ReferenceField):
+    def __init__(self, target: npt.ArrayLike, speed: float, slow_radius: float) -> None: ...
+
+class LineField(ReferenceField):
+    def __init__(self, point: npt.ArrayLike, direction: npt.ArrayLike, speed: float, approach_angle: float,
+                 gain: float) -> None: ...
+
+class OrbitField(ReferenceField):
+    def __init__(self, cx: float, cy: float, radius: float, altitude: float, speed: float, clockwise: bool,
+                 approach_angle: float, gain: float, altitude_gain: float) -> None: ...
+
+class SpiralField(ReferenceField):
+    def __init__(self, cx: float, cy: float, altitude: float, spacing: float, speed: float,
+                 altitude_gain: float) -> None: ...
+
+class HarmonicReference(ReferenceField):
+    def __init__(self, field: HarmonicField, goal: npt.ArrayLike, goal_radius: float, speed: float,
+                 slow_radius: float, altitude: float, altitude_gain: float) -> None: ...
+
+class UniformField(ReferenceField):
+    def __init__(self, velocity: npt.ArrayLike) -> None: ...
+
+class ControllerSettings:
+    k_u: float
+    k_lambda: float
+    u_min: npt.NDArray[np.float64]
+    u_max: npt.NDArray[np.float64]
+    barrier_gain: float
+    frozen_local_reference: bool
+    local_reference: npt.NDArray[np.float64]
+    def __init__(self) -> None: ...
+
+class SimulationSettings:
+    t_end: float
+    output_dt: float
+    rtol: float
+    atol: float
+    noise_std: npt.NDArray[np.float64]
+    noise_seed: int
+    noise_rate: float
+    max_steps: int
+    max_events: int
+    def __init__(self) -> None: ...
+
+class SimulationResult:
+    t: list[float]
+    rows: npt.NDArray[np.float64]
+    e_lambda: list[float]
+    e_p: list[float]
+    distance: list[float]
+    end: str
+    message: str
+    t_final: float
+    steps: int
+    rhs_evals: int
+    jac_evals: int
+    jac_rhs_evals: int
+    error_test_fails: int
+    nonlinear_iterations: int
+    barrier_events: int
+    wall_seconds: float
+    max_abs_q: float
+    max_abs_q_bounded: float
+    barrier_gain: float
+    barrier_condition_held: bool
+    min_clearance: float
+
+def simulate(model: VehicleModel, field: ReferenceField, obstacles: list[Shape], position: npt.ArrayLike,
+             local_state: npt.ArrayLike, control: npt.ArrayLike, controller: ControllerSettings,
+             simulation: SimulationSettings) -> SimulationResult: ...
+def attractor_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings,
+                   position: npt.ArrayLike, local_state: npt.ArrayLike,
+                   control: npt.ArrayLike) -> npt.NDArray[np.float64]: ...

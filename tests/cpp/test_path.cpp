@@ -84,3 +84,28 @@ TEST(Path, BadPlacementsThrow) {
   st.goal = {7, 5, 0};
   EXPECT_THROW(plan(st), std::invalid_argument);
 }
+
+TEST(Replanner, MatchesAFreshPlanAndKeepsTheAnalysis) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 4, 0}, 0.05);
+  st.obstacles = {std::make_shared<BoxShape>(2, Vec3{1.0, 0.0, 0}, Vec3{1.3, 2.5, 0})};
+  st.start = {0.5, 1.0, 0};
+  st.goal = {5.5, 2.0, 0};
+  Replanner rp(st);
+  for (double cx : {2.5, 3.0, 3.5, 4.0}) {
+    const auto field = rp.replan({{cx, 2.1, 0}}, {0.6});
+    PlannerSettings fresh = st;
+    fresh.obstacles.push_back(std::make_shared<SphereShape>(2, Vec3{cx, 2.1, 0}, 0.6));
+    fresh.compute_path = false;
+    const PlanResult ref = plan(fresh);
+    const auto a = field->log_attraction(), b = ref.field->log_attraction();
+    double worst = 0.0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      ASSERT_EQ(std::isfinite(a[i]), std::isfinite(b[i])) << i;
+      if (std::isfinite(a[i])) worst = std::max(worst, std::abs(a[i] - b[i]));
+    }
+    EXPECT_LT(worst, 1e-10) << "cx = " << cx;
+  }
+  EXPECT_EQ(rp.replans(), 4);
+  EXPECT_EQ(rp.analyses(), 1);
+}
