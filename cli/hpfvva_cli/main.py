@@ -13,6 +13,17 @@ def _fail(message: str, code: int = 2) -> None:
     sys.exit(code)
 
 
+def _check_expectations(sc, summary: dict) -> None:
+    """--check: one line per [expect] entry not met, then exit 1."""
+    import hpfvva
+
+    failures = hpfvva.check_expectations(sc.expect, summary)
+    for f in failures:
+        click.echo(f"  expectation not met: {f}", err=True)
+    if failures:
+        sys.exit(1)
+
+
 def _out_dir(out: str | None, name: str) -> Path:
     return Path(out) if out else Path("results") / name
 
@@ -54,11 +65,7 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
                    f"{d['backward_nodes']} of {d['region_nodes']} region nodes against the direction, "
                    f"last change {d['changed_nodes']} nodes, {d['final_change']:.3g} in W")
     if check:
-        failures = hpfvva.check_expectations(sc.expect, s)
-        for f in failures:
-            click.echo(f"  expectation not met: {f}", err=True)
-        if failures:
-            sys.exit(1)
+        _check_expectations(sc, s)
 
 
 @cli.command("run")
@@ -106,11 +113,7 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
     if s["message"]:
         click.echo(f"  {s['message']}")
     if check:
-        failures = hpfvva.check_expectations(sc.expect, s)
-        for f in failures:
-            click.echo(f"  expectation not met: {f}", err=True)
-        if failures:
-            sys.exit(1)
+        _check_expectations(sc, s)
 
 
 @cli.command("batch")

@@ -97,6 +97,24 @@ double param(const ModelParams& p, const char* name, double dflt) {
   return it == p.scalars.end() ? dflt : it->second;
 }
 
+// Eq. (6), shared by both fixed-wing models: P' = G(v, gamma, psi) and lambda' for given F_T, F_N, sigma.
+template <class T>
+void fixed_wing_velocity(const T* lam, T* out) {
+  using std::cos;
+  using std::sin;
+  out[0] = lam[0] * cos(lam[1]) * cos(lam[2]);
+  out[1] = lam[0] * cos(lam[1]) * sin(lam[2]);
+  out[2] = lam[0] * sin(lam[1]);
+}
+template <class T, class F>
+void fixed_wing_dynamics(const T* lam, const F& ft, const F& fn, const F& sigma, double mass, double g, T* out) {
+  using std::cos;
+  using std::sin;
+  out[0] = ft / mass - g * sin(lam[1]);
+  out[1] = fn * cos(sigma) / (mass * lam[0]) - g * cos(lam[1]) / lam[0];
+  out[2] = fn * sin(sigma) / (mass * lam[0] * cos(lam[1]));
+}
+
 // Eq. (6): the point-mass fixed-wing aircraft, controls F_T, F_N, sigma.
 class FixedWing : public AutoDiffModel<FixedWing> {
  public:
@@ -110,19 +128,11 @@ class FixedWing : public AutoDiffModel<FixedWing> {
   std::vector<std::string> control_names() const override { return {"F_T", "F_N", "sigma"}; }
   template <class T>
   void g(const T* lam, T* out) const {
-    using std::cos;
-    using std::sin;
-    out[0] = lam[0] * cos(lam[1]) * cos(lam[2]);
-    out[1] = lam[0] * cos(lam[1]) * sin(lam[2]);
-    out[2] = lam[0] * sin(lam[1]);
+    fixed_wing_velocity(lam, out);
   }
   template <class T, class U>
   void f(const T* lam, const U* u, T* out) const {
-    using std::cos;
-    using std::sin;
-    out[0] = u[0] / mass_ - g_ * sin(lam[1]);
-    out[1] = u[1] * cos(u[2]) / (mass_ * lam[0]) - g_ * cos(lam[1]) / lam[0];
-    out[2] = u[1] * sin(u[2]) / (mass_ * lam[0] * cos(lam[1]));
+    fixed_wing_dynamics(lam, u[0], u[1], u[2], mass_, g_, out);
   }
   std::vector<double> regularity(const VectorXd& lam) const override { return {lam[0], std::cos(lam[1])}; }
   std::vector<std::string> regularity_names() const override { return {"v > 0", "|gamma| < pi/2"}; }
@@ -144,11 +154,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
   std::vector<std::string> control_names() const override { return {"T", "epsilon", "sigma"}; }
   template <class T>
   void g(const T* lam, T* out) const {
-    using std::cos;
-    using std::sin;
-    out[0] = lam[0] * cos(lam[1]) * cos(lam[2]);
-    out[1] = lam[0] * cos(lam[1]) * sin(lam[2]);
-    out[2] = lam[0] * sin(lam[1]);
+    fixed_wing_velocity(lam, out);
   }
   template <class T, class U>
   void f(const T* lam, const U* u, T* out) const {
@@ -157,9 +163,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
     const T q = 0.5 * rho_ * lam[0] * lam[0];
     const T ft = u[0] * cos(u[1]) - cd_ * q;  // eq. (7), (8)
     const T fn = u[0] * sin(u[1]) + cl_ * q;
-    out[0] = ft / mass_ - g_ * sin(lam[1]);
-    out[1] = fn * cos(u[2]) / (mass_ * lam[0]) - g_ * cos(lam[1]) / lam[0];
-    out[2] = fn * sin(u[2]) / (mass_ * lam[0] * cos(lam[1]));
+    fixed_wing_dynamics(lam, ft, fn, T(u[2]), mass_, g_, out);
   }
   std::vector<double> regularity(const VectorXd& lam) const override { return {lam[0], std::cos(lam[1])}; }
   std::vector<std::string> regularity_names() const override { return {"v > 0", "|gamma| < pi/2"}; }

@@ -17,7 +17,7 @@ from . import _core
 from .outputs import write_csv, write_json
 from .planning import planner_settings
 from .scenario import Scenario
-from .simulation import Run, RunResult, _summary, classify, setup_vehicle, simulation_settings, write_run
+from .simulation import Run, RunResult, _summary, classify, setup_vehicle, simulation_settings, write_figures, write_run
 
 _STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")
 
@@ -75,14 +75,7 @@ class MultiResult(RunResult):
             write_run(r, out, name_suffix=f"-{r.setup.vehicle.name}")
         header = ["t"] + [f"d_{a}_{b}" for a, b in self.pairs]
         write_csv(out / "separation.csv", header, np.column_stack([self.t, self.separation]))
-        if figs:
-            import matplotlib.pyplot as plt
-
-            from .outputs import write_figure
-
-            for name, fig in figs:
-                write_figure(out / name, fig)
-                plt.close(fig)
+        write_figures(out, figs)
         write_json(out / "summary.json", self.summary())
         return out
 

@@ -295,6 +295,19 @@ def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | N
     return {"max": float(best.max()), "mean": float(best.mean())}
 
 
+def write_figures(out: Path, figs: list) -> None:
+    """Each (file name, figure) to OUT (atomically), then closed."""
+    if not figs:
+        return
+    import matplotlib.pyplot as plt
+
+    from .outputs import write_figure
+
+    for name, fig in figs:
+        write_figure(out / name, fig)
+        plt.close(fig)
+
+
 def _atomic_dir_ready(out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
 
@@ -339,14 +352,7 @@ class RunResult:
             figs = run_figures(self)
         for r in self.runs:
             write_run(r, out)
-        if figs:
-            import matplotlib.pyplot as plt
-
-            from .outputs import write_figure
-
-            for name, fig in figs:
-                write_figure(out / name, fig)
-                plt.close(fig)
+        write_figures(out, figs)
         write_json(out / "summary.json", self.summary())
         return out
 

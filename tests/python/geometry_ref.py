@@ -22,6 +22,6 @@ def signed_distance(obstacles, points: np.ndarray, dims: int) -> np.ndarray:
             q = np.column_stack([qr, qz])
             d = np.linalg.norm(np.maximum(q, 0), axis=1) + np.minimum(q.max(axis=1), 0)
         else:
-            raise NotImplementedError(ob.shape)
+            raise ValueError(f"no reference distance for shape {ob.shape!r}")
         best = np.minimum(best, d)
     return best
