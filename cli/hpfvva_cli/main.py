@@ -121,7 +121,7 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
 @click.option("-o", "--out", type=click.Path(file_okay=False), default="results/batch", show_default=True,
               help="Output folder: one sub-folder per scenario, plus batch.csv and batch.json.")
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, help="Parallel processes (default: cores).")
-@click.option("--check", is_flag=True, help="Exit 1 when any [expect] entry is not met.")
+@click.option("--check", is_flag=True, help="Strict: a scenario without an [expect] table also fails.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
 def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, no_plots: bool) -> None:
     """Run scenario files and folders (every *.toml below) in parallel; print and write the table."""
@@ -151,11 +151,15 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
             click.echo(f"  {r['name']}: {f.splitlines()[0]}", err=True)
     batch.write_tables(ordered, Path(out))
     bad = sum(r["status"] in ("bad_input", "error") for r in ordered)
-    unmet = sum(r["expect"] == "NOT met" for r in ordered)
+    unmet = sum(r["expect"] == "NOT met" or (check and r["expect"] == "none") for r in ordered)
+    if check:
+        for r in ordered:
+            if r["expect"] == "none":
+                click.echo(f"  {r['name']}: no [expect] table (--check requires one)", err=True)
     click.echo(f"{len(ordered)} scenarios, {unmet} with expectations not met, {bad} bad input or errors -> {out}")
     if bad:
         sys.exit(2 if all(r["status"] != "error" for r in ordered) else 1)
-    if check and unmet:
+    if unmet:
         sys.exit(1)
 
 

@@ -23,13 +23,17 @@ def test_batch_table_and_exit_status(cli, scenarios_dir, tmp_path):
     assert len(table) == 2 and all(r["expect"] == "met" for r in table)
     assert (out / "fig47-48-underactuated" / "summary.json").exists()
 
-    # An expectation that fails: exit 1 with --check, 0 without.
-    text = (src / "sub.toml").read_text().replace('status = "stalled"', 'status = "converged"')
-    (src / "sub.toml").write_text(text)
+    # A scenario without [expect]: fine, unless --check (strict) asks every scenario to state one.
+    (src / "sub.toml").write_text((src / "sub.toml").read_text().split("[expect]")[0])
+    assert cli("batch", str(src), "-o", str(out), "--no-plots").returncode == 0
     res = cli("batch", str(src), "-o", str(out), "--check", "--no-plots")
+    assert res.returncode == 1 and "no [expect] table" in res.stderr
+
+    # An expectation that fails: exit 1.
+    (src / "sub.toml").write_text((src / "sub.toml").read_text() + '\n[expect]\nstatus = "converged"\n')
+    res = cli("batch", str(src), "-o", str(out), "--no-plots")
     assert res.returncode == 1
     assert "expected converged, got stalled" in res.stderr
-    assert cli("batch", str(src), "-o", str(out), "--no-plots").returncode == 0
 
     # Bad input in one file: reported in its row, exit 2, the others still run.
     (src / "bad.toml").write_text("[world]\ndims = 4\n")
