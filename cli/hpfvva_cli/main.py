@@ -13,6 +13,26 @@ def _fail(message: str, code: int = 2) -> None:
     sys.exit(code)
 
 
+def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool):
+    """Load SCENARIO, solve it (hpfvva.plan or hpfvva.run), write its outputs: bad input exits 2 with one
+    line, a solver failure or a refused output exits 1 with one line."""
+    import hpfvva
+
+    try:
+        sc = hpfvva.load_scenario(scenario)
+        result = solve(sc)
+    except hpfvva.ScenarioError as exc:
+        _fail(str(exc))
+    except RuntimeError as exc:
+        _fail(f"{scenario}: solver failure: {exc}", 1)
+    target = _out_dir(out, sc.name)
+    try:
+        result.write(target, plots=not no_plots)
+    except RuntimeError as exc:
+        _fail(str(exc), 1)
+    return sc, result, target
+
+
 def _check_expectations(sc, summary: dict) -> None:
     """--check: one line per [expect] entry not met, then exit 1."""
     import hpfvva
@@ -43,15 +63,7 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
     """Solve the harmonic planner of SCENARIO: field.npz, path.csv, plan.png, summary.json."""
     import hpfvva
 
-    try:
-        sc = hpfvva.load_scenario(scenario)
-        p = hpfvva.plan(sc)
-    except hpfvva.ScenarioError as exc:
-        _fail(str(exc))
-    except RuntimeError as exc:
-        _fail(f"{scenario}: solver failure: {exc}", 1)
-    target = _out_dir(out, sc.name)
-    p.write(target, plots=not no_plots)
+    sc, p, target = _solve_and_write(scenario, hpfvva.plan, out, no_plots)
     s = p.summary()
     clearance = "n/a" if s["min_clearance"] is None else f"{s['min_clearance']:.4g}"
     click.echo(f"{sc.name}: {s['status']}  path length {s['path_length']:.4g}  min clearance {clearance}  "
@@ -80,18 +92,7 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
 
     if scenario is None:
         scenario = hpfvva.quickstart_scenario()
-    try:
-        sc = hpfvva.load_scenario(scenario)
-        result = hpfvva.run(sc)
-    except hpfvva.ScenarioError as exc:
-        _fail(str(exc))
-    except RuntimeError as exc:
-        _fail(f"{scenario}: solver failure: {exc}", 1)
-    target = _out_dir(out, sc.name)
-    try:
-        result.write(target, plots=not no_plots)
-    except RuntimeError as exc:
-        _fail(str(exc), 1)
+    sc, result, target = _solve_and_write(scenario, hpfvva.run, out, no_plots)
     if animate:
         from hpfvva.plotting import write_animation
 

@@ -209,6 +209,19 @@ def _target_point(run):
     return None
 
 
+def _time_figure(t, series, ylabel: str, title: str):
+    """One panel of curves against t: series is a list of (values, label, line style)."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for values, label, style in series:
+        ax.plot(t, values, style, label=label)
+    ax.set_xlabel("t")
+    ax.set_ylabel(ylabel)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    ax.set_title(title, fontsize=10)
+    return fig
+
+
 def run_figures(result):
     """The paper's figures for a run: 3-D trajectory, x/y/z, speed, orientation, controls, E_lambda and E_P."""
     figs = []
@@ -266,36 +279,16 @@ def run_figures(result):
             fig.tight_layout()
             figs.append(("trajectory_xy.png", fig))
 
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for i, name in enumerate("xyz"):
-            ax.plot(t, p[:, i], label=name)
-        ax.set_xlabel("t")
-        ax.set_ylabel("position")
-        ax.legend()
-        ax.grid(alpha=0.3)
-        ax.set_title(f"{title} - x, y, z", fontsize=10)
-        figs.append(("position.png", fig))
-
-        fig, ax = plt.subplots(figsize=(7, 4))
         speed = np.linalg.norm(np.array([m.global_velocity(row) for row in lam]), axis=1)
-        ax.plot(t, speed, label="|P'| (radial speed)")
-        ax.plot(t, np.linalg.norm(rows[:, -3:], axis=1), "--", label="|P_r'| (reference)")
-        ax.set_xlabel("t")
-        ax.set_ylabel("speed")
-        ax.legend()
-        ax.grid(alpha=0.3)
-        ax.set_title(f"{title} - speed", fontsize=10)
-        figs.append(("speed.png", fig))
-
-        fig, ax = plt.subplots(figsize=(7, 4))
-        for i, name in enumerate(m.state_names[1:], start=1):
-            ax.plot(t, lam[:, i], label=name)
-        ax.set_xlabel("t")
-        ax.set_ylabel("angle [rad]")
-        ax.legend()
-        ax.grid(alpha=0.3)
-        ax.set_title(f"{title} - orientation", fontsize=10)
-        figs.append(("orientation.png", fig))
+        figs.append(("position.png", _time_figure(t, [(p[:, i], name, "-") for i, name in enumerate("xyz")],
+                                                  "position", f"{title} - x, y, z")))
+        ref_speed = np.linalg.norm(rows[:, -3:], axis=1)
+        figs.append(("speed.png", _time_figure(
+            t, [(speed, "|P'| (radial speed)", "-"), (ref_speed, "|P_r'| (reference)", "--")], "speed",
+            f"{title} - speed")))
+        figs.append(("orientation.png", _time_figure(
+            t, [(lam[:, i], name, "-") for i, name in enumerate(m.state_names[1:], start=1)], "angle [rad]",
+            f"{title} - orientation")))
 
         fig, axes = plt.subplots(k, 1, figsize=(7, 1.6 * k + 1), sharex=True, squeeze=False)
         for i, name in enumerate(m.control_names):
