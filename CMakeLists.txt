@@ -26,7 +26,8 @@ add_library(hpfvva_core STATIC
   cpp/src/planner.cpp
   cpp/src/models.cpp
   cpp/src/reference.cpp
-  cpp/src/controller.cpp)
+  cpp/src/controller.cpp
+  cpp/src/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
   Eigen3::Eigen CHOLMOD::CHOLMOD
@@ -56,7 +57,8 @@ if(HPFVVA_BUILD_TESTS)
     tests/cpp/test_field.cpp
     tests/cpp/test_geometry.cpp
     tests/cpp/test_path.cpp
-    tests/cpp/test_controller.cpp)
+    tests/cpp/test_controller.cpp
+    tests/cpp/test_sundials_kernels.cpp)
   target_link_libraries(hpfvva_tests PRIVATE hpfvva_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hpfvva_tests DISCOVERY_TIMEOUT 60)

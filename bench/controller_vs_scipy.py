@@ -4,7 +4,8 @@
 
 Cases: a 60 s fixed-wing line-following flight (eq. 6, K_u = 5, K_lambda = 2) and a 30 s flight of the
 redundant spherical vehicle (eq. 56-57) to an attractor. Each is timed as the best of several repeats in
-this one process; the scipy version is the numpy implementation of tests/python/test_run.py.
+this one process; the scipy version is the numpy implementation of tests/python/test_run.py. The baseline
+column is hpfvva itself with Debian's (unoptimized) SUNDIALS kernels, in the same run.
 """
 
 from __future__ import annotations
@@ -38,12 +39,30 @@ def scipy_rhs(kind):
     return rhs, y0
 
 
+def time_ours(sc, compiled: bool, repeats: int, exact_jacobian: bool = False):
+    """Best-of-`repeats` CVODE wall time of hpfvva's integration (inside simulate), and its last result."""
+    from hpfvva import _core
+    from hpfvva.simulation import setup_vehicle, simulation_settings
+
+    setup = setup_vehicle(sc, sc.vehicles[0])
+    ss = simulation_settings(sc, list(setup.model.control_names))
+    ss.compiled_kernels = compiled
+    ss.exact_jacobian = exact_jacobian
+    best, r = np.inf, None
+    for _ in range(repeats):
+        r = _core.simulate(setup.model, setup.reference, [], setup.vehicle.position, setup.lam0, setup.u0,
+                           setup.controller, ss)
+        best = min(best, r.wall_seconds)
+    return best, r
+
+
 def main() -> None:
     import tempfile
 
     repeats = 5
-    print(f"{'case':<28} {'rtol':>7} {'hpfvva ms':>10} {'steps':>6} {'scipy BDF ms':>13} {'ratio':>7} "
-          f"{'scipy LSODA ms':>15} {'ratio':>7}")
+    accuracy = []
+    print(f"{'case':<26} {'rtol':>6} {'hpfvva ms':>9} {'steps':>5} {'Debian-kernels ms':>17} {'steps':>5} "
+          f"{'BDF ms':>7} {'steps':>5} {'ratio':>5} {'LSODA ms':>8} {'ratio':>5} {'exact-J ms':>10} {'steps':>5}")
     for label, (text, kind) in CASES.items():
         for rtol, atol in ((1e-6, 1e-9), (1e-10, 1e-12)):
             body = text.replace("rtol = 1e-10", f"rtol = {rtol}").replace("atol = 1e-12", f"atol = {atol}")
@@ -51,14 +70,14 @@ def main() -> None:
                 p = Path(d) / "s.toml"
                 p.write_text(body)
                 sc = hpfvva.load_scenario(p)
-                ours = []
-                for _ in range(repeats):
-                    r = hpfvva.run(sc).runs[0].result
-                    ours.append(r.wall_seconds)
-                steps = r.steps
-                t_eval = np.asarray(hpfvva.run(sc).runs[0].t)
+                o, r = time_ours(sc, True, repeats)
+                base, rb = time_ours(sc, False, repeats)
+                exact_j, rx = time_ours(sc, True, repeats, exact_jacobian=True)
+            t_eval = np.asarray(r.t)
             rhs, y0 = scipy_rhs(kind)
-            times = {}
+            times, steps, errors = {}, {}, {}
+            exact = solve_ivp(rhs, (0, t_eval[-1]), y0, method="DOP853", rtol=1e-13, atol=1e-14, t_eval=t_eval).y.T
+            errors["hpfvva"] = np.abs(np.asarray(r.rows)[:, : y0.size] - exact).max()
             for method in ("BDF", "LSODA"):
                 best = np.inf
                 for _ in range(2):
@@ -67,10 +86,22 @@ def main() -> None:
                     best = min(best, time.perf_counter() - t0)
                     assert sol.success, sol.message
                 times[method] = best
-            o = min(ours)
-            print(f"{label:<28} {rtol:>7.0e} {o * 1e3:>10.2f} {steps:>6} {times['BDF'] * 1e3:>13.1f} "
-                  f"{times['BDF'] / o:>7.0f} {times['LSODA'] * 1e3:>15.1f} {times['LSODA'] / o:>7.0f}", flush=True)
-    print("\nhpfvva ms: CVODE wall time of the integration (best of 5); ratio: scipy time / hpfvva time.")
+                errors[method] = np.abs(sol.y.T - exact).max()
+                # solve_ivp does not report its step count; count the steps of the same solve without t_eval.
+                steps[method] = len(solve_ivp(rhs, (0, t_eval[-1]), y0, method=method, rtol=rtol, atol=atol).t) - 1
+            print(f"{label:<26} {rtol:>6.0e} {o * 1e3:>9.2f} {r.steps:>5} {base * 1e3:>17.2f} {rb.steps:>5} "
+                  f"{times['BDF'] * 1e3:>7.1f} {steps['BDF']:>5} {times['BDF'] / o:>5.0f} "
+                  f"{times['LSODA'] * 1e3:>8.1f} {times['LSODA'] / o:>5.0f} {exact_j * 1e3:>10.2f} {rx.steps:>5}",
+                  flush=True)
+            accuracy.append((label, rtol, errors))
+    print("\nhpfvva ms: CVODE wall time of the integration with the compiled kernels (best of 5); Debian-kernels: "
+          "the same with\nDebian's SUNDIALS vector/matrix/LU kernels (compiled_kernels = False); ratio: scipy time / "
+          "hpfvva time;\nexact-J: hpfvva with the exact Jacobian of the whole right-hand side instead of CVODE's "
+          "difference quotients.")
+    print(f"\n{'max |error| over the output rows':<34} {'rtol':>6} {'hpfvva':>9} {'scipy BDF':>9} {'LSODA':>9}")
+    for label, rtol, e in accuracy:
+        print(f"{label:<34} {rtol:>6.0e} {e['hpfvva']:>9.1e} {e['BDF']:>9.1e} {e['LSODA']:>9.1e}")
+    print("error: against DOP853 at rtol 1e-13, atol 1e-14 on the same output times, all state components.")
 
 
 if __name__ == "__main__":

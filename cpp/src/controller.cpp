@@ -17,21 +17,6 @@
 namespace hpfvva {
 namespace {
 
-struct DenseMatrix {
-  DenseMatrix(sunindextype n, SUNContext ctx) : m(SUNDenseMatrix(n, n, ctx)) {
-    if (!m) throw std::runtime_error("SUNDenseMatrix failed");
-  }
-  ~DenseMatrix() { SUNMatDestroy(m); }
-  SUNMatrix m;
-};
-struct DenseSolver {
-  DenseSolver(N_Vector y, SUNMatrix a, SUNContext ctx) : s(SUNLinSol_Dense(y, a, ctx)) {
-    if (!s) throw std::runtime_error("SUNLinSol_Dense failed");
-  }
-  ~DenseSolver() { SUNLinSolFree(s); }
-  SUNLinearSolver s;
-};
-
 struct Rates {
   Vector3d g, pr;
   SmallVector f, lam_r, q;
@@ -67,18 +52,82 @@ struct RunContext {
     r.q.noalias() = c->k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
     return r;
   }
+
+  // The right-hand side of (P, lambda, u), eq. (5) and (14)-(15).
+  void rhs(const double* y, double* d) const {
+    const Rates r = rates(y);
+    for (int k = 0; k < 3; ++k) d[k] = r.g[k];
+    for (int k = 0; k < n; ++k) d[3 + k] = r.f[k];
+    for (int k = 0; k < m; ++k) d[3 + n + k] = mode[k] != 0 ? 0.0 : r.q[k];  // eq. (15): chi = -Q there
+  }
+
+  // Its Jacobian, column-major with leading dimension 3 + n + m. Exact (nested automatic differentiation of
+  // G and F) but for the reference field's own derivative dP_r_dot/dP, by central differences of the field.
+  // With e = lambda_r_dot - F and d = P_r_dot - G:
+  //   d lambda_r_dot = K_lambda [J_lambda^T dP_r_dot + (sum_r d_r G_r'' - J_lambda^T J_lambda) dlambda]
+  //   dQ = K_u [(sum_k e_k F_k,u'') d(lambda, u) + J_u^T (d lambda_r_dot - F_lambda dlambda - J_u du)]
+  void jacobian(const double* y, double* jac) const {
+    const int dim = 3 + n + m;
+    auto at = [&](int row, int col) -> double& { return jac[static_cast<std::size_t>(col) * dim + row]; };
+    std::fill(jac, jac + static_cast<std::size_t>(dim) * dim, 0.0);
+    const Vector3d p(y[0], y[1], y[2]);
+    double ua[16];
+    for (int i = 0; i < m; ++i) ua[i] = y[3 + n + i] + noise[i];
+    ModelEvaluation e;
+    model->evaluate(y + 3, ua, e);
+    const Vector3d pr = field->velocity(p), dvec = pr - e.g;
+    MatrixXd dpr(3, 3);
+    for (int k = 0; k < 3; ++k) {
+      const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
+      Vector3d a = p, b = p;
+      a[k] += h;
+      b[k] -= h;
+      dpr.col(k) = (field->velocity(a) - field->velocity(b)) / (a[k] - b[k]);
+    }
+    const VectorXd lam_r = c->frozen_local_reference ? VectorXd(c->local_reference)
+                                                     : VectorXd(c->k_lambda * e.jl.transpose() * dvec);
+    const VectorXd err = lam_r - e.f;
+    SecondOrderTerms so;
+    model->second_order(y + 3, ua, dvec.data(), err.data(), so);
+    for (int r = 0; r < 3; ++r)
+      for (int j = 0; j < n; ++j) at(r, 3 + j) = e.jl(r, j);  // dG/dlambda
+    for (int r = 0; r < n; ++r) {
+      for (int j = 0; j < n; ++j) at(3 + r, 3 + j) = so.f_lambda(r, j);
+      for (int j = 0; j < m; ++j) at(3 + r, 3 + n + j) = e.ju(r, j);
+    }
+    MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
+    if (!c->frozen_local_reference) {
+      dlr_dp = c->k_lambda * e.jl.transpose() * dpr;
+      dlr_dl = c->k_lambda * (so.h_g - e.jl.transpose() * e.jl);
+    }
+    const MatrixXd ju = e.ju;
+    const MatrixXd dq_dp = c->k_u * ju.transpose() * dlr_dp;
+    const MatrixXd dq_dl = c->k_u * (so.h_ul + ju.transpose() * (dlr_dl - so.f_lambda));
+    const MatrixXd dq_du = c->k_u * (so.h_uu - ju.transpose() * ju);
+    for (int i = 0; i < m; ++i) {
+      if (mode[i] != 0) continue;  // held: u_i' = 0
+      for (int j = 0; j < 3; ++j) at(3 + n + i, j) = dq_dp(i, j);
+      for (int j = 0; j < n; ++j) at(3 + n + i, 3 + j) = dq_dl(i, j);
+      for (int j = 0; j < m; ++j) at(3 + n + i, 3 + n + j) = dq_du(i, j);
+    }
+  }
 };
 
 int vva_rhs(double /*t*/, N_Vector yv, N_Vector ydot, void* data) {
   const auto* ctx = static_cast<const RunContext*>(data);
   const double* y = N_VGetArrayPointer(yv);
   double* d = N_VGetArrayPointer(ydot);
-  const Rates r = ctx->rates(y);
-  for (int k = 0; k < 3; ++k) d[k] = r.g[k];
-  for (int k = 0; k < ctx->n; ++k) d[3 + k] = r.f[k];
-  for (int k = 0; k < ctx->m; ++k) d[3 + ctx->n + k] = ctx->mode[k] != 0 ? 0.0 : r.q[k];  // eq. (15): chi = -Q there
+  ctx->rhs(y, d);
   for (int k = 0; k < 3 + ctx->n + ctx->m; ++k)
     if (!std::isfinite(d[k])) return 1;  // recoverable: CVODE retries with a smaller step
+  return 0;
+}
+
+int vva_jacobian(double /*t*/, N_Vector yv, N_Vector /*fy*/, SUNMatrix jac, void* data, N_Vector, N_Vector, N_Vector) {
+  const auto* ctx = static_cast<const RunContext*>(data);
+  ctx->jacobian(N_VGetArrayPointer(yv), SUNDenseMatrix_Data(jac));
+  for (sunindextype k = 0; k < SUNDenseMatrix_LData(jac); ++k)
+    if (!std::isfinite(SUNDenseMatrix_Data(jac)[k])) return 1;  // recoverable
   return 0;
 }
 
@@ -143,6 +192,24 @@ VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, 
   VectorXd y(3 + lam.size() + u.size());
   y << p, lam, u;
   return ctx.rates(y.data()).q;
+}
+
+VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                  const VectorXd& y, const std::vector<int>& held) {
+  const int n = model.n_state(), m = model.n_control();
+  RunContext ctx{&model, &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held, VectorXd::Zero(m)};
+  VectorXd d(3 + n + m);
+  ctx.rhs(y.data(), d.data());
+  return d;
+}
+
+MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                      const VectorXd& y, const std::vector<int>& held) {
+  const int n = model.n_state(), m = model.n_control();
+  RunContext ctx{&model, &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held, VectorXd::Zero(m)};
+  MatrixXd j(3 + n + m, 3 + n + m);
+  ctx.jacobian(y.data(), j.data());
+  return j;
 }
 
 SimulationResult simulate(const VehicleModel& model, const ReferenceField& field, const ShapeList& obstacles,
@@ -228,13 +295,15 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   record(0.0, yd);
 
   sundials_check(N_VEnableFusedOps_Serial(y, SUNTRUE), "N_VEnableFusedOps_Serial");
+  if (s.compiled_kernels) use_compiled_kernels(y);
   IntegratorMemory<CVodeFree> mem(CVodeCreate(CV_BDF, sun));
-  DenseMatrix a(dim, sun);
-  DenseSolver ls(y, a.m, sun);
+  DenseMatrix a(dim, sun, s.compiled_kernels);
+  LinearSolver ls(s.compiled_kernels ? dense_lu_solver(sun) : SUNLinSol_Dense(y, a, sun), "SUNLinSol_Dense");
   sundials_check(CVodeInit(mem.get(), vva_rhs, 0.0, y), "CVodeInit");
   sundials_check(CVodeSetUserData(mem.get(), &ctx), "CVodeSetUserData");
   sundials_check(CVodeSStolerances(mem.get(), s.rtol, s.atol), "CVodeSStolerances");
-  sundials_check(CVodeSetLinearSolver(mem.get(), ls.s, a.m), "CVodeSetLinearSolver");
+  sundials_check(CVodeSetLinearSolver(mem.get(), ls, a), "CVodeSetLinearSolver");
+  if (s.exact_jacobian) sundials_check(CVodeSetJacFn(mem.get(), vva_jacobian), "CVodeSetJacFn");
   sundials_check(CVodeSetMaxNumSteps(mem.get(), s.max_steps), "CVodeSetMaxNumSteps");
   if (nroots > 0) {
     sundials_check(CVodeRootInit(mem.get(), nroots, vva_roots), "CVodeRootInit");

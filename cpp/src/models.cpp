@@ -11,6 +11,28 @@ namespace {
 // Derivative vectors live on the stack (up to 16 entries: no heap traffic in the right-hand side).
 using Deriv = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
 using AD = Eigen::AutoDiffScalar<Deriv>;
+// Nested (second-order) automatic differentiation over K variables (Eigen::Dynamic: up to 32): the
+// derivatives of an Outer are Inner scalars whose own derivatives are the second derivatives. Stack storage.
+template <int K>
+struct Nested {
+  static constexpr int kMax = K == Eigen::Dynamic ? 32 : K;
+  using Inner = Eigen::AutoDiffScalar<Eigen::Matrix<double, K, 1, 0, kMax, 1>>;
+  using Outer = Eigen::AutoDiffScalar<Eigen::Matrix<Inner, K, 1, 0, kMax, 1>>;
+  // Variable i of k at value x.
+  static Outer variable(double x, int k, int i) {
+    typename Outer::DerType d(k);
+    for (int j = 0; j < k; ++j) d[j] = Inner(j == i ? 1.0 : 0.0, Inner::DerType::Zero(k));
+    return Outer(Inner(x, k, i), d);
+  }
+  // The Hessian of a scalar computed in Outer arithmetic.
+  static void hessian(const Outer& s, int k, MatrixXd& h) {
+    h.setZero(k, k);
+    if (s.derivatives().size() != k) return;  // a constant
+    for (int i = 0; i < k; ++i)
+      if (s.derivatives()[i].derivatives().size() == k) h.row(i) = s.derivatives()[i].derivatives().transpose();
+  }
+};
+constexpr int sum_sizes(int a, int b) { return a == Eigen::Dynamic || b == Eigen::Dynamic ? Eigen::Dynamic : a + b; }
 
 // CRTP base: Derived supplies templated g(lam, out) and f(lam, u, out); Jacobians come from AutoDiff.
 template <class Derived>
@@ -59,29 +81,65 @@ class AutoDiffModel : public VehicleModel {
     return j;
   }
 
+  void second_order(const double* lam, const double* u, const double* d, const double* e,
+                    SecondOrderTerms& out) const override {
+    constexpr int N = Derived::kStates, K = sum_sizes(Derived::kStates, Derived::kControls);
+    using G2 = Nested<N>;
+    using F2 = Nested<K>;
+    const int n = n_state(), m = n_control(), k = n + m;
+    {
+      typename G2::Outer x[G2::kMax], g[3];
+      for (int i = 0; i < n; ++i) x[i] = G2::variable(lam[i], n, i);
+      self().g(x, g);
+      G2::hessian(d[0] * g[0] + d[1] * g[1] + d[2] * g[2], n, out.h_g);
+    }
+    typename F2::Outer x[16], c[16], f[16];
+    for (int i = 0; i < n; ++i) x[i] = F2::variable(lam[i], k, i);
+    for (int i = 0; i < m; ++i) c[i] = F2::variable(u[i], k, n + i);
+    self().f(x, c, f);
+    out.f_lambda.setZero(n, n);
+    typename F2::Outer s = e[0] * f[0];
+    for (int r = 0; r < n; ++r) {
+      if (r > 0) s += e[r] * f[r];
+      if (f[r].derivatives().size() == k)
+        for (int j = 0; j < n; ++j) out.f_lambda(r, j) = f[r].derivatives()[j].value();
+    }
+    MatrixXd h;
+    F2::hessian(s, k, h);
+    out.h_ul = h.block(n, 0, m, n);
+    out.h_uu = h.block(n, n, m, m);
+  }
+
+  // G, F and both Jacobians in one pass. Derivative vectors have the model's compile-time sizes where it
+  // has them (Derived::kStates, kControls), else a stack capacity of 16.
   void evaluate(const double* lam, const double* u, ModelEvaluation& e) const override {
+    constexpr int N = Derived::kStates, M = Derived::kControls;
+    using ADn = Eigen::AutoDiffScalar<Eigen::Matrix<double, N, 1, 0, (N == Eigen::Dynamic ? 16 : N), 1>>;
+    using ADm = Eigen::AutoDiffScalar<Eigen::Matrix<double, M, 1, 0, (M == Eigen::Dynamic ? 16 : M), 1>>;
+    constexpr int kMaxN = N == Eigen::Dynamic ? 16 : N, kMaxM = M == Eigen::Dynamic ? 16 : M;
     const int n = n_state(), m = n_control();
-    AD x[16], c[16], out[16];
-    for (int i = 0; i < n; ++i) x[i] = AD(lam[i], n, i);
-    self().g(x, out);
+    ADn x[kMaxN], gout[3];
+    for (int i = 0; i < n; ++i) x[i] = ADn(lam[i], n, i);
+    self().g(x, gout);
     e.jl.resize(3, n);
     for (int r = 0; r < 3; ++r) {
-      e.g[r] = out[r].value();
-      if (out[r].derivatives().size() == n) {
-        e.jl.row(r) = out[r].derivatives().transpose();
+      e.g[r] = gout[r].value();
+      if (gout[r].derivatives().size() == n) {
+        e.jl.row(r) = gout[r].derivatives().transpose();
       } else {
         e.jl.row(r).setZero();
       }
     }
-    for (int i = 0; i < n; ++i) x[i] = AD(lam[i], Deriv::Zero(m));
-    for (int i = 0; i < m; ++i) c[i] = AD(u[i], m, i);
-    self().f(x, c, out);
+    ADm l[kMaxN], c[kMaxM], fout[kMaxN];
+    for (int i = 0; i < n; ++i) l[i] = ADm(lam[i], ADm::DerType::Zero(m));
+    for (int i = 0; i < m; ++i) c[i] = ADm(u[i], m, i);
+    self().f(l, c, fout);
     e.f.resize(n);
     e.ju.resize(n, m);
     for (int r = 0; r < n; ++r) {
-      e.f[r] = out[r].value();
-      if (out[r].derivatives().size() == m) {
-        e.ju.row(r) = out[r].derivatives().transpose();
+      e.f[r] = fout[r].value();
+      if (fout[r].derivatives().size() == m) {
+        e.ju.row(r) = fout[r].derivatives().transpose();
       } else {
         e.ju.row(r).setZero();
       }
@@ -102,17 +160,19 @@ template <class T>
 void fixed_wing_velocity(const T* lam, T* out) {
   using std::cos;
   using std::sin;
-  out[0] = lam[0] * cos(lam[1]) * cos(lam[2]);
-  out[1] = lam[0] * cos(lam[1]) * sin(lam[2]);
+  const T vc = lam[0] * cos(lam[1]);
+  out[0] = vc * cos(lam[2]);
+  out[1] = vc * sin(lam[2]);
   out[2] = lam[0] * sin(lam[1]);
 }
 template <class T, class F>
 void fixed_wing_dynamics(const T* lam, const F& ft, const F& fn, const F& sigma, double mass, double g, T* out) {
   using std::cos;
   using std::sin;
+  const T cg = cos(lam[1]), mv = mass * lam[0];
   out[0] = ft / mass - g * sin(lam[1]);
-  out[1] = fn * cos(sigma) / (mass * lam[0]) - g * cos(lam[1]) / lam[0];
-  out[2] = fn * sin(sigma) / (mass * lam[0] * cos(lam[1]));
+  out[1] = fn * cos(sigma) / mv - g * cg / lam[0];
+  out[2] = fn * sin(sigma) / (mv * cg);
 }
 
 // Eq. (6): the point-mass fixed-wing aircraft, controls F_T, F_N, sigma.
@@ -121,6 +181,7 @@ class FixedWing : public AutoDiffModel<FixedWing> {
   FixedWing(double mass, double g) : mass_(mass), g_(g) {
     if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
   }
+  static constexpr int kStates = 3, kControls = 3;
   std::string name() const override { return "fixed_wing"; }
   int n_state() const override { return 3; }
   int n_control() const override { return 3; }
@@ -147,6 +208,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
   FixedWingAero(double mass, double g, double cd, double cl, double rho) : mass_(mass), g_(g), cd_(cd), cl_(cl), rho_(rho) {
     if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
   }
+  static constexpr int kStates = 3, kControls = 3;
   std::string name() const override { return "fixed_wing_aero"; }
   int n_state() const override { return 3; }
   int n_control() const override { return 3; }
@@ -183,6 +245,7 @@ class Spherical : public AutoDiffModel<Spherical> {
       throw std::invalid_argument(msg.str());
     }
   }
+  static constexpr int kStates = 3, kControls = Eigen::Dynamic;
   std::string name() const override { return "spherical"; }
   int n_state() const override { return 3; }
   int n_control() const override { return static_cast<int>(b_.cols()); }

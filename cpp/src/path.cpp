@@ -95,6 +95,7 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
   PathContext ctx{&field, &obstacles, goal, goal_radius, dims};
   SunContext sun;
   SerialVector y(dims, sun);
+  use_compiled_kernels(y);
   for (int k = 0; k < dims; ++k) y.data()[k] = start[k];
   IntegratorMemory<ERKStepFree> mem(ERKStepCreate(path_rhs, 0.0, y, sun));
   sundials_check(ERKStepSetUserData(mem.get(), &ctx), "ERKStepSetUserData");

@@ -54,7 +54,9 @@ void bind_controller(py::module_& m) {
       .def_readwrite("noise_seed", &SimulationSettings::noise_seed)
       .def_readwrite("noise_rate", &SimulationSettings::noise_rate)
       .def_readwrite("max_steps", &SimulationSettings::max_steps)
-      .def_readwrite("max_events", &SimulationSettings::max_events);
+      .def_readwrite("max_events", &SimulationSettings::max_events)
+      .def_readwrite("compiled_kernels", &SimulationSettings::compiled_kernels)
+      .def_readwrite("exact_jacobian", &SimulationSettings::exact_jacobian);
   py::class_<SimulationResult>(m, "SimulationResult")
       .def_readonly("t", &SimulationResult::t)
       .def_readonly("rows", &SimulationResult::rows)

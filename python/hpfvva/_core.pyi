@@ -232,6 +232,8 @@ class SimulationSettings:
     noise_rate: float
     max_steps: int
     max_events: int
+    compiled_kernels: bool
+    exact_jacobian: bool
     def __init__(self) -> None: ...
 
 class SimulationResult:

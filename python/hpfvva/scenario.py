@@ -245,6 +245,7 @@ class Simulation:
     atol: float = 1e-9
     goal_tolerance: float = 0.05
     noise: dict[str, Any] | None = None
+    jacobian: str = "difference"
 
 
 @dataclass
@@ -508,13 +509,14 @@ def _parse_controller(ctx: _Ctx, table: dict) -> dict[str, Any]:
 
 
 def _parse_simulation(ctx: _Ctx, table: dict) -> Simulation:
-    _check_keys(ctx, table, ["t_end", "output_dt", "rtol", "atol", "goal_tolerance", "noise"])
+    _check_keys(ctx, table, ["t_end", "output_dt", "rtol", "atol", "goal_tolerance", "noise", "jacobian"])
     sim = Simulation(
         t_end=_number(ctx, table, "t_end", 30.0, positive=True),
         output_dt=_number(ctx, table, "output_dt", 0.01, positive=True),
         rtol=_number(ctx, table, "rtol", 1e-6, positive=True),
         atol=_number(ctx, table, "atol", 1e-9, positive=True),
         goal_tolerance=_number(ctx, table, "goal_tolerance", 0.05, positive=True),
+        jacobian=_string(ctx, table, "jacobian", "difference", choices=("difference", "exact")),
     )
     noise = _table(ctx, table, "noise")
     if noise is not None:

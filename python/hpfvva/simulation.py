@@ -139,6 +139,7 @@ def simulation_settings(sc: Scenario, controls: list[str], table: str = "simulat
     ss.output_dt = min(sim.output_dt, sim.t_end)
     ss.rtol = sim.rtol
     ss.atol = sim.atol
+    ss.exact_jacobian = sim.jacobian == "exact"
     if sim.noise:
         ss.noise_std = _named_vector(sc, table, "noise.std", sim.noise["std"], controls, 0.0, "control")
         ss.noise_seed = int(sim.noise["seed"]) & (2**64 - 1)
@@ -262,7 +263,8 @@ def _summary(run: Run, obstacles: list) -> dict[str, Any]:
                        "rhs_evals": int(r.rhs_evals), "jac_evals": int(r.jac_evals),
                        "jac_rhs_evals": int(r.jac_rhs_evals), "error_test_fails": int(r.error_test_fails),
                        "nonlinear_iterations": int(r.nonlinear_iterations), "wall_seconds": float(r.wall_seconds),
-                       "rtol": run.scenario.simulation.rtol, "atol": run.scenario.simulation.atol},
+                       "rtol": run.scenario.simulation.rtol, "atol": run.scenario.simulation.atol,
+                       "jacobian": run.scenario.simulation.jacobian},
         "field": field_info,
     }
     if bounded.any():

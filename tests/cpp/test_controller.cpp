@@ -5,6 +5,7 @@
 #include <random>
 
 #include "hpfvva/controller.hpp"
+#include "hpfvva/planner.hpp"
 
 using namespace hpfvva;
 
@@ -45,6 +46,96 @@ TEST(Models, JacobiansMatchFiniteDifferences) {
       }
     }
   }
+}
+
+TEST(Models, OnePassEvaluationMatchesFiniteDifferences) {
+  // evaluate() is the integrator's path (compile-time-sized AutoDiff): its G, F, J_lambda and J_u
+  // against central differences of G and F.
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> ang(-1.2, 1.2), spd(0.3, 3.0), ctl(-2.0, 2.0);
+  for (const auto& model : all_models()) {
+    const int n = model->n_state(), m = model->n_control();
+    for (int trial = 0; trial < 20; ++trial) {
+      VectorXd lam(n), u(m);
+      lam << spd(rng), ang(rng), ang(rng);
+      for (int i = 0; i < m; ++i) u[i] = ctl(rng);
+      ModelEvaluation e;
+      model->evaluate(lam.data(), u.data(), e);
+      EXPECT_LT((e.g - model->global_velocity(lam)).norm(), 1e-14 * (1.0 + e.g.norm())) << model->name();
+      EXPECT_LT((e.f - model->local_dynamics(lam, u)).norm(), 1e-14 * (1.0 + e.f.norm())) << model->name();
+      const double h = 1e-6;
+      for (int j = 0; j < n; ++j) {
+        VectorXd a = lam, b = lam;
+        a[j] += h;
+        b[j] -= h;
+        const Vector3d fd = (model->global_velocity(a) - model->global_velocity(b)) / (2 * h);
+        EXPECT_LT((fd - e.jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_lambda col " << j;
+      }
+      for (int j = 0; j < m; ++j) {
+        VectorXd a = u, b = u;
+        a[j] += h;
+        b[j] -= h;
+        const VectorXd fd = (model->local_dynamics(lam, a) - model->local_dynamics(lam, b)) / (2 * h);
+        EXPECT_LT((fd - e.ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_u col " << j;
+      }
+    }
+  }
+}
+
+TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
+  // The Newton matrix's Jacobian (nested AutoDiff for G and F, differences only inside the field) against
+  // central differences of the whole right-hand side, for every model, every kind of field, free and held
+  // controls, and the frozen local reference of proposition 1.
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 4, 0}, 0.1);
+  st.obstacles = {std::make_shared<SphereShape>(2, Vec3{3.0, 2.05, 0}, 0.8)};
+  st.start = {0.5, 2.0, 0};
+  st.goal = {5.5, 2.0, 0};
+  st.goal_radius = 0.2;
+  const PlanResult planned = plan(st);
+  ASSERT_EQ(planned.status, "reached");
+  std::vector<std::shared_ptr<ReferenceField>> fields = {
+      std::make_shared<AttractorField>(Vector3d(2, 2, 2), 1.0, 1.0),
+      std::make_shared<LineField>(Vector3d(0, 2, 2), Vector3d(1, 0, 0), 1.0, M_PI / 3, 1.0),
+      std::make_shared<OrbitField>(1.0, 2.0, 1.5, 1.0, 1.2, false, M_PI / 3, 1.0, 0.5),
+      std::make_shared<SpiralField>(1.0, 2.0, 1.5, 0.8, 1.0, 0.5),
+      std::make_shared<HarmonicReference>(planned.field, Vector3d(5.5, 2, 0), 0.2, 1.0, 0.5, 1.0, 1.0)};
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> ang(-1.2, 1.2), spd(0.3, 3.0), ctl(-2.0, 2.0), pos(0.6, 2.4);
+  int checked = 0;
+  for (const auto& model : all_models()) {
+    const int n = model->n_state(), m = model->n_control(), dim = 3 + n + m;
+    for (const auto& field : fields) {
+      for (int trial = 0; trial < 4; ++trial) {
+        ControllerSettings c;
+        c.k_u = 3.0;
+        c.k_lambda = 1.5;
+        if (trial == 3) {
+          c.frozen_local_reference = true;
+          c.local_reference = VectorXd::Constant(n, 0.2);
+        }
+        VectorXd y(dim);
+        y << pos(rng) * 2.0, pos(rng), pos(rng), spd(rng), ang(rng), ang(rng), VectorXd::Zero(m);
+        for (int i = 0; i < m; ++i) y[3 + n + i] = ctl(rng);
+        if (std::hypot(y[0] - 3.0, y[1] - 2.05) < 1.1) y[1] = 0.63;  // off the disk, and off grid lines (kinks)
+        std::vector<int> held(m, 0);
+        if (trial == 2) held[0] = +1;
+        const MatrixXd jac = vva_jacobian(*model, *field, c, y, held);
+        for (int j = 0; j < dim; ++j) {
+          const double h = 1e-6 * std::max(1.0, std::abs(y[j]));
+          VectorXd a = y, b = y;
+          a[j] += h;
+          b[j] -= h;
+          const VectorXd fd = (vva_rate(*model, *field, c, a, held) - vva_rate(*model, *field, c, b, held)) / (2 * h);
+          EXPECT_LT((fd - jac.col(j)).norm(), 2e-6 * (1.0 + fd.norm()))
+              << model->name() << " " << field->kind() << " trial " << trial << " column " << j;
+          ++checked;
+        }
+        if (held[0] != 0) EXPECT_EQ(jac.row(3 + n).cwiseAbs().maxCoeff(), 0.0);  // u_1' = 0 while held
+      }
+    }
+  }
+  EXPECT_GT(checked, 500);
 }
 
 TEST(Models, PrintedJacobianErratumIsNotReproduced) {

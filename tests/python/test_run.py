@@ -128,22 +128,29 @@ atol = 1e-12
 """
 
 
+@pytest.mark.parametrize("jacobian", ["difference", "exact"])
 @pytest.mark.parametrize("case", ["fixed_wing_line", "spherical_attractor"])
-def test_matches_independent_scipy_integration(tmp_path, case):
+def test_matches_independent_scipy_integration(tmp_path, case, jacobian):
+    def scenario(text):
+        text = text.replace("[simulation]", f'[simulation]\njacobian = "{jacobian}"')
+        return hpfvva.load_scenario(write(tmp_path, text))
+
     if case == "fixed_wing_line":
-        sc = hpfvva.load_scenario(write(tmp_path, FW_LINE))
+        sc = scenario(FW_LINE)
         n, m = 3, 3
         rhs = vva(fw_G, fw_F, fw_Jl, fw_Ju, lambda P: line_ref(P, np.array([0, 2, 2.0]), np.array([1, 0, 0.0])),
                   5.0, 2.0, n, m)
         y0 = np.array([0, 0, 0, 1.0, 0.0, 0.785398, 0.0, 9.81, 0.0])
     else:
-        sc = hpfvva.load_scenario(write(tmp_path, SPH_ATTRACTOR))
+        sc = scenario(SPH_ATTRACTOR)
         n, m = 3, 6
         rhs = vva(sph_G, lambda lam, u: B57 @ u, sph_Jl, lambda lam, u: B57,
                   lambda P: attractor_ref(P, np.array([2.0, 2, 2])), 2.0, 2.0, n, m)
         y0 = np.concatenate([[0, 0, 0, 0.1, 1.5707963, 1.5707963], np.zeros(6)])
+    assert sc.simulation.jacobian == jacobian
     res = hpfvva.run(sc)
     run = res.runs[0]
+    assert (run.result.jac_rhs_evals == 0) == (jacobian == "exact")  # CVODE's difference quotients, or not
     ref = solve_ivp(rhs, (0, sc.simulation.t_end), y0, method="DOP853", rtol=1e-12, atol=1e-13, t_eval=run.t,
                     dense_output=False)
     assert ref.success
@@ -252,6 +259,7 @@ RUN_BAD = {
     "output_dt negative": ("output_dt = 0.05", "output_dt = -0.05", ["[simulation] output_dt"]),
     "rtol zero": ("rtol = 1e-10", "rtol = 0.0", ["[simulation] rtol"]),
     "atol negative": ("atol = 1e-12", "atol = -1.0", ["[simulation] atol"]),
+    "unknown jacobian": ("atol = 1e-12", 'atol = 1e-12\njacobian = "exakt"', ["[simulation] jacobian", "'exact'"]),
     "initial control outside bounds": ("k_u = 2.0", "k_u = 2.0\nu_max = { u1 = -0.5 }", ["[vehicle] control.u1"]),
 }
 

@@ -33,6 +33,12 @@ struct SimulationSettings {
   double noise_rate = 20.0;  // the noise is held constant over 1 / rate
   long max_steps = 2000000;
   long max_events = 200000;
+  // Vector, matrix and LU kernels compiled with the core (true) or Debian's SUNDIALS ones (false: the
+  // benchmark's baseline; the integration is the same up to rounding).
+  bool compiled_kernels = true;
+  // CVODE's Newton matrix from the exact Jacobian of the whole right-hand side (true) or from CVODE's
+  // difference quotients (false: the default, measured 5-8% faster for the same Newton iterations).
+  bool exact_jacobian = false;
   SimulationSettings() = default;
 };
 
@@ -61,5 +67,12 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
 // Q(P, lambda, u) of eq. (14) (no barrier), for tests and diagnostics.
 VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                         const Vector3d& p, const VectorXd& lam, const VectorXd& u);
+
+// The whole right-hand side of (P, lambda, u) and its Jacobian (held: per control 0 free, +-1 held at a
+// bound; empty: all free), for tests and diagnostics.
+VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                  const VectorXd& y, const std::vector<int>& held = {});
+MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                      const VectorXd& y, const std::vector<int>& held = {});
 
 }  // namespace hpfvva

@@ -30,6 +30,13 @@ struct ModelEvaluation {
   SmallMatrix ju;                                          // J_u
 };
 
+// Second-order terms of the VVA right-hand side's Jacobian, for weights d (3) and e (n):
+// h_g = d^2 (d . G) / d lambda^2 (n x n), f_lambda = dF/dlambda (n x n),
+// h_ul = d^2 (e . F) / du dlambda (m x n), h_uu = d^2 (e . F) / du^2 (m x m).
+struct SecondOrderTerms {
+  MatrixXd h_g, f_lambda, h_ul, h_uu;
+};
+
 class VehicleModel {
  public:
   virtual ~VehicleModel() = default;
@@ -45,6 +52,9 @@ class VehicleModel {
   virtual MatrixXd actuation_jacobian(const VectorXd& local_state, const VectorXd& control) const = 0;  // J_u
   // G, F and both Jacobians at once, without heap allocation (the integrator's right-hand side).
   virtual void evaluate(const double* local_state, const double* control, ModelEvaluation& out) const = 0;
+  // Nested automatic differentiation of the same G and F (used once per Jacobian evaluation, not per step).
+  virtual void second_order(const double* local_state, const double* control, const double* d, const double* e,
+                            SecondOrderTerms& out) const = 0;
   // Values that must stay positive (the model's equations are singular where one reaches 0), with names.
   virtual std::vector<double> regularity(const VectorXd& /*local_state*/) const { return {}; }
   virtual std::vector<std::string> regularity_names() const { return {}; }

@@ -2,6 +2,8 @@
 #pragma once
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_matrix.h>
 
 #include <stdexcept>
 #include <string>
@@ -37,6 +39,40 @@ class SerialVector {
 
  private:
   N_Vector v_;
+};
+
+// Debian's SUNDIALS objects are compiled without optimization; these replace the kernels of a serial
+// vector or a dense matrix (clones inherit them) with compiled Eigen ones (sundials_kernels.cpp).
+void use_compiled_kernels(N_Vector v);
+void use_compiled_kernels(SUNMatrix dense);
+// A SUNLinearSolver (direct) on Eigen's partial-pivoting LU, for dense matrices.
+SUNLinearSolver dense_lu_solver(SUNContext ctx);
+
+class DenseMatrix {
+ public:
+  DenseMatrix(sunindextype n, SUNContext ctx, bool compiled_kernels = true);
+  ~DenseMatrix() { SUNMatDestroy(m_); }
+  DenseMatrix(const DenseMatrix&) = delete;
+  DenseMatrix& operator=(const DenseMatrix&) = delete;
+  operator SUNMatrix() const { return m_; }
+
+ private:
+  SUNMatrix m_;
+};
+
+// Owns a SUNLinearSolver (dense_lu_solver's, or one of SUNDIALS').
+class LinearSolver {
+ public:
+  LinearSolver(SUNLinearSolver s, const char* function) : s_(s) {
+    if (!s_) throw std::runtime_error(std::string(function) + " failed");
+  }
+  ~LinearSolver() { SUNLinSolFree(s_); }
+  LinearSolver(const LinearSolver&) = delete;
+  LinearSolver& operator=(const LinearSolver&) = delete;
+  operator SUNLinearSolver() const { return s_; }
+
+ private:
+  SUNLinearSolver s_;
 };
 
 // Owns a *Create'd integrator memory block, freed by the matching *Free(void**).
