@@ -8,7 +8,8 @@ namespace {
 using Long = SuiteSparse_long;
 
 void check(cholmod_common* c, const char* function) {
-  if (c->status < CHOLMOD_OK) throw std::runtime_error(std::string(function) + ": CHOLMOD status " + std::to_string(c->status));
+  if (c->status < CHOLMOD_OK)
+    throw std::runtime_error(std::string(function) + ": CHOLMOD status " + std::to_string(c->status));
 }
 }  // namespace
 
@@ -97,7 +98,8 @@ std::vector<double> CholmodFactor::solve(const std::vector<double>& b) {
 std::vector<XFloat> CholmodFactor::solve_extended(const std::vector<double>& b) const {
   if (static_cast<std::int64_t>(b.size()) != n_)
     throw std::invalid_argument("CholmodFactor::solve_extended: wrong size");
-  if (!l_->is_super || !l_->is_ll) throw std::logic_error("CholmodFactor::solve_extended: needs a supernodal LL' factor");
+  if (!l_->is_super || !l_->is_ll)
+    throw std::logic_error("CholmodFactor::solve_extended: needs a supernodal LL' factor");
   const auto* perm = static_cast<const Long*>(l_->Perm);
   const auto* super = static_cast<const Long*>(l_->super);
   const auto* pi = static_cast<const Long*>(l_->pi);

@@ -84,8 +84,8 @@ struct RunContext {
       b[k] -= h;
       dpr.col(k) = (field->velocity(a) - field->velocity(b)) / (a[k] - b[k]);
     }
-    const VectorXd lam_r = c->frozen_local_reference ? VectorXd(c->local_reference)
-                                                     : VectorXd(c->k_lambda * e.jl.transpose() * dvec);
+    const VectorXd lam_r =
+        c->frozen_local_reference ? VectorXd(c->local_reference) : VectorXd(c->k_lambda * e.jl.transpose() * dvec);
     const VectorXd err = lam_r - e.f;
     SecondOrderTerms so;
     model->second_order(y + 3, ua, dvec.data(), err.data(), so);
@@ -197,7 +197,8 @@ VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, 
 VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                   const VectorXd& y, const std::vector<int>& held) {
   const int n = model.n_state(), m = model.n_control();
-  RunContext ctx{&model, &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held, VectorXd::Zero(m)};
+  RunContext ctx{&model,           &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held,
+                 VectorXd::Zero(m)};
   VectorXd d(3 + n + m);
   ctx.rhs(y.data(), d.data());
   return d;
@@ -206,7 +207,8 @@ VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const 
 MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                       const VectorXd& y, const std::vector<int>& held) {
   const int n = model.n_state(), m = model.n_control();
-  RunContext ctx{&model, &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held, VectorXd::Zero(m)};
+  RunContext ctx{&model,           &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held,
+                 VectorXd::Zero(m)};
   MatrixXd j(3 + n + m, 3 + n + m);
   ctx.jacobian(y.data(), j.data());
   return j;
@@ -227,7 +229,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   for (int i = 0; i < m; ++i) {
     if (cs.u_min[i] > cs.u_max[i]) throw std::invalid_argument("simulate: u_min exceeds u_max");
     if (control[i] < cs.u_min[i] || control[i] > cs.u_max[i])
-      throw std::invalid_argument("simulate: the initial control " + model.control_names()[i] + " lies outside its bounds");
+      throw std::invalid_argument("simulate: the initial control " + model.control_names()[i] +
+                                  " lies outside its bounds");
   }
   const auto reg0 = model.regularity(local_state);
   for (std::size_t k = 0; k < reg0.size(); ++k)
@@ -274,8 +277,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
     rows.insert(rows.end(), state, state + dim);
     rows.insert(rows.end(), r.pr.data(), r.pr.data() + 3);
     res.t.push_back(t);
-    res.e_p.push_back((r.pr - r.g).squaredNorm());           // eq. (27)
-    res.e_lambda.push_back((r.lam_r - r.f).squaredNorm());   // eq. (20)
+    res.e_p.push_back((r.pr - r.g).squaredNorm());          // eq. (27)
+    res.e_lambda.push_back((r.lam_r - r.f).squaredNorm());  // eq. (20)
     res.distance.push_back(field.distance(Eigen::Map<const Vector3d>(state)));
     for (int i = 0; i < m; ++i) res.max_abs_q = std::max(res.max_abs_q, std::abs(r.q[i]));
     for (int i : ctx.bounded) res.max_abs_q_bounded = std::max(res.max_abs_q_bounded, std::abs(r.q[i]));
@@ -344,7 +347,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
       for (int r = 0; r < ctx.n_regular; ++r, ++k)
         if (info[k]) {
           res.end = "failed";
-          res.message = "the model reached its singular set (" + model.regularity_names()[r] + " violated) at " + where(t, yd);
+          res.message =
+              "the model reached its singular set (" + model.regularity_names()[r] + " violated) at " + where(t, yd);
           stop = true;
         }
       if (!obstacles.empty() && info[k]) {
@@ -370,7 +374,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
       }
       if (++res.barrier_events > s.max_events) {
         res.end = "failed";
-        res.message = "the barrier switched more than " + std::to_string(s.max_events) + " times (chattering) by " + where(t, yd);
+        res.message =
+            "the barrier switched more than " + std::to_string(s.max_events) + " times (chattering) by " + where(t, yd);
         break;
       }
       reinit(t);
@@ -392,7 +397,8 @@ SimulationResult simulate(const VehicleModel& model, const ReferenceField& field
   res.nonlinear_iterations = stats.nni;
   res.wall_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_wall).count();
   const auto nrows = static_cast<Eigen::Index>(res.t.size());
-  res.rows = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(rows.data(), nrows, width);
+  res.rows = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(rows.data(),
+                                                                                                      nrows, width);
   if (!ctx.bounded.empty()) {
     res.barrier_gain = cs.barrier_gain > 0.0 ? cs.barrier_gain : 1.05 * res.max_abs_q_bounded;
     res.barrier_condition_held = res.barrier_gain >= res.max_abs_q_bounded;

@@ -177,7 +177,9 @@ std::int64_t HarmonicField::count_flat(double tolerance, bool relative) const {
         best = std::max(best, w_[n + sgn * stride[k]].relative(wn.e) - wn.m);
       }
     // wn.m is W_n in units of 2^(256 e_n); the absolute scale 1 is 2^(-256 e_n) in those units.
-    const double scale = relative ? std::abs(wn.m) : std::ldexp(1.0, static_cast<int>(-XFloat::kShift * std::clamp<std::int64_t>(wn.e, -3, 3)));
+    const double scale =
+        relative ? std::abs(wn.m)
+                 : std::ldexp(1.0, static_cast<int>(-XFloat::kShift * std::clamp<std::int64_t>(wn.e, -3, 3)));
     if (!(best > tolerance * scale)) ++flat;
   }
   return flat;

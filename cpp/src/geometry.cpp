@@ -122,8 +122,15 @@ Bounds CylinderShape::bounds() const {
 
 ImageShape::ImageShape(int d, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied, double x0,
                        double x1, double y0, double y1, double z0, double z1)
-    : rows_(rows), cols_(cols), occ_(std::move(occupied)), x_min_(x0), x_max_(x1), y_min_(y0), y_max_(y1),
-      z_min_(z0), z_max_(z1) {
+    : rows_(rows),
+      cols_(cols),
+      occ_(std::move(occupied)),
+      x_min_(x0),
+      x_max_(x1),
+      y_min_(y0),
+      y_max_(y1),
+      z_min_(z0),
+      z_max_(z1) {
   dims = d;
   if (rows < 1 || cols < 1 || static_cast<std::int64_t>(occ_.size()) != rows * cols)
     throw std::invalid_argument("image size does not match its occupancy data");
@@ -156,8 +163,10 @@ Bounds ImageShape::pixel_bounds(std::int64_t r, std::int64_t c) const {
 
 double ImageShape::planar_distance(double x, double y) const {
   // Pixel holding (x, y), clamped to the image; beyond the image the distance is measured from its edge.
-  const std::int64_t c0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((x - x_min_) / px_)), 0, cols_ - 1);
-  const std::int64_t r0 = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((y_max_ - y) / py_)), 0, rows_ - 1);
+  const std::int64_t c0 =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((x - x_min_) / px_)), 0, cols_ - 1);
+  const std::int64_t r0 =
+      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((y_max_ - y) / py_)), 0, rows_ - 1);
   const double dc = center_dist_[r0 * cols_ + c0];
   if (!std::isfinite(dc)) return kInf;
   const double cx = x_min_ + (c0 + 0.5) * px_, cy = y_max_ - (r0 + 0.5) * py_;

@@ -8,8 +8,7 @@ namespace hpfvva {
 
 Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spacing) {
   if (dims != 2 && dims != 3) throw std::invalid_argument("dims must be 2 or 3");
-  if (!(spacing > 0.0) || !std::isfinite(spacing))
-    throw std::invalid_argument("resolution must be a positive number");
+  if (!(spacing > 0.0) || !std::isfinite(spacing)) throw std::invalid_argument("resolution must be a positive number");
   Grid g;
   g.dims = dims;
   g.lower = lower;
@@ -32,8 +31,8 @@ Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spaci
     const double rounded = std::round(cells);
     if (rounded < 2.0 || std::abs(cells - rounded) > 1e-6 * std::max(1.0, rounded)) {
       std::ostringstream msg;
-      msg << "must divide the extent of axis " << names[k] << " into at least 2 cells (" << extent << " / "
-          << spacing << " = " << cells << ")";
+      msg << "must divide the extent of axis " << names[k] << " into at least 2 cells (" << extent << " / " << spacing
+          << " = " << cells << ")";
       throw std::invalid_argument(msg.str());
     }
     g.shape[k] = static_cast<std::int64_t>(rounded) + 1;

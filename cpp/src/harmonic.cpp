@@ -148,11 +148,14 @@ std::vector<XFloat> HarmonicSolver::solve_extended(const std::vector<double>& va
 
 void HarmonicSolver::refactor(const std::vector<double>& conductivity) {
   system_.conductivity = conductivity;
-  LaplacianSystem fresh = LaplacianSystem::assemble(system_.grid, [&] {
-    std::vector<std::uint8_t> d(system_.grid.size(), 1);
-    for (std::int64_t node : system_.node_of_unknown) d[node] = 0;
-    return d;
-  }(), system_.open_boundary, conductivity);
+  LaplacianSystem fresh = LaplacianSystem::assemble(
+      system_.grid,
+      [&] {
+        std::vector<std::uint8_t> d(system_.grid.size(), 1);
+        for (std::int64_t node : system_.node_of_unknown) d[node] = 0;
+        return d;
+      }(),
+      system_.open_boundary, conductivity);
   if (fresh.matrix.rowind != system_.matrix.rowind)
     throw std::invalid_argument("HarmonicSolver::refactor: conductivity changes the sparsity pattern");
   system_.matrix.values = fresh.matrix.values;

@@ -1,10 +1,9 @@
 #include "hpfvva/models.hpp"
 
-#include <unsupported/Eigen/AutoDiff>
-
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <unsupported/Eigen/AutoDiff>
 
 namespace hpfvva {
 namespace {
@@ -205,7 +204,8 @@ class FixedWing : public AutoDiffModel<FixedWing> {
 // Eq. (6)-(8): thrust T, angle of attack epsilon and bank sigma, with drag and lift from C_D, C_L, rho.
 class FixedWingAero : public AutoDiffModel<FixedWingAero> {
  public:
-  FixedWingAero(double mass, double g, double cd, double cl, double rho) : mass_(mass), g_(g), cd_(cd), cl_(cl), rho_(rho) {
+  FixedWingAero(double mass, double g, double cd, double cl, double rho)
+      : mass_(mass), g_(g), cd_(cd), cl_(cl), rho_(rho) {
     if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
   }
   static constexpr int kStates = 3, kControls = 3;
@@ -241,7 +241,8 @@ class Spherical : public AutoDiffModel<Spherical> {
   explicit Spherical(MatrixXd b) : b_(std::move(b)) {
     if (b_.rows() != 3 || b_.cols() < 1 || b_.cols() > 16) {
       std::ostringstream msg;
-      msg << "params.actuation: must be a 3 x m matrix (rows v, theta, phi; 1 <= m <= 16), got " << b_.rows() << " x " << b_.cols();
+      msg << "params.actuation: must be a 3 x m matrix (rows v, theta, phi; 1 <= m <= 16), got " << b_.rows() << " x "
+          << b_.cols();
       throw std::invalid_argument(msg.str());
     }
   }
@@ -297,24 +298,32 @@ void check_params(const std::string& model, const ModelParams& p, const std::vec
       throw std::invalid_argument(msg.str());
     }
   }
-  if (!matrix && p.actuation.size() > 0) throw std::invalid_argument("params.actuation: model " + model + " has no actuation matrix");
+  if (!matrix && p.actuation.size() > 0)
+    throw std::invalid_argument("params.actuation: model " + model + " has no actuation matrix");
 }
 }  // namespace
 
 std::vector<ModelDescription> list_models() {
   return {
-      {"fixed_wing", "point-mass fixed-wing aircraft, eq. (6); controls: force along and normal to the velocity, bank",
-       {"v", "gamma", "psi"}, {"F_T", "F_N", "sigma"},
+      {"fixed_wing",
+       "point-mass fixed-wing aircraft, eq. (6); controls: force along and normal to the velocity, bank",
+       {"v", "gamma", "psi"},
+       {"F_T", "F_N", "sigma"},
        {{"mass", 1.0, "mass M"}, {"g", 9.81, "gravity"}}},
       {"fixed_wing_aero",
        "fixed-wing aircraft with thrust, angle of attack and bank as controls, drag and lift from eq. (7)-(8)",
-       {"v", "gamma", "psi"}, {"T", "epsilon", "sigma"},
-       {{"mass", 1.0, "mass M"}, {"g", 9.81, "gravity"}, {"C_D", 0.02, "drag coefficient"},
-        {"C_L", 0.1, "lift coefficient"}, {"rho", 1.0, "air density"}}},
+       {"v", "gamma", "psi"},
+       {"T", "epsilon", "sigma"},
+       {{"mass", 1.0, "mass M"},
+        {"g", 9.81, "gravity"},
+        {"C_D", 0.02, "drag coefficient"},
+        {"C_L", 0.1, "lift coefficient"},
+        {"rho", 1.0, "air density"}}},
       {"spherical",
        "spherical vehicle, eq. (56) corrected: lambda' = B u with params.actuation = B (3 x m, rows v, theta, phi); "
        "default B is the redundant 6-input matrix of eq. (57)",
-       {"v", "theta", "phi"}, {"u1", "...", "um"},
+       {"v", "theta", "phi"},
+       {"u1", "...", "um"},
        {}},
   };
 }

@@ -120,8 +120,8 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     const int flag = ERKStepEvolve(mem.get(), target, y, &reached_s, ARK_NORMAL);
     if (flag < 0) {
       path.status = "failed";
-      path.message = "ERKStepEvolve failed with flag " + std::to_string(flag) + " at arc length " +
-                     std::to_string(reached_s);
+      path.message =
+          "ERKStepEvolve failed with flag " + std::to_string(flag) + " at arc length " + std::to_string(reached_s);
       break;
     }
     s = reached_s;
@@ -143,8 +143,8 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     }
     if (s >= max_length * (1.0 - 1e-12)) {
       path.status = "length_limit";
-      path.message = "no arrival within a path length of " + std::to_string(max_length) + "; last point " +
-                     where(p, dims);
+      path.message =
+          "no arrival within a path length of " + std::to_string(max_length) + "; last point " + where(p, dims);
       break;
     }
     long total_steps = 0;

@@ -1,8 +1,8 @@
 #include "hpfvva/planner.hpp"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <deque>
 #include <limits>
 #include <sstream>
@@ -35,13 +35,20 @@ std::vector<std::int64_t> cell_corners(const Grid& g, const Vec3& p) {
 
 const char* ordering_name(int o) {
   switch (o) {
-    case CHOLMOD_NATURAL: return "natural";
-    case CHOLMOD_AMD: return "amd";
-    case CHOLMOD_METIS: return "metis";
-    case CHOLMOD_NESDIS: return "nesdis";
-    case CHOLMOD_COLAMD: return "colamd";
-    case CHOLMOD_GIVEN: return "grid nested dissection";
-    default: return "other";
+    case CHOLMOD_NATURAL:
+      return "natural";
+    case CHOLMOD_AMD:
+      return "amd";
+    case CHOLMOD_METIS:
+      return "metis";
+    case CHOLMOD_NESDIS:
+      return "nesdis";
+    case CHOLMOD_COLAMD:
+      return "colamd";
+    case CHOLMOD_GIVEN:
+      return "grid nested dissection";
+    default:
+      return "other";
   }
 }
 // Deep mazes: the factorization's couplings across long corridors underflow double precision, which
@@ -108,8 +115,8 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
 }
 // Forward (1) where -grad V . Lambda = grad W . Lambda > 0 at the node, by central differences of W
 // (one-sided at the grid's edge), in the node's own scale.
-std::vector<std::uint8_t> forward_flags(const Grid& g, const std::vector<XFloat>& w, const std::vector<std::int64_t>& nodes,
-                                        const std::vector<Vec3>& dirs) {
+std::vector<std::uint8_t> forward_flags(const Grid& g, const std::vector<XFloat>& w,
+                                        const std::vector<std::int64_t>& nodes, const std::vector<Vec3>& dirs) {
   const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
   std::vector<std::uint8_t> out(nodes.size());
   for (std::size_t q = 0; q < nodes.size(); ++q) {
@@ -163,7 +170,8 @@ void directional_iteration(const PlannerSettings& st, const Grid& g, const std::
     resolve_deep_regions(g, kind, solver.system().open_boundary, next, res, cond);
     double change = 0.0;
     for (std::size_t i = 0; i < w.size(); ++i)
-      if (w[i].m != 0.0 && next[i].m != 0.0) change = std::max(change, std::abs(std::expm1(next[i].log() - w[i].log())));
+      if (w[i].m != 0.0 && next[i].m != 0.0)
+        change = std::max(change, std::abs(std::expm1(next[i].log() - w[i].log())));
     res.directional_change = change;
     w = std::move(next);
   }
@@ -227,7 +235,8 @@ PlanResult plan(const PlannerSettings& st) {
   res.goal_cells = static_cast<std::int64_t>(queue.size());
   if (queue.empty()) {
     std::ostringstream msg;
-    msg << "the goal region (radius " << res.goal_radius << ") holds no free grid node; increase goal_radius or refine the resolution";
+    msg << "the goal region (radius " << res.goal_radius
+        << ") holds no free grid node; increase goal_radius or refine the resolution";
     throw std::invalid_argument(msg.str());
   }
   // Free nodes connected to the goal (breadth-first over the stencil's neighbours); the others are cut off.
@@ -277,7 +286,8 @@ PlanResult plan(const PlannerSettings& st) {
   if (!any_open_corner) {
     std::ostringstream msg;
     msg << "start lies within the obstacle margin (" << res.margin
-        << ") at this resolution: every node of its grid cell is an obstacle node; refine the resolution or move the start";
+        << ") at this resolution: every node of its grid cell is an obstacle node; refine the resolution or move the "
+           "start";
     throw std::invalid_argument(msg.str());
   }
 
@@ -332,13 +342,15 @@ PlanResult plan(const PlannerSettings& st) {
       w = solver.solve_extended(values);
       res.levels = 1;
       resolve_deep_regions(g, kind, open, w, res, cond);
-      if (!region_nodes.empty()) directional_iteration(st, g, kind, region_nodes, region_dirs, values, cond, solver, w, res);
+      if (!region_nodes.empty())
+        directional_iteration(st, g, kind, region_nodes, region_dirs, values, cond, solver, w, res);
     } else {
       // Eq. (1) as printed: V = 1 on obstacles, 0 on the goal, in double precision.
       std::vector<double> values(n);
       for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
       const std::vector<double> v = solver.solve(values);
-      for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
+      for (std::int64_t i = 0; i < n; ++i)
+        w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
     }
     res.triangular_seconds = seconds_since(t_solve);
   }
@@ -394,8 +406,8 @@ PlanResult plan(const PlannerSettings& st) {
     res.path.points.push_back(st.start);
     res.path.s.push_back(0.0);
     res.path.status = "unreachable";
-    res.path.min_clearance = st.obstacles.empty() ? std::numeric_limits<double>::infinity()
-                                                  : signed_distance(st.obstacles, st.start);
+    res.path.min_clearance =
+        st.obstacles.empty() ? std::numeric_limits<double>::infinity() : signed_distance(st.obstacles, st.start);
     res.path.min_boundary_clearance = std::numeric_limits<double>::infinity();
     return res;
   }
@@ -430,7 +442,8 @@ Replanner::Replanner(const PlannerSettings& st) : st_(st) {
   base_rhs_ = solver_->system().rhs(values);
 }
 
-std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& centers, const std::vector<double>& radii) {
+std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& centers,
+                                                       const std::vector<double>& radii) {
   const auto t0 = Clock::now();
   const Grid& g = st_.grid;
   const LaplacianSystem& sys = solver_->system();

@@ -6,7 +6,9 @@
 
 namespace hpfvva {
 
-AttractorField::AttractorField(Vector3d target, double s, double slow) : target_(target), slow_radius_(slow) { speed = s; }
+AttractorField::AttractorField(Vector3d target, double s, double slow) : target_(target), slow_radius_(slow) {
+  speed = s;
+}
 
 Vector3d AttractorField::velocity(const Vector3d& p) const {
   const Vector3d e = target_ - p;
@@ -87,7 +89,11 @@ double SpiralField::distance(const Vector3d& p) const { return std::abs(p[2] - a
 
 HarmonicReference::HarmonicReference(std::shared_ptr<const HarmonicField> field, Vector3d goal, double goal_radius,
                                      double s, double slow, double altitude, double kz)
-    : field_(std::move(field)), goal_(goal), goal_radius_(goal_radius), slow_radius_(slow), altitude_(altitude),
+    : field_(std::move(field)),
+      goal_(goal),
+      goal_radius_(goal_radius),
+      slow_radius_(slow),
+      altitude_(altitude),
       altitude_gain_(kz) {
   speed = s;
 }

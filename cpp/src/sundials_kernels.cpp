@@ -150,7 +150,8 @@ int lu_free(SUNLinearSolver s) {
 }  // namespace
 
 void use_compiled_kernels(N_Vector v) {
-  if (N_VGetVectorID(v) != SUNDIALS_NVEC_SERIAL) throw std::invalid_argument("use_compiled_kernels: not a serial vector");
+  if (N_VGetVectorID(v) != SUNDIALS_NVEC_SERIAL)
+    throw std::invalid_argument("use_compiled_kernels: not a serial vector");
   N_Vector_Ops o = v->ops;
   o->nvlinearsum = linear_sum;
   o->nvconst = constant;

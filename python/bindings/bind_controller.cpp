@@ -18,20 +18,19 @@ void bind_controller(py::module_& m) {
       .def(py::init<Vector3d, Vector3d, double, double, double>(), py::arg("point"), py::arg("direction"),
            py::arg("speed"), py::arg("approach_angle"), py::arg("gain"));
   py::class_<OrbitField, ReferenceField, std::shared_ptr<OrbitField>>(m, "OrbitField")
-      .def(py::init<double, double, double, double, double, bool, double, double, double>(), py::arg("cx"), py::arg("cy"),
-           py::arg("radius"), py::arg("altitude"), py::arg("speed"), py::arg("clockwise"), py::arg("approach_angle"),
-           py::arg("gain"), py::arg("altitude_gain"));
+      .def(py::init<double, double, double, double, double, bool, double, double, double>(), py::arg("cx"),
+           py::arg("cy"), py::arg("radius"), py::arg("altitude"), py::arg("speed"), py::arg("clockwise"),
+           py::arg("approach_angle"), py::arg("gain"), py::arg("altitude_gain"));
   py::class_<SpiralField, ReferenceField, std::shared_ptr<SpiralField>>(m, "SpiralField")
-      .def(py::init<double, double, double, double, double, double>(), py::arg("cx"), py::arg("cy"), py::arg("altitude"),
-           py::arg("spacing"), py::arg("speed"), py::arg("altitude_gain"));
+      .def(py::init<double, double, double, double, double, double>(), py::arg("cx"), py::arg("cy"),
+           py::arg("altitude"), py::arg("spacing"), py::arg("speed"), py::arg("altitude_gain"));
   py::class_<HarmonicReference, ReferenceField, std::shared_ptr<HarmonicReference>>(m, "HarmonicReference")
       .def(py::init([](std::shared_ptr<HarmonicField> f, Vector3d goal, double goal_radius, double speed, double slow,
                        double alt, double kz) {
              return std::make_shared<HarmonicReference>(f, goal, goal_radius, speed, slow, alt, kz);
            }),
            py::arg("field"), py::arg("goal"), py::arg("goal_radius"), py::arg("speed"), py::arg("slow_radius"),
-           py::arg("altitude"),
-           py::arg("altitude_gain"));
+           py::arg("altitude"), py::arg("altitude_gain"));
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));
 
@@ -82,8 +81,9 @@ void bind_controller(py::module_& m) {
 
   m.def(
       "simulate",
-      [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const std::vector<std::shared_ptr<Shape>>& obstacles,
-         const Vector3d& p, const VectorXd& lam, const VectorXd& u, const ControllerSettings& c, const SimulationSettings& s) {
+      [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field,
+         const std::vector<std::shared_ptr<Shape>>& obstacles, const Vector3d& p, const VectorXd& lam,
+         const VectorXd& u, const ControllerSettings& c, const SimulationSettings& s) {
         ShapeList list(obstacles.begin(), obstacles.end());
         py::gil_scoped_release release;
         return simulate(*model, *field, list, p, lam, u, c, s);
@@ -91,11 +91,13 @@ void bind_controller(py::module_& m) {
       py::arg("model"), py::arg("field"), py::arg("obstacles"), py::arg("position"), py::arg("local_state"),
       py::arg("control"), py::arg("controller"), py::arg("simulation"),
       "Integrate the VVA system of eq. (14)-(18) with CVODE; rows hold P, lambda, u, P_r_dot.");
-  m.def("attractor_rate", [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field,
-                             const ControllerSettings& c, const Vector3d& p, const VectorXd& lam,
-                             const VectorXd& u) { return attractor_rate(*model, *field, c, p, lam, u); },
-        py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("position"), py::arg("local_state"),
-        py::arg("control"), "Q(P, lambda, u) of eq. (14), without the barrier.");
+  m.def(
+      "attractor_rate",
+      [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const ControllerSettings& c,
+         const Vector3d& p, const VectorXd& lam,
+         const VectorXd& u) { return attractor_rate(*model, *field, c, p, lam, u); },
+      py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("position"), py::arg("local_state"),
+      py::arg("control"), "Q(P, lambda, u) of eq. (14), without the barrier.");
 }
 
 }  // namespace hpfvva_py

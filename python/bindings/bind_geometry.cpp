@@ -12,10 +12,11 @@ void bind_geometry(py::module_& m) {
       .def_readonly("lower", &Grid::lower)
       .def_readonly("upper", &Grid::upper)
       .def_readonly("spacing", &Grid::spacing)
-      .def_property_readonly("shape", [](const Grid& g) -> py::tuple {
-        if (g.dims == 2) return py::make_tuple(g.shape[0], g.shape[1]);
-        return py::make_tuple(g.shape[0], g.shape[1], g.shape[2]);
-      })
+      .def_property_readonly("shape",
+                             [](const Grid& g) -> py::tuple {
+                               if (g.dims == 2) return py::make_tuple(g.shape[0], g.shape[1]);
+                               return py::make_tuple(g.shape[0], g.shape[1], g.shape[2]);
+                             })
       .def_property_readonly("size", &Grid::size);
 
   m.def("estimate_plan_memory", &estimate_plan_memory, py::arg("dims"), py::arg("shape"),
@@ -36,15 +37,18 @@ void bind_geometry(py::module_& m) {
                        double x1, double y0, double y1, double z0, double z1) {
              if (occ.ndim() != 2) throw std::invalid_argument("occupancy must be a 2-D array");
              std::vector<std::uint8_t> data(occ.data(), occ.data() + occ.size());
-             return std::make_shared<ImageShape>(dims, occ.shape(0), occ.shape(1), std::move(data), x0, x1, y0, y1, z0, z1);
+             return std::make_shared<ImageShape>(dims, occ.shape(0), occ.shape(1), std::move(data), x0, x1, y0, y1, z0,
+                                                 z1);
            }),
            py::arg("dims"), py::arg("occupied"), py::arg("x_min"), py::arg("x_max"), py::arg("y_min"), py::arg("y_max"),
            py::arg("z_min") = 0.0, py::arg("z_max") = 0.0);
 
   m.def(
       "signed_distances",
-      [](const std::vector<std::shared_ptr<Shape>>& shapes, py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
-        if (pts.ndim() != 2 || pts.shape(1) < 2 || pts.shape(1) > 3) throw std::invalid_argument("points must be N x 2 or N x 3");
+      [](const std::vector<std::shared_ptr<Shape>>& shapes,
+         py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
+        if (pts.ndim() != 2 || pts.shape(1) < 2 || pts.shape(1) > 3)
+          throw std::invalid_argument("points must be N x 2 or N x 3");
         ShapeList list(shapes.begin(), shapes.end());
         const auto n = pts.shape(0), d = pts.shape(1);
         py::array_t<double> out(n);
@@ -56,7 +60,8 @@ void bind_geometry(py::module_& m) {
         }
         return out;
       },
-      py::arg("shapes"), py::arg("points"), "Smallest signed distance to the shapes at each point (+inf without shapes).");
+      py::arg("shapes"), py::arg("points"),
+      "Smallest signed distance to the shapes at each point (+inf without shapes).");
 }
 
 }  // namespace hpfvva_py

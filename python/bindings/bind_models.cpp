@@ -22,7 +22,8 @@ void bind_models(py::module_& m) {
       .def_property_readonly("state_names", &VehicleModel::state_names)
       .def_property_readonly("control_names", &VehicleModel::control_names)
       .def("global_velocity", &VehicleModel::global_velocity, py::arg("local_state"), "G(lambda), eq. (5)")
-      .def("local_dynamics", &VehicleModel::local_dynamics, py::arg("local_state"), py::arg("control"), "F(lambda, u), eq. (5)")
+      .def("local_dynamics", &VehicleModel::local_dynamics, py::arg("local_state"), py::arg("control"),
+           "F(lambda, u), eq. (5)")
       .def("state_jacobian", &VehicleModel::state_jacobian, py::arg("local_state"), "J_lambda = dG/dlambda, eq. (10)")
       .def("actuation_jacobian", &VehicleModel::actuation_jacobian, py::arg("local_state"), py::arg("control"),
            "J_u = dF/du, eq. (12)")

@@ -7,7 +7,8 @@ using namespace hpfvva;
 namespace {
 std::vector<py::ssize_t> grid_shape(const Grid& g) {
   if (g.dims == 2) return {static_cast<py::ssize_t>(g.shape[0]), static_cast<py::ssize_t>(g.shape[1])};
-  return {static_cast<py::ssize_t>(g.shape[0]), static_cast<py::ssize_t>(g.shape[1]), static_cast<py::ssize_t>(g.shape[2])};
+  return {static_cast<py::ssize_t>(g.shape[0]), static_cast<py::ssize_t>(g.shape[1]),
+          static_cast<py::ssize_t>(g.shape[2])};
 }
 
 template <class T>
@@ -25,7 +26,8 @@ py::array_t<double> points_array(const std::vector<Vec3>& pts, int dims) {
   return out;
 }
 
-std::vector<std::uint8_t> flat_mask(const Grid& g, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
+std::vector<std::uint8_t> flat_mask(const Grid& g,
+                                    py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> a) {
   if (a.size() != g.size()) throw std::invalid_argument("mask must have one entry per grid node");
   return {a.data(), a.data() + a.size()};
 }
@@ -45,7 +47,8 @@ void bind_planner(py::module_& m) {
              return DirectionalRegion{shape, direction};
            }),
            py::arg("shape"), py::arg("direction"))
-      .def_property_readonly("shape", [](const DirectionalRegion& r) { return std::const_pointer_cast<Shape>(r.shape); })
+      .def_property_readonly("shape",
+                             [](const DirectionalRegion& r) { return std::const_pointer_cast<Shape>(r.shape); })
       .def_readonly("direction", &DirectionalRegion::direction);
 
   py::class_<PlannerSettings>(m, "PlannerSettings")
@@ -59,7 +62,9 @@ void bind_planner(py::module_& m) {
             for (const auto& p : s.obstacles) out.push_back(std::const_pointer_cast<Shape>(p));
             return out;
           },
-          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) { s.obstacles.assign(v.begin(), v.end()); })
+          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) {
+            s.obstacles.assign(v.begin(), v.end());
+          })
       .def_readwrite("start", &PlannerSettings::start)
       .def_readwrite("goal", &PlannerSettings::goal)
       .def_readwrite("goal_radius", &PlannerSettings::goal_radius)
@@ -81,17 +86,22 @@ void bind_planner(py::module_& m) {
             for (const auto& p : s.forbidden) out.push_back(std::const_pointer_cast<Shape>(p));
             return out;
           },
-          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) { s.forbidden.assign(v.begin(), v.end()); });
+          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) {
+            s.forbidden.assign(v.begin(), v.end());
+          });
 
   py::class_<HarmonicField, std::shared_ptr<HarmonicField>>(m, "HarmonicField")
       .def_property_readonly("grid", &HarmonicField::grid)
       .def_property_readonly("open_boundary", &HarmonicField::open_boundary)
-      .def("potential", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.potential()); },
-           "V = 1 - W at every node, in the paper's convention (index order x, y[, z]).")
-      .def("log_attraction", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.log_attraction()); },
-           "ln(1 - V) at every node; -inf where 1 - V = 0.")
-      .def("kind", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.kind()); },
-           "Node kind: 0 free, 1 obstacle, 2 goal, 3 free but not connected to the goal.")
+      .def(
+          "potential", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.potential()); },
+          "V = 1 - W at every node, in the paper's convention (index order x, y[, z]).")
+      .def(
+          "log_attraction", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.log_attraction()); },
+          "ln(1 - V) at every node; -inf where 1 - V = 0.")
+      .def(
+          "kind", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.kind()); },
+          "Node kind: 0 free, 1 obstacle, 2 goal, 3 free but not connected to the goal.")
       .def(
           "directions",
           [](const HarmonicField& f, py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
@@ -134,8 +144,7 @@ void bind_planner(py::module_& m) {
             }
             return py::make_tuple(val, grad, ex);
           },
-          py::arg("points"),
-          "Interpolated W = 1 - V and grad W at N points, each scaled by 2**(-256 * exponent[i]).");
+          py::arg("points"), "Interpolated W = 1 - V and grad W at N points, each scaled by 2**(-256 * exponent[i]).");
 
   py::class_<KinematicPath>(m, "KinematicPath")
       .def_readonly("s", &KinematicPath::s)
@@ -148,7 +157,8 @@ void bind_planner(py::module_& m) {
       .def_readonly("rhs_evals", &KinematicPath::rhs_evals);
 
   py::class_<PlanResult>(m, "PlanResult")
-      .def_property_readonly("field", [](const PlanResult& r) { return std::const_pointer_cast<HarmonicField>(r.field); })
+      .def_property_readonly("field",
+                             [](const PlanResult& r) { return std::const_pointer_cast<HarmonicField>(r.field); })
       .def_readonly("path", &PlanResult::path)
       .def_property_readonly("points",
                              [](const PlanResult& r) { return points_array(r.path.points, r.field->grid().dims); })
@@ -215,7 +225,8 @@ void bind_planner(py::module_& m) {
                               py::array(py::cast(s.matrix.values)), py::array(py::cast(s.node_of_unknown)));
       },
       py::arg("grid"), py::arg("dirichlet"), py::arg("open_boundary") = false,
-      "Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node ids.");
+      "Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node "
+      "ids.");
   m.def(
       "solve_laplacian",
       [](const Grid& g, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> dirichlet,
@@ -238,8 +249,10 @@ void bind_planner(py::module_& m) {
         }
         return as_grid_array(g, out);
       },
-      py::arg("grid"), py::arg("dirichlet"), py::arg("values"), py::arg("open_boundary") = false, py::arg("extended") = false,
-      "Solve the discrete Laplace equation with Dirichlet values at the masked nodes; extended=True returns ln of the solution.");
+      py::arg("grid"), py::arg("dirichlet"), py::arg("values"), py::arg("open_boundary") = false,
+      py::arg("extended") = false,
+      "Solve the discrete Laplace equation with Dirichlet values at the masked nodes; extended=True returns ln of the "
+      "solution.");
 }
 
 }  // namespace hpfvva_py

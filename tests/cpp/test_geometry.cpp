@@ -39,7 +39,8 @@ TEST(Geometry, ImageDistanceMatchesBruteForce) {
       for (std::int64_t c = 0; c < cols; ++c) {
         if (!occ[r * cols + c]) continue;
         const Bounds b = img.pixel_bounds(r, c);
-        best = std::min(best, std::hypot(std::max({b.lo[0] - x, 0.0, x - b.hi[0]}), std::max({b.lo[1] - y, 0.0, y - b.hi[1]})));
+        best = std::min(
+            best, std::hypot(std::max({b.lo[0] - x, 0.0, x - b.hi[0]}), std::max({b.lo[1] - y, 0.0, y - b.hi[1]})));
       }
     ASSERT_NEAR(img.signed_distance({x, y, 0}), best, 1e-12) << x << ", " << y;
   }
@@ -60,7 +61,8 @@ TEST(Geometry, NodeMarkingIsConservative) {
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::int64_t i = 0; i + 1 < g.shape[0]; ++i)
     for (std::int64_t j = 0; j + 1 < g.shape[1]; ++j) {
-      if (mask[g.index(i, j, 0)] || mask[g.index(i + 1, j, 0)] || mask[g.index(i, j + 1, 0)] || mask[g.index(i + 1, j + 1, 0)])
+      if (mask[g.index(i, j, 0)] || mask[g.index(i + 1, j, 0)] || mask[g.index(i, j + 1, 0)] ||
+          mask[g.index(i + 1, j + 1, 0)])
         continue;
       for (int t = 0; t < 4; ++t) {
         const Vec3 p = {g.lower[0] + (i + u(rng)) * 0.1, g.lower[1] + (j + u(rng)) * 0.1, 0};

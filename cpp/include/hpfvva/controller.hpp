@@ -44,7 +44,7 @@ struct SimulationSettings {
 
 struct SimulationResult {
   std::vector<double> t;
-  MatrixXd rows;  // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
+  MatrixXd rows;                      // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
   std::vector<double> e_lambda, e_p;  // eq. (20) and (27) at each row
   std::vector<double> distance;       // the reference field's distance at each row
   std::string end = "completed";      // completed | failed | collided
@@ -57,7 +57,7 @@ struct SimulationResult {
   double max_abs_q_bounded = 0.0;  // max |Q_i| over rows and bounded controls: eq. (45) needs K >= this
   double barrier_gain = 0.0;       // K used for the report (given, or chosen)
   bool barrier_condition_held = true;
-  double min_clearance;            // to the obstacles (+inf without)
+  double min_clearance;  // to the obstacles (+inf without)
 };
 
 SimulationResult simulate(const VehicleModel& model, const ReferenceField& field, const ShapeList& obstacles,

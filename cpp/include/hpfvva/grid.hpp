@@ -10,20 +10,18 @@ using Vec3 = std::array<double, 3>;
 using Index3 = std::array<std::int64_t, 3>;
 
 struct Grid {
-  int dims = 2;                    // 2 or 3
+  int dims = 2;  // 2 or 3
   Vec3 lower{0.0, 0.0, 0.0};
   Vec3 upper{1.0, 1.0, 0.0};
   double spacing = 0.1;
-  Index3 shape{1, 1, 1};           // nodes per axis; shape[2] == 1 when dims == 2
+  Index3 shape{1, 1, 1};  // nodes per axis; shape[2] == 1 when dims == 2
 
   // Builds the grid; throws std::invalid_argument when the spacing does not divide an extent.
   static Grid from_box(int dims, const Vec3& lower, const Vec3& upper, double spacing);
 
   std::int64_t size() const { return shape[0] * shape[1] * shape[2]; }
   // C order over (x, y[, z]): the same layout as a numpy array of shape (nx, ny[, nz]).
-  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const {
-    return (i * shape[1] + j) * shape[2] + k;
-  }
+  std::int64_t index(std::int64_t i, std::int64_t j, std::int64_t k) const { return (i * shape[1] + j) * shape[2] + k; }
   Index3 unravel(std::int64_t n) const {
     const std::int64_t k = n % shape[2];
     const std::int64_t j = (n / shape[2]) % shape[1];

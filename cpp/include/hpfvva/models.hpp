@@ -24,10 +24,10 @@ struct ParamInfo {
 using SmallVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 16, 1>;
 using SmallMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 16, 16>;
 struct ModelEvaluation {
-  Vector3d g;                                              // G(lambda)
-  SmallVector f;                                           // F(lambda, u)
+  Vector3d g;                                             // G(lambda)
+  SmallVector f;                                          // F(lambda, u)
   Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16> jl;  // J_lambda
-  SmallMatrix ju;                                          // J_u
+  SmallMatrix ju;                                         // J_u
 };
 
 // Second-order terms of the VVA right-hand side's Jacobian, for weights d (3) and e (n):
@@ -46,9 +46,9 @@ class VehicleModel {
   virtual int n_state() const { return static_cast<int>(state_names().size()); }
   virtual int n_control() const { return static_cast<int>(control_names().size()); }
 
-  virtual Vector3d global_velocity(const VectorXd& local_state) const = 0;                          // G
-  virtual VectorXd local_dynamics(const VectorXd& local_state, const VectorXd& control) const = 0;  // F
-  virtual MatrixXd state_jacobian(const VectorXd& local_state) const = 0;                           // J_lambda
+  virtual Vector3d global_velocity(const VectorXd& local_state) const = 0;                              // G
+  virtual VectorXd local_dynamics(const VectorXd& local_state, const VectorXd& control) const = 0;      // F
+  virtual MatrixXd state_jacobian(const VectorXd& local_state) const = 0;                               // J_lambda
   virtual MatrixXd actuation_jacobian(const VectorXd& local_state, const VectorXd& control) const = 0;  // J_u
   // G, F and both Jacobians at once, without heap allocation (the integrator's right-hand side).
   virtual void evaluate(const double* local_state, const double* control, ModelEvaluation& out) const = 0;

@@ -19,12 +19,12 @@ struct PathSettings {
 };
 
 struct KinematicPath {
-  std::vector<double> s;         // arc length at each stored point
+  std::vector<double> s;  // arc length at each stored point
   std::vector<Vec3> points;
-  std::string status;            // reached | stalled | collided | left_world | length_limit | failed
+  std::string status;  // reached | stalled | collided | left_world | length_limit | failed
   std::string message;
   double length = 0.0;
-  double min_clearance;          // to the obstacles as given (+inf without obstacles)
+  double min_clearance;           // to the obstacles as given (+inf without obstacles)
   double min_boundary_clearance;  // to the outer box
   long steps = 0, rhs_evals = 0;
 };

@@ -24,9 +24,9 @@ struct PlannerSettings {
   ShapeList obstacles;
   Vec3 start{0.0, 0.0, 0.0};
   Vec3 goal{0.0, 0.0, 0.0};
-  double goal_radius = 0.0;          // 0: two grid cells
+  double goal_radius = 0.0;            // 0: two grid cells
   std::string formulation = "scaled";  // "scaled" (W = 1 - V, extended range) or "direct" (eq. (1) as printed)
-  double margin = -1.0;              // obstacle inflation for node marking; < 0: half a cell diagonal
+  double margin = -1.0;                // obstacle inflation for node marking; < 0: half a cell diagonal
   double flat_tolerance = 1e-12;
   bool compute_path = true;
   PathSettings path;
@@ -52,8 +52,8 @@ struct PlanResult {
   bool start_connected = false;
   std::int64_t cells = 0, free_cells = 0, reachable_cells = 0, goal_cells = 0, unknowns = 0, flat_cells = 0;
   double margin = 0.0, goal_radius = 0.0;
-  int levels = 0;                    // solves: 1 + the deep-maze levels re-solved
-  std::int64_t deep_unknowns = 0;     // unknowns of those extra solves
+  int levels = 0;                  // solves: 1 + the deep-maze levels re-solved
+  std::int64_t deep_unknowns = 0;  // unknowns of those extra solves
   double factor_nonzeros = 0.0;
   // Directional iteration (eq. 3): settled | cycle | not_settled ("" without regions).
   std::string directional_status;

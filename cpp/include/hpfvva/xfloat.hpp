@@ -2,8 +2,8 @@
 // The mantissa is kept with 1 <= |m| < 2^kShift (or m == 0), so two values whose exponents differ by
 // two or more differ by a factor above 2^kShift and the smaller one is below rounding of the larger.
 #pragma once
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 
 namespace hpfvva {
@@ -68,7 +68,9 @@ struct XFloat {
     if (m == 0.0 || d < -3) return 0.0;
     return std::ldexp(m, static_cast<int>(kShift * d));
   }
-  double to_double() const { return m == 0.0 ? 0.0 : std::ldexp(m, static_cast<int>(std::clamp<std::int64_t>(e, -8, 8) * kShift)); }
+  double to_double() const {
+    return m == 0.0 ? 0.0 : std::ldexp(m, static_cast<int>(std::clamp<std::int64_t>(e, -8, 8) * kShift));
+  }
   double log() const { return std::log(std::abs(m)) + static_cast<double>(kShift * e) * std::log(2.0); }
 };
 
