@@ -4,8 +4,9 @@
 
 Cases: a 60 s fixed-wing line-following flight (eq. 6, K_u = 5, K_lambda = 2) and a 30 s flight of the
 redundant spherical vehicle (eq. 56-57) to an attractor. Each is timed as the best of several repeats in
-this one process; the scipy version is the numpy implementation of tests/python/test_run.py. The baseline
-column is hpfvva itself with Debian's (unoptimized) SUNDIALS kernels, in the same run.
+this one process (hpfvva: the whole `_core.simulate` call from Python); the scipy version is the numpy
+implementation of tests/python/test_run.py. The baseline column is hpfvva itself with Debian's
+(unoptimized) SUNDIALS kernels, in the same run.
 """
 
 from __future__ import annotations
@@ -40,7 +41,8 @@ def scipy_rhs(kind):
 
 
 def time_ours(sc, compiled: bool, repeats: int, exact_jacobian: bool = False):
-    """Best-of-`repeats` CVODE wall time of hpfvva's integration (inside simulate), and its last result."""
+    """Best-of-`repeats` time of the whole `_core.simulate` call from Python (argument and result conversion
+    included; CVODE's own part is the result's wall_seconds), and its last result."""
     from hpfvva import _core
     from hpfvva.simulation import setup_vehicle, simulation_settings
 
@@ -50,9 +52,11 @@ def time_ours(sc, compiled: bool, repeats: int, exact_jacobian: bool = False):
     ss.exact_jacobian = exact_jacobian
     best, r = np.inf, None
     for _ in range(repeats):
+        t0 = time.perf_counter()
         r = _core.simulate(setup.model, setup.reference, [], setup.vehicle.position, setup.lam0, setup.u0,
                            setup.controller, ss)
-        best = min(best, r.wall_seconds)
+        _ = r.rows, r.t
+        best = min(best, time.perf_counter() - t0)
     return best, r
 
 
@@ -94,7 +98,7 @@ def main() -> None:
                   f"{times['LSODA'] * 1e3:>8.1f} {times['LSODA'] / o:>5.0f} {exact_j * 1e3:>10.2f} {rx.steps:>5}",
                   flush=True)
             accuracy.append((label, rtol, errors))
-    print("\nhpfvva ms: CVODE wall time of the integration with the compiled kernels (best of 5); Debian-kernels: "
+    print("\nhpfvva ms: the simulate call from Python with the compiled kernels (best of 5); Debian-kernels: "
           "the same with\nDebian's SUNDIALS vector/matrix/LU kernels (compiled_kernels = False); ratio: scipy time / "
           "hpfvva time;\nexact-J: hpfvva with the exact Jacobian of the whole right-hand side instead of CVODE's "
           "difference quotients.")
