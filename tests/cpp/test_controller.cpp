@@ -20,38 +20,10 @@ std::vector<std::shared_ptr<const VehicleModel>> all_models() {
 }  // namespace
 
 TEST(Models, JacobiansMatchFiniteDifferences) {
+  // Both ways a model gives its Jacobians: state_jacobian / actuation_jacobian, and the one-pass
+  // evaluate() of the integrator's right-hand side (compile-time-sized AutoDiff), against central
+  // differences of G and F; evaluate()'s G and F against global_velocity and local_dynamics.
   std::mt19937 rng(1);
-  std::uniform_real_distribution<double> ang(-1.2, 1.2), spd(0.3, 3.0), ctl(-2.0, 2.0);
-  for (const auto& model : all_models()) {
-    const int n = model->n_state(), m = model->n_control();
-    for (int trial = 0; trial < 20; ++trial) {
-      VectorXd lam(n), u(m);
-      lam << spd(rng), ang(rng), ang(rng);
-      for (int i = 0; i < m; ++i) u[i] = ctl(rng);
-      const MatrixXd jl = model->state_jacobian(lam), ju = model->actuation_jacobian(lam, u);
-      const double h = 1e-6;
-      for (int j = 0; j < n; ++j) {
-        VectorXd a = lam, b = lam;
-        a[j] += h;
-        b[j] -= h;
-        const Vector3d fd = (model->global_velocity(a) - model->global_velocity(b)) / (2 * h);
-        EXPECT_LT((fd - jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_lambda col " << j;
-      }
-      for (int j = 0; j < m; ++j) {
-        VectorXd a = u, b = u;
-        a[j] += h;
-        b[j] -= h;
-        const VectorXd fd = (model->local_dynamics(lam, a) - model->local_dynamics(lam, b)) / (2 * h);
-        EXPECT_LT((fd - ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_u col " << j;
-      }
-    }
-  }
-}
-
-TEST(Models, OnePassEvaluationMatchesFiniteDifferences) {
-  // evaluate() is the integrator's path (compile-time-sized AutoDiff): its G, F, J_lambda and J_u
-  // against central differences of G and F.
-  std::mt19937 rng(2);
   std::uniform_real_distribution<double> ang(-1.2, 1.2), spd(0.3, 3.0), ctl(-2.0, 2.0);
   for (const auto& model : all_models()) {
     const int n = model->n_state(), m = model->n_control();
@@ -63,20 +35,23 @@ TEST(Models, OnePassEvaluationMatchesFiniteDifferences) {
       model->evaluate(lam.data(), u.data(), e);
       EXPECT_LT((e.g - model->global_velocity(lam)).norm(), 1e-14 * (1.0 + e.g.norm())) << model->name();
       EXPECT_LT((e.f - model->local_dynamics(lam, u)).norm(), 1e-14 * (1.0 + e.f.norm())) << model->name();
+      const MatrixXd jl = model->state_jacobian(lam), ju = model->actuation_jacobian(lam, u);
       const double h = 1e-6;
       for (int j = 0; j < n; ++j) {
         VectorXd a = lam, b = lam;
         a[j] += h;
         b[j] -= h;
         const Vector3d fd = (model->global_velocity(a) - model->global_velocity(b)) / (2 * h);
-        EXPECT_LT((fd - e.jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_lambda col " << j;
+        EXPECT_LT((fd - jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_lambda col " << j;
+        EXPECT_LT((fd - e.jl.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " one-pass J_lambda " << j;
       }
       for (int j = 0; j < m; ++j) {
         VectorXd a = u, b = u;
         a[j] += h;
         b[j] -= h;
         const VectorXd fd = (model->local_dynamics(lam, a) - model->local_dynamics(lam, b)) / (2 * h);
-        EXPECT_LT((fd - e.ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_u col " << j;
+        EXPECT_LT((fd - ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " J_u col " << j;
+        EXPECT_LT((fd - e.ju.col(j)).norm(), 1e-7 * (1.0 + fd.norm())) << model->name() << " one-pass J_u " << j;
       }
     }
   }
