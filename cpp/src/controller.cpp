@@ -186,31 +186,40 @@ struct Stats {
 };
 }  // namespace
 
+namespace {
+// A context for evaluating the right-hand side outside a run (no obstacles, no noise).
+RunContext probe_context(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                         const std::vector<int>& held) {
+  const int n = model.n_state(), m = model.n_control();
+  if (!held.empty() && static_cast<int>(held.size()) != m)
+    throw std::invalid_argument("probe_context: held has the wrong size");
+  return RunContext{&model,           &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held,
+                    VectorXd::Zero(m)};
+}
+}  // namespace
+
 VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                         const Vector3d& p, const VectorXd& lam, const VectorXd& u) {
-  RunContext ctx{&model, &field, nullptr, &c, model.n_state(), model.n_control(), {}, {}, VectorXd::Zero(u.size())};
   VectorXd y(3 + lam.size() + u.size());
   y << p, lam, u;
-  return ctx.rates(y.data()).q;
+  return probe_context(model, field, c, {}).rates(y.data()).q;
 }
 
 VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                   const VectorXd& y, const std::vector<int>& held) {
-  const int n = model.n_state(), m = model.n_control();
-  RunContext ctx{&model,           &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held,
-                 VectorXd::Zero(m)};
-  VectorXd d(3 + n + m);
-  ctx.rhs(y.data(), d.data());
+  if (y.size() != 3 + model.n_state() + model.n_control())
+    throw std::invalid_argument("vva_rate: y has the wrong size");
+  VectorXd d(y.size());
+  probe_context(model, field, c, held).rhs(y.data(), d.data());
   return d;
 }
 
 MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                       const VectorXd& y, const std::vector<int>& held) {
-  const int n = model.n_state(), m = model.n_control();
-  RunContext ctx{&model,           &field, nullptr, &c, n, m, {}, held.empty() ? std::vector<int>(m, 0) : held,
-                 VectorXd::Zero(m)};
-  MatrixXd j(3 + n + m, 3 + n + m);
-  ctx.jacobian(y.data(), j.data());
+  if (y.size() != 3 + model.n_state() + model.n_control())
+    throw std::invalid_argument("vva_jacobian: y has the wrong size");
+  MatrixXd j(y.size(), y.size());
+  probe_context(model, field, c, held).jacobian(y.data(), j.data());
   return j;
 }
 
