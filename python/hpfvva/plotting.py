@@ -210,10 +210,12 @@ def _target_point(run):
 
 
 def _time_figure(t, series, ylabel: str, title: str):
-    """One panel of curves against t: series is a list of (values, label, line style)."""
+    """One panel of curves against t: series is a list of (values, label, line style); t is one time axis for
+    all, or a list of one per series."""
     fig, ax = plt.subplots(figsize=(7, 4))
-    for values, label, style in series:
-        ax.plot(t, values, style, label=label)
+    times = t if isinstance(t, list) else [t] * len(series)
+    for ti, (values, label, style) in zip(times, series, strict=True):
+        ax.plot(ti, values, style, label=label)
     ax.set_xlabel("t")
     ax.set_ylabel(ylabel)
     ax.legend()
@@ -352,32 +354,21 @@ def multi_figures(result):
     fig.tight_layout()
     figs.append(("trajectories_3d.png", fig))
 
-    fig, ax = plt.subplots(figsize=(7, 4))
-    t = result.t
-    for k, (a, b) in enumerate(result.pairs):
-        ax.plot(t, result.separation[:, k], label=f"|P_{a} - P_{b}|")
+    series = [(result.separation[:, k], f"|P_{a} - P_{b}|", "-") for k, (a, b) in enumerate(result.pairs)]
+    fig = _time_figure(result.t, series, "distance", f"{sc.name}: distance between the vehicles (dashed: sum of radii)")
     radii = {r.setup.vehicle.name: r.setup.vehicle.radius for r in result.runs}
     for a, b in result.pairs:
-        ax.axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8)
-    ax.set_xlabel("t")
-    ax.set_ylabel("distance")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title(f"{sc.name}: distance between the vehicles (dashed: sum of radii)", fontsize=10)
+        fig.axes[0].axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8)
     fig.tight_layout()
     figs.append(("separation.png", fig))
 
-    fig, ax = plt.subplots(figsize=(7, 4))
+    series = []
     for r in result.runs:
         m = r.setup.model
         n = len(m.state_names)
         speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.rows[:, 3 : 3 + n]]), axis=1)
-        ax.plot(r.t, speed, label=r.setup.vehicle.name)
-    ax.set_xlabel("t")
-    ax.set_ylabel("radial speed")
-    ax.legend(fontsize=8)
-    ax.grid(alpha=0.3)
-    ax.set_title(f"{sc.name}: radial speeds", fontsize=10)
+        series.append((speed, r.setup.vehicle.name, "-"))
+    fig = _time_figure([r.t for r in result.runs], series, "radial speed", f"{sc.name}: radial speeds")
     fig.tight_layout()
     figs.append(("speeds.png", fig))
     return figs
