@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(hpfvva VERSION 0.1.0 LANGUAGES CXX)
+project(hpfvva LANGUAGES CXX)  # the version: pyproject.toml only
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -17,17 +17,21 @@ find_package(CHOLMOD REQUIRED)
 
 # The pure C++ core: no Python in here.
 add_library(hpfvva_core STATIC
-  cpp/src/geometry.cpp
-  cpp/src/grid.cpp
-  cpp/src/cholmod_factor.cpp
-  cpp/src/harmonic.cpp
-  cpp/src/field.cpp
-  cpp/src/path.cpp
-  cpp/src/planner.cpp
-  cpp/src/models.cpp
-  cpp/src/reference.cpp
-  cpp/src/controller.cpp
-  cpp/src/sundials_kernels.cpp)
+  cpp/src/planner/geometry.cpp
+  cpp/src/planner/grid.cpp
+  cpp/src/planner/cholmod_factor.cpp
+  cpp/src/planner/harmonic.cpp
+  cpp/src/planner/field.cpp
+  cpp/src/planner/path.cpp
+  cpp/src/planner/problem.cpp
+  cpp/src/planner/planner.cpp
+  cpp/src/planner/replanner.cpp
+  cpp/src/control/models.cpp
+  cpp/src/control/reference.cpp
+  cpp/src/control/barrier.cpp
+  cpp/src/control/vva.cpp
+  cpp/src/control/stepper.cpp
+  cpp/src/control/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
   Eigen3::Eigen CHOLMOD::CHOLMOD
@@ -40,10 +44,11 @@ if(SKBUILD)
   find_package(pybind11 CONFIG REQUIRED)
   pybind11_add_module(_core MODULE
     python/bindings/module.cpp
+    python/bindings/bind_errors.cpp
     python/bindings/bind_geometry.cpp
     python/bindings/bind_planner.cpp
     python/bindings/bind_models.cpp
-    python/bindings/bind_controller.cpp)
+    python/bindings/bind_control.cpp)
   target_link_libraries(_core PRIVATE hpfvva_core)
   install(TARGETS _core LIBRARY DESTINATION hpfvva)
 endif()

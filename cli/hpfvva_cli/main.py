@@ -25,7 +25,7 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool):
         _fail(str(exc))
     except RuntimeError as exc:
         _fail(f"{scenario}: solver failure: {exc}", 1)
-    target = _out_dir(out, sc.name)
+    target = _out_dir(out, sc.title)
     try:
         result.write(target, plots=not no_plots)
     except RuntimeError as exc:
@@ -37,7 +37,7 @@ def _check_expectations(sc, summary: dict) -> None:
     """--check: one line per [expect] entry not met, then exit 1."""
     import hpfvva
 
-    failures = hpfvva.check_expectations(sc.expect, summary)
+    failures = hpfvva.check_expectations(sc.expect.entries(), summary)
     for f in failures:
         click.echo(f"  expectation not met: {f}", err=True)
     if failures:
@@ -66,7 +66,7 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
     sc, p, target = _solve_and_write(scenario, hpfvva.plan, out, no_plots)
     s = p.summary()
     clearance = "n/a" if s["min_clearance"] is None else f"{s['min_clearance']:.4g}"
-    click.echo(f"{sc.name}: {s['status']}  path length {s['path_length']:.4g}  min clearance {clearance}  "
+    click.echo(f"{sc.title}: {s['status']}  path length {s['path_length']:.4g}  min clearance {clearance}  "
                f"flat cells {s['flat_cells']}  solve {s['solve_seconds']:.3g} s  -> {target}")
     if s["message"]:
         click.echo(f"  {s['message']}")
@@ -99,7 +99,7 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
         write_animation(result, target / "animation.gif")
     s = result.summary()
     controls = ", ".join(f"{k} {v:.3g}" for k, v in s["max_abs_control"].items())
-    click.echo(f"{sc.name}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "
+    click.echo(f"{sc.title}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "
                f"integration {s['integrator']['wall_seconds'] * 1e3:.1f} ms ({s['integrator']['steps']} steps)  "
                f"-> {target}")
     click.echo(f"  max |u|: {controls}")
@@ -183,7 +183,7 @@ def models_cmd() -> None:
     """List every vehicle model with its states, controls and parameters."""
     from hpfvva import _core
 
-    for d in _core.list_models():
+    for d in _core.control.list_models():
         click.echo(f"{d.name}: {d.description}")
         click.echo(f"  states (lambda): {', '.join(d.states)}")
         click.echo(f"  controls (u):    {', '.join(d.controls)}")
@@ -192,6 +192,26 @@ def models_cmd() -> None:
         if d.name == "spherical":
             click.echo("  params:          actuation = 3 x m matrix B (default eq. (57): "
                        "[[1,0,0,1,0,0],[0,1,1,0,1,0],[0,1,0,1,0,1]])")
+
+
+@cli.command("schema")
+@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), help="Write to this file (default: stdout).")
+def schema_cmd(out: Path | None) -> None:
+    """Print the JSON Schema of the scenario format (for editors with TOML schema support)."""
+    import json
+
+    import hpfvva
+    from hpfvva.outputs import atomic_write_bytes
+
+    text = json.dumps(hpfvva.scenario_schema(), indent=2) + "\n"
+    if out is None:
+        click.echo(text, nl=False)
+        return
+    try:
+        atomic_write_bytes(out, text.encode())
+    except OSError as exc:
+        _fail(f"{out}: cannot write: {exc.strerror}")
+    click.echo(f"schema -> {out}")
 
 
 def main() -> None:  # pragma: no cover

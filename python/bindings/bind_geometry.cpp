@@ -1,5 +1,6 @@
-#include "hpfvva/geometry.hpp"
-#include "hpfvva/grid.hpp"
+#include "hpfvva/planner/geometry.hpp"
+#include "hpfvva/planner/grid.hpp"
+#include "hpfvva/planner/xfloat.hpp"
 #include "pybind.hpp"
 
 namespace hpfvva_py {
@@ -7,7 +8,8 @@ using namespace hpfvva;
 
 void bind_geometry(py::module_& m) {
   py::class_<Grid>(m, "Grid")
-      .def_static("from_box", &Grid::from_box, py::arg("dims"), py::arg("lower"), py::arg("upper"), py::arg("spacing"))
+      .def_static("from_box", &Grid::from_box, py::arg("dims"), py::arg("lower"), py::arg("upper"), py::arg("spacing"),
+                  "The node grid of a box; SettingError('spacing') when the spacing does not divide an extent.")
       .def_readonly("dims", &Grid::dims)
       .def_readonly("lower", &Grid::lower)
       .def_readonly("upper", &Grid::upper)
@@ -17,14 +19,20 @@ void bind_geometry(py::module_& m) {
                                if (g.dims == 2) return py::make_tuple(g.shape[0], g.shape[1]);
                                return py::make_tuple(g.shape[0], g.shape[1], g.shape[2]);
                              })
-      .def_property_readonly("size", &Grid::size);
-
+      .def_property_readonly("size", &Grid::size)
+      .def("__repr__", [](const Grid& g) {
+        std::string s = "Grid(" + std::to_string(g.shape[0]) + " x " + std::to_string(g.shape[1]);
+        if (g.dims == 3) s += " x " + std::to_string(g.shape[2]);
+        return s + " nodes, spacing " + std::to_string(g.spacing) + ")";
+      });
+  m.attr("XFLOAT_SHIFT") = XFloat::kShift;
   m.def("estimate_plan_memory", &estimate_plan_memory, py::arg("dims"), py::arg("shape"),
         "Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries).");
 
   py::class_<Shape, std::shared_ptr<Shape>>(m, "Shape")
       .def("signed_distance", &Shape::signed_distance, py::arg("point"))
-      .def_property_readonly("kind", &Shape::kind);
+      .def_property_readonly("kind", &Shape::kind)
+      .def("__repr__", [](const Shape& s) { return "<Shape " + s.kind() + ">"; });
   py::class_<BoxShape, Shape, std::shared_ptr<BoxShape>>(m, "BoxShape")
       .def(py::init<int, const Vec3&, const Vec3&>(), py::arg("dims"), py::arg("min"), py::arg("max"));
   py::class_<SphereShape, Shape, std::shared_ptr<SphereShape>>(m, "SphereShape")
@@ -45,8 +53,7 @@ void bind_geometry(py::module_& m) {
 
   m.def(
       "signed_distances",
-      [](const std::vector<std::shared_ptr<Shape>>& shapes,
-         py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
+      [](const std::vector<std::shared_ptr<Shape>>& shapes, PointArray pts) {
         if (pts.ndim() != 2 || pts.shape(1) < 2 || pts.shape(1) > 3)
           throw std::invalid_argument("points must be N x 2 or N x 3");
         ShapeList list(shapes.begin(), shapes.end());
@@ -54,10 +61,8 @@ void bind_geometry(py::module_& m) {
         py::array_t<double> out(n);
         auto o = out.mutable_unchecked<1>();
         auto p = pts.unchecked<2>();
-        for (py::ssize_t i = 0; i < n; ++i) {
-          Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0};
-          o(i) = signed_distance(list, q);
-        }
+        py::gil_scoped_release release;
+        for (py::ssize_t i = 0; i < n; ++i) o(i) = signed_distance(list, {p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
         return out;
       },
       py::arg("shapes"), py::arg("points"),

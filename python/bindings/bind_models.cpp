@@ -1,6 +1,6 @@
-#include <pybind11/eigen.h>
+#
 
-#include "hpfvva/models.hpp"
+#include "hpfvva/control/models.hpp"
 #include "pybind.hpp"
 
 namespace hpfvva_py {

@@ -1,4 +1,8 @@
-#include "hpfvva/planner.hpp"
+#include <cmath>
+#include <limits>
+
+#include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/replanner.hpp"
 #include "pybind.hpp"
 
 namespace hpfvva_py {
@@ -31,9 +35,54 @@ std::vector<std::uint8_t> flat_mask(const Grid& g,
   if (a.size() != g.size()) throw std::invalid_argument("mask must have one entry per grid node");
   return {a.data(), a.data() + a.size()};
 }
+
+void check_points(const PointArray& pts, int dims) {
+  if (pts.ndim() != 2 || pts.shape(1) != dims) throw std::invalid_argument("points must be an N x dims array");
+}
+
+template <class S>
+py::class_<S> shapes_property(py::class_<S> cls, const char* name, ShapeList S::*member) {
+  return cls.def_property(
+      name,
+      [member](const S& s) {
+        std::vector<std::shared_ptr<Shape>> out;
+        for (const auto& p : s.*member) out.push_back(std::const_pointer_cast<Shape>(p));
+        return out;
+      },
+      [member](S& s, const std::vector<std::shared_ptr<Shape>>& v) { (s.*member).assign(v.begin(), v.end()); });
+}
 }  // namespace
 
 void bind_planner(py::module_& m) {
+  py::enum_<ProblemType>(m, "ProblemType", "Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted")
+      .value("harmonic", ProblemType::harmonic)
+      .value("directional", ProblemType::directional)
+      .value("weighted", ProblemType::weighted);
+  py::enum_<Formulation>(m, "Formulation")
+      .value("scaled", Formulation::scaled)
+      .value("direct", Formulation::direct);
+  py::enum_<PlanStatus>(m, "PlanStatus").value("reached", PlanStatus::reached).value("not_reached", PlanStatus::not_reached);
+  py::enum_<PathStatus>(m, "PathStatus")
+      .value("reached", PathStatus::reached)
+      .value("stalled", PathStatus::stalled)
+      .value("collided", PathStatus::collided)
+      .value("left_world", PathStatus::left_world)
+      .value("length_limit", PathStatus::length_limit)
+      .value("failed", PathStatus::failed)
+      .value("unreachable", PathStatus::unreachable);
+  py::enum_<DirectionalStatus>(m, "DirectionalStatus")
+      .value("none", DirectionalStatus::none)
+      .value("settled", DirectionalStatus::settled)
+      .value("cycle", DirectionalStatus::cycle)
+      .value("not_settled", DirectionalStatus::not_settled);
+  py::enum_<NodeKind>(m, "NodeKind", "Node kinds of HarmonicField.kind()")
+      .value("free", kFree)
+      .value("obstacle", kObstacle)
+      .value("goal", kGoal)
+      .value("unreached", kUnreached)
+      .value("excluded", kExcluded)
+      .value("start", kStart);
+
   py::class_<PathSettings>(m, "PathSettings")
       .def(py::init<>())
       .def_readwrite("rtol", &PathSettings::rtol)
@@ -51,20 +100,10 @@ void bind_planner(py::module_& m) {
                              [](const DirectionalRegion& r) { return std::const_pointer_cast<Shape>(r.shape); })
       .def_readonly("direction", &DirectionalRegion::direction);
 
-  py::class_<PlannerSettings>(m, "PlannerSettings")
-      .def(py::init<>())
+  py::class_<PlannerSettings> settings(m, "PlannerSettings", "Defaults are the C++ constructor's.");
+  settings.def(py::init<>())
       .def_readwrite("grid", &PlannerSettings::grid)
       .def_readwrite("open_boundary", &PlannerSettings::open_boundary)
-      .def_property(
-          "obstacles",
-          [](const PlannerSettings& s) {
-            std::vector<std::shared_ptr<Shape>> out;
-            for (const auto& p : s.obstacles) out.push_back(std::const_pointer_cast<Shape>(p));
-            return out;
-          },
-          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) {
-            s.obstacles.assign(v.begin(), v.end());
-          })
       .def_readwrite("start", &PlannerSettings::start)
       .def_readwrite("goal", &PlannerSettings::goal)
       .def_readwrite("goal_radius", &PlannerSettings::goal_radius)
@@ -78,17 +117,9 @@ void bind_planner(py::module_& m) {
       .def_readwrite("sigma_backward", &PlannerSettings::sigma_backward)
       .def_readwrite("max_directional_iterations", &PlannerSettings::max_directional_iterations)
       .def_readwrite("fitness", &PlannerSettings::fitness)
-      .def_readwrite("start_radius", &PlannerSettings::start_radius)
-      .def_property(
-          "forbidden",
-          [](const PlannerSettings& s) {
-            std::vector<std::shared_ptr<Shape>> out;
-            for (const auto& p : s.forbidden) out.push_back(std::const_pointer_cast<Shape>(p));
-            return out;
-          },
-          [](PlannerSettings& s, const std::vector<std::shared_ptr<Shape>>& v) {
-            s.forbidden.assign(v.begin(), v.end());
-          });
+      .def_readwrite("start_radius", &PlannerSettings::start_radius);
+  shapes_property(settings, "obstacles", &PlannerSettings::obstacles);
+  shapes_property(settings, "forbidden", &PlannerSettings::forbidden);
 
   py::class_<HarmonicField, std::shared_ptr<HarmonicField>>(m, "HarmonicField")
       .def_property_readonly("grid", &HarmonicField::grid)
@@ -101,50 +132,51 @@ void bind_planner(py::module_& m) {
           "ln(1 - V) at every node; -inf where 1 - V = 0.")
       .def(
           "kind", [](const HarmonicField& f) { return as_grid_array(f.grid(), f.kind()); },
-          "Node kind: 0 free, 1 obstacle, 2 goal, 3 free but not connected to the goal.")
+          "NodeKind per node (uint8).")
       .def(
           "directions",
-          [](const HarmonicField& f, py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
+          [](const HarmonicField& f, PointArray pts) {
             const int d = f.grid().dims;
-            if (pts.ndim() != 2 || pts.shape(1) != d) throw std::invalid_argument("points must be an N x dims array");
+            check_points(pts, d);
             const auto n = pts.shape(0);
             py::array_t<double> out({n, static_cast<py::ssize_t>(d)});
             py::array_t<bool> ok(n);
             auto p = pts.unchecked<2>();
             auto o = out.mutable_unchecked<2>();
             auto v = ok.mutable_unchecked<1>();
-            {
-              py::gil_scoped_release release;
-              for (py::ssize_t i = 0; i < n; ++i) {
-                Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0}, dir;
-                v(i) = f.direction(q, dir);
-                for (int k = 0; k < d; ++k) o(i, k) = dir[k];
-              }
+            py::gil_scoped_release release;
+            for (py::ssize_t i = 0; i < n; ++i) {
+              Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0}, dir;
+              v(i) = f.direction(q, dir);
+              for (int k = 0; k < d; ++k) o(i, k) = dir[k];
             }
             return py::make_tuple(out, ok);
           },
           py::arg("points"), "Unit vectors of -grad V at N points (N x dims) and whether each is defined.")
       .def(
-          "gradients",
-          [](const HarmonicField& f, py::array_t<double, py::array::c_style | py::array::forcecast> pts) {
+          "log_attractions",
+          [](const HarmonicField& f, PointArray pts) {
             const int d = f.grid().dims;
-            if (pts.ndim() != 2 || pts.shape(1) != d) throw std::invalid_argument("points must be an N x dims array");
+            check_points(pts, d);
             const auto n = pts.shape(0);
-            py::array_t<double> val(n), grad({n, static_cast<py::ssize_t>(d)});
-            py::array_t<std::int64_t> ex(n);
+            py::array_t<double> out(n);
             auto p = pts.unchecked<2>();
-            auto vv = val.mutable_unchecked<1>();
-            auto gg = grad.mutable_unchecked<2>();
-            auto ee = ex.mutable_unchecked<1>();
+            auto o = out.mutable_unchecked<1>();
+            py::gil_scoped_release release;
             for (py::ssize_t i = 0; i < n; ++i) {
               const auto s = f.sample({p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
-              vv(i) = s.value;
-              ee(i) = s.exponent;
-              for (int k = 0; k < d; ++k) gg(i, k) = s.gradient[k];
+              o(i) = s.value > 0.0 ? std::log(s.value) + static_cast<double>(XFloat::kShift * s.exponent) * std::log(2.0)
+                                   : -std::numeric_limits<double>::infinity();
             }
-            return py::make_tuple(val, grad, ex);
+            return out;
           },
-          py::arg("points"), "Interpolated W = 1 - V and grad W at N points, each scaled by 2**(-256 * exponent[i]).");
+          py::arg("points"), "Interpolated ln W = ln(1 - V) at N points (-inf where W = 0).")
+      .def("__repr__", [](const HarmonicField& f) {
+        const Grid& g = f.grid();
+        std::string s = "<HarmonicField " + std::to_string(g.shape[0]) + " x " + std::to_string(g.shape[1]);
+        if (g.dims == 3) s += " x " + std::to_string(g.shape[2]);
+        return s + (f.open_boundary() ? ", open boundary>" : ">");
+      });
 
   py::class_<KinematicPath>(m, "KinematicPath")
       .def_readonly("s", &KinematicPath::s)
@@ -156,6 +188,32 @@ void bind_planner(py::module_& m) {
       .def_readonly("steps", &KinematicPath::steps)
       .def_readonly("rhs_evals", &KinematicPath::rhs_evals);
 
+  py::class_<NodeCounts>(m, "NodeCounts")
+      .def_readonly("cells", &NodeCounts::cells)
+      .def_readonly("free_cells", &NodeCounts::free_cells)
+      .def_readonly("reachable_cells", &NodeCounts::reachable_cells)
+      .def_readonly("goal_cells", &NodeCounts::goal_cells)
+      .def_readonly("unknowns", &NodeCounts::unknowns)
+      .def_readonly("flat_cells", &NodeCounts::flat_cells);
+  py::class_<SolverReport>(m, "SolverReport")
+      .def_readonly("levels", &SolverReport::levels)
+      .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
+      .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)
+      .def_readonly("ordering", &SolverReport::ordering);
+  py::class_<DirectionalReport>(m, "DirectionalReport")
+      .def_readonly("status", &DirectionalReport::status)
+      .def_readonly("iterations", &DirectionalReport::iterations)
+      .def_readonly("nodes", &DirectionalReport::nodes)
+      .def_readonly("changed", &DirectionalReport::changed)
+      .def_readonly("backward", &DirectionalReport::backward)
+      .def_readonly("period", &DirectionalReport::period)
+      .def_readonly("change", &DirectionalReport::change);
+  py::class_<PlanTimings>(m, "PlanTimings")
+      .def_readonly("assemble", &PlanTimings::assemble)
+      .def_readonly("factor", &PlanTimings::factor)
+      .def_readonly("triangular", &PlanTimings::triangular)
+      .def_readonly("solve", &PlanTimings::solve)
+      .def_readonly("path", &PlanTimings::path);
   py::class_<PlanResult>(m, "PlanResult")
       .def_property_readonly("field",
                              [](const PlanResult& r) { return std::const_pointer_cast<HarmonicField>(r.field); })
@@ -164,31 +222,18 @@ void bind_planner(py::module_& m) {
                              [](const PlanResult& r) { return points_array(r.path.points, r.field->grid().dims); })
       .def_readonly("status", &PlanResult::status)
       .def_readonly("message", &PlanResult::message)
+      .def_readonly("problem", &PlanResult::problem)
       .def_readonly("start_connected", &PlanResult::start_connected)
-      .def_readonly("cells", &PlanResult::cells)
-      .def_readonly("free_cells", &PlanResult::free_cells)
-      .def_readonly("reachable_cells", &PlanResult::reachable_cells)
-      .def_readonly("goal_cells", &PlanResult::goal_cells)
-      .def_readonly("unknowns", &PlanResult::unknowns)
-      .def_readonly("flat_cells", &PlanResult::flat_cells)
-      .def_readonly("levels", &PlanResult::levels)
-      .def_readonly("directional_status", &PlanResult::directional_status)
-      .def_readonly("directional_iterations", &PlanResult::directional_iterations)
-      .def_readonly("directional_nodes", &PlanResult::directional_nodes)
-      .def_readonly("directional_changed", &PlanResult::directional_changed)
-      .def_readonly("directional_backward", &PlanResult::directional_backward)
-      .def_readonly("directional_period", &PlanResult::directional_period)
-      .def_readonly("directional_change", &PlanResult::directional_change)
-      .def_readonly("deep_unknowns", &PlanResult::deep_unknowns)
       .def_readonly("margin", &PlanResult::margin)
       .def_readonly("goal_radius", &PlanResult::goal_radius)
-      .def_readonly("factor_nonzeros", &PlanResult::factor_nonzeros)
-      .def_readonly("ordering", &PlanResult::ordering)
-      .def_readonly("assemble_seconds", &PlanResult::assemble_seconds)
-      .def_readonly("factor_seconds", &PlanResult::factor_seconds)
-      .def_readonly("triangular_seconds", &PlanResult::triangular_seconds)
-      .def_readonly("solve_seconds", &PlanResult::solve_seconds)
-      .def_readonly("path_seconds", &PlanResult::path_seconds);
+      .def_readonly("nodes", &PlanResult::nodes)
+      .def_readonly("solver", &PlanResult::solver)
+      .def_readonly("directional", &PlanResult::directional)
+      .def_readonly("timings", &PlanResult::timings)
+      .def("__repr__", [](const PlanResult& r) {
+        return std::string("<PlanResult ") + to_string(r.problem) + " " + to_string(r.status) + ", " +
+               std::to_string(r.nodes.cells) + " cells, " + std::to_string(r.nodes.flat_cells) + " flat>";
+      });
 
   m.def(
       "plan",
@@ -196,10 +241,14 @@ void bind_planner(py::module_& m) {
         py::gil_scoped_release release;
         return plan(s);
       },
-      py::arg("settings"), "Solve the harmonic potential of eq. (1) and trace the kinematic path of eq. (2).");
+      py::arg("settings"), "Solve eq. (1), (3) or (4) and trace the kinematic path of eq. (2).");
   m.def("default_margin", &default_margin, py::arg("grid"));
   py::class_<Replanner>(m, "Replanner")
-      .def(py::init<const PlannerSettings&>(), py::arg("settings"))
+      .def(py::init([](const PlannerSettings& s) {
+             py::gil_scoped_release release;
+             return std::make_unique<Replanner>(s);
+           }),
+           py::arg("settings"))
       .def(
           "replan",
           [](Replanner& r, const std::vector<Vec3>& centers, const std::vector<double>& radii) {
@@ -215,7 +264,8 @@ void bind_planner(py::module_& m) {
       .def_property_readonly("replans", &Replanner::replans)
       .def_property_readonly("analyses", &Replanner::analyses)
       .def_property_readonly("last_flat_cells", &Replanner::last_flat_cells)
-      .def_property_readonly("seconds", &Replanner::seconds);
+      .def_property_readonly("seconds", &Replanner::seconds)
+      .def_property_readonly("goal_radius", &Replanner::goal_radius);
 
   m.def(
       "assemble_laplacian",

@@ -33,7 +33,7 @@ def collect(paths: list[str | os.PathLike]) -> list[Path]:
 
 
 def scenario_command(sc) -> str:
-    return sc.raw.get("command", "run")
+    return sc.command
 
 
 def run_one(path: str, out_root: str, plots: bool) -> dict[str, Any]:
@@ -46,10 +46,10 @@ def run_one(path: str, out_root: str, plots: bool) -> dict[str, Any]:
     t0 = time.perf_counter()
     try:
         sc = hpfvva.load_scenario(path)
-        row["name"] = sc.name
+        row["name"] = sc.title
         cmd = scenario_command(sc)
         row["command"] = cmd
-        out = Path(out_root) / sc.name
+        out = Path(out_root) / sc.title
         if cmd == "plan":
             result = hpfvva.plan(sc)
         else:
@@ -62,9 +62,9 @@ def run_one(path: str, out_root: str, plots: bool) -> dict[str, Any]:
         mac = s.get("max_abs_control")
         row["max_abs_control"] = max(mac.values()) if mac else None
         row["flat_cells"] = s.get("flat_cells", (s.get("field") or {}).get("flat_cells"))
-        failures = hpfvva.check_expectations(sc.expect, s)
+        failures = hpfvva.check_expectations(sc.expect.entries(), s)
         row["failures"] = failures
-        row["expect"] = ("met" if not failures else "NOT met") if sc.expect else "none"
+        row["expect"] = ("met" if not failures else "NOT met") if sc.expect.entries() else "none"
     except ScenarioError as exc:
         row["status"] = "bad_input"
         row["failures"] = [str(exc)]
@@ -99,7 +99,7 @@ def format_table(rows: list[dict[str, Any]]) -> str:
 def write_tables(rows: list[dict[str, Any]], out: Path) -> None:
     import numpy as np  # noqa: F401  (outputs imports numpy anyway)
 
-    from .outputs import _atomic_write_bytes, write_json
+    from .outputs import atomic_write_bytes, write_json
 
     write_json(out / "batch.json", {"scenarios": rows})
     import csv
@@ -110,4 +110,4 @@ def write_tables(rows: list[dict[str, Any]], out: Path) -> None:
     w.writerow(COLUMNS)
     for r in rows:
         w.writerow(["" if r[c] is None else ("; ".join(r[c]) if isinstance(r[c], list) else r[c]) for c in COLUMNS])
-    _atomic_write_bytes(out / "batch.csv", buf.getvalue().encode())
+    atomic_write_bytes(out / "batch.csv", buf.getvalue().encode())

@@ -73,11 +73,12 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
     _draw_obstacles_2d(ax, world, z)
     spec = plan.field.spec
     if spec.type == "weighted":
-        img = spec.extra["fitness_image"]
+        img = spec.fitness_image
         if img is not None:
             ax.imshow(img, extent=(world.lower[0], world.upper[0], world.lower[1], world.upper[1]), origin="upper",
                       cmap="gray", vmin=0, vmax=1, alpha=0.35, zorder=2, interpolation="nearest")
-        for ob, value in spec.extra["fitness_regions"]:
+        for ob in spec.fitness_regions:
+            value = ob.value
             if ob.shape == "box":
                 ax.add_patch(patches.Rectangle(ob.min[:2], *(ob.max[:2] - ob.min[:2]), fill=False, ls="--",
                                                ec="magenta", lw=1.2, zorder=4))
@@ -87,7 +88,8 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
                 ax.add_patch(patches.Circle(ob.center[:2], ob.radius, fill=False, ls="--", ec="magenta", lw=1.2,
                                             zorder=4))
     if spec.type == "directional":
-        for ob, d in spec.extra["regions"]:
+        for ob in spec.regions:
+            d = ob.direction / np.linalg.norm(ob.direction)
             if ob.shape == "box":
                 lo, hi = ob.min[:2], ob.max[:2]
                 ax.add_patch(patches.Rectangle(lo, *(hi - lo), fill=False, ls="--", ec="cyan", lw=1.2, zorder=4))
@@ -200,7 +202,7 @@ def _target_point(run):
     spec = run.setup.vehicle.field
     if spec.type == "attractor":
         return spec.target
-    if spec.goal is not None:
+    if getattr(spec, "goal", None) is not None:
         g = np.zeros(3)
         g[: len(spec.goal)] = spec.goal
         if len(spec.goal) == 2:

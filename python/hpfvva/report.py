@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 
 from .errors import ScenarioError
-from .outputs import _atomic_write_bytes
+from .outputs import atomic_write_bytes
 
 _STYLE = """
 body { font-family: sans-serif; margin: 2em; color: #222; }
@@ -92,5 +92,5 @@ def build_report(out: Path) -> Path:
         parts.append("</section>")
     parts.append("</body></html>\n")
     target = out / "report.html"
-    _atomic_write_bytes(target, "\n".join(parts).encode())
+    atomic_write_bytes(target, "\n".join(parts).encode())
     return target

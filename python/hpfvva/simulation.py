@@ -1,9 +1,10 @@
-"""Runs of the VVA controller (eq. 14-18) from a scenario: model, field, controller, CVODE, status."""
+"""run(): fly a scenario. Each vehicle is a core Stepper (CVODE on eq. (5), (14)-(18)); several vehicles are
+advanced together from one loop, an avoiding vehicle's field replanned around the others at its replan_rate by
+a Replanner that keeps the factorization's symbolic analysis. Results are plain data; outputs writes them."""
 
 from __future__ import annotations
 
-import difflib
-import math
+import itertools
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,152 +12,66 @@ from typing import Any
 
 import numpy as np
 
-from . import _core
-from .errors import ScenarioError
-from .outputs import write_csv, write_json
+from . import _core, translate
 from .planning import Plan, plan
-from .scenario import Scenario, Vehicle, build_shapes
+from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 
 STATUSES = ("converged", "stalled", "trapped", "collided", "timeout", "failed")
+_STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")  # worst first
 
 
-def _close(name: str, known: list[str]) -> str:
-    m = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
-    return f" (did you mean '{m[0]}'?)" if m else f" (known: {', '.join(known)})"
-
-
-def build_model(sc: Scenario, veh: Vehicle) -> _core.VehicleModel:
-    """The vehicle's model with its parameters, every name checked against the model."""
-    known = [d.name for d in _core.list_models()]
-    if veh.model not in known:
-        raise sc.error(veh.table, "model", f"unknown model {veh.model!r}; known models: {', '.join(known)}")
-    scalars = {k: v for k, v in veh.params.items() if not isinstance(v, np.ndarray)}
-    matrices = {k: v for k, v in veh.params.items() if isinstance(v, np.ndarray)}
-    actuation = np.zeros((0, 0))
-    for k, v in matrices.items():
-        if k != "actuation" or veh.model != "spherical":
-            raise sc.error(veh.table, f"params.{k}", f"model {veh.model} takes no matrix parameter {k!r}")
-        if v.ndim != 2:
-            raise sc.error(veh.table, "params.actuation", f"must be a 3 x m matrix (3 rows), got shape {v.shape}")
-        actuation = v
-    try:
-        return _core.make_model(veh.model, scalars, actuation)
-    except ValueError as exc:
-        msg = str(exc)
-        key = msg.split(":", 1)[0] if msg.startswith("params.") else "params"
-        raise sc.error(veh.table, key, msg.split(": ", 1)[-1]) from None
-
-
-def _named_vector(sc: Scenario, table: str, key: str, values: dict[str, float], names: list[str], default: float,
-                  what: str) -> np.ndarray:
-    out = np.full(len(names), default, dtype=float)
-    for name, v in values.items():
-        if name not in names:
-            raise sc.error(table, f"{key}.{name}", f"unknown {what} of this model{_close(name, names)}")
-        if isinstance(v, np.ndarray):
-            raise sc.error(table, f"{key}.{name}", "must be a number")
-        out[names.index(name)] = v
-    return out
-
-
-@dataclass
+@dataclass(repr=False)
 class VehicleSetup:
-    vehicle: Vehicle
-    model: _core.VehicleModel
-    reference: _core.ReferenceField
+    """Everything one vehicle's run needs, every input checked."""
+
+    vehicle: Flight
+    model: Any  # _core.control.VehicleModel
+    reference: Any  # _core.control.ReferenceField
     plan: Plan | None
     lam0: np.ndarray
     u0: np.ndarray
-    controller: _core.ControllerSettings
-    u_min: np.ndarray
-    u_max: np.ndarray
-    field_table: str
-    controller_table: str
+    controller: Any  # _core.control.ControllerSettings
+    simulation: Any  # _core.control.SimulationSettings
+
+    @property
+    def u_min(self) -> np.ndarray:
+        return np.asarray(self.controller.u_min)
+
+    @property
+    def u_max(self) -> np.ndarray:
+        return np.asarray(self.controller.u_max)
+
+    def __repr__(self) -> str:
+        return f"VehicleSetup({self.vehicle.name}, {self.model.name}, {self.reference.kind})"
 
 
-def _reference(sc: Scenario, veh: Vehicle, table: str) -> tuple[_core.ReferenceField, Plan | None]:
-    spec = veh.field
-    if spec.type in ("harmonic", "directional", "weighted"):
-        p = plan(sc, sc.vehicles.index(veh))
-        altitude = spec.altitude if spec.altitude is not None else float(veh.position[2])
-        goal = np.zeros(3)
-        goal[: len(spec.goal)] = spec.goal
-        return _core.HarmonicReference(p.result.field, goal, p.result.goal_radius, spec.speed, spec.slow_radius,
-                                       altitude,
-                                       spec.altitude_gain), p
-    if spec.type == "attractor":
-        return _core.AttractorField(spec.target, spec.speed, spec.slow_radius), None
-    if spec.type == "line":
-        return _core.LineField(spec.point, spec.direction, spec.speed, spec.approach_angle, spec.gain), None
-    if spec.type == "orbit":
-        c = spec.extra["center"]
-        return _core.OrbitField(c[0], c[1], spec.extra["radius"], spec.altitude, spec.speed, spec.extra["clockwise"],
-                                spec.approach_angle, spec.gain, spec.altitude_gain), None
-    if spec.type == "spiral":
-        c = spec.extra["center"]
-        return _core.SpiralField(c[0], c[1], spec.altitude, spec.extra["spacing"], spec.speed,
-                                 spec.altitude_gain), None
-    raise sc.error(table, "type", f"field type {spec.type!r} cannot drive a vehicle in this release")
+def setup_vehicle(sc: Scenario, flight: Flight) -> VehicleSetup:
+    m = translate.model(sc, flight)
+    lam0, u0 = translate.initial_state(sc, flight, m)
+    cs = translate.controller_settings(sc, flight, m)
+    p = None
+    if flight.field.type in PLANNER_FIELDS:
+        p = plan(sc, flight.index)
+        reference = p.field.reference
+    else:
+        reference = translate.analytic_reference(flight)
+    return VehicleSetup(flight, m, reference, p, lam0, u0, cs, translate.simulation_settings(sc, m))
 
 
-def setup_vehicle(sc: Scenario, veh: Vehicle) -> VehicleSetup:
-    """Everything a run of one vehicle needs, every input checked (ScenarioError otherwise)."""
-    multi = veh.table != "vehicle"
-    ftable = f"{veh.table}.field" if multi else "field"
-    ctable = f"{veh.table}.controller" if multi else "controller"
-    model = build_model(sc, veh)
-    states, controls = list(model.state_names), list(model.control_names)
-    lam0 = _named_vector(sc, veh.table, "state", veh.state, states, 0.0, "state")
-    u0 = _named_vector(sc, veh.table, "control", veh.control, controls, 0.0, "control")
-    reg = model.regularity(lam0)
-    for ok, name in zip(reg, model.regularity_names, strict=True):
-        if not ok > 0:
-            key = "state.v" if "v >" in name else "state.gamma"
-            raise sc.error(veh.table, key, f"the start must satisfy {name} (the model is singular there)")
-    c = veh.controller
-    u_min = _named_vector(sc, ctable, "u_min", c["u_min"], controls, -math.inf, "control")
-    u_max = _named_vector(sc, ctable, "u_max", c["u_max"], controls, math.inf, "control")
-    for i, name in enumerate(controls):
-        if u_min[i] > u_max[i]:
-            raise sc.error(ctable, f"u_min.{name}", f"exceeds u_max.{name} ({u_min[i]:g} > {u_max[i]:g})")
-        if not u_min[i] <= u0[i] <= u_max[i]:
-            raise sc.error(veh.table, f"control.{name}",
-                           f"initial value {u0[i]:g} lies outside its bounds [{u_min[i]:g}, {u_max[i]:g}]")
-    reference, p = _reference(sc, veh, ftable)
-    cs = _core.ControllerSettings()
-    cs.k_u = c["k_u"]
-    cs.k_lambda = c["k_lambda"]
-    cs.u_min = u_min
-    cs.u_max = u_max
-    cs.barrier_gain = c["barrier_gain"] or 0.0
-    return VehicleSetup(veh, model, reference, p, lam0, u0, cs, u_min, u_max, ftable, ctable)
-
-
-def simulation_settings(sc: Scenario, controls: list[str], table: str = "simulation") -> _core.SimulationSettings:
-    sim = sc.simulation
-    ss = _core.SimulationSettings()
-    ss.t_end = sim.t_end
-    ss.output_dt = min(sim.output_dt, sim.t_end)
-    ss.rtol = sim.rtol
-    ss.atol = sim.atol
-    ss.exact_jacobian = sim.jacobian == "exact"
-    if sim.noise:
-        ss.noise_std = _named_vector(sc, table, "noise.std", sim.noise["std"], controls, 0.0, "control")
-        ss.noise_seed = int(sim.noise["seed"]) & (2**64 - 1)
-        ss.noise_rate = sim.noise["rate"]
-    return ss
-
-
-@dataclass
+@dataclass(repr=False)
 class Run:
-    """One vehicle's run: the rows of trajectory.csv, the summary and what the plots need."""
+    """One vehicle's run: the rows of trajectory.csv (t, P, lambda, u, P_r_dot), its status and summary."""
 
     scenario: Scenario
     setup: VehicleSetup
-    result: Any  # _core.SimulationResult
+    result: Any  # _core.control.SimulationResult
     status: str
     message: str | None
     summary_fields: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        return (f"Run({self.setup.vehicle.name}, {self.status}, final distance {float(self.result.distance[-1]):.4g},"
+                f" t {self.result.t_final:g})")
 
     @property
     def t(self) -> np.ndarray:
@@ -165,6 +80,25 @@ class Run:
     @property
     def rows(self) -> np.ndarray:
         return np.asarray(self.result.rows)
+
+    # The column layout of SimulationResult.rows (control/stepper.hpp), in one place.
+    @property
+    def position(self) -> np.ndarray:
+        return self.rows[:, :3]
+
+    @property
+    def local_state(self) -> np.ndarray:
+        n = len(self.setup.model.state_names)
+        return self.rows[:, 3 : 3 + n]
+
+    @property
+    def control(self) -> np.ndarray:
+        n, m = len(self.setup.model.state_names), len(self.setup.model.control_names)
+        return self.rows[:, 3 + n : 3 + n + m]
+
+    @property
+    def reference_velocity(self) -> np.ndarray:
+        return self.rows[:, -3:]
 
     def header(self) -> list[str]:
         m = self.setup.model
@@ -177,26 +111,23 @@ class Run:
         return self.summary_fields
 
 
-def classify(result, reference, model, goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
+def classify(run_t: np.ndarray, result: Any, reference: Any, model: Any, local_state_end: np.ndarray,
+             position: np.ndarray, goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
     """The contract's status, decided from the run."""
-    if result.end == "failed":
-        return "failed", result.message
-    if result.end == "collided":
-        return "collided", result.message
-    rows = np.asarray(result.rows)
-    t = np.asarray(result.t)
-    n = len(model.state_names)
+    end = result.end.name
+    if end in ("failed", "collided"):
+        return end, result.message
+    t = run_t
     d = float(result.distance[-1])
     if d <= goal_tolerance:
         return "converged", None
-    lam = rows[-1, 3 : 3 + n]
-    speed = float(np.linalg.norm(model.global_velocity(lam)))
-    p_end = rows[-1, :3]
+    speed = float(np.linalg.norm(model.global_velocity(local_state_end)))
+    p_end = position[-1]
     where = f"at t = {t[-1]:g}, P = ({p_end[0]:.4g}, {p_end[1]:.4g}, {p_end[2]:.4g}), {d:.4g} from the reference"
     if speed < 0.01 * reference.speed:
         return "stalled", f"stopped (speed {speed:.3g} < 1% of {reference.speed:g}) {where}"
     window = t >= t[-1] - 0.2 * t_end
-    pts = rows[window, :3]
+    pts = position[window]
     spread = float(np.max(np.linalg.norm(pts - pts.mean(axis=0), axis=1)))
     travelled = float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
     if travelled > 0 and spread < 0.25 * travelled and spread < 0.25 * reference.speed * 0.2 * t_end:
@@ -205,169 +136,120 @@ def classify(result, reference, model, goal_tolerance: float, t_end: float) -> t
     return "timeout", f"not converged by t_end {where}"
 
 
-def run_vehicle(sc: Scenario, setup: VehicleSetup, obstacles: list) -> Run:
-    ss = simulation_settings(sc, list(setup.model.control_names))
-    try:
-        result = _core.simulate(setup.model, setup.reference, obstacles, setup.vehicle.position, setup.lam0, setup.u0,
-                                setup.controller, ss)
-    except ValueError as exc:
-        raise sc.error(setup.vehicle.table, "state", str(exc)) from None
-    status, message = classify(result, setup.reference, setup.model, sc.simulation.goal_tolerance, sc.simulation.t_end)
-    run = Run(sc, setup, result, status, message)
-    run.summary_fields = _summary(run, obstacles)
+def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> Run:
+    from .outputs import run_summary
+
+    run = Run(sc, setup, result, "", None)
+    run.status, run.message = classify(run.t, result, setup.reference, setup.model, run.local_state[-1],
+                                       run.position, sc.simulation.goal_tolerance, setup.simulation.t_end)
+    run.summary_fields = run_summary(run, obstacles)
     return run
 
 
-def _summary(run: Run, obstacles: list) -> dict[str, Any]:
-    r = run.result
-    setup = run.setup
-    m = setup.model
-    rows = run.rows
-    n, k = len(m.state_names), len(m.control_names)
-    u = rows[:, 3 + n : 3 + n + k]
-    bounded = np.isfinite(setup.u_min) | np.isfinite(setup.u_max)
-    spec = setup.vehicle.field
-    field_info: dict[str, Any] = {"type": spec.type, "speed": spec.speed}
-    if setup.plan is not None:
-        ps = setup.plan.summary()
-        field_info.update({key: ps[key] for key in ("status", "path_length", "cells", "free_cells", "flat_cells",
-                                                    "solve_seconds", "formulation", "grid", "solver",
-                                                    "directional")})
-        field_info["plan_status"] = field_info.pop("status")
-    if setup.plan is not None:
-        # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2)
-        # (distance from each trajectory row to the path polyline, over the planner's dims). The path stops
-        # at the goal region's rim; inside the region the field points at the goal, so the polyline is
-        # continued to the goal itself.
-        ref_path = np.vstack([setup.plan.path, spec.goal[None, :]])
-        field_info["kinematic_deviation"] = path_deviation(rows[:, : setup.plan.field.dims], ref_path)
-    e_lam = np.asarray(r.e_lambda)
-    e_p = np.asarray(r.e_p)
-    c = setup.controller
-    out = {
-        "name": run.scenario.name,
-        "status": run.status,
-        "message": run.message,
-        "final_distance": float(r.distance[-1]),
-        "min_clearance": float(r.min_clearance) if obstacles else None,
-        "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
-        "t_final": float(r.t_final),
-        "final_position": rows[-1, :3].tolist(),
-        "final_speed": float(np.linalg.norm(m.global_velocity(rows[-1, 3 : 3 + n]))),
-        "model": m.name,
-        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
-        "barrier": None,
-        "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
-                   "E_P_initial": float(e_p[0]), "E_P_final": float(e_p[-1])},
-        "integrator": {"method": "CVODE BDF, Newton, dense direct solver", "steps": int(r.steps),
-                       "rhs_evals": int(r.rhs_evals), "jac_evals": int(r.jac_evals),
-                       "jac_rhs_evals": int(r.jac_rhs_evals), "error_test_fails": int(r.error_test_fails),
-                       "nonlinear_iterations": int(r.nonlinear_iterations), "wall_seconds": float(r.wall_seconds),
-                       "rtol": run.scenario.simulation.rtol, "atol": run.scenario.simulation.atol,
-                       "jacobian": run.scenario.simulation.jacobian},
-        "field": field_info,
-    }
-    if bounded.any():
-        out["barrier"] = {
-            "bounds": {name: [None if not np.isfinite(setup.u_min[i]) else float(setup.u_min[i]),
-                              None if not np.isfinite(setup.u_max[i]) else float(setup.u_max[i])]
-                       for i, name in enumerate(m.control_names) if bounded[i]},
-            "barrier_gain": float(r.barrier_gain),
-            "barrier_gain_chosen": not c.barrier_gain > 0,
-            "max_abs_Q": float(r.max_abs_q_bounded),
-            "eq45_condition_held": bool(r.barrier_condition_held),
-            "events": int(r.barrier_events),
-        }
-    return out
+def _stepper(sc: Scenario, s: VehicleSetup, obstacles: list) -> Any:
+    with translate.keyed(sc, s.vehicle):
+        return _core.control.Stepper(s.model, s.reference, obstacles, s.vehicle.position, s.lam0, s.u0,
+                                     s.controller, s.simulation)
 
 
-def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
-    """Max and mean distance from each point to the polyline `path` (None for a one-point path)."""
-    if len(path) < 2:
-        return None
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-    best = np.full(len(points), np.inf)
-    for start in range(0, len(points), 256):
-        p = points[start : start + 256, None, :]
-        t = np.clip(np.sum((p - a[None]) * ab[None], axis=2) / L2[None], 0.0, 1.0)
-        d = np.linalg.norm(p - (a[None] + t[..., None] * ab[None]), axis=2)
-        best[start : start + 256] = d.min(axis=1)
-    return {"max": float(best.max()), "mean": float(best.mean())}
-
-
-def write_figures(out: Path, figs: list) -> None:
-    """Each (file name, figure) to OUT (atomically), then closed."""
-    if not figs:
-        return
-    import matplotlib.pyplot as plt
-
-    from .outputs import write_figure
-
-    for name, fig in figs:
-        write_figure(out / name, fig)
-        plt.close(fig)
-
-
-def _atomic_dir_ready(out: Path) -> None:
-    out.mkdir(parents=True, exist_ok=True)
-
-
-def write_run(run: Run, out: Path, plots: bool = True, name_suffix: str = "") -> list[Path]:
-    """trajectory[-name].csv and diagnostics[-name].csv (each atomically); the plots are written by the caller."""
-    _atomic_dir_ready(out)
-    traj = out / f"trajectory{name_suffix}.csv"
-    write_csv(traj, run.header(), run.table())
-    diag = out / f"diagnostics{name_suffix}.csv"
-    r = run.result
-    write_csv(diag, ["t", "E_lambda", "E_P", "distance"],
-              np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance)]))
-    return [traj, diag]
-
-
-@dataclass
+@dataclass(repr=False)
 class RunResult:
+    """A scenario's runs (one per vehicle) and, with several vehicles, their separations and replanning."""
+
     scenario: Scenario
     runs: list[Run]
+    separation: np.ndarray | None = None  # rows x pairs, on the common output times
+    pairs: list[tuple[str, str]] = field(default_factory=list)
+    replanning: dict[str, Any] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        s = self.summary()
+        return (f"RunResult({self.scenario.title!r}, {s['status']}, {len(self.runs)} vehicle"
+                f"{'s' if len(self.runs) != 1 else ''}, final distance {s['final_distance']:.4g})")
+
+    @property
+    def multi(self) -> bool:
+        return self.scenario.multi
 
     @property
     def status(self) -> str:
         return self.summary()["status"]
 
+    @property
+    def t(self) -> np.ndarray:
+        return max((r.t for r in self.runs), key=len)
+
     def summary(self) -> dict[str, Any]:
-        return self.runs[0].summary()
+        from .outputs import fleet_summary
+
+        return fleet_summary(self) if self.multi else self.runs[0].summary()
 
     def write(self, out: str | os.PathLike, plots: bool = True) -> Path:
-        out = Path(out)
-        for r in self.runs:  # refuse before writing anything: no NaN ever reaches a file
-            res = r.result
-            for label, arr in (("trajectory", r.table()), ("E_lambda", res.e_lambda), ("E_P", res.e_p),
-                               ("distance", res.distance)):
-                if not np.all(np.isfinite(np.asarray(arr))):
-                    raise RuntimeError(f"{self.scenario.path}: the run produced a non-finite {label} value; "
-                                       "nothing was written")
-        figs = []
-        if plots:
-            from .plotting import run_figures
+        from .outputs import write_run
 
-            figs = run_figures(self)
-        for r in self.runs:
-            write_run(r, out)
-        write_figures(out, figs)
-        write_json(out / "summary.json", self.summary())
-        return out
+        return write_run(self, Path(out), plots=plots)
 
 
 def run(scenario: Scenario) -> RunResult:
-    """Fly the scenario: plan where the field is harmonic, then integrate eq. (14)-(18) with CVODE."""
-    obstacles = build_shapes(scenario.world) if scenario.world is not None else []
-    if len(scenario.vehicles) > 1 or scenario.vehicles[0].table != "vehicle":
-        from .multi import run_multi
+    """Fly the scenario: plan where the field is a planner field, then integrate eq. (14)-(18) with CVODE."""
+    obstacles = translate.obstacles(scenario)
+    setups = [setup_vehicle(scenario, f) for f in scenario.flights]
+    if not scenario.multi:
+        stepper = _stepper(scenario, setups[0], obstacles)
+        stepper.advance(setups[0].simulation.t_end)
+        return RunResult(scenario, [_finish(scenario, setups[0], stepper.result(), obstacles)])
+    return _fly_together(scenario, setups, obstacles)
 
-        return run_multi(scenario, obstacles)
-    setup = setup_vehicle(scenario, scenario.vehicles[0])
-    return RunResult(scenario, [run_vehicle(scenario, setup, obstacles)])
+
+def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> RunResult:
+    dims = sc.world.dims if sc.world is not None else 3
+    replanners: dict[int, Any] = {}
+    for i, s in enumerate(setups):
+        if s.vehicle.avoid:
+            if s.plan is None or s.vehicle.field.type != "harmonic":
+                raise error(sc.path, s.vehicle.table, "avoid", "a vehicle that avoids the others needs a harmonic "
+                                                               "field (replanned around them)")
+            with translate.keyed(sc, s.vehicle):
+                replanners[i] = _core.planner.Replanner(translate.planner_settings(sc, s.vehicle))
+    t_end, dt = setups[0].simulation.t_end, setups[0].simulation.output_dt
+    seg = (max(1, min(round(1.0 / (setups[i].vehicle.replan_rate * dt)) for i in replanners)) if replanners
+           else max(1, round(t_end / dt))) * dt
+    steppers = [_stepper(sc, s, obstacles) for s in setups]
+    if sc.simulation.noise is not None:  # an independent noise stream per vehicle
+        for i, st in enumerate(steppers):
+            st.reseed((int(sc.simulation.noise.seed) + 7919 * i) & (2**64 - 1))
+    next_replan = dict.fromkeys(replanners, 0.0)
+    t = 0.0
+    while t < t_end - 1e-9 * t_end:
+        target = min(t + seg, t_end)
+        positions = [st.state[:3] for st in steppers]
+        for i, rp in replanners.items():
+            if not steppers[i].ended and t >= next_replan[i] - 1e-9:
+                others = [j for j in range(len(setups)) if j != i]
+                field = rp.replan([translate._pad3(positions[j][:dims]) for j in others],
+                                  [setups[j].vehicle.radius for j in others])
+                steppers[i].set_field(translate.harmonic_reference(setups[i].vehicle, field, rp.goal_radius))
+                next_replan[i] += 1.0 / setups[i].vehicle.replan_rate
+        for st in steppers:
+            st.advance(target)
+        t = target
+    runs = [_finish(sc, s, st.result(), obstacles) for s, st in zip(setups, steppers, strict=True)]
+    # Separation on the common output times (a vehicle whose run ended stays where it ended).
+    n_rows = max(len(r.t) for r in runs)
+    pos = []
+    for r in runs:
+        p = r.position
+        if len(p) < n_rows:
+            p = np.vstack([p, np.repeat(p[-1:], n_rows - len(p), axis=0)])
+        pos.append(p[:, :dims] if dims == 2 else p)
+    pairs = list(itertools.combinations(range(len(runs)), 2))
+    separation = (np.column_stack([np.linalg.norm(pos[a] - pos[b], axis=1) for a, b in pairs]) if pairs
+                  else np.zeros((n_rows, 0)))
+    names = [s.vehicle.name for s in setups]
+    replanning = {names[i]: {"rate": setups[i].vehicle.replan_rate, "replans": rp.replans,
+                             "symbolic_analyses": rp.analyses, "seconds": rp.seconds,
+                             "last_flat_cells": rp.last_flat_cells} for i, rp in replanners.items()}
+    return RunResult(sc, runs, separation, [(names[a], names[b]) for a, b in pairs], replanning)
 
 
-__all__ = ["Run", "RunResult", "run", "setup_vehicle", "classify", "ScenarioError", "STATUSES"]
+__all__ = ["STATUSES", "Run", "RunResult", "VehicleSetup", "classify", "run", "setup_vehicle"]

@@ -3,7 +3,7 @@
 
 #include <map>
 
-#include "hpfvva/harmonic.hpp"
+#include "hpfvva/planner/harmonic.hpp"
 
 using namespace hpfvva;
 

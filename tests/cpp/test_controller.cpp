@@ -4,8 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "hpfvva/controller.hpp"
-#include "hpfvva/planner.hpp"
+#include "hpfvva/control/stepper.hpp"
+#include "hpfvva/planner/planner.hpp"
 
 using namespace hpfvva;
 
@@ -68,7 +68,7 @@ TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
   st.goal = {5.5, 2.0, 0};
   st.goal_radius = 0.2;
   const PlanResult planned = plan(st);
-  ASSERT_EQ(planned.status, "reached");
+  ASSERT_EQ(planned.status, PlanStatus::reached);
   std::vector<std::shared_ptr<ReferenceField>> fields = {
       std::make_shared<AttractorField>(Vector3d(2, 2, 2), 1.0, 1.0),
       std::make_shared<LineField>(Vector3d(0, 2, 2), Vector3d(1, 0, 0), 1.0, M_PI / 3, 1.0),
@@ -143,7 +143,7 @@ TEST(Controller, Proposition2ZeroErrorsStayZero) {
   lam << 1.0, 0.0, 0.0;
   u << 0.0, 9.81, 0.0;
   const auto r = simulate(*fw, line, {}, {0, 2, 2}, lam, u, c, s);
-  ASSERT_EQ(r.end, "completed") << r.message;
+  ASSERT_EQ(r.end, SimulationEnd::completed) << r.message;
   double worst_e = 0.0, worst_d = 0.0;
   for (std::size_t i = 0; i < r.t.size(); ++i) {
     worst_e = std::max({worst_e, r.e_p[i], r.e_lambda[i]});
@@ -172,7 +172,7 @@ TEST(Controller, Proposition1DecayBoundAtFrozenReference) {
   lam << 0.4, 1.0, 0.3;
   u << 0.8, -0.5, 0.3, -0.9, 0.6, 0.1;
   const auto r = simulate(*sph, uniform, {}, {0, 0, 0}, lam, u, c, s);
-  ASSERT_EQ(r.end, "completed") << r.message;
+  ASSERT_EQ(r.end, SimulationEnd::completed) << r.message;
   VectorXd lam0(3);
   lam0 << 0.4, 1.0, 0.3;
   const MatrixXd b = sph->actuation_jacobian(lam0, u);
@@ -200,13 +200,13 @@ TEST(Controller, BarrierKeepsControlsInsideTheBox) {
   VectorXd lam(3);
   lam << 0.0, M_PI / 2, M_PI / 2;
   const auto r = simulate(*sph, target, {}, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
-  ASSERT_EQ(r.end, "completed") << r.message;
-  EXPECT_GT(r.barrier_events, 0);
+  ASSERT_EQ(r.end, SimulationEnd::completed) << r.message;
+  EXPECT_GT(r.barrier.events, 0);
   const auto u = r.rows.middleCols(6, 6);
   EXPECT_LE(u.maxCoeff(), 0.4);
   EXPECT_GE(u.minCoeff(), -0.4);
   EXPECT_NEAR(u.cwiseAbs().maxCoeff(), 0.4, 1e-12);  // the bound was reached, and held
-  EXPECT_TRUE(r.barrier_condition_held);
+  EXPECT_TRUE(r.barrier.condition_held);
   EXPECT_LT(r.distance.back(), 0.05);
 }
 
@@ -222,7 +222,7 @@ TEST(Controller, SingularSetEndsTheRunWithWhere) {
   lam << 0.5, 0.0, 0.0;
   u << -10.0, 9.81, 0.0;
   const auto r = simulate(*fw, line, {}, {0, 0, 0}, lam, u, c, s);
-  EXPECT_EQ(r.end, "failed");
+  EXPECT_EQ(r.end, SimulationEnd::failed);
   EXPECT_NE(r.message.find("v > 0"), std::string::npos) << r.message;
   EXPECT_NE(r.message.find("t = "), std::string::npos);
   EXPECT_NEAR(r.t_final, 0.05, 1e-3);

@@ -3,7 +3,7 @@
 
 #include <cmath>
 
-#include "hpfvva/field.hpp"
+#include "hpfvva/planner/field.hpp"
 
 using namespace hpfvva;
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <random>
 
-#include "hpfvva/geometry.hpp"
+#include "hpfvva/planner/geometry.hpp"
 
 using namespace hpfvva;
 

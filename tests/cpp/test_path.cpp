@@ -4,7 +4,8 @@
 #include <cmath>
 #include <random>
 
-#include "hpfvva/planner.hpp"
+#include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/replanner.hpp"
 
 using namespace hpfvva;
 
@@ -16,8 +17,8 @@ TEST(Path, AroundADiskToTheGoal) {
   st.goal = {9.0, 3.0, 0};
   st.goal_radius = 0.2;
   const PlanResult r = plan(st);
-  ASSERT_EQ(r.status, "reached") << r.message;
-  EXPECT_EQ(r.flat_cells, 0);
+  ASSERT_EQ(r.status, PlanStatus::reached) << r.message;
+  EXPECT_EQ(r.nodes.flat_cells, 0);
   EXPECT_GT(r.path.min_clearance, 0.0);
   // Longer than the straight line, shorter than half way around the disk and back.
   EXPECT_GT(r.path.length, 7.8);
@@ -45,13 +46,13 @@ TEST(Path, NeverEntersObstaclesOnRandomScenes) {
     st.goal = {9.3, 3.0, 0};
     const PlanResult r = plan(st);
     if (!r.start_connected) {
-      EXPECT_EQ(r.status, "not_reached");
+      EXPECT_EQ(r.status, PlanStatus::not_reached);
       continue;
     }
-    EXPECT_EQ(r.status, "reached") << r.message;
-    EXPECT_EQ(r.flat_cells, 0);
+    EXPECT_EQ(r.status, PlanStatus::reached) << r.message;
+    EXPECT_EQ(r.nodes.flat_cells, 0);
     for (const auto& p : r.path.points) ASSERT_GT(signed_distance(st.obstacles, p), 0.0);
-    reached += r.status == "reached";
+    reached += r.status == PlanStatus::reached;
   }
   EXPECT_GE(reached, 6);
 }
@@ -68,7 +69,7 @@ TEST(Path, UnreachableGoalIsReportedWithoutIntegrating) {
   st.goal = {4, 4, 0};
   const PlanResult r = plan(st);
   EXPECT_FALSE(r.start_connected);
-  EXPECT_EQ(r.status, "not_reached");
+  EXPECT_EQ(r.status, PlanStatus::not_reached);
   EXPECT_NE(r.message.find("not connected"), std::string::npos);
   EXPECT_EQ(r.path.points.size(), 1u);
 }

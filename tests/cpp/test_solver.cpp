@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <random>
 
-#include "hpfvva/planner.hpp"
+#include "hpfvva/planner/planner.hpp"
 
 using namespace hpfvva;
 
@@ -166,7 +166,7 @@ TEST(Solver, DeepCorridorKeepsRelativeAccuracyBeyondDoubleRange) {
   st.start = {n_free * 1.0, 1.0, 0.0};
   st.margin = 0.0;
   const PlanResult res = plan(st);
-  ASSERT_EQ(res.flat_cells, 0);
+  ASSERT_EQ(res.nodes.flat_cells, 0);
   const double r = 2.0 - std::sqrt(3.0);
   const auto logw = res.field->log_attraction();
   double worst = 0.0;
@@ -178,7 +178,7 @@ TEST(Solver, DeepCorridorKeepsRelativeAccuracyBeyondDoubleRange) {
   }
   EXPECT_LT(worst, 1e-9);  // relative accuracy of W itself
   EXPECT_LT(logw[st.grid.index(n_free, 1, 0)] / std::log(10.0), -1700.0);
-  EXPECT_EQ(res.status, "reached") << res.message;
+  EXPECT_EQ(res.status, PlanStatus::reached) << res.message;
   EXPECT_NEAR(res.path.length, n_free - 1.0 - 0.5, 1e-3);
-  EXPECT_GT(res.levels, 1);  // the deep part needed the peeled solves
+  EXPECT_GT(res.solver.levels, 1);  // the deep part needed the peeled solves
 }

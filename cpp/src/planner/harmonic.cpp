@@ -1,4 +1,4 @@
-#include "hpfvva/harmonic.hpp"
+#include "hpfvva/planner/harmonic.hpp"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,6 @@
-#include "hpfvva/models.hpp"
+#include "hpfvva/control/models.hpp"
+
+#include "hpfvva/errors.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -178,7 +180,7 @@ void fixed_wing_dynamics(const T* lam, const F& ft, const F& fn, const F& sigma,
 class FixedWing : public AutoDiffModel<FixedWing> {
  public:
   FixedWing(double mass, double g) : mass_(mass), g_(g) {
-    if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
+    if (!(mass > 0.0)) throw SettingError("params.mass", "must be positive");
   }
   static constexpr int kStates = 3, kControls = 3;
   std::string name() const override { return "fixed_wing"; }
@@ -206,7 +208,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
  public:
   FixedWingAero(double mass, double g, double cd, double cl, double rho)
       : mass_(mass), g_(g), cd_(cd), cl_(cl), rho_(rho) {
-    if (!(mass > 0.0)) throw std::invalid_argument("params.mass: must be positive");
+    if (!(mass > 0.0)) throw SettingError("params.mass", "must be positive");
   }
   static constexpr int kStates = 3, kControls = 3;
   std::string name() const override { return "fixed_wing_aero"; }
@@ -241,9 +243,8 @@ class Spherical : public AutoDiffModel<Spherical> {
   explicit Spherical(MatrixXd b) : b_(std::move(b)) {
     if (b_.rows() != 3 || b_.cols() < 1 || b_.cols() > 16) {
       std::ostringstream msg;
-      msg << "params.actuation: must be a 3 x m matrix (rows v, theta, phi; 1 <= m <= 16), got " << b_.rows() << " x "
-          << b_.cols();
-      throw std::invalid_argument(msg.str());
+      msg << "must be a 3 x m matrix (rows v, theta, phi; 1 <= m <= 16), got " << b_.rows() << " x " << b_.cols();
+      throw SettingError("params.actuation", msg.str());
     }
   }
   static constexpr int kStates = 3, kControls = Eigen::Dynamic;
@@ -291,15 +292,15 @@ void check_params(const std::string& model, const ModelParams& p, const std::vec
     for (const auto& info : known) ok = ok || info.name == k;
     if (!ok) {
       std::ostringstream msg;
-      msg << "params." << k << ": unknown parameter of model " << model << " (known:";
+      msg << "unknown parameter of model " << model << " (known:";
       for (const auto& info : known) msg << " " << info.name;
       if (matrix) msg << " actuation";
       msg << ")";
-      throw std::invalid_argument(msg.str());
+      throw SettingError("params." + k, msg.str());
     }
   }
   if (!matrix && p.actuation.size() > 0)
-    throw std::invalid_argument("params.actuation: model " + model + " has no actuation matrix");
+    throw SettingError("params.actuation", "model " + model + " has no actuation matrix");
 }
 }  // namespace
 
@@ -342,7 +343,7 @@ std::shared_ptr<const VehicleModel> make_model(const std::string& name, const Mo
   msg << "unknown model '" << name << "' (known:";
   for (const auto& d : list_models()) msg << " " << d.name;
   msg << ")";
-  throw std::invalid_argument(msg.str());
+  throw SettingError("model", msg.str());
 }
 
 }  // namespace hpfvva

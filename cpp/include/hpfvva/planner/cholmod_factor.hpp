@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "hpfvva/xfloat.hpp"
+#include "hpfvva/planner/xfloat.hpp"
 
 namespace hpfvva {
 

@@ -4,7 +4,7 @@
 #include <string>
 #include <vector>
 
-#include "hpfvva/grid.hpp"
+#include "hpfvva/planner/grid.hpp"
 
 namespace hpfvva {
 

@@ -4,8 +4,8 @@
 #include <memory>
 #include <vector>
 
-#include "hpfvva/cholmod_factor.hpp"
-#include "hpfvva/grid.hpp"
+#include "hpfvva/planner/cholmod_factor.hpp"
+#include "hpfvva/planner/grid.hpp"
 
 namespace hpfvva {
 

@@ -1,4 +1,4 @@
-#include "hpfvva/reference.hpp"
+#include "hpfvva/control/reference.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,6 @@
-#include "hpfvva/grid.hpp"
+#include "hpfvva/planner/grid.hpp"
+
+#include "hpfvva/errors.hpp"
 
 #include <cmath>
 #include <sstream>
@@ -7,8 +9,8 @@
 namespace hpfvva {
 
 Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spacing) {
-  if (dims != 2 && dims != 3) throw std::invalid_argument("dims must be 2 or 3");
-  if (!(spacing > 0.0) || !std::isfinite(spacing)) throw std::invalid_argument("resolution must be a positive number");
+  if (dims != 2 && dims != 3) throw SettingError("dims", "must be 2 or 3");
+  if (!(spacing > 0.0) || !std::isfinite(spacing)) throw SettingError("spacing", "must be a positive number");
   Grid g;
   g.dims = dims;
   g.lower = lower;
@@ -24,16 +26,16 @@ Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spaci
     const double extent = upper[k] - lower[k];
     if (!(extent > 0.0)) {
       std::ostringstream msg;
-      msg << "upper must exceed lower on axis " << names[k];
-      throw std::invalid_argument(msg.str());
+      msg << "must exceed lower on axis " << names[k];
+      throw SettingError("upper", msg.str());
     }
     const double cells = extent / spacing;
     const double rounded = std::round(cells);
     if (rounded < 2.0 || std::abs(cells - rounded) > 1e-6 * std::max(1.0, rounded)) {
       std::ostringstream msg;
-      msg << "must divide the extent of axis " << names[k] << " into at least 2 cells (" << extent << " / " << spacing
+      msg << "must divide the extent of axis " << names[k] << " into a whole number of at least 2 cells (" << extent << " / " << spacing
           << " = " << cells << ")";
-      throw std::invalid_argument(msg.str());
+      throw SettingError("spacing", msg.str());
     }
     g.shape[k] = static_cast<std::int64_t>(rounded) + 1;
   }

@@ -1,4 +1,4 @@
-#include "hpfvva/geometry.hpp"
+#include "hpfvva/planner/geometry.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "hpfvva/field.hpp"
+#include "hpfvva/planner/field.hpp"
 
 #include <algorithm>
 #include <cmath>

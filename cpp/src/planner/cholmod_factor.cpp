@@ -1,4 +1,4 @@
-#include "hpfvva/cholmod_factor.hpp"
+#include "hpfvva/planner/cholmod_factor.hpp"
 
 #include <stdexcept>
 #include <string>

@@ -3,8 +3,8 @@
 #pragma once
 #include <vector>
 
-#include "hpfvva/grid.hpp"
-#include "hpfvva/xfloat.hpp"
+#include "hpfvva/planner/grid.hpp"
+#include "hpfvva/planner/xfloat.hpp"
 
 namespace hpfvva {
 

@@ -3,8 +3,8 @@
 #include <memory>
 #include <string>
 
-#include "hpfvva/field.hpp"
-#include "hpfvva/models.hpp"
+#include "hpfvva/planner/field.hpp"
+#include "hpfvva/control/models.hpp"
 
 namespace hpfvva {
 

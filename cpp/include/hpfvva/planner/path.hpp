@@ -4,8 +4,8 @@
 #include <string>
 #include <vector>
 
-#include "hpfvva/field.hpp"
-#include "hpfvva/geometry.hpp"
+#include "hpfvva/planner/field.hpp"
+#include "hpfvva/planner/geometry.hpp"
 
 namespace hpfvva {
 
@@ -18,10 +18,14 @@ struct PathSettings {
   PathSettings() = default;
 };
 
+// How the traced path ended; `unreachable`: not traced, the start is cut off from the goal.
+enum class PathStatus { reached, stalled, collided, left_world, length_limit, failed, unreachable };
+const char* to_string(PathStatus s);
+
 struct KinematicPath {
   std::vector<double> s;  // arc length at each stored point
   std::vector<Vec3> points;
-  std::string status;  // reached | stalled | collided | left_world | length_limit | failed
+  PathStatus status = PathStatus::failed;
   std::string message;
   double length = 0.0;
   double min_clearance;           // to the obstacles as given (+inf without obstacles)

@@ -1,4 +1,4 @@
-#include "hpfvva/path.hpp"
+#include "hpfvva/planner/path.hpp"
 
 #include <arkode/arkode_erkstep.h>
 
@@ -10,6 +10,27 @@
 #include "hpfvva/sundials.hpp"
 
 namespace hpfvva {
+
+const char* to_string(PathStatus s) {
+  switch (s) {
+    case PathStatus::reached:
+      return "reached";
+    case PathStatus::stalled:
+      return "stalled";
+    case PathStatus::collided:
+      return "collided";
+    case PathStatus::left_world:
+      return "left_world";
+    case PathStatus::length_limit:
+      return "length_limit";
+    case PathStatus::failed:
+      return "failed";
+    case PathStatus::unreachable:
+      return "unreachable";
+  }
+  return "failed";
+}
+
 namespace {
 struct PathContext {
   const HarmonicField* field;
@@ -79,7 +100,7 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
   };
   record(0.0, start);
   if (goal_distance(start, goal, dims) <= goal_radius) {
-    path.status = "reached";
+    path.status = PathStatus::reached;
     return path;
   }
 
@@ -109,7 +130,7 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
 
   Vec3 dir;
   if (!field.direction(start, dir)) {
-    path.status = "stalled";
+    path.status = PathStatus::stalled;
     path.message = "the field has no direction at the start " + where(start, dims);
     return path;
   }
@@ -119,7 +140,7 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     double reached_s = s;
     const int flag = ERKStepEvolve(mem.get(), target, y, &reached_s, ARK_NORMAL);
     if (flag < 0) {
-      path.status = "failed";
+      path.status = PathStatus::failed;
       path.message =
           "ERKStepEvolve failed with flag " + std::to_string(flag) + " at arc length " + std::to_string(reached_s);
       break;
@@ -131,18 +152,18 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
       int info[3] = {0, 0, 0};
       sundials_check(ERKStepGetRootInfo(mem.get(), info), "ERKStepGetRootInfo");
       if (info[0] != 0) {
-        path.status = "reached";
+        path.status = PathStatus::reached;
       } else if (info[2] != 0) {
-        path.status = "collided";
+        path.status = PathStatus::collided;
         path.message = "the path entered an obstacle at " + where(p, dims);
       } else {
-        path.status = field.open_boundary() ? "left_world" : "collided";
+        path.status = field.open_boundary() ? PathStatus::left_world : PathStatus::collided;
         path.message = "the path reached the outer boundary at " + where(p, dims);
       }
       break;
     }
     if (s >= max_length * (1.0 - 1e-12)) {
-      path.status = "length_limit";
+      path.status = PathStatus::length_limit;
       path.message =
           "no arrival within a path length of " + std::to_string(max_length) + "; last point " + where(p, dims);
       break;
@@ -150,13 +171,13 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     long total_steps = 0;
     ERKStepGetNumSteps(mem.get(), &total_steps);
     if (total_steps > settings.max_steps) {
-      path.status = "failed";
+      path.status = PathStatus::failed;
       path.message = "the path integrator took " + std::to_string(total_steps) +
                      " steps without arriving (the field direction is not resolvable) near " + where(p, dims);
       break;
     }
     if (!field.direction(p, dir)) {
-      path.status = "stalled";
+      path.status = PathStatus::stalled;
       path.message = "the field has no direction at " + where(p, dims);
       break;
     }

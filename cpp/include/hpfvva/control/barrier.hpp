@@ -1,0 +1,63 @@
+// The barrier control of eq. (15)-(18) on the box Omega_u of eq. (16). chi_i of eq. (17) is +-K on the
+// boundary and 0 inside; with K >= max |Q| (eq. 45) its effect is to hold a control that reaches its bound
+// while the attractor Q pushes it outward (chi_i = -Q_i there, so u_i' = 0) and to release it when Q turns
+// inward. That limit is what is integrated: the switching times are roots that CVODE locates, so no bounded
+// control ever leaves its bounds and no stiff +-K term enters the right-hand side.
+#pragma once
+#include <Eigen/Dense>
+#include <vector>
+
+namespace hpfvva {
+
+class Barrier {
+ public:
+  // One entry per control; +-inf (or empty vectors) where unbounded.
+  Barrier(const Eigen::VectorXd& u_min, const Eigen::VectorXd& u_max);
+  // The gain reported for eq. (45) when none is given: 5% above the largest |Q_i| seen on bounded controls.
+  static constexpr double kChosenGainMargin = 1.05;
+  static double chosen_gain(double given, double max_abs_q_bounded) {
+    return given > 0.0 ? given : kChosenGainMargin * max_abs_q_bounded;
+  }
+
+  const std::vector<int>& bounded() const { return bounded_; }
+  bool active() const { return !bounded_.empty(); }
+  int n_roots() const { return 2 * static_cast<int>(bounded_.size()); }
+  // Per control: 0 free, +1 held at u_max, -1 held at u_min.
+  int mode(int i) const { return mode_[i]; }
+  const std::vector<int>& modes() const { return mode_; }
+  double lower(int i) const { return u_min_[i]; }
+  double upper(int i) const { return u_max_[i]; }
+
+  // Eq. (15): u_i' = Q_i + chi_i, which is 0 while the control is held.
+  double rate(int i, double q) const { return mode_[i] != 0 ? 0.0 : q; }
+  // Root functions, two per bounded control: the distances to both bounds while free; the outward push
+  // mode * Q_i while held (a root where it turns inward).
+  void roots(const double* u, const double* q, double* g) const;
+  // A control starting on its bound with Q pushing outward starts held.
+  void start(const double* u, const double* q);
+  // At a root (info: CVODE's root flags for this barrier's slots): put a control that reached a bound exactly
+  // on it and hold it if Q pushes outward (q_at(u) evaluates Q there); release a held control whose push turned.
+  template <class QAt>
+  void switch_at(const int* info, double* u, QAt&& q_at) {
+    for (std::size_t b = 0; b < bounded_.size(); ++b) {
+      const int i = bounded_[b];
+      if (mode_[i] == 0 && (info[2 * b] || info[2 * b + 1])) {
+        const int side = info[2 * b] ? +1 : -1;
+        u[i] = side > 0 ? u_max_[i] : u_min_[i];
+        if (side * q_at(u)[i] > 0.0) mode_[i] = side;
+      } else if (mode_[i] != 0 && info[2 * b]) {
+        mode_[i] = 0;
+      }
+    }
+  }
+  // Clamp column offset + i of every row into [u_min_i, u_max_i] (output rows never show rounding past a bound).
+  void clamp(Eigen::MatrixXd& rows, int offset) const;
+  // Test hook: force the held pattern (size m).
+  void set_modes(const std::vector<int>& modes) { mode_ = modes; }
+
+ private:
+  Eigen::VectorXd u_min_, u_max_;
+  std::vector<int> bounded_, mode_;
+};
+
+}  // namespace hpfvva

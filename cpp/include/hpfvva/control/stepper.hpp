@@ -1,0 +1,125 @@
+// The VVA system integrated by SUNDIALS CVODE (BDF, Newton iterations, dense direct linear solver), owned by
+// one RAII object that can be advanced to any time, given a new reference field (a replan) and re-seeded.
+// simulate() is one Stepper advanced to t_end; several vehicles are several Steppers driven from one loop.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "hpfvva/control/vva.hpp"
+
+namespace hpfvva {
+
+struct SimulationSettings {
+  double t_end = 30.0;
+  double output_dt = 0.01;
+  double rtol = 1e-6;
+  double atol = 1e-9;
+  VectorXd noise_std;  // additive Gaussian control noise, one entry per control (empty: none)
+  std::uint64_t noise_seed = 0;
+  double noise_rate = 20.0;  // the noise is held constant over 1 / rate
+  long max_steps = 2000000;
+  long max_events = 200000;
+  // Vector, matrix and LU kernels compiled with the core (true) or Debian's SUNDIALS ones (false: the
+  // benchmark's baseline; the integration is the same up to rounding).
+  bool compiled_kernels = true;
+  // CVODE's Newton matrix from the exact Jacobian of the whole right-hand side (true) or from CVODE's
+  // difference quotients (false: the default, measured 5-8% faster for the same Newton iterations).
+  bool exact_jacobian = false;
+  SimulationSettings() = default;
+};
+
+enum class SimulationEnd { completed, failed, collided };
+const char* to_string(SimulationEnd e);
+
+struct IntegratorStats {
+  long steps = 0, rhs_evals = 0, jac_evals = 0, jac_rhs_evals = 0, error_test_fails = 0, nonlinear_iterations = 0;
+  long reinits = 0;
+  double wall_seconds = 0.0;
+};
+struct BarrierReport {
+  long events = 0;
+  double max_abs_q = 0.0;          // max |Q_i| over rows and controls
+  double max_abs_q_bounded = 0.0;  // max |Q_i| over rows and bounded controls: eq. (45) needs K >= this
+  double gain = 0.0;               // K used for the report (given, or chosen)
+  bool condition_held = true;
+};
+
+struct SimulationResult {
+  std::vector<double> t;
+  MatrixXd rows;                      // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
+  std::vector<double> e_lambda, e_p;  // eq. (20) and (27) at each row
+  std::vector<double> distance;       // the reference field's distance at each row
+  SimulationEnd end = SimulationEnd::completed;
+  std::string message;
+  double t_final = 0.0;
+  IntegratorStats integrator;
+  BarrierReport barrier;
+  double min_clearance;  // to the obstacles (+inf without)
+};
+
+class Stepper {
+ public:
+  // Throws SettingError for inconsistent settings or a start on the model's singular set.
+  Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<const ReferenceField> field, ShapeList obstacles,
+          const Vector3d& position, const VectorXd& local_state, const VectorXd& control,
+          const ControllerSettings& controller, const SimulationSettings& simulation);
+  ~Stepper();
+  Stepper(const Stepper&) = delete;
+  Stepper& operator=(const Stepper&) = delete;
+
+  // Integrate to min(t, t_end), recording every output row up to it. Returns false once the run has ended
+  // (t_end reached, failed or collided); an ended run does not move.
+  bool advance(double t);
+  // A new reference field from now on (a replan): the integrator restarts from the current state.
+  void set_field(std::shared_ptr<const ReferenceField> field);
+  // A new noise stream from now on, drawn at once.
+  void reseed(std::uint64_t seed);
+  double time() const { return t_; }
+  bool ended() const { return ended_; }
+  VectorXd state() const;  // (P, lambda, u) now
+  const ReferenceField& field() const { return *field_; }
+  // The result so far: statistics and the barrier report up to date, held controls clamped exactly.
+  SimulationResult result() const;
+
+ private:
+  void record(double t, const double* y);
+  void draw_noise();
+  void reinit();
+  bool step_to(double target);
+
+  std::shared_ptr<const VehicleModel> model_;
+  std::shared_ptr<const ReferenceField> field_;
+  ShapeList obstacles_;
+  ControllerSettings controller_;
+  SimulationSettings sim_;
+  std::unique_ptr<VvaSystem> system_;
+  struct Cvode;  // the SUNDIALS objects (sundials.hpp's RAII owners)
+  std::unique_ptr<Cvode> cv_;
+  std::vector<double> times_;
+  std::size_t next_ = 1;
+  std::vector<double> rows_;  // row-major
+  SimulationResult res_;
+  IntegratorStats done_;  // counters of the integrator instances before the last reinit
+  std::mt19937_64 rng_;
+  std::normal_distribution<double> normal_{0.0, 1.0};
+  bool noisy_ = false;
+  double noise_period_;
+  long segment_ = 1;
+  double t_ = 0.0;
+  bool ended_ = false;
+  double wall_ = 0.0;
+};
+
+SimulationResult simulate(const VehicleModel& model, const ReferenceField& field, const ShapeList& obstacles,
+                          const Vector3d& position, const VectorXd& local_state, const VectorXd& control,
+                          const ControllerSettings& controller, const SimulationSettings& simulation);
+// The same, sharing ownership (what the bindings and the multi-vehicle loop hold).
+SimulationResult simulate(std::shared_ptr<const VehicleModel> model, std::shared_ptr<const ReferenceField> field,
+                          const ShapeList& obstacles, const Vector3d& position, const VectorXd& local_state,
+                          const VectorXd& control, const ControllerSettings& controller,
+                          const SimulationSettings& simulation);
+
+}  // namespace hpfvva

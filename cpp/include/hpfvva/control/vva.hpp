@@ -1,0 +1,79 @@
+// The virtual velocity attractor of eq. (14) as a dynamical system in (P, lambda, u): its right-hand side
+// (eq. 5, 14, 15), the exact Jacobian of that right-hand side, and the root functions that locate the
+// barrier's switches, the model's singular set and obstacle contact.
+#pragma once
+#include <memory>
+#include <vector>
+
+#include "hpfvva/control/barrier.hpp"
+#include "hpfvva/control/models.hpp"
+#include "hpfvva/control/reference.hpp"
+#include "hpfvva/planner/geometry.hpp"
+
+namespace hpfvva {
+
+struct ControllerSettings {
+  double k_u = 1.0;         // K_u of eq. (14)
+  double k_lambda = 1.0;    // K_lambda of eq. (14)
+  VectorXd u_min, u_max;    // box of eq. (16), one entry per control (+-inf: unbounded); empty: no bounds
+  double barrier_gain = 0;  // K of eq. (17); 0: chosen from the run (Barrier::chosen_gain)
+  // Test hook of proposition 1's proof: hold the local reference lambda_r_dot at this constant.
+  bool frozen_local_reference = false;
+  VectorXd local_reference;
+  ControllerSettings() = default;
+};
+
+// Everything eq. (14) computes at one state.
+struct AttractorRates {
+  Vector3d g, pr;            // G(lambda), P_r_dot(P)
+  SmallVector f, lam_r, q;   // F(lambda, u + noise), lambda_r_dot (eq. 10), Q (eq. 14)
+};
+
+class VvaSystem {
+ public:
+  // obstacles may be null (no contact roots). The model, field and obstacles must outlive the system.
+  VvaSystem(const VehicleModel& model, const ReferenceField& field, const ShapeList* obstacles,
+            const ControllerSettings& controller);
+  int n() const { return n_; }
+  int m() const { return m_; }
+  int dim() const { return 3 + n_ + m_; }
+  const VehicleModel& model() const { return *model_; }
+  const ReferenceField& field() const { return *field_; }
+  void set_field(const ReferenceField& field) { field_ = &field; }
+  const ControllerSettings& controller() const { return c_; }
+  Barrier& barrier() { return barrier_; }
+  const Barrier& barrier() const { return barrier_; }
+  // Additive control noise: the actuated control is u + noise.
+  VectorXd& noise() { return noise_; }
+
+  AttractorRates rates(const double* y) const;         // eq. (10), (14)
+  void rhs(const double* y, double* ydot) const;       // eq. (5), (14), (15)
+  void jacobian(const double* y, double* jac) const;   // column-major, leading dimension dim()
+  int n_roots() const;
+  void roots(const double* y, double* g) const;
+  // Root slots after the barrier's: the model's regularity conditions, then obstacle contact.
+  int regularity_slot() const { return barrier_.n_roots(); }
+  int contact_slot() const { return has_contact() ? barrier_.n_roots() + n_regular_ : -1; }
+  bool has_contact() const { return obstacles_ != nullptr && !obstacles_->empty(); }
+
+ private:
+  const VehicleModel* model_;
+  const ReferenceField* field_;
+  const ShapeList* obstacles_;
+  ControllerSettings c_;
+  Barrier barrier_;
+  int n_, m_, n_regular_;
+  VectorXd noise_;
+};
+
+// Q(P, lambda, u) of eq. (14) (no barrier), for tests and diagnostics.
+VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                        const Vector3d& p, const VectorXd& lam, const VectorXd& u);
+// The whole right-hand side of (P, lambda, u) and its Jacobian (held: per control 0 free, +-1 held at a
+// bound; empty: all free), for tests and diagnostics.
+VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                  const VectorXd& y, const std::vector<int>& held = {});
+MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                      const VectorXd& y, const std::vector<int>& held = {});
+
+}  // namespace hpfvva

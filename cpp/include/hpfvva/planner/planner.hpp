@@ -1,0 +1,101 @@
+// The planners of section II on one node grid. plan() runs five stages: node classification (the boundary
+// data), conductivity, solve, post-processing, kinematic path (eq. 2). The boundary-value problem itself is
+// one of three problem types (problem.hpp): eq. (1) harmonic, eq. (3) directional, eq. (4) weighted. Every
+// solve is for W = 1 - V in extended-exponent arithmetic, so that every free node connected to the goal keeps
+// a resolvable descent direction at any maze depth.
+#pragma once
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "hpfvva/planner/field.hpp"
+#include "hpfvva/planner/geometry.hpp"
+#include "hpfvva/planner/harmonic.hpp"
+#include "hpfvva/planner/path.hpp"
+
+namespace hpfvva {
+
+// Eq. (1), (3) or (4); chosen from the settings (regions: eq. (3); a fitness map: eq. (4)).
+enum class ProblemType { harmonic, directional, weighted };
+// "scaled": W = 1 - V, extended range; "direct": eq. (1) as printed, V in double precision.
+enum class Formulation { scaled, direct };
+enum class PlanStatus { reached, not_reached };
+// The fixed-point iteration of eq. (3): `none` without directional regions.
+enum class DirectionalStatus { none, settled, cycle, not_settled };
+const char* to_string(ProblemType t);
+const char* to_string(Formulation f);
+const char* to_string(PlanStatus s);
+const char* to_string(DirectionalStatus s);
+
+// Eq. (3): a region Omega' where motion along `direction` (Lambda) is preferred.
+struct DirectionalRegion {
+  std::shared_ptr<const Shape> shape;
+  Vec3 direction{1.0, 0.0, 0.0};
+};
+
+struct PlannerSettings {
+  Grid grid;
+  bool open_boundary = false;
+  ShapeList obstacles;
+  Vec3 start{0.0, 0.0, 0.0};
+  Vec3 goal{0.0, 0.0, 0.0};
+  double goal_radius = 0.0;  // 0: two grid cells
+  Formulation formulation = Formulation::scaled;
+  double margin = -1.0;  // obstacle inflation for node marking; < 0: half a cell diagonal
+  double flat_tolerance = 1e-12;
+  bool compute_path = true;
+  PathSettings path;
+  // Directional constraints (eq. 3): conductivity sigma_forward where -grad V . Lambda > 0, else sigma_backward.
+  std::vector<DirectionalRegion> regions;
+  double sigma_forward = 1.0;
+  double sigma_backward = 0.01;
+  int max_directional_iterations = 50;
+  // The weighted ("G-harmonic") planner of eq. (4): div(beta grad V) = 0, V = 1 on the start region, V = 0 on
+  // the goal, zero flux on the outer boundary. One fitness beta in [0, 1] per node (empty: eq. (1)); beta = 0
+  // nodes drop out of the problem. `forbidden`: the beta = 0 regions as given, never entered by the path.
+  std::vector<double> fitness;
+  double start_radius = 0.0;  // 0: two grid cells
+  ShapeList forbidden;
+  PlannerSettings() = default;
+};
+
+struct NodeCounts {
+  std::int64_t cells = 0, free_cells = 0, reachable_cells = 0, goal_cells = 0, unknowns = 0, flat_cells = 0;
+};
+struct SolverReport {
+  int levels = 0;                  // solves: 1 + the deep-maze levels re-solved
+  std::int64_t deep_unknowns = 0;  // unknowns of those extra solves
+  double factor_nonzeros = 0.0;
+  std::string ordering;
+};
+struct DirectionalReport {
+  DirectionalStatus status = DirectionalStatus::none;
+  int iterations = 0;
+  std::int64_t nodes = 0, changed = 0, backward = 0;
+  int period = 0;
+  double change = 0.0;  // max relative change of W in the last iteration
+};
+struct PlanTimings {
+  double assemble = 0.0, factor = 0.0, triangular = 0.0, solve = 0.0, path = 0.0;
+};
+
+struct PlanResult {
+  std::shared_ptr<const HarmonicField> field;
+  KinematicPath path;
+  PlanStatus status = PlanStatus::not_reached;
+  std::string message;
+  ProblemType problem = ProblemType::harmonic;
+  bool start_connected = false;
+  double margin = 0.0, goal_radius = 0.0;
+  NodeCounts nodes;
+  SolverReport solver;
+  DirectionalReport directional;
+  PlanTimings timings;
+};
+
+double default_margin(const Grid& grid);
+// Throws SettingError (errors.hpp) naming the setting at fault.
+PlanResult plan(const PlannerSettings& settings);
+
+}  // namespace hpfvva

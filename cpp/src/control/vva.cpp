@@ -1,0 +1,166 @@
+#include "hpfvva/control/vva.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "hpfvva/errors.hpp"
+
+namespace hpfvva {
+
+VvaSystem::VvaSystem(const VehicleModel& model, const ReferenceField& field, const ShapeList* obstacles,
+                     const ControllerSettings& controller)
+    : model_(&model),
+      field_(&field),
+      obstacles_(obstacles),
+      c_(controller),
+      barrier_(controller.u_min.size() ? controller.u_min
+                                       : VectorXd::Constant(model.n_control(), -std::numeric_limits<double>::infinity()),
+               controller.u_max.size() ? controller.u_max
+                                       : VectorXd::Constant(model.n_control(), std::numeric_limits<double>::infinity())),
+      n_(model.n_state()),
+      m_(model.n_control()),
+      n_regular_(static_cast<int>(model.regularity_names().size())),
+      noise_(VectorXd::Zero(model.n_control())) {
+  if (barrier_.modes().size() != static_cast<std::size_t>(m_))
+    throw SettingError("u_min", "the bounds must have one entry per control");
+}
+
+// Eq. (14): u' = K_u J_u^T [K_lambda J_lambda^T (P_r_dot - G) - F]; the actuated control is u + noise.
+AttractorRates VvaSystem::rates(const double* y) const {
+  AttractorRates r;
+  const Eigen::Map<const Vector3d> p(y);
+  double ua[16];
+  for (int i = 0; i < m_; ++i) ua[i] = y[3 + n_ + i] + noise_[i];
+  ModelEvaluation e;
+  model_->evaluate(y + 3, ua, e);
+  r.g = e.g;
+  r.f = e.f;
+  r.pr = field_->velocity(p);
+  if (c_.frozen_local_reference) {
+    r.lam_r = c_.local_reference;
+  } else {
+    r.lam_r.noalias() = c_.k_lambda * e.jl.transpose() * (r.pr - r.g);  // lambda_r_dot = K_lambda J_lambda^T P_e (10)
+  }
+  r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
+  return r;
+}
+
+// (P, lambda, u)' = (G, F, Q + chi): eq. (5), (14) and (15).
+void VvaSystem::rhs(const double* y, double* d) const {
+  const AttractorRates r = rates(y);
+  for (int k = 0; k < 3; ++k) d[k] = r.g[k];
+  for (int k = 0; k < n_; ++k) d[3 + k] = r.f[k];
+  for (int k = 0; k < m_; ++k) d[3 + n_ + k] = barrier_.rate(k, r.q[k]);
+}
+
+// Exact (nested automatic differentiation of G and F) but for the reference field's own derivative
+// dP_r_dot/dP, by central differences of the field. With e = lambda_r_dot - F and d = P_r_dot - G:
+//   d lambda_r_dot = K_lambda [J_lambda^T dP_r_dot + (sum_r d_r G_r'' - J_lambda^T J_lambda) dlambda]
+//   dQ = K_u [(sum_k e_k F_k,u'') d(lambda, u) + J_u^T (d lambda_r_dot - F_lambda dlambda - J_u du)]
+void VvaSystem::jacobian(const double* y, double* jac) const {
+  const int n = n_, m = m_, dim = this->dim();
+  auto at = [&](int row, int col) -> double& { return jac[static_cast<std::size_t>(col) * dim + row]; };
+  std::fill(jac, jac + static_cast<std::size_t>(dim) * dim, 0.0);
+  const Vector3d p(y[0], y[1], y[2]);
+  double ua[16];
+  for (int i = 0; i < m; ++i) ua[i] = y[3 + n + i] + noise_[i];
+  ModelEvaluation e;
+  model_->evaluate(y + 3, ua, e);
+  const Vector3d pr = field_->velocity(p), dvec = pr - e.g;
+  MatrixXd dpr(3, 3);
+  for (int k = 0; k < 3; ++k) {
+    const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
+    Vector3d a = p, b = p;
+    a[k] += h;
+    b[k] -= h;
+    dpr.col(k) = (field_->velocity(a) - field_->velocity(b)) / (a[k] - b[k]);
+  }
+  const VectorXd lam_r =
+      c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * e.jl.transpose() * dvec);
+  const VectorXd err = lam_r - e.f;
+  SecondOrderTerms so;
+  model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
+  for (int r = 0; r < 3; ++r)
+    for (int j = 0; j < n; ++j) at(r, 3 + j) = e.jl(r, j);  // dG/dlambda
+  for (int r = 0; r < n; ++r) {
+    for (int j = 0; j < n; ++j) at(3 + r, 3 + j) = so.f_lambda(r, j);
+    for (int j = 0; j < m; ++j) at(3 + r, 3 + n + j) = e.ju(r, j);
+  }
+  MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
+  if (!c_.frozen_local_reference) {
+    dlr_dp = c_.k_lambda * e.jl.transpose() * dpr;
+    dlr_dl = c_.k_lambda * (so.h_g - e.jl.transpose() * e.jl);
+  }
+  const MatrixXd ju = e.ju;
+  const MatrixXd dq_dp = c_.k_u * ju.transpose() * dlr_dp;
+  const MatrixXd dq_dl = c_.k_u * (so.h_ul + ju.transpose() * (dlr_dl - so.f_lambda));
+  const MatrixXd dq_du = c_.k_u * (so.h_uu - ju.transpose() * ju);
+  for (int i = 0; i < m; ++i) {
+    if (barrier_.mode(i) != 0) continue;  // held: u_i' = 0
+    for (int j = 0; j < 3; ++j) at(3 + n + i, j) = dq_dp(i, j);
+    for (int j = 0; j < n; ++j) at(3 + n + i, 3 + j) = dq_dl(i, j);
+    for (int j = 0; j < m; ++j) at(3 + n + i, 3 + n + j) = dq_du(i, j);
+  }
+}
+
+int VvaSystem::n_roots() const { return barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0); }
+
+// Per bounded control two slots (bounds while free; the outward push while held), then the model's
+// regularity conditions, then the clearance to the obstacles.
+void VvaSystem::roots(const double* y, double* g) const {
+  const double* u = y + 3 + n_;
+  bool held = false;
+  for (int i : barrier_.bounded()) held = held || barrier_.mode(i) != 0;
+  if (held) {
+    const AttractorRates r = rates(y);
+    barrier_.roots(u, r.q.data(), g);
+  } else {
+    barrier_.roots(u, nullptr, g);
+  }
+  int k = barrier_.n_roots();
+  const Eigen::Map<const VectorXd> lam(y + 3, n_);
+  for (double v : model_->regularity(lam)) g[k++] = v;
+  if (has_contact()) g[k++] = signed_distance(*obstacles_, {y[0], y[1], y[2]});
+}
+
+namespace {
+VvaSystem probe(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                const std::vector<int>& held) {
+  const int m = model.n_control();
+  if (!held.empty() && static_cast<int>(held.size()) != m)
+    throw std::invalid_argument("probe: held has the wrong size");
+  ControllerSettings free = c;
+  free.u_min.resize(0);
+  free.u_max.resize(0);
+  VvaSystem s(model, field, nullptr, free);
+  if (!held.empty()) s.barrier().set_modes(held);
+  return s;
+}
+}  // namespace
+
+VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                        const Vector3d& p, const VectorXd& lam, const VectorXd& u) {
+  VectorXd y(3 + lam.size() + u.size());
+  y << p, lam, u;
+  return probe(model, field, c, {}).rates(y.data()).q;
+}
+
+VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                  const VectorXd& y, const std::vector<int>& held) {
+  if (y.size() != 3 + model.n_state() + model.n_control())
+    throw std::invalid_argument("vva_rate: y has the wrong size");
+  VectorXd d(y.size());
+  probe(model, field, c, held).rhs(y.data(), d.data());
+  return d;
+}
+
+MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
+                      const VectorXd& y, const std::vector<int>& held) {
+  if (y.size() != 3 + model.n_state() + model.n_control())
+    throw std::invalid_argument("vva_jacobian: y has the wrong size");
+  MatrixXd j(y.size(), y.size());
+  probe(model, field, c, held).jacobian(y.data(), j.data());
+  return j;
+}
+
+}  // namespace hpfvva

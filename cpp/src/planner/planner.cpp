@@ -1,0 +1,252 @@
+#include "hpfvva/planner/planner.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <deque>
+#include <limits>
+#include <sstream>
+
+#include "hpfvva/errors.hpp"
+#include "hpfvva/planner/problem.hpp"
+
+namespace hpfvva {
+
+const char* to_string(ProblemType t) {
+  switch (t) {
+    case ProblemType::harmonic:
+      return "harmonic";
+    case ProblemType::directional:
+      return "directional";
+    case ProblemType::weighted:
+      return "weighted";
+  }
+  return "harmonic";
+}
+const char* to_string(Formulation f) { return f == Formulation::scaled ? "scaled" : "direct"; }
+const char* to_string(PlanStatus s) { return s == PlanStatus::reached ? "reached" : "not_reached"; }
+const char* to_string(DirectionalStatus s) {
+  switch (s) {
+    case DirectionalStatus::none:
+      return "none";
+    case DirectionalStatus::settled:
+      return "settled";
+    case DirectionalStatus::cycle:
+      return "cycle";
+    case DirectionalStatus::not_settled:
+      return "not_settled";
+  }
+  return "none";
+}
+
+namespace {
+using Clock = std::chrono::steady_clock;
+double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+double distance(const Vec3& a, const Vec3& b, int dims) {
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+
+// Nodes of the grid cell holding p.
+std::vector<std::int64_t> cell_corners(const Grid& g, const Vec3& p) {
+  std::int64_t i0[3] = {0, 0, 0};
+  for (int k = 0; k < g.dims; ++k) {
+    const auto i = static_cast<std::int64_t>(std::floor((p[k] - g.lower[k]) / g.spacing));
+    i0[k] = std::clamp<std::int64_t>(i, 0, g.shape[k] - 2);
+  }
+  std::vector<std::int64_t> out;
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b)
+      for (int c = 0; c < (g.dims == 3 ? 2 : 1); ++c) out.push_back(g.index(i0[0] + a, i0[1] + b, i0[2] + c));
+  return out;
+}
+
+const char* ordering_name(int o) {
+  switch (o) {
+    case CHOLMOD_NATURAL:
+      return "natural";
+    case CHOLMOD_AMD:
+      return "amd";
+    case CHOLMOD_METIS:
+      return "metis";
+    case CHOLMOD_NESDIS:
+      return "nesdis";
+    case CHOLMOD_COLAMD:
+      return "colamd";
+    case CHOLMOD_GIVEN:
+      return "grid nested dissection";
+    default:
+      return "other";
+  }
+}
+
+void check_endpoints(const PlannerSettings& st) {
+  const Grid& g = st.grid;
+  if (!g.contains(st.goal)) throw SettingError("goal", "goal lies outside the world");
+  if (!g.contains(st.start)) throw SettingError("start", "start lies outside the world");
+  if (!st.obstacles.empty() && signed_distance(st.obstacles, st.goal) <= 0.0)
+    throw SettingError("goal", "goal lies inside an obstacle");
+  if (!st.obstacles.empty() && signed_distance(st.obstacles, st.start) <= 0.0)
+    throw SettingError("start", "start lies inside an obstacle");
+}
+
+// Stage 1, node classification: obstacles (inflated by the margin), the problem's own kinds, the goal region,
+// the goal's connected component (breadth-first over the stencil's neighbours; the rest is cut off) and
+// whether the start belongs to it.
+std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Problem& problem, PlanResult& res) {
+  const Grid& g = st.grid;
+  const std::int64_t n = g.size();
+  std::vector<std::uint8_t> kind = mark_nodes(g, st.obstacles, res.margin);
+  problem.mark(kind);
+  res.nodes.cells = n;
+  for (std::int64_t i = 0; i < n; ++i) res.nodes.free_cells += (kind[i] == kFree);
+
+  std::deque<std::int64_t> queue;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= res.goal_radius) {
+      kind[i] = kGoal;
+      queue.push_back(i);
+    }
+  res.nodes.goal_cells = static_cast<std::int64_t>(queue.size());
+  if (queue.empty()) {
+    std::ostringstream msg;
+    msg << "the goal region (radius " << res.goal_radius
+        << ") holds no free grid node; increase goal_radius or refine the resolution";
+    throw SettingError("goal_radius", msg.str());
+  }
+  std::vector<std::uint8_t> seen(n, 0);
+  for (auto i : queue) seen[i] = 1;
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  while (!queue.empty()) {
+    const std::int64_t i = queue.front();
+    queue.pop_front();
+    const Index3 a = g.unravel(i);
+    for (int k = 0; k < g.dims; ++k)
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const std::int64_t c = a[k] + sgn;
+        if (c < 0 || c >= g.shape[k]) continue;
+        const std::int64_t j = i + sgn * stride[k];
+        if (!seen[j] && kind[j] == kFree) {
+          seen[j] = 1;
+          queue.push_back(j);
+        }
+      }
+  }
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (kind[i] == kFree && !seen[i]) kind[i] = kUnreached;
+    res.nodes.reachable_cells += (kind[i] == kFree || kind[i] == kGoal);
+  }
+
+  bool corner_connected = false, any_open_corner = false;
+  for (auto c : cell_corners(g, st.start)) {
+    if (kind[c] == kFree || kind[c] == kGoal) corner_connected = true;
+    if (kind[c] != kObstacle) any_open_corner = true;
+  }
+  res.start_connected = problem.start_connected(kind, corner_connected);
+  if (!any_open_corner) {
+    std::ostringstream msg;
+    msg << "start lies within the obstacle margin (" << res.margin
+        << ") at this resolution: every node of its grid cell is an obstacle node; refine the resolution or move the "
+           "start";
+    throw SettingError("start", msg.str());
+  }
+  return kind;
+}
+
+// Stage 3, solve: W = 1 - V with W = 1 on the goal and 0 on the other Dirichlet nodes (eq. (1) rewritten),
+// in extended-exponent arithmetic, its deep remainders re-solved, then the problem's own iteration; or eq. (1)
+// as printed in double precision (`direct`).
+std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& problem,
+                                    const std::vector<std::uint8_t>& kind, std::vector<double>& cond,
+                                    PlanResult& res) {
+  const Grid& g = st.grid;
+  const std::int64_t n = g.size();
+  const auto t_assemble = Clock::now();
+  std::vector<std::uint8_t> dirichlet(n);
+  for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = kind[i] != kFree;
+  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, problem.zero_flux(), cond);
+  res.nodes.unknowns = system.matrix.n;
+  res.timings.assemble = seconds_since(t_assemble);
+
+  std::vector<XFloat> w(n);
+  if (res.nodes.unknowns == 0) {
+    for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : 0.0);
+    return w;
+  }
+  const auto t_factor = Clock::now();
+  HarmonicSolver solver(std::move(system));
+  res.timings.factor = seconds_since(t_factor);
+  res.solver.factor_nonzeros = solver.factor().factor_nonzeros();
+  res.solver.ordering = ordering_name(solver.factor().ordering());
+  const auto t_solve = Clock::now();
+  std::vector<double> values(n);
+  if (st.formulation == Formulation::scaled) {
+    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
+    w = solver.solve_extended(values);
+    res.solver.levels = 1;
+    resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond);
+    problem.iterate(kind, values, cond, solver, w, res);
+  } else {
+    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
+    const std::vector<double> v = solver.solve(values);
+    for (std::int64_t i = 0; i < n; ++i)
+      w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
+  }
+  res.timings.triangular = seconds_since(t_solve);
+  return w;
+}
+
+// Stage 5, the kinematic path of eq. (2) from the start (or the report that there is none).
+void trace_path(const PlannerSettings& st, const Problem& problem, PlanResult& res) {
+  if (!res.start_connected) {
+    res.status = PlanStatus::not_reached;
+    res.message = "the start is not connected to the goal: no free route exists at this resolution";
+    res.path.points.push_back(st.start);
+    res.path.s.push_back(0.0);
+    res.path.status = PathStatus::unreachable;
+    res.path.min_clearance =
+        st.obstacles.empty() ? std::numeric_limits<double>::infinity() : signed_distance(st.obstacles, st.start);
+    res.path.min_boundary_clearance = std::numeric_limits<double>::infinity();
+    return;
+  }
+  if (!st.compute_path) return;
+  const auto t_path = Clock::now();
+  res.path = integrate_path(*res.field, problem.avoided(), st.start, st.goal, res.goal_radius, st.path);
+  res.timings.path = seconds_since(t_path);
+  res.status = res.path.status == PathStatus::reached ? PlanStatus::reached : PlanStatus::not_reached;
+  res.message = res.path.message;
+}
+}  // namespace
+
+double default_margin(const Grid& grid) { return 0.5 * grid.spacing * std::sqrt(static_cast<double>(grid.dims)); }
+
+PlanResult plan(const PlannerSettings& st) {
+  const Grid& g = st.grid;
+  PlanResult res;
+  res.margin = st.margin < 0.0 ? default_margin(g) : st.margin;
+  res.goal_radius = st.goal_radius > 0.0 ? st.goal_radius : 2.0 * g.spacing;
+  check_endpoints(st);
+  const std::unique_ptr<Problem> problem = make_problem(st);
+  res.problem = problem->type();
+
+  const auto t_classify = Clock::now();
+  const std::vector<std::uint8_t> kind = classify_nodes(st, *problem, res);          // stage 1
+  std::vector<double> cond = problem->conductivity(kind, res);                       // stage 2
+  const double classify_seconds = seconds_since(t_classify);
+  std::vector<XFloat> w = solve_potential(st, *problem, kind, cond, res);            // stage 3
+  res.timings.assemble += classify_seconds;
+  res.timings.solve = res.timings.assemble + res.timings.factor + res.timings.triangular;
+
+  problem->finish(kind, w);                                                          // stage 4
+  auto field = std::make_shared<HarmonicField>(g, std::move(w), kind, problem->zero_flux());
+  problem->configure(*field);
+  res.nodes.flat_cells = field->count_flat(st.flat_tolerance, st.formulation == Formulation::scaled);
+  res.field = field;
+
+  trace_path(st, *problem, res);                                                     // stage 5
+  return res;
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,320 @@
+#include "hpfvva/planner/problem.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "hpfvva/errors.hpp"
+
+namespace hpfvva {
+namespace {
+
+double distance(const Vec3& a, const Vec3& b, int dims) {
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (a[k] - b[k]) * (a[k] - b[k]);
+  return std::sqrt(s);
+}
+
+std::array<std::int64_t, 3> strides(const Grid& g) { return {g.shape[1] * g.shape[2], g.shape[2], 1}; }
+
+// Eq. (1): the outer boundary is an obstacle unless it is open.
+class HarmonicProblem : public Problem {
+ public:
+  using Problem::Problem;
+  ProblemType type() const override { return ProblemType::harmonic; }
+  void mark(std::vector<std::uint8_t>& kind) const override {
+    const Grid& g = st_.grid;
+    if (!st_.open_boundary)
+      for (std::int64_t i = 0; i < g.size(); ++i)
+        if (g.on_boundary(i)) kind[i] = kObstacle;
+  }
+  std::vector<double> conductivity(const std::vector<std::uint8_t>&, PlanResult&) const override { return {}; }
+};
+
+// Forward (1) where -grad V . Lambda = grad W . Lambda > 0 at the node, by central differences of W
+// (one-sided at the grid's edge), in the node's own scale.
+std::vector<std::uint8_t> forward_flags(const Grid& g, const std::vector<XFloat>& w,
+                                        const std::vector<std::int64_t>& nodes, const std::vector<Vec3>& dirs) {
+  const auto stride = strides(g);
+  std::vector<std::uint8_t> out(nodes.size());
+  for (std::size_t q = 0; q < nodes.size(); ++q) {
+    const std::int64_t i = nodes[q];
+    const Index3 a = g.unravel(i);
+    std::int64_t emax = w[i].e;
+    std::int64_t lo[3], hi[3];
+    for (int k = 0; k < g.dims; ++k) {
+      lo[k] = a[k] > 0 ? i - stride[k] : i;
+      hi[k] = a[k] + 1 < g.shape[k] ? i + stride[k] : i;
+      emax = std::max({emax, w[lo[k]].e, w[hi[k]].e});
+    }
+    double dot = 0.0;
+    for (int k = 0; k < g.dims; ++k) dot += (w[hi[k]].relative(emax) - w[lo[k]].relative(emax)) * dirs[q][k];
+    out[q] = dot > 0.0;
+  }
+  return out;
+}
+
+// Eq. (3): the harmonic problem whose conductivity in the regions Omega' depends on the solution.
+class DirectionalProblem : public HarmonicProblem {
+ public:
+  using HarmonicProblem::HarmonicProblem;
+  ProblemType type() const override { return ProblemType::directional; }
+
+  std::vector<double> conductivity(const std::vector<std::uint8_t>& kind, PlanResult& res) const override {
+    // The smallest conductance 2 s_b s_f / (s_b + s_f) must stay a normal double, or edges vanish from the
+    // matrix (a changed sparsity pattern) and the problem silently splits.
+    constexpr double kMinSigma = 1e-150, kMaxSigma = 1e150;
+    if (!(st_.sigma_forward >= kMinSigma && st_.sigma_forward <= kMaxSigma))
+      throw SettingError("sigma_forward", "must lie in [1e-150, 1e150], got " + std::to_string(st_.sigma_forward));
+    if (!(st_.sigma_backward >= kMinSigma && st_.sigma_backward <= kMaxSigma))
+      throw SettingError("sigma_backward", "must lie in [1e-150, 1e150], got " + std::to_string(st_.sigma_backward));
+    const Grid& g = st_.grid;
+    std::vector<double> cond(g.size(), 1.0);
+    nodes_.clear();
+    dirs_.clear();
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      if (kind[i] != kFree && kind[i] != kGoal) continue;
+      const Vec3 p = g.node(i);
+      for (const auto& r : st_.regions)
+        if (r.shape->signed_distance(p) <= 0.0) {
+          nodes_.push_back(i);
+          dirs_.push_back(r.direction);
+          cond[i] = st_.sigma_forward;
+          break;
+        }
+    }
+    res.directional.nodes = static_cast<std::int64_t>(nodes_.size());
+    return cond;
+  }
+
+  // Fixed-point iteration on the forward/backward pattern; each step only refactors (the sparsity pattern is
+  // fixed because sigma > 0). Stops when the pattern repeats itself (settled), when it returns to an earlier
+  // pattern (a cycle), or after the iteration limit.
+  void iterate(const std::vector<std::uint8_t>& kind, const std::vector<double>& values, std::vector<double>& cond,
+               HarmonicSolver& solver, std::vector<XFloat>& w, PlanResult& res) const override {
+    if (nodes_.empty()) return;
+    const Grid& g = st_.grid;
+    DirectionalReport& rep = res.directional;
+    std::vector<std::vector<std::uint8_t>> history;
+    std::vector<std::uint8_t> current(nodes_.size(), 1);
+    rep.status = DirectionalStatus::not_settled;
+    for (int it = 1; it <= st_.max_directional_iterations; ++it) {
+      const std::vector<std::uint8_t> flags = forward_flags(g, w, nodes_, dirs_);
+      std::int64_t changed = 0;
+      for (std::size_t q = 0; q < flags.size(); ++q) changed += flags[q] != current[q];
+      rep.iterations = it;
+      if (changed == 0) {
+        rep.status = DirectionalStatus::settled;
+        break;
+      }
+      history.push_back(current);
+      for (std::size_t h = 0; h < history.size(); ++h)
+        if (history[h] == flags) {
+          rep.status = DirectionalStatus::cycle;
+          rep.period = static_cast<int>(history.size() - h);
+        }
+      rep.changed = changed;
+      if (rep.status == DirectionalStatus::cycle) break;
+      current = flags;
+      for (std::size_t q = 0; q < nodes_.size(); ++q)
+        cond[nodes_[q]] = flags[q] ? st_.sigma_forward : st_.sigma_backward;  // sigma_d of eq. (3)
+      solver.refactor(cond);
+      std::vector<XFloat> next = solver.solve_extended(values);
+      resolve_deep_regions(g, kind, solver.system().open_boundary, next, res, cond);
+      double change = 0.0;
+      for (std::size_t i = 0; i < w.size(); ++i)
+        if (w[i].m != 0.0 && next[i].m != 0.0)
+          change = std::max(change, std::abs(std::expm1(next[i].log() - w[i].log())));
+      rep.change = change;
+      w = std::move(next);
+    }
+    rep.backward = 0;
+    for (auto f : current) rep.backward += f == 0;
+  }
+
+ private:
+  mutable std::vector<std::int64_t> nodes_;
+  mutable std::vector<Vec3> dirs_;
+};
+
+// Eq. (4): beta as the conductivity, V = 1 on the start region, zero flux on the outer boundary.
+class WeightedProblem : public Problem {
+ public:
+  using Problem::Problem;
+  ProblemType type() const override { return ProblemType::weighted; }
+  bool zero_flux() const override { return true; }
+  double start_radius() const { return st_.start_radius > 0.0 ? st_.start_radius : 2.0 * st_.grid.spacing; }
+
+  void mark(std::vector<std::uint8_t>& kind) const override {
+    const Grid& g = st_.grid;
+    const std::int64_t n = g.size();
+    if (static_cast<std::int64_t>(st_.fitness.size()) != n)
+      throw SettingError("fitness", "must have one value per grid node");
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!(st_.fitness[i] >= 0.0 && st_.fitness[i] <= 1.0)) throw SettingError("fitness", "must lie in [0, 1]");
+      if (kind[i] == kFree && st_.fitness[i] == 0.0) kind[i] = kExcluded;
+    }
+    std::int64_t start_nodes = 0;
+    for (std::int64_t i = 0; i < n; ++i)
+      if (kind[i] == kFree && distance(g.node(i), st_.start, g.dims) <= start_radius()) {
+        kind[i] = kStart;
+        ++start_nodes;
+      }
+    if (start_nodes == 0)
+      throw SettingError("start_radius", "the start region (radius " + std::to_string(start_radius()) +
+                                             ") holds no free grid node; increase start_radius or refine the "
+                                             "resolution");
+  }
+
+  // Connected when a start-region node touches a node of the goal's component.
+  bool start_connected(const std::vector<std::uint8_t>& kind, bool) const override {
+    const Grid& g = st_.grid;
+    const auto stride = strides(g);
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      if (kind[i] != kStart) continue;
+      const Index3 a = g.unravel(i);
+      for (int k = 0; k < g.dims; ++k)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const std::int64_t c = a[k] + sgn;
+          if (c < 0 || c >= g.shape[k]) continue;
+          const auto nb = kind[i + sgn * stride[k]];
+          if (nb == kFree || nb == kGoal) return true;
+        }
+    }
+    return false;
+  }
+
+  std::vector<double> conductivity(const std::vector<std::uint8_t>& kind, PlanResult&) const override {
+    std::vector<double> cond = st_.fitness;  // beta; beta = 0 nodes carry no edge
+    for (std::size_t i = 0; i < cond.size(); ++i)
+      if (kind[i] == kExcluded) cond[i] = 0.0;
+    return cond;
+  }
+
+  // Excluded (beta = 0) nodes take their free neighbours' mean, two layers deep, so that the interpolated
+  // gradient next to them is one-sided (zero normal flux) instead of crossing into them. Then the exit of the
+  // start region: its rim node of largest W (steepest ascent from the start).
+  void finish(const std::vector<std::uint8_t>& kind, std::vector<XFloat>& w) const override {
+    const Grid& g = st_.grid;
+    const std::int64_t n = g.size();
+    const auto stride = strides(g);
+    std::vector<std::uint8_t> filled(n, 0);
+    for (std::int64_t i = 0; i < n; ++i) filled[i] = kind[i] != kExcluded;
+    for (int layer = 0; layer < 2; ++layer) {
+      std::vector<std::pair<std::int64_t, XFloat>> updates;
+      for (std::int64_t i = 0; i < n; ++i) {
+        if (filled[i]) continue;
+        const Index3 a = g.unravel(i);
+        std::vector<const XFloat*> nb;
+        for (int k = 0; k < g.dims; ++k)
+          for (int sgn = -1; sgn <= 1; sgn += 2) {
+            const std::int64_t c = a[k] + sgn;
+            if (c >= 0 && c < g.shape[k] && filled[i + sgn * stride[k]] && kind[i + sgn * stride[k]] != kObstacle)
+              nb.push_back(&w[i + sgn * stride[k]]);
+          }
+        if (nb.empty()) continue;
+        XFloat acc;
+        for (const XFloat* v : nb) acc.add(*v);
+        updates.emplace_back(i, acc.scaled(1.0 / static_cast<double>(nb.size())));
+      }
+      for (const auto& [i, v] : updates) {
+        w[i] = v;
+        filled[i] = 1;
+      }
+    }
+    exit_ = st_.start;
+    double best = -std::numeric_limits<double>::infinity();
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (kind[i] != kFree || w[i].m == 0.0) continue;
+      const double d = distance(g.node(i), st_.start, g.dims);
+      if (d <= start_radius() + 1.5 * g.spacing && w[i].log() > best) {
+        best = w[i].log();
+        exit_ = g.node(i);
+      }
+    }
+  }
+  void configure(HarmonicField& field) const override { field.set_start_region(st_.start, start_radius(), exit_); }
+
+ private:
+  mutable Vec3 exit_{};
+};
+
+}  // namespace
+
+ShapeList Problem::avoided() const {
+  ShapeList out = st_.obstacles;
+  out.insert(out.end(), st_.forbidden.begin(), st_.forbidden.end());
+  return out;
+}
+
+std::unique_ptr<Problem> make_problem(const PlannerSettings& st) {
+  const bool weighted = !st.fitness.empty();
+  if (weighted && !st.regions.empty())
+    throw SettingError("regions", "directional regions and a fitness map cannot be combined");
+  if (weighted) return std::make_unique<WeightedProblem>(st);
+  if (!st.regions.empty()) return std::make_unique<DirectionalProblem>(st);
+  return std::make_unique<HarmonicProblem>(st);
+}
+
+// W on a region is fixed by its boundary values alone, so the peeled solves are the same discrete solution.
+// Level 0 (the global solve) resolves W >= 1e-200 (the goal holds W = 1); each further level solves the
+// unresolved nodes with the resolved values around them as boundary data, rescaled to O(1) by the largest
+// exponent among them.
+void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
+                          PlanResult& res, const std::vector<double>& conductivity) {
+  const std::int64_t n = g.size();
+  const double log_floor = std::log(1e-200), ln2 = std::log(2.0);
+  const auto stride = strides(g);
+  std::vector<std::uint8_t> deep(n, 0);
+  std::int64_t count = 0;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kFree && (w[i].m == 0.0 || w[i].log() < log_floor)) {
+      deep[i] = 1;
+      ++count;
+    }
+  for (int level = 1; count > 0 && level < 256; ++level) {
+    std::vector<double> values(n, 0.0);
+    std::int64_t emax = std::numeric_limits<std::int64_t>::min();
+    std::vector<std::int64_t> ring;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (deep[i] || w[i].m == 0.0) continue;
+      const Index3 a = g.unravel(i);
+      bool touches = false;
+      for (int k = 0; k < g.dims && !touches; ++k)
+        for (int sgn = -1; sgn <= 1; sgn += 2) {
+          const std::int64_t c = a[k] + sgn;
+          if (c >= 0 && c < g.shape[k] && deep[i + sgn * stride[k]]) touches = true;
+        }
+      if (touches) {
+        ring.push_back(i);
+        emax = std::max(emax, w[i].e);
+      }
+    }
+    if (ring.empty()) return;
+    for (auto i : ring) values[i] = w[i].relative(emax);
+    std::vector<std::uint8_t> dirichlet(n);
+    for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
+    HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open, conductivity));
+    const std::vector<XFloat> x = sub.solve_extended(values);
+    res.solver.levels = level + 1;
+    res.solver.deep_unknowns += count;
+    const double level_floor = log_floor + static_cast<double>(emax * XFloat::kShift) * ln2;
+    std::int64_t left = 0;
+    for (std::int64_t i = 0; i < n; ++i) {
+      if (!deep[i]) continue;
+      XFloat v = x[i];
+      if (v.m != 0.0) v.e += emax;
+      w[i] = v;
+      if (v.m != 0.0 && v.log() >= level_floor) {
+        deep[i] = 0;
+      } else {
+        ++left;
+      }
+    }
+    if (left == count) return;  // no progress: flat_cells reports what is left
+    count = left;
+  }
+}
+
+}  // namespace hpfvva

@@ -1,0 +1,177 @@
+"""summary.json of a plan and of a run (contract v1): plain dicts from the results' plain data."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+
+def _min_finite(a: np.ndarray) -> float | None:
+    a = a[np.isfinite(a)]
+    return float(a.min()) if a.size else None
+
+
+def _or_core(value: float | None, setting: str) -> float:
+    """A planner value as given, or the core's default."""
+    from .. import _core
+
+    return value if value is not None else getattr(_core.planner.PlannerSettings(), setting)
+
+
+def plan_summary(p: Any) -> dict[str, Any]:
+    r = p.result
+    world = p.scenario.world
+    spec = p.field.spec
+    final = p.path[-1]
+    has_obstacles = bool(world.obstacles) or bool(p.forbidden)
+    d = r.directional
+    nk = r.nodes
+    return {
+        "name": p.scenario.title,
+        "status": r.status.name,
+        "message": r.message or None,
+        "path_status": r.path.status.name,
+        "path_length": r.path.length,
+        "final_distance": float(np.linalg.norm(final - spec.goal)),
+        "min_clearance": r.path.min_clearance if has_obstacles else None,
+        "min_boundary_clearance": r.path.min_boundary_clearance,
+        "cells": nk.cells,
+        "free_cells": nk.free_cells,
+        "reachable_cells": nk.reachable_cells,
+        "goal_cells": nk.goal_cells,
+        "flat_cells": nk.flat_cells,
+        "solve_seconds": r.timings.solve,
+        "formulation": getattr(spec, "formulation", "scaled"),
+        "grid": {"dims": world.dims, "shape": list(p.field.kind.shape), "spacing": world.resolution,
+                 "boundary": world.boundary, "margin": r.margin},
+        "start": p.path[0].tolist(),
+        "goal": spec.goal.tolist(),
+        "goal_radius": r.goal_radius,
+        "solver": {"unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
+                   "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
+                   "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == 0])},
+        "directional": None if d.status.name == "none" else {
+            "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,
+            "backward_nodes": d.backward, "changed_nodes": d.changed, "cycle_period": d.period or None,
+            "final_change": d.change, "sigma_forward": _or_core(spec.sigma_forward, "sigma_forward"),
+            "sigma_backward": _or_core(spec.sigma_backward, "sigma_backward")},
+        "weighted": None if spec.type != "weighted" else {
+            "start_radius": spec.start_radius or 2 * world.resolution,
+            "default_fitness": spec.default_fitness,
+            "excluded_cells": int(np.sum(p.field.kind == 4)),
+            "fitness_image": spec.fitness_image is not None,
+            "fitness_regions": len(spec.fitness_regions)},
+        "timings": {"assemble": r.timings.assemble, "factor": r.timings.factor, "triangular": r.timings.triangular,
+                    "path": r.timings.path},
+        "integrator": {"method": "ARKODE ERK Dormand-Prince 5(4)", "steps": r.path.steps,
+                       "rhs_evals": r.path.rhs_evals, "points": int(p.path.shape[0])},
+    }
+
+
+def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
+    """Max and mean distance from each point to the polyline `path` (None for a one-point path)."""
+    if len(path) < 2:
+        return None
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    best = np.full(len(points), np.inf)
+    for start in range(0, len(points), 256):
+        q = points[start : start + 256, None, :]
+        t = np.clip(np.sum((q - a[None]) * ab[None], axis=2) / L2[None], 0.0, 1.0)
+        d = np.linalg.norm(q - (a[None] + t[..., None] * ab[None]), axis=2)
+        best[start : start + 256] = d.min(axis=1)
+    return {"max": float(best.max()), "mean": float(best.mean())}
+
+
+def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
+    r = run.result
+    setup = run.setup
+    m = setup.model
+    u = run.control
+    bounded = np.isfinite(setup.u_min) | np.isfinite(setup.u_max)
+    spec = setup.vehicle.field
+    field_info: dict[str, Any] = {"type": spec.type, "speed": spec.speed}
+    if setup.plan is not None:
+        ps = plan_summary(setup.plan)
+        field_info.update({key: ps[key] for key in ("status", "path_length", "cells", "free_cells", "flat_cells",
+                                                    "solve_seconds", "formulation", "grid", "solver",
+                                                    "directional")})
+        field_info["plan_status"] = field_info.pop("status")
+        # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2) (distance
+        # from each trajectory row to the path polyline, over the planner's dims). The path stops at the goal
+        # region's rim; inside the region the field points at the goal, so the polyline continues to the goal.
+        ref_path = np.vstack([setup.plan.path, spec.goal[None, :]])
+        field_info["kinematic_deviation"] = path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
+    e_lam = np.asarray(r.e_lambda)
+    e_p = np.asarray(r.e_p)
+    c = setup.controller
+    sim = run.scenario.simulation
+    st = r.integrator
+    out = {
+        "name": run.scenario.title,
+        "status": run.status,
+        "message": run.message,
+        "final_distance": float(r.distance[-1]),
+        "min_clearance": float(r.min_clearance) if obstacles else None,
+        "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
+        "t_final": float(r.t_final),
+        "final_position": run.position[-1].tolist(),
+        "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
+        "model": m.name,
+        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
+        "barrier": None,
+        "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
+                   "E_P_initial": float(e_p[0]), "E_P_final": float(e_p[-1])},
+        "integrator": {"method": "CVODE BDF, Newton, dense direct solver", "steps": int(st.steps),
+                       "rhs_evals": int(st.rhs_evals), "jac_evals": int(st.jac_evals),
+                       "jac_rhs_evals": int(st.jac_rhs_evals), "error_test_fails": int(st.error_test_fails),
+                       "nonlinear_iterations": int(st.nonlinear_iterations), "wall_seconds": float(st.wall_seconds),
+                       "rtol": setup.simulation.rtol, "atol": setup.simulation.atol, "jacobian": sim.jacobian},
+        "field": field_info,
+    }
+    if bounded.any():
+        b = r.barrier
+        out["barrier"] = {
+            "bounds": {name: [None if not np.isfinite(setup.u_min[i]) else float(setup.u_min[i]),
+                              None if not np.isfinite(setup.u_max[i]) else float(setup.u_max[i])]
+                       for i, name in enumerate(m.control_names) if bounded[i]},
+            "barrier_gain": float(b.gain),
+            "barrier_gain_chosen": not c.barrier_gain > 0,
+            "max_abs_Q": float(b.max_abs_q_bounded),
+            "eq45_condition_held": bool(b.condition_held),
+            "events": int(b.events),
+        }
+    return out
+
+
+_STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")  # worst first
+
+
+def fleet_summary(res: Any) -> dict[str, Any]:
+    per = {r.setup.vehicle.name: r.summary() for r in res.runs}
+    statuses = [s["status"] for s in per.values()]
+    overall = "converged" if all(s == "converged" for s in statuses) else min(
+        (s for s in statuses if s != "converged"), key=_STATUS_ORDER.index)
+    mins = {f"{a}-{b}": float(res.separation[:, k].min()) for k, (a, b) in enumerate(res.pairs)}
+    clear = [s["min_clearance"] for s in per.values() if s["min_clearance"] is not None]
+    controls = {f"{name}.{c}": v for name, s in per.items() for c, v in s["max_abs_control"].items()}
+    return {
+        "name": res.scenario.title,
+        "status": overall,
+        "message": "; ".join(f"{n}: {s['status']}" + (f" ({s['message']})" if s["message"] else "")
+                             for n, s in per.items() if s["status"] != "converged") or None,
+        "final_distance": max(s["final_distance"] for s in per.values()),
+        "min_clearance": min(clear) if clear else None,
+        "max_abs_control": controls,
+        "t_final": max(s["t_final"] for s in per.values()),
+        "min_separation": min(mins.values()),
+        "separation": mins,
+        "replanning": res.replanning,
+        "integrator": {"steps": sum(s["integrator"]["steps"] for s in per.values()),
+                       "rhs_evals": sum(s["integrator"]["rhs_evals"] for s in per.values()),
+                       "wall_seconds": sum(s["integrator"]["wall_seconds"] for s in per.values())},
+        "field": {name: s["field"] for name, s in per.items()},
+        "vehicles": per,
+    }

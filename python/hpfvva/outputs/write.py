@@ -1,0 +1,74 @@
+"""Writing plans and runs: every file of an output folder is written here (each atomically)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .files import write_csv, write_figure, write_json, write_npz
+
+
+def write_figures(out: Path, figs: list) -> None:
+    """Each (file name, figure) to OUT (atomically), then closed."""
+    if not figs:
+        return
+    import matplotlib.pyplot as plt
+
+    for name, fig in figs:
+        write_figure(out / name, fig)
+        plt.close(fig)
+
+
+def write_plan(p: Any, out: Path, plots: bool = True) -> Path:
+    """field.npz, path.csv, plan.png and summary.json."""
+    figs = []
+    if plots:
+        from ..plotting import plan_figure
+
+        figs = [("plan.png", plan_figure(p))]
+    f = p.field
+    arrays = {"potential": f.potential, "obstacle": f.obstacle, "lower": f.lower, "upper": f.upper,
+              "spacing": np.float64(f.spacing), "kind": f.kind, "log_attraction": f.log_attraction,
+              "goal": f.spec.goal, "start": p.path[0]}
+    header = ["t", "x", "y"] + (["z"] if f.dims == 3 else [])
+    summary = p.summary()
+    out.mkdir(parents=True, exist_ok=True)
+    write_npz(out / "field.npz", **arrays)
+    write_csv(out / "path.csv", header, np.column_stack([p.arc_length, p.path]))
+    write_figures(out, figs)
+    write_json(out / "summary.json", summary)
+    return out
+
+
+def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
+    """trajectory[-name].csv and diagnostics[-name].csv."""
+    write_csv(out / f"trajectory{suffix}.csv", run.header(), run.table())
+    r = run.result
+    write_csv(out / f"diagnostics{suffix}.csv", ["t", "E_lambda", "E_P", "distance"],
+              np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance)]))
+
+
+def write_run(res: Any, out: Path, plots: bool = True) -> Path:
+    """The trajectories, diagnostics, separations (several vehicles), plots and summary.json."""
+    for r in res.runs:  # refuse before writing anything: no NaN ever reaches a file
+        for label, arr in (("trajectory", r.table()), ("E_lambda", r.result.e_lambda), ("E_P", r.result.e_p),
+                           ("distance", r.result.distance)):
+            if not np.all(np.isfinite(np.asarray(arr))):
+                raise RuntimeError(f"{res.scenario.path}: the run produced a non-finite {label} value; "
+                                   "nothing was written")
+    figs = []
+    if plots:
+        from ..plotting import multi_figures, run_figures
+
+        figs = multi_figures(res) if res.multi else run_figures(res)
+    out.mkdir(parents=True, exist_ok=True)
+    for r in res.runs:
+        _write_vehicle(r, out, f"-{r.setup.vehicle.name}" if res.multi else "")
+    if res.multi:
+        header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
+        write_csv(out / "separation.csv", header, np.column_stack([res.t, res.separation]))
+    write_figures(out, figs)
+    write_json(out / "summary.json", res.summary())
+    return out

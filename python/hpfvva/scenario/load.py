@@ -1,0 +1,308 @@
+"""Reading a scenario file: TOML, then the typed models, then the checks that need the whole file (vector
+lengths from world.dims, images). Every problem is a ScenarioError whose message is one line naming the file,
+the table and the key."""
+
+from __future__ import annotations
+
+import difflib
+import os
+import re
+import stat
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+
+from ..errors import ScenarioError
+from . import model as M
+
+# loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
+_TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
+           "fitness_regions", "noise"}
+_TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image,
+                "harmonic": M.HarmonicField, "directional": M.DirectionalField, "weighted": M.WeightedField,
+                "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField, "spiral": M.SpiralField}
+_TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "controller": M.Controller,
+                  "simulation": M.Simulation, "expect": M.Expect, "noise": M.Noise, "regions": M.DirectionalRegion,
+                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle}
+_ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
+           "vehicles": "vehicles"}
+MAX_IMAGE_PIXELS = 50_000_000
+
+
+def error(path: Path, table: str, key: str | None, problem: str) -> ScenarioError:
+    where = f"[{table}]" if table else "top level"
+    if key:
+        where += f" {key}"
+    return ScenarioError(f"{path}: {where}: {problem}", path, table, key)
+
+
+def _describe(value: Any) -> str:
+    return M._describe(value)
+
+
+def _split(loc: tuple) -> tuple[list, str | None, type | None]:
+    """(table parts, key, class of the table) of a pydantic error location, tags dropped."""
+    parts: list = []
+    cls: type | None = M.Scenario
+    i = 0
+    while i < len(loc):
+        el = loc[i]
+        if isinstance(el, int):
+            parts.append(el)
+        elif el in _TAG_CLASSES and parts and (isinstance(parts[-1], int) or parts[-1] == "field"):
+            cls = _TAG_CLASSES[el]
+        elif el in _TABLES and cls is not None and el in getattr(cls, "model_fields", {}) and i < len(loc) - 1:
+            parts.append(el)
+            cls = _TABLE_CLASSES.get(el)
+        else:
+            break
+        i += 1
+    key = ".".join(str(x) for x in loc[i:]) or None
+    return parts, key, cls
+
+
+def _choices(expected: str) -> list[str]:
+    quoted = re.findall(r"'([^']*)'", expected)
+    return quoted or [x.strip() for x in re.split(r",| or ", expected) if x.strip()]
+
+
+def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, str]:
+    """The key (possibly adjusted) and the problem, in this tool's words."""
+    kind, value, ctx = err["type"], err.get("input"), err.get("ctx") or {}
+    got = _describe(value)
+    if kind == "extra_forbidden":
+        known = list(getattr(cls, "model_fields", {})) if cls is not None else []
+        close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.5)
+        return key, f"unknown key (did you mean '{close[0]}'?)" if close else \
+            f"unknown key (known keys: {', '.join(known)})"
+    if kind == "missing":
+        return key, "missing required key"
+    if kind in ("float_type", "float_parsing"):
+        return key, f"must be a number, got {got}"
+    if kind in ("int_type", "int_parsing", "int_from_float"):
+        return key, f"must be an integer, got {got}"
+    if kind == "string_type":
+        return key, f"must be a string, got {got}"
+    if kind == "bool_type":
+        return key, f"must be true or false, got {got}"
+    if kind == "finite_number":
+        return key, f"must be a finite number, got {value}"
+    if kind == "greater_than":
+        return key, f"must be positive, got {value:g}" if ctx.get("gt") == 0 else f"must exceed {ctx.get('gt')}"
+    if kind == "greater_than_equal":
+        return key, f"must not be negative, got {value:g}"
+    if kind == "less_than_equal":
+        lo = "(0" if key in ("threshold",) else "[0"
+        return key, f"must lie in {lo}, {ctx.get('le')}], got {value:g}"
+    if kind == "literal_error":
+        choices = _choices(str(ctx.get("expected", "")))
+        close = difflib.get_close_matches(str(value), choices, n=1, cutoff=0.5)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        return key, f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}{hint}"
+    if kind == "union_tag_invalid":
+        tag = str(ctx.get("discriminator", "")).strip("'")
+        choices = _choices(str(ctx.get("expected_tags", "")))
+        close = difflib.get_close_matches(str(ctx.get("tag")), choices, n=1, cutoff=0.5)
+        hint = f"; did you mean '{close[0]}'?" if close else ""
+        return (f"{key}.{tag}" if key else tag), \
+            f"must be one of {', '.join(repr(c) for c in choices)}, got {ctx.get('tag')!r}{hint}"
+    if kind == "union_tag_not_found":
+        tag = str(ctx.get("discriminator", "")).strip("'")
+        return (f"{key}.{tag}" if key else tag), "missing required key"
+    if kind in ("model_type", "dict_type", "model_attributes_type"):
+        return key, f"must be a table, got {got}"
+    if kind in ("list_type", "too_short"):
+        array = _ARRAYS.get(str(key).rsplit(".", 1)[-1])
+        if array:
+            return key, f"must be a non-empty array of tables ([[{array}]])" if kind == "too_short" else \
+                f"must be an array of tables ([[{array}]])"
+        return key, f"must be a list, got {got}"
+    return key, err.get("msg", "invalid value")
+
+
+def from_validation_error(exc: ValidationError, path: Path) -> ScenarioError:
+    err = exc.errors(include_url=False)[0]
+    parts, key, cls = _split(tuple(err["loc"]))
+    key, problem = _message(err, cls, key)
+    if key is None and parts:  # an error about a table as a whole
+        key = str(parts.pop())
+    table = ".".join(str(p) for p in parts)
+    if key and "." in key and err["type"] in ("model_type", "dict_type") and key.split(".")[0] in _TABLES:
+        table = ".".join(filter(None, [table, *key.split(".")[:-1]]))
+        key = key.split(".")[-1]
+    return error(path, table, key, problem)
+
+
+# ---- checks that need the whole file -------------------------------------------------------------------
+
+
+def _len(path: Path, table: str, key: str, v: np.ndarray | None, n: int) -> None:
+    if v is not None and len(v) != n:
+        raise error(path, table, key, f"must have {n} entries, got {len(v)}")
+
+
+def _shape_checks(path: Path, table: str, ob: Any, dims: int) -> None:
+    shape = ob.shape
+    required = {"box": ("min", "max"), "sphere": ("center", "radius"),
+                "cylinder": ("center", "radius", "z_min", "z_max")}.get(shape, ())
+    allowed = set(required) | {"shape", "direction", "value"}
+    for k in required:
+        if getattr(ob, k, None) is None:
+            raise error(path, table, k, "missing required key")
+    for k in ob.model_fields_set - allowed - ({"threshold", "file", "z_min", "z_max"} if shape == "image" else set()):
+        raise error(path, table, k, f"unknown key for shape {shape!r} (keys: {', '.join(sorted(required))})")
+    if shape == "cylinder" and dims != 3:
+        raise error(path, table, "shape", "a cylinder needs a 3-D world (use a sphere, a disk, in 2-D)")
+    if shape == "box":
+        _len(path, table, "min", ob.min, dims)
+        _len(path, table, "max", ob.max, dims)
+        for k in range(dims):
+            if not ob.max[k] > ob.min[k]:
+                raise error(path, table, "max", f"must exceed min on every axis (axis {'xyz'[k]}: {ob.max[k]:g} <= "
+                                                f"{ob.min[k]:g})")
+    elif shape == "sphere":
+        _len(path, table, "center", ob.center, dims)
+    elif shape == "cylinder":
+        _len(path, table, "center", ob.center, 2)
+        if not ob.z_max > ob.z_min:
+            raise error(path, table, "z_max", f"must exceed z_min ({ob.z_max:g} <= {ob.z_min:g})")
+    elif shape == "image" and dims == 2 and (ob.z_min is not None or ob.z_max is not None):
+        raise error(path, table, "z_min" if ob.z_min is not None else "z_max", "applies to 3-D worlds only")
+
+
+def read_grey(path: Path, table: str, key: str, file: Path) -> np.ndarray:
+    """An image as grey levels / 255 in [0, 1], rows top (y = upper) to bottom; a regular file, pixel-capped."""
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        st = os.stat(file)
+    except FileNotFoundError:
+        raise error(path, table, key, f"image file not found: {file}") from None
+    except OSError as exc:
+        raise error(path, table, key, f"cannot read image {file}: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(path, table, key, f"image {file} is not a regular file")
+    try:
+        with Image.open(file) as img:
+            if img.width * img.height > MAX_IMAGE_PIXELS:
+                raise error(path, table, key, f"image {file} has {img.width} x {img.height} pixels, more than the "
+                                              f"{MAX_IMAGE_PIXELS:,} this tool reads")
+            grey = np.asarray(img.convert("L"), dtype=float) / 255.0
+    except ScenarioError:
+        raise
+    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
+        raise error(path, table, key, f"cannot read image {file}: {exc}") from None
+    if grey.ndim != 2 or grey.size == 0:
+        raise error(path, table, key, f"image {file} has no pixels")
+    return grey
+
+
+def _resolve(base: Path, name: str) -> Path:
+    return Path(name) if os.path.isabs(name) else (base / name).resolve()
+
+
+def check(sc: M.Scenario, path: Path) -> None:
+    """The checks pydantic cannot do alone: vector lengths from world.dims, tables that go together, images."""
+    base = path.parent
+    if sc.vehicles is not None:
+        for key in ("vehicle", "field", "controller"):
+            if getattr(sc, key) is not None:
+                raise error(path, "", key, "a scenario with [[vehicles]] takes no top-level [vehicle], [field], "
+                                           "[controller]")
+        seen: set[str] = set()
+        for i, v in enumerate(sc.vehicles):
+            if v.name in seen:
+                raise error(path, f"vehicles.{i}", "name", f"duplicate vehicle name {v.name!r}")
+            seen.add(v.name)
+    else:
+        if sc.vehicle is None:
+            raise error(path, "", "vehicle", "missing required table")
+        if sc.field is None:
+            raise error(path, "", "field", "missing required table")
+    world = sc.world
+    dims = world.dims if world is not None else 3
+    if world is not None:
+        _len(path, "world", "lower", world.lower, dims)
+        _len(path, "world", "upper", world.upper, dims)
+        for k in range(dims):
+            if not world.upper[k] > world.lower[k]:
+                raise error(path, "world", "upper", f"must exceed lower on every axis (axis {'xyz'[k]}: "
+                                                    f"{world.upper[k]:g} <= {world.lower[k]:g})")
+        for i, ob in enumerate(world.obstacles):
+            table = f"world.obstacles.{i}"
+            _shape_checks(path, table, ob, dims)
+            if ob.shape == "image":
+                ob._path = _resolve(base, ob.file)
+                ob._occupied = read_grey(path, table, "file", ob._path) < ob.threshold
+    for f in sc.flights:
+        _len(path, f.table, "position", f.vehicle.position, 3)
+        spec, ft = f.field, f.field_table
+        if spec.type in M.PLANNER_FIELDS:
+            if world is None:
+                raise error(path, "", "world", f"missing required table (a {spec.type} field plans on the world's "
+                                               "grid)")
+            _len(path, ft, "goal", spec.goal, dims)
+        if spec.type == "directional":
+            for i, reg in enumerate(spec.regions):
+                rt = f"{ft}.regions.{i}"
+                _len(path, rt, "direction", reg.direction, dims)
+                if not np.linalg.norm(reg.direction) > 0:
+                    raise error(path, rt, "direction", "must not be the zero vector")
+                _shape_checks(path, rt, reg, dims)
+        if spec.type == "weighted":
+            for i, reg in enumerate(spec.fitness_regions):
+                _shape_checks(path, f"{ft}.fitness_regions.{i}", reg, dims)
+            if spec.fitness is not None:
+                spec._fitness_image = read_grey(path, ft, "fitness", _resolve(base, spec.fitness))
+        if spec.type == "attractor":
+            _len(path, ft, "target", spec.target, 3)
+        if spec.type == "line":
+            _len(path, ft, "point", spec.point, 3)
+            _len(path, ft, "direction", spec.direction, 3)
+            if not np.linalg.norm(spec.direction) > 0:
+                raise error(path, ft, "direction", "must not be the zero vector")
+        if spec.type in ("orbit", "spiral"):
+            _len(path, ft, "center", spec.center, 2)
+        c = f.controller
+        for name, lo in c.u_min.items():
+            hi = c.u_max.get(name)
+            if hi is not None and not lo <= hi:
+                raise error(path, f.controller_table, f"u_min.{name}", f"exceeds u_max.{name} ({lo:g} > {hi:g})")
+
+
+def parse_scenario(raw: dict[str, Any], path: Path) -> M.Scenario:
+    """The typed scenario of a parsed TOML document (ScenarioError on bad input)."""
+    try:
+        sc = M.Scenario.model_validate(raw)
+    except ValidationError as exc:
+        raise from_validation_error(exc, path) from None
+    sc._path = path
+    check(sc, path)
+    return sc
+
+
+def read_scenario(path: str | os.PathLike) -> M.Scenario:
+    """Read and validate a scenario file (the pure part: no core object is made)."""
+    path = Path(path)
+    try:
+        st = os.stat(path)
+        if stat.S_ISDIR(st.st_mode):
+            raise ScenarioError(f"{path}: is a directory, not a scenario file", path, "", None)
+        if not stat.S_ISREG(st.st_mode):
+            raise ScenarioError(f"{path}: is not a regular file", path, "", None)
+        text = path.read_bytes().decode("utf-8")
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such scenario file", path, "", None) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ScenarioError(f"{path}: cannot read: {exc}", path, "", None) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        msg = str(exc)
+        if "at end of document" in msg:
+            msg = msg.replace("at end of document", f"at end of document, line {text.count(chr(10)) + 1}")
+        raise ScenarioError(f"{path}: TOML syntax error: {msg}", path, "", None) from None
+    return parse_scenario(raw, path)

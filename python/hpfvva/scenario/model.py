@@ -1,0 +1,398 @@
+"""The scenario as a pure, typed description (contract v1 and v2): one model per table, one per field type
+and per obstacle shape. Validated on construction and on assignment; nothing here solves, integrates or holds
+a core object. Optional keys left out are None: their defaults live in the core's settings structs (or, for
+what the core does not hold, once here), and ``translate`` fills them in."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import numpy as np
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    PlainSerializer,
+    PrivateAttr,
+    WithJsonSchema,
+)
+from pydantic_core import PydanticCustomError
+
+
+def _describe(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _vector(value: Any) -> np.ndarray:
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    if not isinstance(value, list) or any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in value):
+        raise PydanticCustomError("vector", "must be a list of numbers, got {got}", {"got": _describe(value)})
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise PydanticCustomError("vector", "must hold finite numbers, got {got}", {"got": _describe(value)})
+    return arr
+
+
+def _matrix_or_number(value: Any) -> float | np.ndarray:
+    if isinstance(value, (list, np.ndarray)):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise PydanticCustomError("number", "must be a number or a matrix of numbers, got {got}",
+                                      {"got": _describe(value)}) from None
+        if arr.dtype == object or not np.all(np.isfinite(arr)):
+            raise PydanticCustomError("number", "must hold finite numbers", {})
+        return arr
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise PydanticCustomError("number", "must be a number, got {got}", {"got": _describe(value)})
+    if not math.isfinite(float(value)):
+        raise PydanticCustomError("number", "must be a finite number, got {got}", {"got": value})
+    return float(value)
+
+
+_ARRAY_SCHEMA = {"type": "array", "items": {"type": "number"}}
+Vector = Annotated[np.ndarray, BeforeValidator(_vector), PlainSerializer(lambda a: a.tolist()),
+                   WithJsonSchema(_ARRAY_SCHEMA)]
+Param = Annotated[float | np.ndarray, BeforeValidator(_matrix_or_number),
+                  PlainSerializer(lambda a: a.tolist() if isinstance(a, np.ndarray) else a),
+                  WithJsonSchema({"anyOf": [{"type": "number"}, {"type": "array"}]})]
+Positive = Annotated[float, Field(gt=0)]
+NonNegative = Annotated[float, Field(ge=0)]
+Fraction = Annotated[float, Field(ge=0, le=1)]
+Names = dict[str, float]  # inline tables of name = number (state, control, u_min, u_max, noise.std)
+
+
+class Table(BaseModel):
+    """A TOML table: unknown keys, wrong types and non-finite numbers are refused, on assignment too."""
+
+    model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, validate_assignment=True,
+                              arbitrary_types_allowed=True, populate_by_name=True)
+
+    def __repr__(self) -> str:  # short: the keys that are set
+        keys = ", ".join(f"{k}={_short(getattr(self, k))}" for k in self.model_fields_set if k != "shape")
+        head = getattr(self, "shape", None) or getattr(self, "type", None)
+        return f"{type(self).__name__}({head + (', ' if keys else '') if head else ''}{keys})"
+
+    __str__ = __repr__
+
+
+def _short(v: Any) -> str:
+    if isinstance(v, np.ndarray):
+        return "[" + ", ".join(f"{x:g}" for x in v.ravel()[:4]) + (", ..." if v.size > 4 else "") + "]"
+    if isinstance(v, list):
+        return f"[{len(v)} items]"
+    if isinstance(v, BaseModel):
+        return type(v).__name__
+    return _describe(v)
+
+
+# ---- obstacles and regions -------------------------------------------------------------------------------
+
+
+class Box(Table):
+    shape: Literal["box"]
+    min: Vector
+    max: Vector
+
+
+class Sphere(Table):
+    """A sphere (a disk when dims = 2)."""
+
+    shape: Literal["sphere"]
+    center: Vector
+    radius: Positive
+
+
+class Cylinder(Table):
+    """A vertical cylinder (3-D worlds)."""
+
+    shape: Literal["cylinder"]
+    center: Vector
+    radius: Positive
+    z_min: float
+    z_max: float
+
+
+class Image(Table):
+    """An occupancy image: pixels darker than threshold are obstacles; it spans the world's x-y box."""
+
+    shape: Literal["image"]
+    file: str
+    threshold: Annotated[float, Field(gt=0, le=1)] = 0.5
+    z_min: float | None = None
+    z_max: float | None = None
+    _path: Path | None = PrivateAttr(default=None)
+    _occupied: np.ndarray | None = PrivateAttr(default=None)
+
+    @property
+    def path(self) -> Path:
+        return self._path if self._path is not None else Path(self.file)
+
+    @property
+    def occupied(self) -> np.ndarray:
+        """Bool rows x cols, row 0 at y = upper (read by the loader)."""
+        return self._occupied
+
+
+Obstacle = Annotated[Box | Sphere | Cylinder | Image, Field(discriminator="shape")]
+Shape = Annotated[Box | Sphere | Cylinder, Field(discriminator="shape")]
+
+
+class DirectionalRegion(Table):
+    """A region Omega' of eq. (3) where motion along `direction` (Lambda) is preferred."""
+
+    shape: Literal["box", "sphere", "cylinder"]
+    direction: Vector
+    min: Vector | None = None
+    max: Vector | None = None
+    center: Vector | None = None
+    radius: Positive | None = None
+    z_min: float | None = None
+    z_max: float | None = None
+
+
+class FitnessRegion(Table):
+    """A region of eq. (4) with fitness beta = value."""
+
+    shape: Literal["box", "sphere", "cylinder"]
+    value: Fraction
+    min: Vector | None = None
+    max: Vector | None = None
+    center: Vector | None = None
+    radius: Positive | None = None
+    z_min: float | None = None
+    z_max: float | None = None
+
+
+class World(Table):
+    dims: Literal[2, 3]
+    lower: Vector
+    upper: Vector
+    resolution: Positive
+    boundary: Literal["obstacle", "open"] = "obstacle"
+    margin: NonNegative | None = None
+    obstacles: list[Obstacle] = []
+
+
+# ---- reference fields: one spec per [field] type -------------------------------------------------------
+
+
+class _FieldBase(Table):
+    speed: float = 1.0
+    altitude: float | None = None  # 2-D worlds (and orbit, spiral): the altitude held
+    altitude_gain: float = 1.0
+
+
+class _PlannedField(_FieldBase):
+    goal: Vector
+    goal_radius: Positive | None = None
+    slow_radius: NonNegative = 1.0
+
+
+class HarmonicField(_PlannedField):
+    """Eq. (1): V = 1 on obstacles (and the outer boundary), V = 0 at the goal."""
+
+    type: Literal["harmonic"]
+    formulation: Literal["scaled", "direct"] = "scaled"
+
+
+class DirectionalField(_PlannedField):
+    """Eq. (3): directional constraints in regions Omega'."""
+
+    type: Literal["directional"]
+    sigma_forward: Positive | None = None
+    sigma_backward: Positive | None = None
+    regions: Annotated[list[DirectionalRegion], Field(min_length=1)]
+
+
+class WeightedField(_PlannedField):
+    """Eq. (4), the G-harmonic planner: div(beta grad V) = 0, V = 1 at the start, 0 at the goal."""
+
+    type: Literal["weighted"]
+    start_radius: Positive | None = None
+    fitness: str | None = None
+    default_fitness: Fraction = 1.0
+    fitness_regions: list[FitnessRegion] = []
+    _fitness_image: np.ndarray | None = PrivateAttr(default=None)
+
+    @property
+    def fitness_image(self) -> np.ndarray | None:
+        """Grey levels / 255, rows top (y = upper) to bottom (read by the loader)."""
+        return self._fitness_image
+
+
+class AttractorField(_FieldBase):
+    type: Literal["attractor"]
+    target: Vector
+    slow_radius: NonNegative = 1.0
+
+
+class LineField(_FieldBase):
+    type: Literal["line"]
+    point: Vector
+    direction: Vector
+    approach_angle: float = math.pi / 3
+    gain: NonNegative = 1.0
+
+
+class OrbitField(_FieldBase):
+    type: Literal["orbit"]
+    center: Vector
+    radius: Positive
+    altitude: float
+    clockwise: bool = False
+    approach_angle: float = math.pi / 3
+    gain: NonNegative = 1.0
+
+
+class SpiralField(_FieldBase):
+    type: Literal["spiral"]
+    center: Vector
+    altitude: float
+    spacing: Positive = 1.0
+
+
+FieldSpec = Annotated[HarmonicField | DirectionalField | WeightedField | AttractorField | LineField | OrbitField
+                      | SpiralField, Field(discriminator="type")]
+PLANNER_FIELDS = ("harmonic", "directional", "weighted")
+
+
+# ---- vehicle, controller, simulation, expect -----------------------------------------------------------
+
+
+class Controller(Table):
+    k_u: Positive | None = None  # K_u of eq. (14)
+    k_lambda: Positive | None = None  # K_lambda of eq. (14)
+    u_min: Names = {}
+    u_max: Names = {}
+    barrier_gain: Positive | None = None  # K of eq. (17); None: chosen and reported
+
+
+class Vehicle(Table):
+    model: str
+    position: Vector
+    state: Names = {}
+    control: Names = {}
+    params: dict[str, Param] = {}
+
+
+class FleetVehicle(Vehicle):
+    """One of [[vehicles]]: a vehicle with its own field and controller."""
+
+    name: str
+    radius: Positive = 0.5
+    avoid: bool = False
+    replan_rate: Positive = 5.0
+    field: FieldSpec
+    controller: Controller = Controller()
+
+
+class Noise(Table):
+    std: dict[str, NonNegative]
+    seed: int = 0
+    rate: Positive | None = None
+
+
+class Simulation(Table):
+    t_end: Positive | None = None
+    output_dt: Positive | None = None
+    rtol: Positive | None = None
+    atol: Positive | None = None
+    goal_tolerance: Positive = 0.05
+    noise: Noise | None = None
+    jacobian: Literal["difference", "exact"] = "difference"
+
+
+class Expect(Table):
+    status: str | list[str] | None = None
+    final_distance_max: float | None = None
+    max_abs_control_max: float | None = None
+    min_separation_min: float | None = None
+    min_clearance_min: float | None = None
+    flat_cells_max: float | None = None
+    path_length_max: float | None = None
+    kinematic_deviation_max_max: float | None = None
+    kinematic_deviation_mean_max: float | None = None
+    kinematic_deviation_max_min: float | None = None
+
+    def entries(self) -> dict[str, Any]:
+        """The entries given, status as a list."""
+        out = {k: getattr(self, k) for k in self.model_fields_set}
+        if isinstance(out.get("status"), str):
+            out["status"] = [out["status"]]
+        return out
+
+
+class Flight:
+    """One vehicle of a scenario with its field and controller, and the tables they came from."""
+
+    __slots__ = ("index", "name", "vehicle", "field", "controller", "table", "field_table", "controller_table",
+                 "radius", "avoid", "replan_rate")
+
+    def __init__(self, index: int, vehicle: Vehicle, field: Any, controller: Controller, table: str):
+        self.index = index
+        self.vehicle = vehicle
+        self.field = field
+        self.controller = controller
+        self.table = table
+        fleet = isinstance(vehicle, FleetVehicle)
+        self.name = vehicle.name if fleet else "vehicle"
+        self.field_table = f"{table}.field" if fleet else "field"
+        self.controller_table = f"{table}.controller" if fleet else "controller"
+        self.radius = vehicle.radius if fleet else 0.5
+        self.avoid = vehicle.avoid if fleet else False
+        self.replan_rate = vehicle.replan_rate if fleet else 5.0
+
+    @property
+    def position(self) -> np.ndarray:
+        return self.vehicle.position
+
+    def __repr__(self) -> str:
+        return f"Flight({self.name}, {self.vehicle.model}, {self.field.type})"
+
+
+class Scenario(Table):
+    """A whole scenario file. `path` (not a key) is the file it was read from."""
+
+    name: str | None = None
+    command: Literal["run", "plan"] = "run"
+    world: World | None = None
+    vehicle: Vehicle | None = None
+    field: FieldSpec | None = None
+    controller: Controller | None = None
+    vehicles: Annotated[list[FleetVehicle], Field(min_length=1)] | None = None
+    simulation: Simulation = Simulation()
+    expect: Expect = Expect()
+    _path: Path = PrivateAttr(default=Path("scenario.toml"))
+
+    @property
+    def path(self) -> Path:
+        return self._path
+
+    @property
+    def title(self) -> str:
+        """`name`, or the file's stem."""
+        return self.name if self.name is not None else self._path.stem
+
+    @property
+    def flights(self) -> list[Flight]:
+        if self.vehicles is not None:
+            return [Flight(i, v, v.field, v.controller, f"vehicles.{i}") for i, v in enumerate(self.vehicles)]
+        return [Flight(0, self.vehicle, self.field, self.controller or Controller(), "vehicle")]
+
+    @property
+    def multi(self) -> bool:
+        return self.vehicles is not None
+
+    def __repr__(self) -> str:
+        n = len(self.vehicles) if self.vehicles is not None else 1
+        kinds = sorted({f.field.type for f in self.flights})
+        world = f"{self.world.dims}-D world" if self.world is not None else "no world"
+        return f"Scenario({self.title!r}, {world}, {n} vehicle{'s' if n != 1 else ''}, field {'/'.join(kinds)})"
+
+    __str__ = __repr__

@@ -1,0 +1,331 @@
+"""Scenario -> the core's settings structs: the one place where scenario values meet the core.
+
+Defaults: a key left out of a scenario keeps the value of the C++ struct's constructor (read here, never
+restated); the few defaults the core does not hold live in the scenario models. Errors the core raises carry
+the setting they concern (`_core.SettingError.setting`); SETTING_KEYS maps each to the scenario key that set it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import difflib
+import math
+import os
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from .scenario import Flight, Scenario, World, error
+
+geometry, planner, control = _core.geometry, _core.planner, _core.control
+
+# core setting -> (which table of the flight, scenario key); None: the key as the setting names it
+SETTING_KEYS: dict[str, tuple[str, str | None]] = {
+    "goal": ("field", "goal"), "start": ("vehicle", "position"), "goal_radius": ("field", "goal_radius"),
+    "start_radius": ("field", "start_radius"), "sigma_forward": ("field", "sigma_forward"),
+    "sigma_backward": ("field", "sigma_backward"), "fitness": ("field", "fitness"), "regions": ("field", "regions"),
+    "spacing": ("world", "resolution"), "upper": ("world", "upper"), "dims": ("world", "dims"),
+    "t_end": ("simulation", "t_end"), "output_dt": ("simulation", "output_dt"), "rtol": ("simulation", "rtol"),
+    "atol": ("simulation", "atol"), "local_state": ("vehicle", "state"), "control": ("vehicle", "control"),
+    "u_min": ("controller", "u_min"), "u_max": ("controller", "u_max"), "model": ("vehicle", "model"),
+}
+
+
+def defaults() -> dict[str, dict[str, Any]]:
+    """The defaults the core's settings structs hold, by scenario table (for docs and the JSON Schema)."""
+    c, s, p = control.ControllerSettings(), control.SimulationSettings(), planner.PlannerSettings()
+    return {"Controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
+            "Simulation": {"t_end": s.t_end, "output_dt": s.output_dt, "rtol": s.rtol, "atol": s.atol},
+            "Noise": {"rate": s.noise_rate},
+            "DirectionalField": {"sigma_forward": p.sigma_forward, "sigma_backward": p.sigma_backward}}
+
+
+@contextlib.contextmanager
+def keyed(sc: Scenario, flight: Flight | None = None) -> Iterator[None]:
+    """Core SettingErrors inside become ScenarioErrors naming the scenario's table and key."""
+    try:
+        yield
+    except _core.SettingError as exc:
+        setting = getattr(exc, "setting", "")
+        head, _, rest = setting.partition(".")
+        where, key = SETTING_KEYS.get(setting, SETTING_KEYS.get(head, ("vehicle", setting)))
+        if head == "params":
+            where, key = "vehicle", setting
+        key = key or setting
+        table = {"world": "world", "simulation": "simulation"}.get(where)
+        if table is None:
+            f = flight or sc.flights[0]
+            table = {"vehicle": f.table, "field": f.field_table, "controller": f.controller_table}[where]
+        raise error(sc.path, table, key, str(exc)) from None
+
+
+def _pad3(v: np.ndarray | list[float]) -> list[float]:
+    out = [0.0, 0.0, 0.0]
+    out[: len(v)] = [float(x) for x in v]
+    return out
+
+
+# ---- geometry --------------------------------------------------------------------------------------------
+
+
+def grid(sc: Scenario) -> Any:
+    w = sc.world
+    with keyed(sc):
+        return geometry.Grid.from_box(w.dims, _pad3(w.lower), _pad3(w.upper), w.resolution)
+
+
+def shapes(world: World, items: list | None = None) -> list:
+    """Obstacle shapes (or the shapes of regions) as core shapes, the geometry as given."""
+    d = world.dims
+    out = []
+    for ob in world.obstacles if items is None else items:
+        if ob.shape == "box":
+            out.append(geometry.BoxShape(d, _pad3(ob.min), _pad3(ob.max)))
+        elif ob.shape == "sphere":
+            out.append(geometry.SphereShape(d, _pad3(ob.center), ob.radius))
+        elif ob.shape == "cylinder":
+            out.append(geometry.CylinderShape(ob.center[0], ob.center[1], ob.radius, ob.z_min, ob.z_max))
+        else:
+            z0 = ob.z_min if ob.z_min is not None else (world.lower[2] if d == 3 else 0.0)
+            z1 = ob.z_max if ob.z_max is not None else (world.upper[2] if d == 3 else 0.0)
+            out.append(geometry.ImageShape(d, ob.occupied.astype(np.uint8), world.lower[0], world.upper[0],
+                                           world.lower[1], world.upper[1], z0, z1))
+    return out
+
+
+def obstacles(sc: Scenario) -> list:
+    return shapes(sc.world) if sc.world is not None else []
+
+
+def _fmt(v: np.ndarray) -> str:
+    return "[" + ", ".join(f"{x:g}" for x in v) + "]"
+
+
+def check(sc: Scenario) -> None:
+    """The checks that need the core: the grid, starts and goals inside the world and outside every obstacle,
+    the models and their names, the memory a plan would take."""
+    world = sc.world
+    if world is not None:
+        g = grid(sc)
+        obs = shapes(world)
+        box = f"{_fmt(world.lower)} .. {_fmt(world.upper)}"
+        d = world.dims
+        for f in sc.flights:
+            pos = f.position[:d]
+            if np.any(pos < world.lower) or np.any(pos > world.upper):
+                raise error(sc.path, f.table, "position", f"lies outside the world {box}: {_fmt(f.position)}")
+            if obs and geometry.signed_distances(obs, pos[None, :])[0] <= 0.0:
+                raise error(sc.path, f.table, "position", f"lies inside an obstacle: {_fmt(f.position)}")
+            goal = getattr(f.field, "goal", None)
+            if goal is not None:
+                if np.any(goal < world.lower) or np.any(goal > world.upper):
+                    raise error(sc.path, f.field_table, "goal", f"lies outside the world {box}: {_fmt(goal)}")
+                if obs and geometry.signed_distances(obs, goal[None, :])[0] <= 0.0:
+                    raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
+        if any(f.field.type in ("harmonic", "directional", "weighted") for f in sc.flights):
+            check_grid_memory(sc, g)
+    for f in sc.flights:
+        m = model(sc, f)
+        initial_state(sc, f, m)
+        controller_settings(sc, f, m)
+    if sc.simulation.noise is not None:
+        for f in sc.flights:
+            _named(sc, "simulation.noise", "std", sc.simulation.noise.std, list(model(sc, f).control_names), 0.0,
+                   "control")
+
+
+def available_memory() -> float:
+    """Bytes of memory available to a new allocation (MemAvailable), or +inf when unknown."""
+    try:
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return math.inf
+
+
+def check_grid_memory(sc: Scenario, g: Any) -> float:
+    """Refuse, before allocating anything, a grid whose planning would not fit in memory."""
+    shape = list(g.shape) + [1] * (3 - g.dims)
+    need = geometry.estimate_plan_memory(g.dims, shape)
+    limit = float(os.environ.get("HPFVVA_MEMORY_LIMIT", "0") or 0) or 0.8 * available_memory()
+    if need > limit:
+        dims = " x ".join(str(n) for n in g.shape)
+        raise error(sc.path, "world", "resolution",
+                    f"a grid of {dims} nodes would need about {need / 2**30:.1f} GiB to plan, more than the "
+                    f"{limit / 2**30:.1f} GiB available; coarsen the resolution")
+    return need
+
+
+# ---- the planner ------------------------------------------------------------------------------------------
+
+
+def fitness(world: World, spec: Any, g: Any) -> tuple[np.ndarray, list]:
+    """beta at every node of grid g (eq. 4), and the beta = 0 parts as shapes that the path may never enter."""
+    axes = [world.lower[k] + world.resolution * np.arange(n) for k, n in enumerate(g.shape)]
+    pts = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    beta = np.full(len(pts), spec.default_fitness)
+    forbidden = []
+    img = spec.fitness_image
+    if img is not None:
+        rows, cols = img.shape
+        c = np.clip(np.floor((pts[:, 0] - world.lower[0]) / (world.upper[0] - world.lower[0]) * cols), 0, cols - 1)
+        r = np.clip(np.floor((world.upper[1] - pts[:, 1]) / (world.upper[1] - world.lower[1]) * rows), 0, rows - 1)
+        beta = img[r.astype(int), c.astype(int)].astype(float)
+        if np.any(img == 0.0):
+            forbidden.append(geometry.ImageShape(world.dims, (img == 0.0).astype(np.uint8), world.lower[0],
+                                                 world.upper[0], world.lower[1], world.upper[1],
+                                                 world.lower[2] if world.dims == 3 else 0.0,
+                                                 world.upper[2] if world.dims == 3 else 0.0))
+    regions = spec.fitness_regions
+    for shp, reg in zip(shapes(world, regions), regions, strict=True):
+        inside = geometry.signed_distances([shp], np.ascontiguousarray(pts)) <= 0.0
+        beta[inside] = reg.value
+        if reg.value == 0.0:
+            forbidden.append(shp)
+    return beta, forbidden
+
+
+def planner_settings(sc: Scenario, flight: Flight) -> Any:
+    """The planner's settings for one vehicle of the scenario (its field must be a planner field)."""
+    spec, world = flight.field, sc.world
+    st = planner.PlannerSettings()
+    st.grid = grid(sc)
+    st.open_boundary = world.boundary == "open"
+    st.obstacles = shapes(world)
+    st.start = _pad3(flight.position[: world.dims])
+    st.goal = _pad3(spec.goal)
+    if spec.goal_radius is not None:
+        st.goal_radius = spec.goal_radius
+    if world.margin is not None:
+        st.margin = world.margin
+    if spec.type == "harmonic":
+        st.formulation = planner.Formulation.__members__[spec.formulation]
+    if spec.type == "directional":
+        st.regions = [planner.DirectionalRegion(shp, _pad3(r.direction / np.linalg.norm(r.direction)))
+                      for shp, r in zip(shapes(world, spec.regions), spec.regions, strict=True)]
+        if spec.sigma_forward is not None:
+            st.sigma_forward = spec.sigma_forward
+        if spec.sigma_backward is not None:
+            st.sigma_backward = spec.sigma_backward
+    if spec.type == "weighted":
+        beta, forbidden = fitness(world, spec, st.grid)
+        st.fitness = beta
+        st.forbidden = forbidden
+        if spec.start_radius is not None:
+            st.start_radius = spec.start_radius
+    return st
+
+
+def harmonic_reference(flight: Flight, field: Any, goal_radius: float) -> Any:
+    """The reference velocity of eq. (1), (3) or (4): speed * ramp * (-grad V / |grad V|)."""
+    spec = flight.field
+    altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
+    return control.HarmonicReference(field, _pad3(spec.goal), goal_radius, spec.speed, spec.slow_radius, altitude,
+                                     spec.altitude_gain)
+
+
+def analytic_reference(flight: Flight) -> Any:
+    """The attractor, line, orbit and spiral fields."""
+    spec = flight.field
+    if spec.type == "attractor":
+        return control.AttractorField(spec.target, spec.speed, spec.slow_radius)
+    if spec.type == "line":
+        return control.LineField(spec.point, spec.direction, spec.speed, spec.approach_angle, spec.gain)
+    if spec.type == "orbit":
+        return control.OrbitField(spec.center[0], spec.center[1], spec.radius, spec.altitude, spec.speed,
+                                  spec.clockwise, spec.approach_angle, spec.gain, spec.altitude_gain)
+    return control.SpiralField(spec.center[0], spec.center[1], spec.altitude, spec.spacing, spec.speed,
+                               spec.altitude_gain)
+
+
+# ---- the vehicle and the controller ---------------------------------------------------------------------
+
+
+def _close(name: str, known: list[str]) -> str:
+    m = difflib.get_close_matches(name, known, n=1, cutoff=0.5)
+    return f" (did you mean '{m[0]}'?)" if m else f" (known: {', '.join(known)})"
+
+
+def model(sc: Scenario, flight: Flight) -> Any:
+    veh = flight.vehicle
+    known = [d.name for d in control.list_models()]
+    if veh.model not in known:
+        raise error(sc.path, flight.table, "model", f"unknown model {veh.model!r}{_close(veh.model, known)}")
+    scalars = {k: v for k, v in veh.params.items() if not isinstance(v, np.ndarray)}
+    actuation = np.zeros((0, 0))
+    for k, v in veh.params.items():
+        if isinstance(v, np.ndarray):
+            if k != "actuation":
+                raise error(sc.path, flight.table, f"params.{k}", "must be a number")
+            if v.ndim != 2:
+                raise error(sc.path, flight.table, "params.actuation", f"must be a 3 x m matrix, got shape {v.shape}")
+            actuation = v
+    with keyed(sc, flight):
+        return control.make_model(veh.model, scalars, actuation)
+
+
+def _named(sc: Scenario, table: str, key: str, values: dict[str, float], names: list[str], default: float,
+           what: str) -> np.ndarray:
+    out = np.full(len(names), default, dtype=float)
+    for name, v in values.items():
+        if name not in names:
+            raise error(sc.path, table, f"{key}.{name}", f"unknown {what} of this model{_close(name, names)}")
+        out[names.index(name)] = v
+    return out
+
+
+def initial_state(sc: Scenario, flight: Flight, m: Any) -> tuple[np.ndarray, np.ndarray]:
+    """lambda(0) and u(0) by name (missing names are 0), checked against the model's singular set."""
+    veh = flight.vehicle
+    lam0 = _named(sc, flight.table, "state", veh.state, list(m.state_names), 0.0, "state")
+    u0 = _named(sc, flight.table, "control", veh.control, list(m.control_names), 0.0, "control")
+    for ok, name in zip(m.regularity(lam0), m.regularity_names, strict=True):
+        if not ok > 0:
+            key = "state.v" if "v >" in name else "state.gamma"
+            raise error(sc.path, flight.table, key, f"the start must satisfy {name} (the model is singular there)")
+    return lam0, u0
+
+
+def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
+    c, ct = flight.controller, flight.controller_table
+    names = list(m.control_names)
+    cs = control.ControllerSettings()
+    if c.k_u is not None:
+        cs.k_u = c.k_u
+    if c.k_lambda is not None:
+        cs.k_lambda = c.k_lambda
+    if c.barrier_gain is not None:
+        cs.barrier_gain = c.barrier_gain
+    u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
+    u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
+    _, u0 = initial_state(sc, flight, m)
+    for i, name in enumerate(names):
+        if u_min[i] > u_max[i]:
+            raise error(sc.path, ct, f"u_min.{name}", f"exceeds u_max.{name} ({u_min[i]:g} > {u_max[i]:g})")
+        if not u_min[i] <= u0[i] <= u_max[i]:
+            raise error(sc.path, flight.table, f"control.{name}",
+                        f"initial value {u0[i]:g} lies outside its bounds [{u_min[i]:g}, {u_max[i]:g}]")
+    cs.u_min = u_min
+    cs.u_max = u_max
+    return cs
+
+
+def simulation_settings(sc: Scenario, m: Any) -> Any:
+    sim = sc.simulation
+    ss = control.SimulationSettings()
+    for key in ("t_end", "output_dt", "rtol", "atol"):
+        if getattr(sim, key) is not None:
+            setattr(ss, key, getattr(sim, key))
+    ss.output_dt = min(ss.output_dt, ss.t_end)
+    ss.exact_jacobian = sim.jacobian == "exact"
+    if sim.noise is not None:
+        ss.noise_std = _named(sc, "simulation.noise", "std", sim.noise.std, list(m.control_names), 0.0, "control")
+        ss.noise_seed = int(sim.noise.seed) & (2**64 - 1)
+        if sim.noise.rate is not None:
+            ss.noise_rate = sim.noise.rate
+    return ss
