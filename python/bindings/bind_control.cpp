@@ -13,8 +13,10 @@ py::array_t<double> over_points(PointArray pts, int cols, F&& f) {
   py::array_t<double> out = cols == 1 ? py::array_t<double>(n) : py::array_t<double>({n, static_cast<py::ssize_t>(cols)});
   auto p = pts.unchecked<2>();
   double* o = out.mutable_data();
-  py::gil_scoped_release release;
-  for (py::ssize_t i = 0; i < n; ++i) f(Vector3d(p(i, 0), p(i, 1), p(i, 2)), o + i * cols);
+  {
+    py::gil_scoped_release release;
+    for (py::ssize_t i = 0; i < n; ++i) f(Vector3d(p(i, 0), p(i, 1), p(i, 2)), o + i * cols);
+  }
   return out;
 }
 }  // namespace

@@ -61,8 +61,10 @@ void bind_geometry(py::module_& m) {
         py::array_t<double> out(n);
         auto o = out.mutable_unchecked<1>();
         auto p = pts.unchecked<2>();
-        py::gil_scoped_release release;
-        for (py::ssize_t i = 0; i < n; ++i) o(i) = signed_distance(list, {p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
+        {
+          py::gil_scoped_release release;
+          for (py::ssize_t i = 0; i < n; ++i) o(i) = signed_distance(list, {p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
+        }
         return out;
       },
       py::arg("shapes"), py::arg("points"),

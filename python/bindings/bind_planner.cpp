@@ -144,11 +144,13 @@ void bind_planner(py::module_& m) {
             auto p = pts.unchecked<2>();
             auto o = out.mutable_unchecked<2>();
             auto v = ok.mutable_unchecked<1>();
-            py::gil_scoped_release release;
-            for (py::ssize_t i = 0; i < n; ++i) {
-              Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0}, dir;
-              v(i) = f.direction(q, dir);
-              for (int k = 0; k < d; ++k) o(i, k) = dir[k];
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                Vec3 q{p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0}, dir;
+                v(i) = f.direction(q, dir);
+                for (int k = 0; k < d; ++k) o(i, k) = dir[k];
+              }
             }
             return py::make_tuple(out, ok);
           },
@@ -162,11 +164,13 @@ void bind_planner(py::module_& m) {
             py::array_t<double> out(n);
             auto p = pts.unchecked<2>();
             auto o = out.mutable_unchecked<1>();
-            py::gil_scoped_release release;
-            for (py::ssize_t i = 0; i < n; ++i) {
-              const auto s = f.sample({p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
-              o(i) = s.value > 0.0 ? std::log(s.value) + static_cast<double>(XFloat::kShift * s.exponent) * std::log(2.0)
-                                   : -std::numeric_limits<double>::infinity();
+            {
+              py::gil_scoped_release release;
+              for (py::ssize_t i = 0; i < n; ++i) {
+                const auto s = f.sample({p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
+                o(i) = s.value > 0.0 ? std::log(s.value) + static_cast<double>(XFloat::kShift * s.exponent) * std::log(2.0)
+                                     : -std::numeric_limits<double>::infinity();
+              }
             }
             return out;
           },

@@ -162,8 +162,8 @@ def plan_figure(plan):
     f = plan.field
     coords = f.node_coordinates()
     r = plan.result
-    head = (f"{plan.scenario.name}: {r.status} - path length {r.path.length:.3g}, flat cells {r.flat_cells}, "
-            f"solve {r.solve_seconds:.2g} s")
+    head = (f"{plan.scenario.title}: {r.status.name} - path length {r.path.length:.3g}, flat cells {r.nodes.flat_cells}, "
+            f"solve {r.timings.solve:.2g} s")
     if f.dims == 2:
         fig, ax = plt.subplots(figsize=(7.5, 6.5))
         eq = {"directional": "eq. (3)", "weighted": "eq. (4)"}.get(f.spec.type, "eq. (1)")

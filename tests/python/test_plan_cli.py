@@ -38,10 +38,10 @@ def test_plan_writes_the_contract_outputs(cli, scenarios_dir, tmp_path, name):
     assert signed_distance(sc.world.obstacles, path[:, 1:], dims).min() > 0
     # It starts at the vehicle and ends in the goal region.
     assert np.allclose(path[0, 1:], sc.vehicle.position[:dims])
-    assert np.linalg.norm(path[-1, 1:] - sc.vehicle.field.goal) <= summary["goal_radius"] + 1e-9
+    assert np.linalg.norm(path[-1, 1:] - sc.field.goal) <= summary["goal_radius"] + 1e-9
 
     field = np.load(out / "field.npz")
-    shape = tuple(sc.world.shape())
+    shape = tuple(int(round(n)) + 1 for n in (sc.world.upper - sc.world.lower) / sc.world.resolution)
     assert field["potential"].shape == shape and field["obstacle"].shape == shape
     assert field["obstacle"].dtype == bool
     assert np.all(np.isfinite(field["potential"]))

@@ -76,8 +76,8 @@ def test_field_sampling_matches_finite_differences(tmp_path, scenarios_dir):
     # Reference velocity: speed times the ramp, along the direction.
     sample = f.sample(pts)
     speed = np.linalg.norm(sample["reference_velocity"], axis=1)
-    dist = np.linalg.norm(pts - sc.vehicle.field.goal, axis=1)
-    assert np.allclose(speed, sc.vehicle.field.speed * np.minimum(1, dist / sc.vehicle.field.slow_radius))
+    dist = np.linalg.norm(pts - sc.field.goal, axis=1)
+    assert np.allclose(speed, sc.field.speed * np.minimum(1, dist / sc.field.slow_radius))
     assert np.all(sample["potential"] <= 1.0) and np.all(sample["potential"] >= 0.0)
 
 

@@ -150,7 +150,7 @@ def test_matches_independent_scipy_integration(tmp_path, case, jacobian):
     assert sc.simulation.jacobian == jacobian
     res = hpfvva.run(sc)
     run = res.runs[0]
-    assert (run.result.jac_rhs_evals == 0) == (jacobian == "exact")  # CVODE's difference quotients, or not
+    assert (run.result.integrator.jac_rhs_evals == 0) == (jacobian == "exact")  # CVODE's difference quotients, or not
     ref = solve_ivp(rhs, (0, sc.simulation.t_end), y0, method="DOP853", rtol=1e-12, atol=1e-13, t_eval=run.t,
                     dense_output=False)
     assert ref.success

@@ -99,6 +99,8 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
         return key, f"must lie in {lo}, {ctx.get('le')}], got {value:g}"
     if kind == "literal_error":
         choices = _choices(str(ctx.get("expected", "")))
+        if "'" in str(ctx.get("expected", "")) and not isinstance(value, str):
+            return key, f"must be a string, got {got}"
         close = difflib.get_close_matches(str(value), choices, n=1, cutoff=0.5)
         hint = f"; did you mean '{close[0]}'?" if close else ""
         return key, f"must be one of {', '.join(repr(c) for c in choices)}, got {value!r}{hint}"

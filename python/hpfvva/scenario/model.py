@@ -18,6 +18,7 @@ from pydantic import (
     PlainSerializer,
     PrivateAttr,
     WithJsonSchema,
+    model_validator,
 )
 from pydantic_core import PydanticCustomError
 
@@ -370,6 +371,14 @@ class Scenario(Table):
     expect: Expect = Expect()
     _path: Path = PrivateAttr(default=Path("scenario.toml"))
 
+    @model_validator(mode="after")
+    def _own_controller(self) -> Scenario:
+        # A single vehicle always has its [controller] table (all defaults when absent), so that assigning to
+        # sc.controller.k_u is validated and kept.
+        if self.vehicles is None and self.controller is None:
+            self.__dict__["controller"] = Controller()
+        return self
+
     @property
     def path(self) -> Path:
         return self._path
@@ -383,7 +392,7 @@ class Scenario(Table):
     def flights(self) -> list[Flight]:
         if self.vehicles is not None:
             return [Flight(i, v, v.field, v.controller, f"vehicles.{i}") for i, v in enumerate(self.vehicles)]
-        return [Flight(0, self.vehicle, self.field, self.controller or Controller(), "vehicle")]
+        return [Flight(0, self.vehicle, self.field, self.controller, "vehicle")]
 
     @property
     def multi(self) -> bool:
