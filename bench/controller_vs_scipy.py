@@ -44,16 +44,16 @@ def time_ours(sc, compiled: bool, repeats: int, exact_jacobian: bool = False):
     """Best-of-`repeats` time of the whole `_core.simulate` call from Python (argument and result conversion
     included; CVODE's own part is the result's wall_seconds), and its last result."""
     from hpfvva import _core
-    from hpfvva.simulation import setup_vehicle, simulation_settings
+    from hpfvva.simulation import setup_vehicle
 
-    setup = setup_vehicle(sc, sc.vehicles[0])
-    ss = simulation_settings(sc, list(setup.model.control_names))
+    setup = setup_vehicle(sc, sc.flights[0])
+    ss = setup.simulation
     ss.compiled_kernels = compiled
     ss.exact_jacobian = exact_jacobian
     best, r = np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
-        r = _core.simulate(setup.model, setup.reference, [], setup.vehicle.position, setup.lam0, setup.u0,
+        r = _core.control.simulate(setup.model, setup.reference, [], setup.vehicle.position, setup.lam0, setup.u0,
                            setup.controller, ss)
         _ = r.rows, r.t
         best = min(best, time.perf_counter() - t0)
@@ -93,9 +93,11 @@ def main() -> None:
                 errors[method] = np.abs(sol.y.T - exact).max()
                 # solve_ivp does not report its step count; count the steps of the same solve without t_eval.
                 steps[method] = len(solve_ivp(rhs, (0, t_eval[-1]), y0, method=method, rtol=rtol, atol=atol).t) - 1
-            print(f"{label:<26} {rtol:>6.0e} {o * 1e3:>9.2f} {r.steps:>5} {base * 1e3:>17.2f} {rb.steps:>5} "
+            print(f"{label:<26} {rtol:>6.0e} {o * 1e3:>9.2f} {r.integrator.steps:>5} {base * 1e3:>17.2f} "
+                  f"{rb.integrator.steps:>5} "
                   f"{times['BDF'] * 1e3:>7.1f} {steps['BDF']:>5} {times['BDF'] / o:>5.0f} "
-                  f"{times['LSODA'] * 1e3:>8.1f} {times['LSODA'] / o:>5.0f} {exact_j * 1e3:>10.2f} {rx.steps:>5}",
+                  f"{times['LSODA'] * 1e3:>8.1f} {times['LSODA'] / o:>5.0f} {exact_j * 1e3:>10.2f} "
+                  f"{rx.integrator.steps:>5}",
                   flush=True)
             accuracy.append((label, rtol, errors))
     print("\nhpfvva ms: the simulate call from Python with the compiled kernels (best of 5); Debian-kernels: "

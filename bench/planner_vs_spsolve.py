@@ -26,7 +26,7 @@ def problem(dims: int, n: int):
 
     h = 1.0 / (n - 1)
     hi = [1.0, 1.0, 1.0 if dims == 3 else 0.0]
-    grid = _core.Grid.from_box(dims, [0.0, 0.0, 0.0], hi, h)
+    grid = _core.geometry.Grid.from_box(dims, [0.0, 0.0, 0.0], hi, h)
     shape = grid.shape
     coords = np.meshgrid(*[np.arange(k) * h for k in shape], indexing="ij")
     pts = np.stack([c.ravel() for c in coords], axis=1)
@@ -47,31 +47,31 @@ def run_one(solver: str, dims: int, n: int) -> dict:
     grid, dirichlet, values, _obstacle, goal, centre = problem(dims, n)
     out: dict = {"solver": solver, "dims": dims, "n": n, "nodes": int(grid.size)}
     if solver == "planner":
-        st = _core.PlannerSettings()
+        st = _core.planner.PlannerSettings()
         st.grid = grid
-        st.obstacles = [_core.SphereShape(dims, list(centre) + [0.0] * (3 - dims), 0.2)]
+        st.obstacles = [_core.geometry.SphereShape(dims, list(centre) + [0.0] * (3 - dims), 0.2)]
         st.goal = list(goal) + [0.0] * (3 - dims)
         st.goal_radius = 0.03
         st.start = [0.15] * dims + [0.0] * (3 - dims)
         st.compute_path = False
         t = time.perf_counter()
-        r = _core.plan(st)
+        r = _core.planner.plan(st)
         out["seconds"] = time.perf_counter() - t
-        out["solve_seconds"] = r.solve_seconds
-        out["factor_seconds"] = r.factor_seconds
-        out["triangular_seconds"] = r.triangular_seconds
-        out["unknowns"] = r.unknowns
-        out["factor_nonzeros"] = r.factor_nonzeros
-        out["flat_cells"] = r.flat_cells
+        out["solve_seconds"] = r.timings.solve
+        out["factor_seconds"] = r.timings.factor
+        out["triangular_seconds"] = r.timings.triangular
+        out["unknowns"] = r.nodes.unknowns
+        out["factor_nonzeros"] = r.solver.factor_nonzeros
+        out["flat_cells"] = r.nodes.flat_cells
     elif solver == "cholmod-plain":
         t = time.perf_counter()
-        _core.solve_laplacian(grid, dirichlet, values, False, False)
+        _core.planner.solve_laplacian(grid, dirichlet, values, False, False)
         out["seconds"] = time.perf_counter() - t
     else:
         import scipy.sparse as sp
         from scipy.sparse.linalg import spsolve
 
-        colptr, rowind, vals, nodes = _core.assemble_laplacian(grid, dirichlet, False)
+        colptr, rowind, vals, nodes = _core.planner.assemble_laplacian(grid, dirichlet, False)
         m = len(colptr) - 1
         upper = sp.csc_matrix((vals, rowind, colptr), shape=(m, m))
         a = (upper + upper.T - sp.diags(upper.diagonal())).tocsc()

@@ -195,7 +195,8 @@ def models_cmd() -> None:
 
 
 @cli.command("schema")
-@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path), help="Write to this file (default: stdout).")
+@click.option("-o", "--out", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write to this file (default: stdout).")
 def schema_cmd(out: Path | None) -> None:
     """Print the JSON Schema of the scenario format (for editors with TOML schema support)."""
     import json

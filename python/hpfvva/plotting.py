@@ -162,7 +162,8 @@ def plan_figure(plan):
     f = plan.field
     coords = f.node_coordinates()
     r = plan.result
-    head = (f"{plan.scenario.title}: {r.status.name} - path length {r.path.length:.3g}, flat cells {r.nodes.flat_cells}, "
+    head = (f"{plan.scenario.title}: {r.status.name} - path length {r.path.length:.3g}, "
+            f"flat cells {r.nodes.flat_cells}, "
             f"solve {r.timings.solve:.2g} s")
     if f.dims == 2:
         fig, ax = plt.subplots(figsize=(7.5, 6.5))

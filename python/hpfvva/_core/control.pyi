@@ -1,0 +1,388 @@
+"""
+Eq. (5)-(18): models, reference fields, VVA, barrier, CVODE (control/)
+"""
+from __future__ import annotations
+
+import collections.abc
+import typing
+
+import hpfvva._core.geometry
+import hpfvva._core.planner
+import numpy
+import numpy.typing
+
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+class ParamInfo:
+    @property
+    def default(self) -> float:
+        ...
+    @property
+    def meaning(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+class ModelDescription:
+    @property
+    def controls(self) -> list[str]:
+        ...
+    @property
+    def description(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def params(self) -> list[ParamInfo]:
+        ...
+    @property
+    def states(self) -> list[str]:
+        ...
+class VehicleModel:
+    def actuation_jacobian(self, local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        J_u = dF/du, eq. (12)
+        """
+    def global_velocity(self, local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        G(lambda), eq. (5)
+        """
+    def local_dynamics(self, local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        F(lambda, u), eq. (5)
+        """
+    def regularity(self, local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> list[float]:
+        ...
+    def state_jacobian(self, local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        J_lambda = dG/dlambda, eq. (10)
+        """
+    @property
+    def control_names(self) -> list[str]:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def regularity_names(self) -> list[str]:
+        ...
+    @property
+    def state_names(self) -> list[str]:
+        ...
+class ReferenceField:
+    def __repr__(self) -> str:
+        ...
+    def distance(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        ...
+    def distances(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The run status's distance at N points.
+        """
+    def velocities(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        P_r_dot at N points (N x 3).
+        """
+    def velocity(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def kind(self) -> str:
+        ...
+    @property
+    def speed(self) -> float:
+        ...
+class AttractorField(ReferenceField):
+    def __init__(self, target: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], speed: typing.SupportsFloat | typing.SupportsIndex, slow_radius: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class LineField(ReferenceField):
+    def __init__(self, point: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], direction: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], speed: typing.SupportsFloat | typing.SupportsIndex, approach_angle: typing.SupportsFloat | typing.SupportsIndex, gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class OrbitField(ReferenceField):
+    def __init__(self, cx: typing.SupportsFloat | typing.SupportsIndex, cy: typing.SupportsFloat | typing.SupportsIndex, radius: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, clockwise: bool, approach_angle: typing.SupportsFloat | typing.SupportsIndex, gain: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class SpiralField(ReferenceField):
+    def __init__(self, cx: typing.SupportsFloat | typing.SupportsIndex, cy: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, spacing: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HarmonicReference(ReferenceField):
+    def __init__(self, field: hpfvva._core.planner.HarmonicField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, slow_radius: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class UniformField(ReferenceField):
+    def __init__(self, velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+class ControllerSettings:
+    """
+    Defaults are the C++ constructor's.
+    """
+    frozen_local_reference: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def barrier_gain(self) -> float:
+        ...
+    @barrier_gain.setter
+    def barrier_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_lambda(self) -> float:
+        ...
+    @k_lambda.setter
+    def k_lambda(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def k_u(self) -> float:
+        ...
+    @k_u.setter
+    def k_u(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def local_reference(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @local_reference.setter
+    def local_reference(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
+    def u_max(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @u_max.setter
+    def u_max(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
+    def u_min(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @u_min.setter
+    def u_min(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+class SimulationSettings:
+    """
+    Defaults are the C++ constructor's.
+    """
+    compiled_kernels: bool
+    exact_jacobian: bool
+    def __init__(self) -> None:
+        ...
+    @property
+    def atol(self) -> float:
+        ...
+    @atol.setter
+    def atol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_events(self) -> int:
+        ...
+    @max_events.setter
+    def max_events(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_steps(self) -> int:
+        ...
+    @max_steps.setter
+    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_rate(self) -> float:
+        ...
+    @noise_rate.setter
+    def noise_rate(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_seed(self) -> int:
+        ...
+    @noise_seed.setter
+    def noise_seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def noise_std(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @noise_std.setter
+    def noise_std(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
+    def output_dt(self) -> float:
+        ...
+    @output_dt.setter
+    def output_dt(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rtol(self) -> float:
+        ...
+    @rtol.setter
+    def rtol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def t_end(self) -> float:
+        ...
+    @t_end.setter
+    def t_end(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class SimulationEnd:
+    """
+    Members:
+    
+      completed
+    
+      failed
+    
+      collided
+    """
+    __members__: typing.ClassVar[dict[str, SimulationEnd]]
+    collided: typing.ClassVar[SimulationEnd]
+    completed: typing.ClassVar[SimulationEnd]
+    failed: typing.ClassVar[SimulationEnd]
+    @typing.overload
+    def __eq__(self, other: SimulationEnd) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: SimulationEnd) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class IntegratorStats:
+    @property
+    def error_test_fails(self) -> int:
+        ...
+    @property
+    def jac_evals(self) -> int:
+        ...
+    @property
+    def jac_rhs_evals(self) -> int:
+        ...
+    @property
+    def nonlinear_iterations(self) -> int:
+        ...
+    @property
+    def reinits(self) -> int:
+        ...
+    @property
+    def rhs_evals(self) -> int:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+    @property
+    def wall_seconds(self) -> float:
+        ...
+class BarrierReport:
+    @property
+    def condition_held(self) -> bool:
+        ...
+    @property
+    def events(self) -> int:
+        ...
+    @property
+    def gain(self) -> float:
+        ...
+    @property
+    def max_abs_q(self) -> float:
+        ...
+    @property
+    def max_abs_q_bounded(self) -> float:
+        ...
+class SimulationResult:
+    def __repr__(self) -> str:
+        ...
+    @property
+    def barrier(self) -> BarrierReport:
+        ...
+    @property
+    def distance(self) -> list[float]:
+        ...
+    @property
+    def e_lambda(self) -> list[float]:
+        ...
+    @property
+    def e_p(self) -> list[float]:
+        ...
+    @property
+    def end(self) -> SimulationEnd:
+        ...
+    @property
+    def integrator(self) -> IntegratorStats:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def min_clearance(self) -> float:
+        ...
+    @property
+    def rows(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        ...
+    @property
+    def t(self) -> list[float]:
+        ...
+    @property
+    def t_final(self) -> float:
+        ...
+class Stepper:
+    """
+    An RAII CVODE integration of the VVA system, advanced in time by the caller.
+    """
+    def __init__(self, model: VehicleModel, field: ReferenceField, obstacles: collections.abc.Sequence[hpfvva._core.geometry.Shape], position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], controller: ControllerSettings, simulation: SimulationSettings) -> None:
+        ...
+    def advance(self, t: typing.SupportsFloat | typing.SupportsIndex) -> bool:
+        """
+        Integrate to min(t, t_end); False once the run has ended.
+        """
+    def reseed(self, seed: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def result(self) -> SimulationResult:
+        ...
+    def set_field(self, field: ReferenceField) -> None:
+        """
+        A new reference field from now on (the integrator restarts from the current state).
+        """
+    @property
+    def ended(self) -> bool:
+        ...
+    @property
+    def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def time(self) -> float:
+        ...
+def attractor_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    Q(P, lambda, u) of eq. (14), without the barrier.
+    """
+def list_models() -> list[ModelDescription]:
+    ...
+def make_model(name: str, params: collections.abc.Mapping[str, typing.SupportsFloat | typing.SupportsIndex] = {}, actuation: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"] = ...) -> VehicleModel:
+    ...
+def simulate(model: VehicleModel, field: ReferenceField, obstacles: collections.abc.Sequence[hpfvva._core.geometry.Shape], position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], controller: ControllerSettings, simulation: SimulationSettings) -> SimulationResult:
+    """
+    Integrate the VVA system of eq. (14)-(18) with CVODE to t_end; rows hold P, lambda, u, P_r_dot.
+    """
+def vva_jacobian(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+    """
+    Its exact Jacobian (the field's own derivative by central differences).
+    """
+def vva_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+    """
+    The right-hand side of (P, lambda, u) (held: per control 0 free, +-1 held at a bound).
+    """
+BARRIER_GAIN_MARGIN: float = 1.05

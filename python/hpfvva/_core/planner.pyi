@@ -1,0 +1,662 @@
+"""
+Eq. (1)-(4): problems, solver, field, kinematic path (planner/)
+"""
+from __future__ import annotations
+
+import collections.abc
+import typing
+
+import hpfvva._core.geometry
+import numpy
+import numpy.typing
+
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'plan', 'solve_laplacian']
+class ProblemType:
+    """
+    Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
+    
+    Members:
+    
+      harmonic
+    
+      directional
+    
+      weighted
+    """
+    __members__: typing.ClassVar[dict[str, ProblemType]]
+    directional: typing.ClassVar[ProblemType]
+    harmonic: typing.ClassVar[ProblemType]
+    weighted: typing.ClassVar[ProblemType]
+    @typing.overload
+    def __eq__(self, other: ProblemType) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: ProblemType) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class Formulation:
+    """
+    Members:
+    
+      scaled
+    
+      direct
+    """
+    __members__: typing.ClassVar[dict[str, Formulation]]
+    direct: typing.ClassVar[Formulation]
+    scaled: typing.ClassVar[Formulation]
+    @typing.overload
+    def __eq__(self, other: Formulation) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: Formulation) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class PlanStatus:
+    """
+    Members:
+    
+      reached
+    
+      not_reached
+    """
+    __members__: typing.ClassVar[dict[str, PlanStatus]]
+    not_reached: typing.ClassVar[PlanStatus]
+    reached: typing.ClassVar[PlanStatus]
+    @typing.overload
+    def __eq__(self, other: PlanStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PlanStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class PathStatus:
+    """
+    Members:
+    
+      reached
+    
+      stalled
+    
+      collided
+    
+      left_world
+    
+      length_limit
+    
+      failed
+    
+      unreachable
+    """
+    __members__: typing.ClassVar[dict[str, PathStatus]]
+    collided: typing.ClassVar[PathStatus]
+    failed: typing.ClassVar[PathStatus]
+    left_world: typing.ClassVar[PathStatus]
+    length_limit: typing.ClassVar[PathStatus]
+    reached: typing.ClassVar[PathStatus]
+    stalled: typing.ClassVar[PathStatus]
+    unreachable: typing.ClassVar[PathStatus]
+    @typing.overload
+    def __eq__(self, other: PathStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: PathStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class DirectionalStatus:
+    """
+    Members:
+    
+      none
+    
+      settled
+    
+      cycle
+    
+      not_settled
+    """
+    __members__: typing.ClassVar[dict[str, DirectionalStatus]]
+    cycle: typing.ClassVar[DirectionalStatus]
+    none: typing.ClassVar[DirectionalStatus]
+    not_settled: typing.ClassVar[DirectionalStatus]
+    settled: typing.ClassVar[DirectionalStatus]
+    @typing.overload
+    def __eq__(self, other: DirectionalStatus) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: DirectionalStatus) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class NodeKind:
+    """
+    Node kinds of HarmonicField.kind()
+    
+    Members:
+    
+      free
+    
+      obstacle
+    
+      goal
+    
+      unreached
+    
+      excluded
+    
+      start
+    """
+    __members__: typing.ClassVar[dict[str, NodeKind]]
+    excluded: typing.ClassVar[NodeKind]
+    free: typing.ClassVar[NodeKind]
+    goal: typing.ClassVar[NodeKind]
+    obstacle: typing.ClassVar[NodeKind]
+    start: typing.ClassVar[NodeKind]
+    unreached: typing.ClassVar[NodeKind]
+    @typing.overload
+    def __eq__(self, other: NodeKind) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: NodeKind) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class PathSettings:
+    def __init__(self) -> None:
+        ...
+    @property
+    def atol(self) -> float:
+        ...
+    @atol.setter
+    def atol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_length(self) -> float:
+        ...
+    @max_length.setter
+    def max_length(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_steps(self) -> int:
+        ...
+    @max_steps.setter
+    def max_steps(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def output_spacing(self) -> float:
+        ...
+    @output_spacing.setter
+    def output_spacing(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def rtol(self) -> float:
+        ...
+    @rtol.setter
+    def rtol(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class DirectionalRegion:
+    def __init__(self, shape: hpfvva._core.geometry.Shape, direction: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]) -> None:
+        ...
+    @property
+    def direction(self) -> typing.Annotated[list[float], "FixedSize(3)"]:
+        ...
+    @property
+    def shape(self) -> hpfvva._core.geometry.Shape:
+        ...
+class PlannerSettings:
+    """
+    Defaults are the C++ constructor's.
+    """
+    compute_path: bool
+    formulation: Formulation
+    grid: hpfvva._core.geometry.Grid
+    open_boundary: bool
+    path: PathSettings
+    def __init__(self) -> None:
+        ...
+    @property
+    def fitness(self) -> list[float]:
+        ...
+    @fitness.setter
+    def fitness(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
+        ...
+    @property
+    def flat_tolerance(self) -> float:
+        ...
+    @flat_tolerance.setter
+    def flat_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def forbidden(self) -> list[hpfvva._core.geometry.Shape]:
+        ...
+    @forbidden.setter
+    def forbidden(self, arg1: collections.abc.Sequence[hpfvva._core.geometry.Shape]) -> None:
+        ...
+    @property
+    def goal(self) -> typing.Annotated[list[float], "FixedSize(3)"]:
+        ...
+    @goal.setter
+    def goal(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]) -> None:
+        ...
+    @property
+    def goal_radius(self) -> float:
+        ...
+    @goal_radius.setter
+    def goal_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def margin(self) -> float:
+        ...
+    @margin.setter
+    def margin(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_directional_iterations(self) -> int:
+        ...
+    @max_directional_iterations.setter
+    def max_directional_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def obstacles(self) -> list[hpfvva._core.geometry.Shape]:
+        ...
+    @obstacles.setter
+    def obstacles(self, arg1: collections.abc.Sequence[hpfvva._core.geometry.Shape]) -> None:
+        ...
+    @property
+    def regions(self) -> list[DirectionalRegion]:
+        ...
+    @regions.setter
+    def regions(self, arg0: collections.abc.Sequence[DirectionalRegion]) -> None:
+        ...
+    @property
+    def sigma_backward(self) -> float:
+        ...
+    @sigma_backward.setter
+    def sigma_backward(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def sigma_forward(self) -> float:
+        ...
+    @sigma_forward.setter
+    def sigma_forward(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def start(self) -> typing.Annotated[list[float], "FixedSize(3)"]:
+        ...
+    @start.setter
+    def start(self, arg0: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]) -> None:
+        ...
+    @property
+    def start_radius(self) -> float:
+        ...
+    @start_radius.setter
+    def start_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class HarmonicField:
+    def __repr__(self) -> str:
+        ...
+    def directions(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.bool]]:
+        """
+        Unit vectors of -grad V at N points (N x dims) and whether each is defined.
+        """
+    def kind(self) -> numpy.typing.NDArray[numpy.uint8]:
+        """
+        NodeKind per node (uint8).
+        """
+    def log_attraction(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        ln(1 - V) at every node; -inf where 1 - V = 0.
+        """
+    def log_attractions(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Interpolated ln W = ln(1 - V) at N points (-inf where W = 0).
+        """
+    def potential(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        V = 1 - W at every node, in the paper's convention (index order x, y[, z]).
+        """
+    @property
+    def grid(self) -> hpfvva._core.geometry.Grid:
+        ...
+    @property
+    def open_boundary(self) -> bool:
+        ...
+class KinematicPath:
+    @property
+    def length(self) -> float:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def min_boundary_clearance(self) -> float:
+        ...
+    @property
+    def min_clearance(self) -> float:
+        ...
+    @property
+    def rhs_evals(self) -> int:
+        ...
+    @property
+    def s(self) -> list[float]:
+        ...
+    @property
+    def status(self) -> PathStatus:
+        ...
+    @property
+    def steps(self) -> int:
+        ...
+class NodeCounts:
+    @property
+    def cells(self) -> int:
+        ...
+    @property
+    def flat_cells(self) -> int:
+        ...
+    @property
+    def free_cells(self) -> int:
+        ...
+    @property
+    def goal_cells(self) -> int:
+        ...
+    @property
+    def reachable_cells(self) -> int:
+        ...
+    @property
+    def unknowns(self) -> int:
+        ...
+class SolverReport:
+    @property
+    def deep_unknowns(self) -> int:
+        ...
+    @property
+    def factor_nonzeros(self) -> float:
+        ...
+    @property
+    def levels(self) -> int:
+        ...
+    @property
+    def ordering(self) -> str:
+        ...
+class DirectionalReport:
+    @property
+    def backward(self) -> int:
+        ...
+    @property
+    def change(self) -> float:
+        ...
+    @property
+    def changed(self) -> int:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def nodes(self) -> int:
+        ...
+    @property
+    def period(self) -> int:
+        ...
+    @property
+    def status(self) -> DirectionalStatus:
+        ...
+class PlanTimings:
+    @property
+    def assemble(self) -> float:
+        ...
+    @property
+    def factor(self) -> float:
+        ...
+    @property
+    def path(self) -> float:
+        ...
+    @property
+    def solve(self) -> float:
+        ...
+    @property
+    def triangular(self) -> float:
+        ...
+class PlanResult:
+    def __repr__(self) -> str:
+        ...
+    @property
+    def directional(self) -> DirectionalReport:
+        ...
+    @property
+    def field(self) -> HarmonicField:
+        ...
+    @property
+    def goal_radius(self) -> float:
+        ...
+    @property
+    def margin(self) -> float:
+        ...
+    @property
+    def message(self) -> str:
+        ...
+    @property
+    def nodes(self) -> NodeCounts:
+        ...
+    @property
+    def path(self) -> KinematicPath:
+        ...
+    @property
+    def points(self) -> numpy.typing.NDArray[numpy.float64]:
+        ...
+    @property
+    def problem(self) -> ProblemType:
+        ...
+    @property
+    def solver(self) -> SolverReport:
+        ...
+    @property
+    def start_connected(self) -> bool:
+        ...
+    @property
+    def status(self) -> PlanStatus:
+        ...
+    @property
+    def timings(self) -> PlanTimings:
+        ...
+class Replanner:
+    def __init__(self, settings: PlannerSettings) -> None:
+        ...
+    def replan(self, centers: collections.abc.Sequence[typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]], radii: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> HarmonicField:
+        """
+        The field with these spheres as obstacles (refactorization only).
+        """
+    @property
+    def analyses(self) -> int:
+        ...
+    @property
+    def goal_radius(self) -> float:
+        ...
+    @property
+    def last_flat_cells(self) -> int:
+        ...
+    @property
+    def replans(self) -> int:
+        ...
+    @property
+    def seconds(self) -> float:
+        ...
+def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], open_boundary: bool = False) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
+    """
+    Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node ids.
+    """
+def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
+    ...
+def plan(settings: PlannerSettings) -> PlanResult:
+    """
+    Solve eq. (1), (3) or (4) and trace the kinematic path of eq. (2).
+    """
+def solve_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], open_boundary: bool = False, extended: bool = False) -> numpy.typing.NDArray[numpy.float64]:
+    """
+    Solve the discrete Laplace equation with Dirichlet values at the masked nodes; extended=True returns ln of the solution.
+    """

@@ -1,0 +1,124 @@
+"""The compiled core through its bindings, directly: submodules, enums, nested results, typed errors, the
+Stepper against simulate(), vectorised calls against per-point calls."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hpfvva import _core
+
+geometry, planner, control = _core.geometry, _core.planner, _core.control
+
+
+def _box_plan(**kw):
+    st = planner.PlannerSettings()
+    st.grid = geometry.Grid.from_box(2, [0, 0, 0], [4, 3, 0], 0.1)
+    st.obstacles = [geometry.SphereShape(2, [2.0, 1.5, 0.0], 0.5)]
+    st.start = [0.5, 1.5, 0.0]
+    st.goal = [3.5, 1.5, 0.0]
+    for k, v in kw.items():
+        setattr(st, k, v)
+    return st
+
+
+def test_submodules_and_enums():
+    assert {"geometry", "planner", "control"} <= set(dir(_core))
+    r = planner.plan(_box_plan())
+    assert r.status == planner.PlanStatus.reached and r.status.name == "reached"
+    assert r.problem == planner.ProblemType.harmonic
+    assert r.path.status == planner.PathStatus.reached
+    assert r.directional.status == planner.DirectionalStatus.none
+    # nested reports, consistent with the field they describe
+    kind = r.field.kind()
+    assert r.nodes.cells == kind.size
+    assert r.nodes.goal_cells == int(np.sum(kind == int(planner.NodeKind.goal)))
+    assert r.solver.levels >= 1 and r.timings.solve >= r.timings.factor
+    assert "harmonic reached" in repr(r) and "HarmonicField 41 x 31" in repr(r.field)
+
+
+def test_setting_errors_name_the_setting():
+    with pytest.raises(_core.SettingError) as e:
+        planner.plan(_box_plan(goal=[2.0, 1.5, 0.0]))
+    assert isinstance(e.value, ValueError) and e.value.setting == "goal" and "inside an obstacle" in str(e.value)
+    with pytest.raises(_core.SettingError) as e:
+        geometry.Grid.from_box(2, [0, 0, 0], [1, 1, 0], 0.3)
+    assert e.value.setting == "spacing"
+    region = planner.DirectionalRegion(geometry.BoxShape(2, [1.0, 0, 0], [1.5, 3, 0]), [1.0, 0, 0])
+    with pytest.raises(_core.SettingError) as e:  # 1e-300 would underflow the conductances (issue 9)
+        planner.plan(_box_plan(regions=[region], sigma_backward=1e-300))
+    assert e.value.setting == "sigma_backward"
+    with pytest.raises(_core.SettingError) as e:
+        control.make_model("spherical", {"mass": 1.0}, np.zeros((0, 0)))
+    assert e.value.setting == "params.mass"
+
+
+def test_directional_problem_type_and_report():
+    region = planner.DirectionalRegion(geometry.BoxShape(2, [1.0, 0, 0], [1.5, 3, 0]), [1.0, 0, 0])
+    r = planner.plan(_box_plan(regions=[region]))
+    assert r.problem == planner.ProblemType.directional
+    assert r.directional.nodes > 0 and r.directional.status != planner.DirectionalStatus.none
+
+
+def _spherical_run_args():
+    model = control.make_model("spherical", {}, np.zeros((0, 0)))
+    field = control.AttractorField([2.0, 2.0, 2.0], 1.0, 1.0)
+    cs = control.ControllerSettings()
+    cs.k_u, cs.k_lambda = 2.0, 2.0
+    cs.u_min, cs.u_max = np.full(6, -0.4), np.full(6, 0.4)
+    ss = control.SimulationSettings()
+    ss.t_end, ss.output_dt = 12.0, 0.05
+    lam = np.array([0.1, np.pi / 2, np.pi / 2])
+    return model, field, cs, ss, lam
+
+
+def test_stepper_advanced_in_pieces_equals_simulate():
+    model, field, cs, ss, lam = _spherical_run_args()
+    whole = control.simulate(model, field, [], [0, 0, 0], lam, np.zeros(6), cs, ss)
+    st = control.Stepper(model, field, [], [0, 0, 0], lam, np.zeros(6), cs, ss)
+    for t in (0.7, 3.0, 3.0, 9.25):
+        assert st.advance(t)
+        assert st.time == pytest.approx(t)
+    assert not st.advance(100.0) and st.ended
+    piece = st.result()
+    assert piece.t == whole.t
+    # stops at output-grid-free times cost the interpolation nothing but change CVODE's steps slightly
+    np.testing.assert_allclose(piece.rows, whole.rows, rtol=0, atol=1e-5)
+    assert piece.end == control.SimulationEnd.completed
+    assert piece.barrier.gain == pytest.approx(control.BARRIER_GAIN_MARGIN * piece.barrier.max_abs_q_bounded)
+    assert np.all(np.abs(piece.rows[:, 6:12]) <= 0.4)
+
+
+def test_stepper_set_field_is_a_fresh_start_from_the_current_state():
+    model, field, cs, ss, lam = _spherical_run_args()
+    st = control.Stepper(model, field, [], [0, 0, 0], lam, np.zeros(6), cs, ss)
+    st.advance(4.0)
+    y = np.asarray(st.state)
+    other = control.AttractorField([-1.0, 2.0, 2.0], 1.0, 1.0)
+    st.set_field(other)
+    st.advance(12.0)
+    r = st.result()
+    assert r.integrator.reinits >= 1
+    ss2 = control.SimulationSettings()
+    ss2.t_end, ss2.output_dt = 8.0, 0.05
+    fresh = control.simulate(model, other, [], y[:3], y[3:6], y[6:], cs, ss2)
+    # the row at t = 4 was recorded before the switch (its P_r_dot is the old field's); the rest follow the new one
+    after = np.asarray(r.t) > 4.0 + 1e-9
+    np.testing.assert_allclose(np.asarray(r.t)[after] - 4.0, fresh.t[1:], atol=1e-9)
+    np.testing.assert_allclose(r.rows[after], fresh.rows[1:], rtol=0, atol=1e-6)
+
+
+def test_vectorised_field_calls_match_point_calls():
+    rng = np.random.default_rng(3)
+    pts = rng.uniform(-1, 3, size=(50, 3))
+    for f in (control.AttractorField([2.0, 2.0, 2.0], 1.0, 1.0),
+              control.LineField([0, 2, 2.0], [1, 0, 0.0], 1.0, np.pi / 3, 1.0),
+              control.SpiralField(0.0, 0.0, 2.0, 1.0, 1.0, 1.0)):
+        np.testing.assert_array_equal(f.velocities(pts), np.array([f.velocity(p) for p in pts]))
+        np.testing.assert_array_equal(f.distances(pts), np.array([f.distance(p) for p in pts]))
+
+
+def test_defaults_live_in_the_structs():
+    c, s, p = control.ControllerSettings(), control.SimulationSettings(), planner.PlannerSettings()
+    assert (c.k_u, c.k_lambda, s.t_end, s.output_dt, s.rtol, s.atol) == (1.0, 1.0, 30.0, 0.01, 1e-6, 1e-9)
+    assert (p.sigma_forward, p.sigma_backward, p.formulation) == (1.0, 0.01, planner.Formulation.scaled)
+    assert geometry.XFLOAT_SHIFT == 256
