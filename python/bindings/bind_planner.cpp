@@ -53,7 +53,8 @@ py::class_<S> shapes_property(py::class_<S> cls, const char* name, ShapeList S::
 }
 }  // namespace
 
-void bind_planner(py::module_& m) {
+// Enums and the settings structs (defaults: the C++ constructors).
+void bind_settings(py::module_& m) {
   py::enum_<ProblemType>(m, "ProblemType", "Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted")
       .value("harmonic", ProblemType::harmonic)
       .value("directional", ProblemType::directional)
@@ -121,6 +122,10 @@ void bind_planner(py::module_& m) {
   shapes_property(settings, "obstacles", &PlannerSettings::obstacles);
   shapes_property(settings, "forbidden", &PlannerSettings::forbidden);
 
+}
+
+// The solved field, sampled with one core call per array of points.
+void bind_field(py::module_& m) {
   py::class_<HarmonicField, std::shared_ptr<HarmonicField>>(m, "HarmonicField")
       .def_property_readonly("grid", &HarmonicField::grid)
       .def_property_readonly("open_boundary", &HarmonicField::open_boundary)
@@ -182,6 +187,10 @@ void bind_planner(py::module_& m) {
         return s + (f.open_boundary() ? ", open boundary>" : ">");
       });
 
+}
+
+// The plan's results: the path of eq. (2) and the nested reports.
+void bind_plan_result(py::module_& m) {
   py::class_<KinematicPath>(m, "KinematicPath")
       .def_readonly("s", &KinematicPath::s)
       .def_readonly("status", &KinematicPath::status)
@@ -239,6 +248,10 @@ void bind_planner(py::module_& m) {
                std::to_string(r.nodes.cells) + " cells, " + std::to_string(r.nodes.flat_cells) + " flat>";
       });
 
+}
+
+// The planner, the replanner and direct use of the stencil and solver.
+void bind_plan_functions(py::module_& m) {
   m.def(
       "plan",
       [](const PlannerSettings& s) {
@@ -307,6 +320,13 @@ void bind_planner(py::module_& m) {
       py::arg("extended") = false,
       "Solve the discrete Laplace equation with Dirichlet values at the masked nodes; extended=True returns ln of the "
       "solution.");
+}
+
+void bind_planner(py::module_& m) {
+  bind_settings(m);
+  bind_field(m);
+  bind_plan_result(m);
+  bind_plan_functions(m);
 }
 
 }  // namespace hpfvva_py

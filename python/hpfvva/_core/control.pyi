@@ -2,15 +2,12 @@
 Eq. (5)-(18): models, reference fields, VVA, barrier, CVODE (control/)
 """
 from __future__ import annotations
-
 import collections.abc
-import typing
-
 import hpfvva._core.geometry
 import hpfvva._core.planner
 import numpy
 import numpy.typing
-
+import typing
 __all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property

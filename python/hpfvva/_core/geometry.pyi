@@ -2,13 +2,10 @@
 Grids and obstacle shapes (planner/grid.hpp, planner/geometry.hpp)
 """
 from __future__ import annotations
-
 import collections.abc
-import typing
-
 import numpy
 import numpy.typing
-
+import typing
 __all__: list[str] = ['BoxShape', 'CylinderShape', 'Grid', 'ImageShape', 'Shape', 'SphereShape', 'XFLOAT_SHIFT', 'estimate_plan_memory', 'signed_distances']
 class Grid:
     @staticmethod

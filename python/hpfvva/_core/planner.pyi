@@ -2,14 +2,11 @@
 Eq. (1)-(4): problems, solver, field, kinematic path (planner/)
 """
 from __future__ import annotations
-
 import collections.abc
-import typing
-
 import hpfvva._core.geometry
 import numpy
 import numpy.typing
-
+import typing
 __all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'plan', 'solve_laplacian']
 class ProblemType:
     """
