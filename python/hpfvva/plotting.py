@@ -233,13 +233,10 @@ def run_figures(result):
     sc = result.scenario
     for run in result.runs:
         t = run.t
-        rows = run.rows
         m = run.setup.model
-        n, k = len(m.state_names), len(m.control_names)
-        p = rows[:, :3]
-        lam = rows[:, 3 : 3 + n]
-        u = rows[:, 3 + n : 3 + n + k]
-        title = f"{sc.name}: {run.status}"
+        k = len(m.control_names)
+        p, lam, u = run.position, run.local_state, run.control
+        title = f"{sc.title}: {run.status}"
 
         fig = plt.figure(figsize=(7, 6))
         ax = fig.add_subplot(projection="3d")
@@ -287,7 +284,7 @@ def run_figures(result):
         speed = np.linalg.norm(np.array([m.global_velocity(row) for row in lam]), axis=1)
         figs.append(("position.png", _time_figure(t, [(p[:, i], name, "-") for i, name in enumerate("xyz")],
                                                   "position", f"{title} - x, y, z")))
-        ref_speed = np.linalg.norm(rows[:, -3:], axis=1)
+        ref_speed = np.linalg.norm(run.reference_velocity, axis=1)
         figs.append(("speed.png", _time_figure(
             t, [(speed, "|P'| (radial speed)", "-"), (ref_speed, "|P_r'| (reference)", "--")], "speed",
             f"{title} - speed")))
@@ -336,11 +333,11 @@ def multi_figures(result):
     figs = []
     fig = plt.figure(figsize=(7.5, 6))
     ax = fig.add_subplot(projection="3d")
-    allp = np.vstack([r.rows[:, :3] for r in result.runs])
+    allp = np.vstack([r.position for r in result.runs])
     if sc.world is not None:
         draw_obstacles_3d(ax, sc.world, (float(allp[:, 2].min()) - 0.25, float(allp[:, 2].max()) + 0.25))
     for r in result.runs:
-        p = r.rows[:, :3]
+        p = r.position
         name = r.setup.vehicle.name
         tag = "avoids" if r.setup.vehicle.avoid else "non-cooperative"
         line, = ax.plot(p[:, 0], p[:, 1], p[:, 2], lw=1.8, label=f"{name} ({tag}): {r.status}")
@@ -353,12 +350,13 @@ def multi_figures(result):
     ax.set_ylabel("y")
     ax.set_zlabel("z")
     ax.legend(fontsize=7)
-    ax.set_title(f"{sc.name}: trajectories", fontsize=10)
+    ax.set_title(f"{sc.title}: trajectories", fontsize=10)
     fig.tight_layout()
     figs.append(("trajectories_3d.png", fig))
 
     series = [(result.separation[:, k], f"|P_{a} - P_{b}|", "-") for k, (a, b) in enumerate(result.pairs)]
-    fig = _time_figure(result.t, series, "distance", f"{sc.name}: distance between the vehicles (dashed: sum of radii)")
+    fig = _time_figure(result.t, series, "distance",
+                       f"{sc.title}: distance between the vehicles (dashed: sum of radii)")
     radii = {r.setup.vehicle.name: r.setup.vehicle.radius for r in result.runs}
     for a, b in result.pairs:
         fig.axes[0].axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8)
@@ -368,10 +366,9 @@ def multi_figures(result):
     series = []
     for r in result.runs:
         m = r.setup.model
-        n = len(m.state_names)
-        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.rows[:, 3 : 3 + n]]), axis=1)
+        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.local_state]), axis=1)
         series.append((speed, r.setup.vehicle.name, "-"))
-    fig = _time_figure([r.t for r in result.runs], series, "radial speed", f"{sc.name}: radial speeds")
+    fig = _time_figure([r.t for r in result.runs], series, "radial speed", f"{sc.title}: radial speeds")
     fig.tight_layout()
     figs.append(("speeds.png", fig))
     return figs
@@ -392,7 +389,7 @@ def write_animation(result, path, frames: int = 120, fps: int = 20) -> None:
     fig, ax = plt.subplots(figsize=(6.5, 5.5))
     if sc.world is not None:
         _draw_obstacles_2d(ax, sc.world)
-    allp = np.vstack([r.rows[:, :2] for r in runs])
+    allp = np.vstack([r.position[:, :2] for r in runs])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     if sc.world is not None:
         lo = np.minimum(lo, sc.world.lower[:2])
@@ -424,12 +421,12 @@ def write_animation(result, path, frames: int = 120, fps: int = 20) -> None:
         j = idx[k]
         for r, line, dot, ring in zip(runs, lines, dots, rings, strict=True):
             jj = min(j, len(r.t) - 1)
-            p = r.rows[: jj + 1, :2]
+            p = r.position[: jj + 1, :2]
             line.set_data(p[:, 0], p[:, 1])
             dot.set_data([p[-1, 0]], [p[-1, 1]])
             if ring is not None:
                 ring.center = (p[-1, 0], p[-1, 1])
-        title.set_text(f"{sc.name}: t = {t[j]:.2f}")
+        title.set_text(f"{sc.title}: t = {t[j]:.2f}")
         return [*lines, *dots, title]
 
     anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)

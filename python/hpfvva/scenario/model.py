@@ -345,9 +345,10 @@ class Flight:
         self.name = vehicle.name if fleet else "vehicle"
         self.field_table = f"{table}.field" if fleet else "field"
         self.controller_table = f"{table}.controller" if fleet else "controller"
-        self.radius = vehicle.radius if fleet else 0.5
-        self.avoid = vehicle.avoid if fleet else False
-        self.replan_rate = vehicle.replan_rate if fleet else 5.0
+        defaults = FleetVehicle.model_fields  # a single vehicle: the fleet defaults (it avoids nothing)
+        self.radius = vehicle.radius if fleet else defaults["radius"].default
+        self.avoid = vehicle.avoid if fleet else defaults["avoid"].default
+        self.replan_rate = vehicle.replan_rate if fleet else defaults["replan_rate"].default
 
     @property
     def position(self) -> np.ndarray:
