@@ -111,13 +111,19 @@ class Plan:
 
 
 def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
-    """Solve the scenario's planner field (eq. 1, 3 or 4) and trace the kinematic path (eq. 2) from the vehicle."""
+    """Solve the scenario's planner field (eq. 1, 3 or 4) and trace the kinematic path (eq. 2) from the vehicle.
+    The scenario is checked against the core first (it may have changed since it was loaded)."""
+    translate.check(scenario)
+    return solve(scenario, vehicle)
+
+
+def solve(scenario: Scenario, vehicle: int = 0) -> Plan:
+    """plan() of a scenario already checked (translate.check)."""
     flight = scenario.flights[vehicle]
     spec = flight.field
     if spec.type not in PLANNER_FIELDS:
         raise error(scenario.path, flight.field_table, "type",
                     f"`plan` needs a harmonic, directional or weighted field, got {spec.type!r}")
-    translate.check_grid_memory(scenario, translate.grid(scenario))
     st = translate.planner_settings(scenario, flight)
     with translate.keyed(scenario, flight):
         result = _core.planner.plan(st)

@@ -374,13 +374,10 @@ def multi_figures(result):
     return figs
 
 
-def write_animation(result, path, frames: int = 120, fps: int = 20) -> None:
-    """A top view (x-y) of the run as an animated GIF: trajectories growing, vehicles as markers (with their
-    radius for several vehicles). Written to a temporary name in the folder, then renamed."""
-    import os
-    import tempfile
-
-    from matplotlib.animation import FuncAnimation, PillowWriter
+def animation(result, frames: int = 120):
+    """A top view (x-y) of the run as a matplotlib animation: trajectories growing, vehicles as markers (with
+    their radius for several vehicles). Returns (figure, animation); outputs.write_animation writes it."""
+    from matplotlib.animation import FuncAnimation
 
     sc = result.scenario
     runs = result.runs
@@ -429,17 +426,4 @@ def write_animation(result, path, frames: int = 120, fps: int = 20) -> None:
         title.set_text(f"{sc.title}: t = {t[j]:.2f}")
         return [*lines, *dots, title]
 
-    anim = FuncAnimation(fig, draw, frames=len(idx), blit=False)
-    path = os.fspath(path)
-    folder = os.path.dirname(path) or "."
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".animation.", suffix=".gif", dir=folder)
-    os.close(fd)
-    try:
-        anim.save(tmp, writer=PillowWriter(fps=fps))
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        plt.close(fig)
+    return fig, FuncAnimation(fig, draw, frames=len(idx), blit=False)

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from . import _core, translate
-from .planning import Plan, plan
+from .planning import Plan, solve
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 
 STATUSES = ("converged", "stalled", "trapped", "collided", "timeout", "failed")
@@ -51,7 +51,7 @@ def setup_vehicle(sc: Scenario, flight: Flight) -> VehicleSetup:
     cs = translate.controller_settings(sc, flight, m)
     p = None
     if flight.field.type in PLANNER_FIELDS:
-        p = plan(sc, flight.index)
+        p = solve(sc, flight.index)
         reference = p.field.reference
     else:
         reference = translate.analytic_reference(flight)
@@ -184,14 +184,17 @@ class RunResult:
 
         return fleet_summary(self) if self.multi else self.runs[0].summary()
 
-    def write(self, out: str | os.PathLike, plots: bool = True) -> Path:
+    def write(self, out: str | os.PathLike, plots: bool = True, animate: bool = False) -> Path:
+        """Every output file into out (outputs.write_run); animate adds animation.gif."""
         from .outputs import write_run
 
-        return write_run(self, Path(out), plots=plots)
+        return write_run(self, Path(out), plots=plots, animate=animate)
 
 
 def run(scenario: Scenario) -> RunResult:
-    """Fly the scenario: plan where the field is a planner field, then integrate eq. (14)-(18) with CVODE."""
+    """Fly the scenario: plan where the field is a planner field, then integrate eq. (14)-(18) with CVODE.
+    The scenario is checked against the core first (it may have changed since it was loaded)."""
+    translate.check(scenario)
     obstacles = translate.obstacles(scenario)
     setups = [setup_vehicle(scenario, f) for f in scenario.flights]
     if not scenario.multi:

@@ -50,11 +50,12 @@ def test_avoid_needs_a_harmonic_field(cli, scenarios_dir, tmp_path):
 
 
 def test_animation_gif(scenarios_dir, tmp_path):
-    from hpfvva.plotting import write_animation
+    from hpfvva.outputs import write_animation
+    from hpfvva.plotting import animation
     from PIL import Image
 
     r = hpfvva.run(hpfvva.load_scenario(scenarios_dir / "paper" / "fig21-24-antipodal.toml"))
-    write_animation(r, tmp_path / "a.gif", frames=8, fps=4)
+    write_animation(tmp_path / "a.gif", *animation(r, frames=8), fps=4)
     with Image.open(tmp_path / "a.gif") as im:
         assert im.n_frames == 8
     assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]  # no temporary left behind

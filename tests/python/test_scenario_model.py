@@ -69,3 +69,26 @@ def test_reprs_are_short():
     for obj in (sc, sc.world, sc.field, r, r.runs[0], p, p.field):
         assert len(repr(obj)) < 200, repr(obj)
     assert "converged" in repr(r) and "quickstart" in repr(sc)
+
+
+def test_assignment_is_checked_against_the_rest_of_the_scenario():
+    sc = hpfvva.load_scenario(ROOT / "scenarios" / "maze-2d.toml")
+    goal = sc.field.goal.copy()
+    with pytest.raises(hpfvva.ScenarioError, match=r"\[field\] goal: must have 2 entries, got 3"):
+        sc.field.goal = [1.0, 2.0, 3.0]
+    assert (sc.field.goal == goal).all()  # the refused value is not kept
+    with pytest.raises(hpfvva.ScenarioError, match=r"\[world\] lower: must have 3 entries"):
+        sc.world.dims = 3
+    assert sc.world.dims == 2
+    # What needs the core (a goal inside an obstacle) is checked when the scenario is used.
+    sc.field.goal = [5.0, 2.2]  # inside the second wall of the maze
+    with pytest.raises(hpfvva.ScenarioError, match=r"\[field\] goal: lies inside an obstacle"):
+        hpfvva.plan(sc)
+
+
+def test_one_top_level_package():
+    from importlib.metadata import distribution
+
+    files = distribution("hpfvva").files
+    top = {f.parts[0] for f in files if not f.parts[0].endswith(".dist-info") and f.parts[0] not in ("..", "bin")}
+    assert top == {"hpfvva"}, top

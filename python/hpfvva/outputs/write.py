@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from .files import write_csv, write_figure, write_json, write_npz
+from .files import write_animation, write_csv, write_figure, write_json, write_npz
 
 
 def write_figures(out: Path, figs: list) -> None:
@@ -50,8 +50,9 @@ def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
               np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance)]))
 
 
-def write_run(res: Any, out: Path, plots: bool = True) -> Path:
-    """The trajectories, diagnostics, separations (several vehicles), plots and summary.json."""
+def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) -> Path:
+    """The trajectories, diagnostics, separations (several vehicles), plots, animation.gif (animate) and
+    summary.json."""
     for r in res.runs:  # refuse before writing anything: no NaN ever reaches a file
         for label, arr in (("trajectory", r.table()), ("E_lambda", r.result.e_lambda), ("E_P", r.result.e_p),
                            ("distance", r.result.distance)):
@@ -70,5 +71,9 @@ def write_run(res: Any, out: Path, plots: bool = True) -> Path:
         header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
         write_csv(out / "separation.csv", header, np.column_stack([res.t, res.separation]))
     write_figures(out, figs)
+    if animate:
+        from ..plotting import animation
+
+        write_animation(out / "animation.gif", *animation(res))
     write_json(out / "summary.json", res.summary())
     return out

@@ -206,8 +206,10 @@ def _resolve(base: Path, name: str) -> Path:
     return Path(name) if os.path.isabs(name) else (base / name).resolve()
 
 
-def check(sc: M.Scenario, path: Path) -> None:
-    """The checks pydantic cannot do alone: vector lengths from world.dims, tables that go together, images."""
+def check(sc: M.Scenario, path: Path | None = None) -> None:
+    """The checks pydantic cannot do alone: vector lengths from world.dims, tables that go together, images
+    (each read once per file name)."""
+    path = sc.path if path is None else path
     base = path.parent
     if sc.vehicles is not None:
         for key in ("vehicle", "field", "controller"):
@@ -237,8 +239,11 @@ def check(sc: M.Scenario, path: Path) -> None:
             table = f"world.obstacles.{i}"
             _shape_checks(path, table, ob, dims)
             if ob.shape == "image":
-                ob._path = _resolve(base, ob.file)
-                ob._occupied = read_grey(path, table, "file", ob._path) < ob.threshold
+                file = _resolve(base, ob.file)
+                if ob._path != file or ob._grey is None:
+                    ob._grey = read_grey(path, table, "file", file)
+                    ob._path = file
+                ob._occupied = ob._grey < ob.threshold
     for f in sc.flights:
         _len(path, f.table, "position", f.vehicle.position, 3)
         spec, ft = f.field, f.field_table
@@ -257,8 +262,11 @@ def check(sc: M.Scenario, path: Path) -> None:
         if spec.type == "weighted":
             for i, reg in enumerate(spec.fitness_regions):
                 _shape_checks(path, f"{ft}.fitness_regions.{i}", reg, dims)
-            if spec.fitness is not None:
-                spec._fitness_image = read_grey(path, ft, "fitness", _resolve(base, spec.fitness))
+            if spec.fitness is None:
+                spec._fitness_image, spec._fitness_path = None, None
+            elif spec._fitness_path != _resolve(base, spec.fitness):
+                spec._fitness_path = _resolve(base, spec.fitness)
+                spec._fitness_image = read_grey(path, ft, "fitness", spec._fitness_path)
         if spec.type == "attractor":
             _len(path, ft, "target", spec.target, 3)
         if spec.type == "line":
@@ -283,6 +291,7 @@ def parse_scenario(raw: dict[str, Any], path: Path) -> M.Scenario:
         raise from_validation_error(exc, path) from None
     sc._path = path
     check(sc, path)
+    M.attach(sc)
     return sc
 
 
@@ -308,3 +317,6 @@ def read_scenario(path: str | os.PathLike) -> M.Scenario:
             msg = msg.replace("at end of document", f"at end of document, line {text.count(chr(10)) + 1}")
         raise ScenarioError(f"{path}: TOML syntax error: {msg}", path, "", None) from None
     return parse_scenario(raw, path)
+
+
+M.cross_check = check

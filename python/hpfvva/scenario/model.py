@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from collections.abc import Callable
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -68,11 +69,34 @@ Fraction = Annotated[float, Field(ge=0, le=1)]
 Names = dict[str, float]  # inline tables of name = number (state, control, u_min, u_max, noise.std)
 
 
+# The checks that span tables (load.check), run after every assignment inside a loaded scenario.
+cross_check: Callable[[Scenario], None] | None = None
+
+
 class Table(BaseModel):
-    """A TOML table: unknown keys, wrong types and non-finite numbers are refused, on assignment too."""
+    """A TOML table: unknown keys, wrong types and non-finite numbers are refused, on assignment too. Inside a
+    loaded scenario an assignment is also checked against the rest of the file (vector lengths from
+    world.dims, tables that go together); a refused value is not kept."""
 
     model_config = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False, validate_assignment=True,
                               arbitrary_types_allowed=True, populate_by_name=True)
+    _root: Any = PrivateAttr(default=None)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        root = self._root if not name.startswith("_") else None
+        if root is None:
+            super().__setattr__(name, value)
+            return
+        old = self.__dict__.get(name)
+        super().__setattr__(name, value)
+        try:
+            attach(root)
+            if cross_check is not None:
+                cross_check(root)
+        except Exception:
+            self.__dict__[name] = old
+            attach(root)
+            raise
 
     def __repr__(self) -> str:  # short: the keys that are set
         keys = ", ".join(f"{k}={_short(getattr(self, k))}" for k in self.model_fields_set if k != "shape")
@@ -80,6 +104,21 @@ class Table(BaseModel):
         return f"{type(self).__name__}({head + (', ' if keys else '') if head else ''}{keys})"
 
     __str__ = __repr__
+
+
+def attach(root: Table) -> None:
+    """Point every table of a scenario at it, so that assignments anywhere in it are cross-checked."""
+
+    def walk(v: Any) -> None:
+        if isinstance(v, Table):
+            v._root = root
+            for key in type(v).model_fields:
+                walk(v.__dict__.get(key))
+        elif isinstance(v, list):
+            for x in v:
+                walk(x)
+
+    walk(root)
 
 
 def _short(v: Any) -> str:
@@ -128,6 +167,7 @@ class Image(Table):
     z_min: float | None = None
     z_max: float | None = None
     _path: Path | None = PrivateAttr(default=None)
+    _grey: np.ndarray | None = PrivateAttr(default=None)
     _occupied: np.ndarray | None = PrivateAttr(default=None)
 
     @property
@@ -144,30 +184,28 @@ Obstacle = Annotated[Box | Sphere | Cylinder | Image, Field(discriminator="shape
 Shape = Annotated[Box | Sphere | Cylinder, Field(discriminator="shape")]
 
 
-class DirectionalRegion(Table):
+class _Region(Table):
+    """A region given as an obstacle shape: the keys of its shape are checked when the file is loaded."""
+
+    shape: Literal["box", "sphere", "cylinder"]
+    min: Vector | None = None
+    max: Vector | None = None
+    center: Vector | None = None
+    radius: Positive | None = None
+    z_min: float | None = None
+    z_max: float | None = None
+
+
+class DirectionalRegion(_Region):
     """A region Omega' of eq. (3) where motion along `direction` (Lambda) is preferred."""
 
-    shape: Literal["box", "sphere", "cylinder"]
     direction: Vector
-    min: Vector | None = None
-    max: Vector | None = None
-    center: Vector | None = None
-    radius: Positive | None = None
-    z_min: float | None = None
-    z_max: float | None = None
 
 
-class FitnessRegion(Table):
+class FitnessRegion(_Region):
     """A region of eq. (4) with fitness beta = value."""
 
-    shape: Literal["box", "sphere", "cylinder"]
     value: Fraction
-    min: Vector | None = None
-    max: Vector | None = None
-    center: Vector | None = None
-    radius: Positive | None = None
-    z_min: float | None = None
-    z_max: float | None = None
 
 
 class World(Table):
@@ -220,6 +258,7 @@ class WeightedField(_PlannedField):
     default_fitness: Fraction = 1.0
     fitness_regions: list[FitnessRegion] = []
     _fitness_image: np.ndarray | None = PrivateAttr(default=None)
+    _fitness_path: Path | None = PrivateAttr(default=None)
 
     @property
     def fitness_image(self) -> np.ndarray | None:

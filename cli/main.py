@@ -13,7 +13,7 @@ def _fail(message: str, code: int = 2) -> None:
     sys.exit(code)
 
 
-def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool):
+def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **write_options):
     """Load SCENARIO, solve it (hpfvva.plan or hpfvva.run), write its outputs: bad input exits 2 with one
     line, a solver failure or a refused output exits 1 with one line."""
     import hpfvva
@@ -27,7 +27,7 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool):
         _fail(f"{scenario}: solver failure: {exc}", 1)
     target = _out_dir(out, sc.title)
     try:
-        result.write(target, plots=not no_plots)
+        result.write(target, plots=not no_plots, **write_options)
     except RuntimeError as exc:
         _fail(str(exc), 1)
     return sc, result, target
@@ -92,11 +92,7 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
 
     if scenario is None:
         scenario = hpfvva.quickstart_scenario()
-    sc, result, target = _solve_and_write(scenario, hpfvva.run, out, no_plots)
-    if animate:
-        from hpfvva.plotting import write_animation
-
-        write_animation(result, target / "animation.gif")
+    sc, result, target = _solve_and_write(scenario, hpfvva.run, out, no_plots, animate=animate)
     s = result.summary()
     controls = ", ".join(f"{k} {v:.3g}" for k, v in s["max_abs_control"].items())
     click.echo(f"{sc.title}: {s['status']}  final distance {s['final_distance']:.4g}  t {s['t_final']:g}  "
