@@ -55,7 +55,7 @@ def cli() -> None:
 
 
 @cli.command("plan")
-@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path))
+@click.argument("scenario", type=click.Path(path_type=Path))
 @click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")
 @click.option("--check", is_flag=True, help="Compare the outcome with [expect] (exit 1 on a miss).")
 @click.option("--no-plots", is_flag=True, help="Skip plan.png.")
@@ -81,7 +81,7 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
 
 
 @cli.command("run")
-@click.argument("scenario", type=click.Path(dir_okay=False, path_type=Path), required=False)
+@click.argument("scenario", type=click.Path(path_type=Path), required=False)
 @click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")
 @click.option("--check", is_flag=True, help="Compare the outcome with [expect] (exit 1 on a miss).")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")

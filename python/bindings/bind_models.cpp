@@ -28,7 +28,9 @@ void bind_models(py::module_& m) {
       .def("actuation_jacobian", &VehicleModel::actuation_jacobian, py::arg("local_state"), py::arg("control"),
            "J_u = dF/du, eq. (12)")
       .def("regularity", &VehicleModel::regularity, py::arg("local_state"))
-      .def_property_readonly("regularity_names", &VehicleModel::regularity_names);
+      .def_property_readonly("regularity_names", &VehicleModel::regularity_names)
+      .def_property_readonly("regularity_states", &VehicleModel::regularity_states,
+                             "Per regularity condition, the index in lambda of the state it bounds.");
   m.def("list_models", &list_models);
   m.def(
       "make_model",

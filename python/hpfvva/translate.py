@@ -284,10 +284,11 @@ def initial_state(sc: Scenario, flight: Flight, m: Any) -> tuple[np.ndarray, np.
     veh = flight.vehicle
     lam0 = _named(sc, flight.table, "state", veh.state, list(m.state_names), 0.0, "state")
     u0 = _named(sc, flight.table, "control", veh.control, list(m.control_names), 0.0, "control")
-    for ok, name in zip(m.regularity(lam0), m.regularity_names, strict=True):
+    states = list(m.state_names)
+    for ok, name, k in zip(m.regularity(lam0), m.regularity_names, m.regularity_states, strict=True):
         if not ok > 0:
-            key = "state.v" if "v >" in name else "state.gamma"
-            raise error(sc.path, flight.table, key, f"the start must satisfy {name} (the model is singular there)")
+            raise error(sc.path, flight.table, f"state.{states[k]}",
+                        f"the start must satisfy {name} (the model is singular there)")
     return lam0, u0
 
 

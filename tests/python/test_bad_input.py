@@ -122,3 +122,26 @@ def test_missing_scenario_file(cli, tmp_path):
     res = cli("plan", str(tmp_path / "nope.toml"))
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "nope.toml" in res.stderr
+
+
+def test_bad_union_tags_and_folders_name_the_table(cli, tmp_path):
+    path = scenario(tmp_path, raw=BASE.replace('type = "harmonic"', 'type = "harmonik"').format(
+        goal="[3.5, 1.5]", position="[0.5, 1.5, 1.0]", world_extra="", obstacle_extra="", field_extra="",
+        vehicle_extra=""))
+    res = cli("plan", str(path), "-o", str(tmp_path / "o"))
+    assert res.returncode == 2 and "[field] type:" in res.stderr and "did you mean 'harmonic'" in res.stderr
+    folder = tmp_path / "a-folder.toml"
+    folder.mkdir()
+    for command in ("plan", "run"):
+        res = cli(command, str(folder), "-o", str(tmp_path / "o"))
+        assert res.returncode == 2 and res.stderr.count("\n") == 1 and "is a directory" in res.stderr
+
+
+def test_directional_conductances_that_would_underflow_are_bad_input(cli, scenarios_dir, tmp_path):
+    text = (scenarios_dir / "one-way-against.toml").read_text().replace("sigma_backward = 0.01",
+                                                                       "sigma_backward = 1e-300")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    res = cli("plan", str(path), "-o", str(tmp_path / "o"))
+    assert res.returncode == 2 and "[field] sigma_backward:" in res.stderr and "1e-300" in res.stderr
+    assert not (tmp_path / "o").exists()

@@ -198,6 +198,7 @@ class FixedWing : public AutoDiffModel<FixedWing> {
   }
   std::vector<double> regularity(const VectorXd& lam) const override { return {lam[0], std::cos(lam[1])}; }
   std::vector<std::string> regularity_names() const override { return {"v > 0", "|gamma| < pi/2"}; }
+  std::vector<int> regularity_states() const override { return {0, 1}; }
 
  protected:
   double mass_, g_;
@@ -231,6 +232,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
   }
   std::vector<double> regularity(const VectorXd& lam) const override { return {lam[0], std::cos(lam[1])}; }
   std::vector<std::string> regularity_names() const override { return {"v > 0", "|gamma| < pi/2"}; }
+  std::vector<int> regularity_states() const override { return {0, 1}; }
 
  private:
   double mass_, g_, cd_, cl_, rho_;

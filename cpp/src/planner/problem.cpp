@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <sstream>
 #include <string>
+#include <utility>
 
 #include "hpfvva/errors.hpp"
 
@@ -65,10 +67,13 @@ class DirectionalProblem : public HarmonicProblem {
     // The smallest conductance 2 s_b s_f / (s_b + s_f) must stay a normal double, or edges vanish from the
     // matrix (a changed sparsity pattern) and the problem silently splits.
     constexpr double kMinSigma = 1e-150, kMaxSigma = 1e150;
-    if (!(st_.sigma_forward >= kMinSigma && st_.sigma_forward <= kMaxSigma))
-      throw SettingError("sigma_forward", "must lie in [1e-150, 1e150], got " + std::to_string(st_.sigma_forward));
-    if (!(st_.sigma_backward >= kMinSigma && st_.sigma_backward <= kMaxSigma))
-      throw SettingError("sigma_backward", "must lie in [1e-150, 1e150], got " + std::to_string(st_.sigma_backward));
+    for (const auto& [name, value] : {std::pair<const char*, double>{"sigma_forward", st_.sigma_forward},
+                                      std::pair<const char*, double>{"sigma_backward", st_.sigma_backward}})
+      if (!(value >= kMinSigma && value <= kMaxSigma)) {
+        std::ostringstream msg;
+        msg << "must lie in [1e-150, 1e150] (the conductances must stay normal doubles), got " << value;
+        throw SettingError(name, msg.str());
+      }
     const Grid& g = st_.grid;
     std::vector<double> cond(g.size(), 1.0);
     nodes_.clear();

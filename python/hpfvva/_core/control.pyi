@@ -64,6 +64,11 @@ class VehicleModel:
     def regularity_names(self) -> list[str]:
         ...
     @property
+    def regularity_states(self) -> list[int]:
+        """
+        Per regularity condition, the index in lambda of the state it bounds.
+        """
+    @property
     def state_names(self) -> list[str]:
         ...
 class ReferenceField:

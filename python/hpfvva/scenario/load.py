@@ -132,6 +132,9 @@ def from_validation_error(exc: ValidationError, path: Path) -> ScenarioError:
     if key is None and parts:  # an error about a table as a whole
         key = str(parts.pop())
     table = ".".join(str(p) for p in parts)
+    if key and "." in key and err["type"] in ("union_tag_invalid", "union_tag_not_found"):
+        head, _, key = key.rpartition(".")  # the tag of the table named before it, e.g. [field] type
+        table = ".".join(filter(None, [table, head]))
     if key and "." in key and err["type"] in ("model_type", "dict_type") and key.split(".")[0] in _TABLES:
         table = ".".join(filter(None, [table, *key.split(".")[:-1]]))
         key = key.split(".")[-1]

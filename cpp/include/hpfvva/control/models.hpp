@@ -58,6 +58,8 @@ class VehicleModel {
   // Values that must stay positive (the model's equations are singular where one reaches 0), with names.
   virtual std::vector<double> regularity(const VectorXd& /*local_state*/) const { return {}; }
   virtual std::vector<std::string> regularity_names() const { return {}; }
+  // For each regularity condition, the index in lambda of the state it bounds.
+  virtual std::vector<int> regularity_states() const { return {}; }
   // Index of the radial speed in lambda (for the stall test); -1 when there is none.
   virtual int speed_index() const { return 0; }
 };
