@@ -6,8 +6,8 @@ what the core does not hold, once here), and ``translate`` fills them in."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
