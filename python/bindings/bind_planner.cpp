@@ -239,6 +239,7 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("start_connected", &PlanResult::start_connected)
       .def_readonly("margin", &PlanResult::margin)
       .def_readonly("goal_radius", &PlanResult::goal_radius)
+      .def_readonly("start_radius", &PlanResult::start_radius)
       .def_readonly("nodes", &PlanResult::nodes)
       .def_readonly("solver", &PlanResult::solver)
       .def_readonly("directional", &PlanResult::directional)

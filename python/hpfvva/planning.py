@@ -88,6 +88,7 @@ class Plan:
     arc_length: np.ndarray
     shapes: list
     forbidden: list = field(default_factory=list)
+    settings: Any = None  # the _core.planner.PlannerSettings solved
 
     def __repr__(self) -> str:
         r = self.result
@@ -130,7 +131,7 @@ def solve(scenario: Scenario, vehicle: int = 0) -> Plan:
     reference = translate.harmonic_reference(flight, result.field, result.goal_radius)
     return Plan(scenario=scenario, flight=flight, field=Field(result.field, reference, spec, result.goal_radius),
                 result=result, path=np.asarray(result.points), arc_length=np.asarray(result.path.s),
-                shapes=list(st.obstacles), forbidden=list(st.forbidden))
+                shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st)
 
 
 __all__ = ["Field", "Plan", "plan"]

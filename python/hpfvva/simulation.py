@@ -217,21 +217,29 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
     t_end, dt = setups[0].simulation.t_end, setups[0].simulation.output_dt
     seg = (max(1, min(round(1.0 / (setups[i].vehicle.replan_rate * dt)) for i in replanners)) if replanners
            else max(1, round(t_end / dt))) * dt
-    steppers = [_stepper(sc, s, obstacles) for s in setups]
+
+    def replanned(i: int, positions: list[np.ndarray]) -> Any:
+        """Vehicle i's field with every other vehicle, where it is now, as a sphere of its radius."""
+        others = [j for j in range(len(setups)) if j != i]
+        field = replanners[i].replan([translate._pad3(positions[j][:dims]) for j in others],
+                                     [setups[j].vehicle.radius for j in others])
+        return translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius)
+
+    start = [s.vehicle.position for s in setups]
+    for i in replanners:  # the field each avoiding vehicle starts on already knows the others
+        setups[i].reference = replanned(i, start)
     if sc.simulation.noise is not None:  # an independent noise stream per vehicle
-        for i, st in enumerate(steppers):
-            st.reseed((int(sc.simulation.noise.seed) + 7919 * i) & (2**64 - 1))
-    next_replan = dict.fromkeys(replanners, 0.0)
+        for i, s in enumerate(setups):
+            s.simulation.noise_seed = (s.simulation.noise_seed + 7919 * i) & (2**64 - 1)
+    steppers = [_stepper(sc, s, obstacles) for s in setups]
+    next_replan = {i: 1.0 / setups[i].vehicle.replan_rate for i in replanners}
     t = 0.0
     while t < t_end - 1e-9 * t_end:
         target = min(t + seg, t_end)
         positions = [st.state[:3] for st in steppers]
-        for i, rp in replanners.items():
+        for i in replanners:
             if not steppers[i].ended and t >= next_replan[i] - 1e-9:
-                others = [j for j in range(len(setups)) if j != i]
-                field = rp.replan([translate._pad3(positions[j][:dims]) for j in others],
-                                  [setups[j].vehicle.radius for j in others])
-                steppers[i].set_field(translate.harmonic_reference(setups[i].vehicle, field, rp.goal_radius))
+                steppers[i].set_field(replanned(i, positions))
                 next_replan[i] += 1.0 / setups[i].vehicle.replan_rate
         for st in steppers:
             st.advance(target)

@@ -37,8 +37,11 @@ def defaults() -> dict[str, dict[str, Any]]:
     """The defaults the core's settings structs hold, by scenario table (for docs and the JSON Schema)."""
     c, s, p = control.ControllerSettings(), control.SimulationSettings(), planner.PlannerSettings()
     return {"Controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
-            "Simulation": {"t_end": s.t_end, "output_dt": s.output_dt, "rtol": s.rtol, "atol": s.atol},
-            "Noise": {"rate": s.noise_rate},
+            "Simulation": {"t_end": s.t_end, "output_dt": s.output_dt, "rtol": s.rtol, "atol": s.atol,
+                           "jacobian": "exact" if s.exact_jacobian else "difference"},
+            "Noise": {"rate": s.noise_rate, "seed": s.noise_seed},
+            "World": {"boundary": "open" if p.open_boundary else "obstacle"},
+            "HarmonicField": {"formulation": p.formulation.name},
             "DirectionalField": {"sigma_forward": p.sigma_forward, "sigma_backward": p.sigma_backward}}
 
 
@@ -195,7 +198,8 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
     spec, world = flight.field, sc.world
     st = planner.PlannerSettings()
     st.grid = grid(sc)
-    st.open_boundary = world.boundary == "open"
+    if world.boundary is not None:
+        st.open_boundary = world.boundary == "open"
     st.obstacles = shapes(world)
     st.start = _pad3(flight.position[: world.dims])
     st.goal = _pad3(spec.goal)
@@ -203,7 +207,7 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
         st.goal_radius = spec.goal_radius
     if world.margin is not None:
         st.margin = world.margin
-    if spec.type == "harmonic":
+    if spec.type == "harmonic" and spec.formulation is not None:
         st.formulation = planner.Formulation.__members__[spec.formulation]
     if spec.type == "directional":
         st.regions = [planner.DirectionalRegion(shp, _pad3(r.direction / np.linalg.norm(r.direction)))
@@ -323,10 +327,12 @@ def simulation_settings(sc: Scenario, m: Any) -> Any:
         if getattr(sim, key) is not None:
             setattr(ss, key, getattr(sim, key))
     ss.output_dt = min(ss.output_dt, ss.t_end)
-    ss.exact_jacobian = sim.jacobian == "exact"
+    if sim.jacobian is not None:
+        ss.exact_jacobian = sim.jacobian == "exact"
     if sim.noise is not None:
         ss.noise_std = _named(sc, "simulation.noise", "std", sim.noise.std, list(m.control_names), 0.0, "control")
-        ss.noise_seed = int(sim.noise.seed) & (2**64 - 1)
+        if sim.noise.seed is not None:
+            ss.noise_seed = int(sim.noise.seed) & (2**64 - 1)
         if sim.noise.rate is not None:
             ss.noise_rate = sim.noise.rate
     return ss

@@ -230,6 +230,7 @@ PlanResult plan(const PlannerSettings& st) {
   check_endpoints(st);
   const std::unique_ptr<Problem> problem = make_problem(st);
   res.problem = problem->type();
+  res.start_radius = problem->start_radius();
 
   const auto t_classify = Clock::now();
   const std::vector<std::uint8_t> kind = classify_nodes(st, *problem, res);          // stage 1

@@ -149,7 +149,9 @@ class WeightedProblem : public Problem {
   using Problem::Problem;
   ProblemType type() const override { return ProblemType::weighted; }
   bool zero_flux() const override { return true; }
-  double start_radius() const { return st_.start_radius > 0.0 ? st_.start_radius : 2.0 * st_.grid.spacing; }
+  double start_radius() const override {
+    return st_.start_radius > 0.0 ? st_.start_radius : 2.0 * st_.grid.spacing;  // default: two grid cells
+  }
 
   void mark(std::vector<std::uint8_t>& kind) const override {
     const Grid& g = st_.grid;

@@ -616,6 +616,9 @@ class PlanResult:
     def start_connected(self) -> bool:
         ...
     @property
+    def start_radius(self) -> float:
+        ...
+    @property
     def status(self) -> PlanStatus:
         ...
     @property

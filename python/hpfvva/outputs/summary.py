@@ -12,13 +12,6 @@ def _min_finite(a: np.ndarray) -> float | None:
     return float(a.min()) if a.size else None
 
 
-def _or_core(value: float | None, setting: str) -> float:
-    """A planner value as given, or the core's default."""
-    from .. import _core
-
-    return value if value is not None else getattr(_core.planner.PlannerSettings(), setting)
-
-
 def plan_summary(p: Any) -> dict[str, Any]:
     r = p.result
     world = p.scenario.world
@@ -42,9 +35,9 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "goal_cells": nk.goal_cells,
         "flat_cells": nk.flat_cells,
         "solve_seconds": r.timings.solve,
-        "formulation": getattr(spec, "formulation", "scaled"),
+        "formulation": p.settings.formulation.name,
         "grid": {"dims": world.dims, "shape": list(p.field.kind.shape), "spacing": world.resolution,
-                 "boundary": world.boundary, "margin": r.margin},
+                 "boundary": "open" if p.settings.open_boundary else "obstacle", "margin": r.margin},
         "start": p.path[0].tolist(),
         "goal": spec.goal.tolist(),
         "goal_radius": r.goal_radius,
@@ -54,10 +47,10 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "directional": None if d.status.name == "none" else {
             "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,
             "backward_nodes": d.backward, "changed_nodes": d.changed, "cycle_period": d.period or None,
-            "final_change": d.change, "sigma_forward": _or_core(spec.sigma_forward, "sigma_forward"),
-            "sigma_backward": _or_core(spec.sigma_backward, "sigma_backward")},
+            "final_change": d.change, "sigma_forward": p.settings.sigma_forward,
+            "sigma_backward": p.settings.sigma_backward},
         "weighted": None if spec.type != "weighted" else {
-            "start_radius": spec.start_radius or 2 * world.resolution,
+            "start_radius": r.start_radius,
             "default_fitness": spec.default_fitness,
             "excluded_cells": int(np.sum(p.field.kind == 4)),
             "fitness_image": spec.fitness_image is not None,
@@ -107,7 +100,6 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
     e_lam = np.asarray(r.e_lambda)
     e_p = np.asarray(r.e_p)
     c = setup.controller
-    sim = run.scenario.simulation
     st = r.integrator
     out = {
         "name": run.scenario.title,
@@ -128,7 +120,8 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
                        "rhs_evals": int(st.rhs_evals), "jac_evals": int(st.jac_evals),
                        "jac_rhs_evals": int(st.jac_rhs_evals), "error_test_fails": int(st.error_test_fails),
                        "nonlinear_iterations": int(st.nonlinear_iterations), "wall_seconds": float(st.wall_seconds),
-                       "rtol": setup.simulation.rtol, "atol": setup.simulation.atol, "jacobian": sim.jacobian},
+                       "rtol": setup.simulation.rtol, "atol": setup.simulation.atol,
+                       "jacobian": "exact" if setup.simulation.exact_jacobian else "difference"},
         "field": field_info,
     }
     if bounded.any():

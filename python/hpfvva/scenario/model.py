@@ -213,7 +213,7 @@ class World(Table):
     lower: Vector
     upper: Vector
     resolution: Positive
-    boundary: Literal["obstacle", "open"] = "obstacle"
+    boundary: Literal["obstacle", "open"] | None = None  # None: the core's (obstacle)
     margin: NonNegative | None = None
     obstacles: list[Obstacle] = []
 
@@ -237,7 +237,7 @@ class HarmonicField(_PlannedField):
     """Eq. (1): V = 1 on obstacles (and the outer boundary), V = 0 at the goal."""
 
     type: Literal["harmonic"]
-    formulation: Literal["scaled", "direct"] = "scaled"
+    formulation: Literal["scaled", "direct"] | None = None  # None: the core's (scaled)
 
 
 class DirectionalField(_PlannedField):
@@ -334,7 +334,7 @@ class FleetVehicle(Vehicle):
 
 class Noise(Table):
     std: dict[str, NonNegative]
-    seed: int = 0
+    seed: int | None = None
     rate: Positive | None = None
 
 
@@ -345,7 +345,7 @@ class Simulation(Table):
     atol: Positive | None = None
     goal_tolerance: Positive = 0.05
     noise: Noise | None = None
-    jacobian: Literal["difference", "exact"] = "difference"
+    jacobian: Literal["difference", "exact"] | None = None  # None: the core's (difference quotients)
 
 
 class Expect(Table):

@@ -88,6 +88,7 @@ struct PlanResult {
   ProblemType problem = ProblemType::harmonic;
   bool start_connected = false;
   double margin = 0.0, goal_radius = 0.0;
+  double start_radius = 0.0;  // eq. (4)'s start region as used (0 for the other problems)
   NodeCounts nodes;
   SolverReport solver;
   DirectionalReport directional;

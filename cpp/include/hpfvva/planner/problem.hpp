@@ -41,6 +41,8 @@ class Problem {
     (void)kind, (void)w;
   }
   virtual void configure(HarmonicField& field) const { (void)field; }
+  // Eq. (4)'s start region radius as used (0: no start region).
+  virtual double start_radius() const { return 0.0; }
   // Shapes the kinematic path must never enter (obstacles, and eq. (4)'s beta = 0 regions).
   ShapeList avoided() const;
 
