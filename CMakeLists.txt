@@ -10,6 +10,14 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 
 option(HPFVVA_BUILD_TESTS "Build the C++ unit tests (googletest, ctest)" OFF)
+option(HPFVVA_SANITIZE "Build the core and its tests with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+if(HPFVVA_SANITIZE)
+  # Every UB check aborts (no recovery), float-to-integer overflow included.
+  set(HPFVVA_SANITIZER_FLAGS -fsanitize=address,undefined,float-cast-overflow -fno-sanitize-recover=all
+      -fno-omit-frame-pointer)
+  add_compile_options(${HPFVVA_SANITIZER_FLAGS})
+  add_link_options(${HPFVVA_SANITIZER_FLAGS})
+endif()
 
 find_package(Eigen3 3.3 REQUIRED CONFIG)
 find_package(SUNDIALS 6 REQUIRED CONFIG)

@@ -1,11 +1,19 @@
 #!/usr/bin/env bash
-# The whole test suite: C++ unit tests (ctest), then pytest. Run after install.sh.
+# The whole test suite: C++ unit tests (ctest, then again under ASan/UBSan), pytest, the scenario regression.
+# Run after install.sh.
 set -euo pipefail
 cd "$(dirname "$0")"
 PY=${HPFVVA_PYTHON:-.venv/bin/python}
 cmake -S . -B build/tests -G Ninja -DCMAKE_BUILD_TYPE=Release -DHPFVVA_BUILD_TESTS=ON >/dev/null
 cmake --build build/tests
 ctest --test-dir build/tests --output-on-failure
+# The same tests under AddressSanitizer and UndefinedBehaviorSanitizer (float-cast-overflow included; any
+# report aborts the test).
+cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DHPFVVA_BUILD_TESTS=ON \
+      -DHPFVVA_SANITIZE=ON >/dev/null
+cmake --build build/sanitize
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/sanitize --output-on-failure
 "$PY" -m pytest -q
 # The scenario regression: every bundled scenario against its [expect] table.
 "$(dirname "$PY")/hpfvva" batch scenarios --check --no-plots -o build/batch

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -13,24 +14,63 @@ def _fail(message: str, code: int = 2) -> None:
     sys.exit(code)
 
 
+def _interruptible(work, out_of):
+    """Run work() on a worker thread (the core releases the GIL), so that Ctrl-C is answered within a second:
+    one line, exit 1, and no output folder swapped in (out_of() names the folder being written, if any)."""
+    import threading
+
+    box: dict = {}
+
+    def target():
+        try:
+            box["value"] = work()
+        except BaseException as exc:  # handed to the main thread
+            box["error"] = exc
+
+    t = threading.Thread(target=target, daemon=True, name="hpfvva-work")
+    t.start()
+    try:
+        while t.is_alive():
+            t.join(0.1)
+    except KeyboardInterrupt:
+        from hpfvva.outputs.folder import cancel
+
+        cancel(out_of())
+        click.echo("hpfvva: interrupted; no output was written", err=True)
+        sys.stderr.flush()
+        os._exit(1)
+    if "error" in box:
+        raise box["error"]
+    return box["value"]
+
+
 def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **write_options):
     """Load SCENARIO, solve it (hpfvva.plan or hpfvva.run), write its outputs: bad input exits 2 with one
     line, a solver failure or a refused output exits 1 with one line."""
     import hpfvva
+    from hpfvva.errors import OutputError
+    from hpfvva.outputs.folder import check_target
+
+    where: dict = {}
+
+    def work():
+        sc = hpfvva.load_scenario(scenario)
+        target = where["out"] = _out_dir(out, sc.title)
+        check_target(target)  # a -o that cannot be a folder is refused before anything is solved
+        result = solve(sc)
+        result.write(target, plots=not no_plots, **write_options)
+        return sc, result, target
 
     try:
-        sc = hpfvva.load_scenario(scenario)
-        result = solve(sc)
+        return _interruptible(work, lambda: where.get("out"))
     except hpfvva.ScenarioError as exc:
         _fail(str(exc))
+    except OutputError as exc:
+        _fail(str(exc), 2 if exc.bad_input else 1)
+    except MemoryError:
+        _fail(f"{scenario}: out of memory", 1)
     except RuntimeError as exc:
         _fail(f"{scenario}: solver failure: {exc}", 1)
-    target = _out_dir(out, sc.title)
-    try:
-        result.write(target, plots=not no_plots, **write_options)
-    except RuntimeError as exc:
-        _fail(str(exc), 1)
-    return sc, result, target
 
 
 def _check_expectations(sc, summary: dict) -> None:
@@ -120,12 +160,17 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
 @click.option("-j", "--jobs", type=click.IntRange(min=1), default=None, help="Parallel processes (default: cores).")
 @click.option("--check", is_flag=True, help="Strict: a scenario without an [expect] table also fails.")
 @click.option("--no-plots", is_flag=True, help="Skip the PNG plots.")
-def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, no_plots: bool) -> None:
-    """Run scenario files and folders (every *.toml below) in parallel; print and write the table."""
+@click.option("--timeout", type=click.FloatRange(min=0, min_open=True), default=None,
+              help="Seconds one scenario may take; past it, its row is failed (default: no limit).")
+def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, no_plots: bool,
+              timeout: float | None) -> None:
+    """Run scenario files and folders (every *.toml below), each in a child process, --jobs at a time; print
+    and write the table."""
     import concurrent.futures as cf
-    import os
 
     from hpfvva import batch
+    from hpfvva.errors import OutputError
+    from hpfvva.outputs.folder import check_target
 
     files = batch.collect(list(paths))
     missing = [p for p in files if not p.exists()]
@@ -133,29 +178,50 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
         _fail(f"{missing[0]}: no such scenario file or folder")
     if not files:
         _fail("no scenario files (*.toml) found in " + ", ".join(map(str, paths)))
+    root = Path(out)
+    try:
+        check_target(root)
+        root.mkdir(parents=True, exist_ok=True)
+    except OutputError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"{root}: cannot create the output folder: {exc.strerror}")
+    names = batch.folders(files)
     jobs = jobs or os.cpu_count() or 1
     rows: dict[str, dict] = {}
-    with cf.ProcessPoolExecutor(max_workers=min(jobs, len(files))) as pool:
-        futures = {pool.submit(batch.run_one, str(p), out, not no_plots): str(p) for p in files}
-        with click.progressbar(length=len(files), label="scenarios", file=sys.stderr) as bar:
-            for fut in cf.as_completed(futures):
-                rows[futures[fut]] = fut.result()
-                bar.update(1)
+
+    def work():
+        with cf.ThreadPoolExecutor(max_workers=min(jobs, len(files))) as pool:
+            futures = {pool.submit(batch.run_child, str(p), str(root / name), not no_plots, timeout): str(p)
+                       for p, name in zip(files, names, strict=True)}
+            with click.progressbar(length=len(files), label="scenarios", file=sys.stderr) as bar:
+                for fut in cf.as_completed(futures):
+                    rows[futures[fut]] = fut.result()
+                    bar.update(1)
+
+    _interruptible(work, lambda: None)
     ordered = [rows[str(p)] for p in files]
+    for r, name in zip(ordered, names, strict=True):
+        r["folder"] = name
     click.echo(batch.format_table(ordered))
     for r in ordered:
         for f in r["failures"]:
             click.echo(f"  {r['name']}: {f.splitlines()[0]}", err=True)
-    batch.write_tables(ordered, Path(out))
-    bad = sum(r["status"] in ("bad_input", "error") for r in ordered)
+    try:
+        batch.write_tables(ordered, root)
+    except OSError as exc:
+        _fail(f"{root}: writing the batch table failed: {exc.strerror}", 1)
+    bad = sum(r["status"] in ("bad_input", "error", "failed") for r in ordered)
     unmet = sum(r["expect"] == "NOT met" or (check and r["expect"] == "none") for r in ordered)
     if check:
         for r in ordered:
             if r["expect"] == "none":
                 click.echo(f"  {r['name']}: no [expect] table (--check requires one)", err=True)
-    click.echo(f"{len(ordered)} scenarios, {unmet} with expectations not met, {bad} bad input or errors -> {out}")
+    click.echo(f"{len(ordered)} scenarios, {unmet} with expectations not met, {bad} bad input, failed or errors "
+               f"-> {out}")
     if bad:
-        sys.exit(2 if all(r["status"] != "error" for r in ordered) else 1)
+        sys.exit(2 if all(r["status"] == "bad_input" for r in ordered if r["status"] in
+                          ("bad_input", "error", "failed")) else 1)
     if unmet:
         sys.exit(1)
 

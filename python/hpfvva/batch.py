@@ -1,4 +1,5 @@
-"""Batch runs: many scenario files in parallel processes, one table of outcomes."""
+"""Batch runs: many scenario files, each in a child process of its own (a thread pool of --jobs launches them),
+one table of outcomes."""
 
 from __future__ import annotations
 
@@ -10,7 +11,7 @@ from typing import Any
 
 from .errors import ScenarioError
 
-COLUMNS = ["scenario", "name", "command", "status", "final_distance", "min_clearance", "max_abs_control",
+COLUMNS = ["scenario", "name", "folder", "command", "status", "final_distance", "min_clearance", "max_abs_control",
            "flat_cells", "seconds", "expect", "failures"]
 
 
@@ -32,29 +33,43 @@ def collect(paths: list[str | os.PathLike]) -> list[Path]:
     return unique
 
 
-def scenario_command(sc) -> str:
-    return sc.command
+def folders(files: list[Path]) -> list[str]:
+    """The output folder name of each scenario: its name (or file stem), made unique within the batch by a
+    suffix -2, -3, ... in file order (two scenarios never share a folder)."""
+    from .scenario import read_scenario
+    from .scenario.model import safe_name
+
+    names, seen = [], {}
+    for p in files:
+        try:
+            name = read_scenario(p).title
+        except ScenarioError:
+            name = safe_name(p.stem)
+        seen[name] = seen.get(name, 0) + 1
+        names.append(name if seen[name] == 1 else f"{name}-{seen[name]}")
+    return names
 
 
-def run_one(path: str, out_root: str, plots: bool) -> dict[str, Any]:
-    """Run one scenario (in a worker process) and return its row of the batch table."""
+def _empty_row(path: str) -> dict[str, Any]:
+    return {"scenario": path, "name": Path(path).stem, "command": None, "status": None, "final_distance": None,
+            "min_clearance": None, "max_abs_control": None, "flat_cells": None, "seconds": None, "expect": None,
+            "failures": []}
+
+
+def run_one(path: str, out: str, plots: bool) -> dict[str, Any]:
+    """Run one scenario into the folder `out` (in the batch's child process) and return its row."""
     import hpfvva
 
-    row: dict[str, Any] = {"scenario": path, "name": Path(path).stem, "command": None, "status": None,
-                           "final_distance": None, "min_clearance": None, "max_abs_control": None,
-                           "flat_cells": None, "seconds": None, "expect": None, "failures": []}
+    from .errors import OutputError
+
+    row = _empty_row(path)
     t0 = time.perf_counter()
     try:
         sc = hpfvva.load_scenario(path)
         row["name"] = sc.title
-        cmd = scenario_command(sc)
-        row["command"] = cmd
-        out = Path(out_root) / sc.title
-        if cmd == "plan":
-            result = hpfvva.plan(sc)
-        else:
-            result = hpfvva.run(sc)
-        result.write(out, plots=plots)
+        row["command"] = sc.command
+        result = hpfvva.plan(sc) if sc.command == "plan" else hpfvva.run(sc)
+        result.write(Path(out), plots=plots)
         s = result.summary()
         row["status"] = s["status"]
         row["final_distance"] = s.get("final_distance")
@@ -69,10 +84,48 @@ def run_one(path: str, out_root: str, plots: bool) -> dict[str, Any]:
         row["status"] = "bad_input"
         row["failures"] = [str(exc)]
         row["expect"] = "NOT met"
-    except Exception as exc:  # a crash in one scenario must not hide the others
+    except (OutputError, MemoryError, RuntimeError) as exc:
+        row["status"] = "failed"
+        row["failures"] = [f"{type(exc).__name__}: {exc}"]
+        row["expect"] = "NOT met"
+    except Exception as exc:  # a defect in one scenario must not hide the others
         row["status"] = "error"
         row["failures"] = [f"{type(exc).__name__}: {exc}", traceback.format_exc(limit=3)]
         row["expect"] = "NOT met"
+    row["seconds"] = time.perf_counter() - t0
+    return row
+
+
+def run_child(path: str, out: str, plots: bool, timeout: float | None) -> dict[str, Any]:
+    """run_one in a child process of its own: a crash, a kill (out of memory) or a time-out becomes this
+    scenario's row (status failed, with the reason) and nothing else."""
+    import json
+    import signal
+    import subprocess
+    import sys
+
+    t0 = time.perf_counter()
+    row = _empty_row(path)
+    try:
+        res = subprocess.run([sys.executable, "-m", "hpfvva.batch", path, out, "1" if plots else "0"],
+                             capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+    except subprocess.TimeoutExpired:
+        row.update(status="failed", expect="NOT met", failures=[f"exceeded the time limit of {timeout:g} s"])
+    else:
+        lines = res.stdout.strip().splitlines()
+        if res.returncode == 0 and lines:
+            return json.loads(lines[-1])
+        if res.returncode < 0:
+            try:
+                why = f"killed by signal {signal.Signals(-res.returncode).name}"
+            except ValueError:
+                why = f"killed by signal {-res.returncode}"
+            if res.returncode == -signal.SIGKILL:
+                why += " (out of memory, or killed from outside)"
+        else:
+            tail = (res.stderr.strip().splitlines() or ["no output"])[-1]
+            why = f"exited with status {res.returncode}: {tail}"
+        row.update(status="failed", expect="NOT met", failures=[why])
     row["seconds"] = time.perf_counter() - t0
     return row
 
@@ -109,5 +162,12 @@ def write_tables(rows: list[dict[str, Any]], out: Path) -> None:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
     for r in rows:
-        w.writerow(["" if r[c] is None else ("; ".join(r[c]) if isinstance(r[c], list) else r[c]) for c in COLUMNS])
+        w.writerow(["" if r.get(c) is None else ("; ".join(r[c]) if isinstance(r[c], list) else r[c]) for c in COLUMNS])
     atomic_write_bytes(out / "batch.csv", buf.getvalue().encode())
+
+
+if __name__ == "__main__":  # the child of run_child: python -m hpfvva.batch PATH OUT PLOTS
+    import json
+    import sys
+
+    print(json.dumps(run_one(sys.argv[1], sys.argv[2], sys.argv[3] == "1"), default=str))

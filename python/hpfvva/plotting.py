@@ -7,6 +7,8 @@ import math
 import matplotlib
 
 matplotlib.use("Agg")
+# Titles carry scenario and vehicle names: text is text, never mathtext ("$\\frac$" must not reach its parser).
+matplotlib.rcParams["text.parse_math"] = False
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402

@@ -78,7 +78,7 @@ def build_report(out: Path) -> Path:
         parts.append("</tr>")
     parts.append("</table>")
     for r in rows:
-        folder = Path(r.get("_folder") or out / str(r.get("name")))
+        folder = Path(r.get("_folder") or out / str(r.get("folder") or r.get("name")))
         parts.append(f"<section id='{html.escape(str(r.get('name')))}'><h2>{html.escape(str(r.get('name')))}</h2>")
         parts.append(f"<p>{html.escape(str(r.get('scenario')))}: <b>{html.escape(_fmt(r.get('status')))}</b></p>")
         for f in r.get("failures") or []:

@@ -12,6 +12,7 @@ import difflib
 import math
 import os
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -111,6 +112,7 @@ def check(sc: Scenario) -> None:
     the models and their names, the memory a plan would take."""
     world = sc.world
     if world is not None:
+        check_grid_size(sc)
         g = grid(sc)
         obs = shapes(world)
         box = f"{_fmt(world.lower)} .. {_fmt(world.upper)}"
@@ -129,39 +131,100 @@ def check(sc: Scenario) -> None:
                     raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
         if any(f.field.type in ("harmonic", "directional", "weighted") for f in sc.flights):
             check_grid_memory(sc, g)
+    models = []
     for f in sc.flights:
         m = model(sc, f)
         initial_state(sc, f, m)
         controller_settings(sc, f, m)
+        models.append(m)
+    check_output_memory(sc, models)
     if sc.simulation.noise is not None:
         for f in sc.flights:
             _named(sc, "simulation.noise", "std", sc.simulation.noise.std, list(model(sc, f).control_names), 0.0,
                    "control")
 
 
-def available_memory() -> float:
-    """Bytes of memory available to a new allocation (MemAvailable), or +inf when unknown."""
+def _meminfo(field: str, path: str = "/proc/meminfo") -> float | None:
     try:
-        with open("/proc/meminfo") as fh:
+        with open(path) as fh:
             for line in fh:
-                if line.startswith("MemAvailable:"):
+                if line.startswith(field + ":"):
                     return float(line.split()[1]) * 1024.0
     except OSError:
         pass
-    return math.inf
+    return None
+
+
+def _read_number(path: Path) -> float | None:
+    try:
+        text = path.read_text().strip()
+    except OSError:
+        return None
+    return None if text in ("", "max") else float(text)
+
+
+def available_memory() -> float:
+    """Bytes a new allocation may take: the smaller of MemAvailable, what the address-space limit (RLIMIT_AS)
+    leaves and what the cgroup's memory.max leaves; +inf when none is known."""
+    import resource
+
+    have = [_meminfo("MemAvailable")]
+    soft, _ = resource.getrlimit(resource.RLIMIT_AS)
+    if soft != resource.RLIM_INFINITY:
+        have.append(soft - (_meminfo("VmSize", "/proc/self/status") or 0.0))
+    try:
+        rel = next(line.split(":", 2)[2].strip() for line in Path("/proc/self/cgroup").read_text().splitlines()
+                   if line.startswith("0::"))
+        group = Path("/sys/fs/cgroup") / rel.lstrip("/")
+        limit, used = _read_number(group / "memory.max"), _read_number(group / "memory.current")
+        if limit is not None:
+            have.append(limit - (used or 0.0))
+    except (OSError, StopIteration, IndexError, ValueError):
+        pass
+    known = [h for h in have if h is not None]
+    return max(0.0, min(known)) if known else math.inf
+
+
+def memory_limit() -> float:
+    """What one plan or run may take: HPFVVA_MEMORY_LIMIT (bytes), or 80% of available_memory()."""
+    return float(os.environ.get("HPFVVA_MEMORY_LIMIT", "0") or 0) or 0.8 * available_memory()
+
+
+def _too_much(sc: Scenario, table: str, key: str, what: str, need: float) -> None:
+    limit = memory_limit()
+    if need > limit:
+        raise error(sc.path, table, key, f"{what} would need about {need / 2**30:.3g} GiB, more than the "
+                                         f"{limit / 2**30:.3g} GiB available")
+
+
+def check_grid_size(sc: Scenario) -> None:
+    """A grid too fine or too large for memory is refused before any of it is allocated (in floats: an extent
+    of 1e308 or a spacing of 1e-300 does not overflow here)."""
+    w = sc.world
+    cells = [(w.upper[k] - w.lower[k]) / w.resolution for k in range(w.dims)]
+    nodes = math.prod(c + 1 for c in cells) if all(math.isfinite(c) for c in cells) else math.inf
+    if not nodes < 2**40:
+        raise error(sc.path, "world", "resolution", f"a grid of {' x '.join(f'{c + 1:.3g}' for c in cells)} nodes "
+                                                    "is beyond any memory; coarsen the resolution")
 
 
 def check_grid_memory(sc: Scenario, g: Any) -> float:
     """Refuse, before allocating anything, a grid whose planning would not fit in memory."""
     shape = list(g.shape) + [1] * (3 - g.dims)
     need = geometry.estimate_plan_memory(g.dims, shape)
-    limit = float(os.environ.get("HPFVVA_MEMORY_LIMIT", "0") or 0) or 0.8 * available_memory()
-    if need > limit:
-        dims = " x ".join(str(n) for n in g.shape)
-        raise error(sc.path, "world", "resolution",
-                    f"a grid of {dims} nodes would need about {need / 2**30:.1f} GiB to plan, more than the "
-                    f"{limit / 2**30:.1f} GiB available; coarsen the resolution")
+    _too_much(sc, "world", "resolution", f"a grid of {' x '.join(str(n) for n in g.shape)} nodes", need)
     return need
+
+
+def check_output_memory(sc: Scenario, models: list[Any]) -> None:
+    """t_end / output_dt rows of every vehicle's trajectory, held in memory before they are written."""
+    ss = control.SimulationSettings()
+    t_end = sc.simulation.t_end or ss.t_end
+    dt = min(sc.simulation.output_dt or ss.output_dt, t_end)
+    rows = t_end / dt + 2
+    # per row: t, P, lambda, u, P_r_dot and four diagnostics, in the core, its result and the Python copies
+    width = sum(3 + len(m.state_names) + len(m.control_names) + 3 + 5 for m in models)
+    _too_much(sc, "simulation", "output_dt", f"t_end / output_dt = {rows:.3g} output rows", 4 * 8.0 * rows * width)
 
 
 # ---- the planner ------------------------------------------------------------------------------------------
@@ -266,8 +329,9 @@ def model(sc: Scenario, flight: Flight) -> Any:
         if isinstance(v, np.ndarray):
             if k != "actuation":
                 raise error(sc.path, flight.table, f"params.{k}", "must be a number")
-            if v.ndim != 2:
-                raise error(sc.path, flight.table, "params.actuation", f"must be a 3 x m matrix, got shape {v.shape}")
+            if v.ndim != 2 or v.size == 0:
+                raise error(sc.path, flight.table, "params.actuation",
+                            f"must be a 3 x m matrix with m >= 1, got shape {v.shape}")
             actuation = v
     with keyed(sc, flight):
         return control.make_model(veh.model, scalars, actuation)

@@ -10,6 +10,16 @@
 
 namespace hpfvva {
 
+// SUNDIALS' error handler: its messages are kept for hpfvva's own one-line report instead of being printed to
+// stderr (warnings, error_code > 0, are dropped: the integrator's outcome reports what matters).
+struct ErrorCapture {
+  std::string last;
+  static void handler(int error_code, const char* /*module*/, const char* function, char* msg, void* data) {
+    if (error_code < 0 && data != nullptr)
+      static_cast<ErrorCapture*>(data)->last = std::string(function ? function : "") + ": " + (msg ? msg : "");
+  }
+};
+
 inline void sundials_check(int flag, const char* function) {
   if (flag < 0) throw std::runtime_error(std::string(function) + " failed with flag " + std::to_string(flag));
 }

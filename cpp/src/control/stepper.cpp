@@ -77,6 +77,7 @@ void add_counters(void* mem, IntegratorStats& s) {
 }  // namespace
 
 struct Stepper::Cvode {
+  ErrorCapture errors;
   SunContext sun;
   SerialVector y;
   SerialVector dense;  // CVodeGetDky's output
@@ -105,7 +106,7 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   const int n = m.n_state(), mc = m.n_control(), dim = 3 + n + mc;
   if (local_state.size() != n) throw SettingError("local_state", "the local state has the wrong size");
   if (control.size() != mc) throw SettingError("control", "the control has the wrong size");
-  if (!(s.t_end > 0.0)) throw SettingError("t_end", "must be positive");
+  if (!(s.t_end >= 1e-9)) throw SettingError("t_end", "must be at least 1e-9 (a shorter run is below CVODE's steps)");
   if (!(s.output_dt > 0.0)) throw SettingError("output_dt", "must be positive");
   if (!(s.rtol > 0.0)) throw SettingError("rtol", "must be positive");
   if (!(s.atol > 0.0)) throw SettingError("atol", "must be positive");
@@ -150,6 +151,7 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   void* mem = cv_->mem.get();
   sundials_check(N_VEnableFusedOps_Serial(cv_->y, SUNTRUE), "N_VEnableFusedOps_Serial");
   if (s.compiled_kernels) use_compiled_kernels(cv_->y);
+  sundials_check(CVodeSetErrHandlerFn(mem, ErrorCapture::handler, &cv_->errors), "CVodeSetErrHandlerFn");
   sundials_check(CVodeInit(mem, cvode_rhs, 0.0, cv_->y), "CVodeInit");
   sundials_check(CVodeSetUserData(mem, system_.get()), "CVodeSetUserData");
   sundials_check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
@@ -229,7 +231,8 @@ bool Stepper::step_to(double target) {
     const int flag = CVode(mem, tstop, cv_->y, &t_, CV_ONE_STEP);
     if (flag < 0) {
       res_.end = SimulationEnd::failed;
-      res_.message = std::string("CVode failed (") + CVodeGetReturnFlagName(flag) + ") at " + where(t_, yd);
+      res_.message = std::string("CVode failed (") + CVodeGetReturnFlagName(flag) +
+                     (cv_->errors.last.empty() ? "" : ": " + cv_->errors.last) + ") at " + where(t_, yd);
       ended_ = true;
       return false;
     }

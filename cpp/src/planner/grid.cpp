@@ -30,6 +30,11 @@ Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spaci
       throw SettingError("upper", msg.str());
     }
     const double cells = extent / spacing;
+    if (!(cells < 1e9)) {
+      std::ostringstream msg;
+      msg << "gives " << cells << " cells on axis " << names[k] << ", beyond any grid";
+      throw SettingError("spacing", msg.str());
+    }
     const double rounded = std::round(cells);
     if (rounded < 2.0 || std::abs(cells - rounded) > 1e-6 * std::max(1.0, rounded)) {
       std::ostringstream msg;

@@ -119,6 +119,8 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
   use_compiled_kernels(y);
   for (int k = 0; k < dims; ++k) y.data()[k] = start[k];
   IntegratorMemory<ERKStepFree> mem(ERKStepCreate(path_rhs, 0.0, y, sun));
+  ErrorCapture errors;
+  sundials_check(ERKStepSetErrHandlerFn(mem.get(), ErrorCapture::handler, &errors), "ERKStepSetErrHandlerFn");
   sundials_check(ERKStepSetUserData(mem.get(), &ctx), "ERKStepSetUserData");
   sundials_check(ERKStepSetTableNum(mem.get(), ARKODE_DORMAND_PRINCE_7_4_5), "ERKStepSetTableNum");
   sundials_check(ERKStepSStolerances(mem.get(), settings.rtol, atol), "ERKStepSStolerances");
@@ -142,7 +144,8 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     if (flag < 0) {
       path.status = PathStatus::failed;
       path.message =
-          "ERKStepEvolve failed with flag " + std::to_string(flag) + " at arc length " + std::to_string(reached_s);
+          "ERKStepEvolve failed with flag " + std::to_string(flag) + (errors.last.empty() ? "" : " (" + errors.last + ")") +
+          " at arc length " + std::to_string(reached_s);
       break;
     }
     s = reached_s;

@@ -1,4 +1,5 @@
-"""Writing plans and runs: every file of an output folder is written here (each atomically)."""
+"""Writing plans and runs: every file of an output folder is written here, the folder as a whole atomically
+(outputs.folder)."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .files import write_animation, write_csv, write_figure, write_json, write_npz
+from .folder import output_folder
 
 
 def write_figures(out: Path, figs: list) -> None:
@@ -34,11 +36,11 @@ def write_plan(p: Any, out: Path, plots: bool = True) -> Path:
               "goal": f.spec.goal, "start": p.path[0]}
     header = ["t", "x", "y"] + (["z"] if f.dims == 3 else [])
     summary = p.summary()
-    out.mkdir(parents=True, exist_ok=True)
-    write_npz(out / "field.npz", **arrays)
-    write_csv(out / "path.csv", header, np.column_stack([p.arc_length, p.path]))
-    write_figures(out, figs)
-    write_json(out / "summary.json", summary)
+    with output_folder(out) as tmp:
+        write_npz(tmp / "field.npz", **arrays)
+        write_csv(tmp / "path.csv", header, np.column_stack([p.arc_length, p.path]))
+        write_figures(tmp, figs)
+        write_json(tmp / "summary.json", summary)
     return out
 
 
@@ -64,16 +66,16 @@ def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) ->
         from ..plotting import multi_figures, run_figures
 
         figs = multi_figures(res) if res.multi else run_figures(res)
-    out.mkdir(parents=True, exist_ok=True)
-    for r in res.runs:
-        _write_vehicle(r, out, f"-{r.setup.vehicle.name}" if res.multi else "")
-    if res.multi:
-        header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
-        write_csv(out / "separation.csv", header, np.column_stack([res.t, res.separation]))
-    write_figures(out, figs)
-    if animate:
-        from ..plotting import animation
+    with output_folder(out) as tmp:
+        for r in res.runs:
+            _write_vehicle(r, tmp, f"-{r.setup.vehicle.name}" if res.multi else "")
+        if res.multi:
+            header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
+            write_csv(tmp / "separation.csv", header, np.column_stack([res.t, res.separation]))
+        write_figures(tmp, figs)
+        if animate:
+            from ..plotting import animation
 
-        write_animation(out / "animation.gif", *animation(res))
-    write_json(out / "summary.json", res.summary())
+            write_animation(tmp / "animation.gif", *animation(res))
+        write_json(tmp / "summary.json", res.summary())
     return out

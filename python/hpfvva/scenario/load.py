@@ -9,6 +9,7 @@ import os
 import re
 import stat
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -76,6 +77,8 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
     if kind == "extra_forbidden":
         known = list(getattr(cls, "model_fields", {})) if cls is not None else []
         close = difflib.get_close_matches(str(key), known, n=1, cutoff=0.5)
+        if not str(key).strip():
+            return repr(key), f"unknown key {key!r} (known keys: {', '.join(known)})"
         return key, f"unknown key (did you mean '{close[0]}'?)" if close else \
             f"unknown key (known keys: {', '.join(known)})"
     if kind == "missing":
@@ -84,6 +87,9 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
         return key, f"must be a number, got {got}"
     if kind in ("int_type", "int_parsing", "int_from_float"):
         return key, f"must be an integer, got {got}"
+    if kind == "string_pattern_mismatch":
+        return key, (f"must be a safe file name (letters, digits, '.', '_', '-'; 1 to 64 characters, not starting "
+                     f"with '.' or '-'), got {got}")
     if kind == "string_type":
         return key, f"must be a string, got {got}"
     if kind == "bool_type":
@@ -191,14 +197,20 @@ def read_grey(path: Path, table: str, key: str, file: Path) -> np.ndarray:
     if not stat.S_ISREG(st.st_mode):
         raise error(path, table, key, f"image {file} is not a regular file")
     try:
-        with Image.open(file) as img:
+        with warnings.catch_warnings():  # PIL's own decompression-bomb warning: the cap below says it in one line
+            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
+            img = Image.open(file)
+        with img:
             if img.width * img.height > MAX_IMAGE_PIXELS:
                 raise error(path, table, key, f"image {file} has {img.width} x {img.height} pixels, more than the "
                                               f"{MAX_IMAGE_PIXELS:,} this tool reads")
             grey = np.asarray(img.convert("L"), dtype=float) / 255.0
     except ScenarioError:
         raise
-    except (UnidentifiedImageError, OSError, ValueError, Image.DecompressionBombError) as exc:
+    except Image.DecompressionBombError:
+        raise error(path, table, key, f"image {file} has more than the {MAX_IMAGE_PIXELS:,} pixels this tool "
+                                      "reads") from None
+    except (UnidentifiedImageError, OSError, ValueError) as exc:
         raise error(path, table, key, f"cannot read image {file}: {exc}") from None
     if grey.ndim != 2 or grey.size == 0:
         raise error(path, table, key, f"image {file} has no pixels")

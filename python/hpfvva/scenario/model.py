@@ -67,6 +67,9 @@ Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Fraction = Annotated[float, Field(ge=0, le=1)]
 Names = dict[str, float]  # inline tables of name = number (state, control, u_min, u_max, noise.std)
+# Scenario and vehicle names name output folders and files: a safe file name, never a path.
+SAFE_NAME = r"^[A-Za-z0-9_][A-Za-z0-9._-]{0,63}$"
+FileName = Annotated[str, Field(pattern=SAFE_NAME)]
 
 
 # The checks that span tables (load.check), run after every assignment inside a loaded scenario.
@@ -104,6 +107,12 @@ class Table(BaseModel):
         return f"{type(self).__name__}({head + (', ' if keys else '') if head else ''}{keys})"
 
     __str__ = __repr__
+
+
+def safe_name(text: str) -> str:
+    """text as a safe file name: characters other than letters, digits, '.', '_', '-' become '_'."""
+    out = "".join(c if c.isascii() and (c.isalnum() or c in "._-") else "_" for c in text)[:64]
+    return out if out and out[0] not in ".-" else "_" + out[:63]
 
 
 def attach(root: Table) -> None:
@@ -324,7 +333,7 @@ class Vehicle(Table):
 class FleetVehicle(Vehicle):
     """One of [[vehicles]]: a vehicle with its own field and controller."""
 
-    name: str
+    name: FileName
     radius: Positive = 0.5
     avoid: bool = False
     replan_rate: Positive = 5.0
@@ -400,7 +409,7 @@ class Flight:
 class Scenario(Table):
     """A whole scenario file. `path` (not a key) is the file it was read from."""
 
-    name: str | None = None
+    name: FileName | None = None
     command: Literal["run", "plan"] = "run"
     world: World | None = None
     vehicle: Vehicle | None = None
@@ -425,8 +434,10 @@ class Scenario(Table):
 
     @property
     def title(self) -> str:
-        """`name`, or the file's stem."""
-        return self.name if self.name is not None else self._path.stem
+        """`name`, or the file's stem made a safe file name."""
+        if self.name is not None:
+            return self.name
+        return safe_name(self._path.stem)
 
     @property
     def flights(self) -> list[Flight]:
