@@ -201,7 +201,7 @@ def check_grid_size(sc: Scenario) -> None:
     """A grid too fine or too large for memory is refused before any of it is allocated (in floats: an extent
     of 1e308 or a spacing of 1e-300 does not overflow here)."""
     w = sc.world
-    cells = [(w.upper[k] - w.lower[k]) / w.resolution for k in range(w.dims)]
+    cells = [(float(w.upper[k]) - float(w.lower[k])) / w.resolution for k in range(w.dims)]  # inf, no warning
     nodes = math.prod(c + 1 for c in cells) if all(math.isfinite(c) for c in cells) else math.inf
     if not nodes < 2**40:
         raise error(sc.path, "world", "resolution", f"a grid of {' x '.join(f'{c + 1:.3g}' for c in cells)} nodes "

@@ -61,7 +61,7 @@ def _split(loc: tuple) -> tuple[list, str | None, type | None]:
         else:
             break
         i += 1
-    key = ".".join(str(x) for x in loc[i:]) or None
+    key = ".".join(str(x) for x in loc[i:]) if i < len(loc) else None
     return parts, key, cls
 
 
