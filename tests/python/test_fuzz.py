@@ -15,7 +15,7 @@ from hypothesis import HealthCheck, given, settings
 from mutations import mutated_scenarios, write
 
 
-@settings(max_examples=150, deadline=None, derandomize=True, database=None,
+@settings(max_examples=250, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(case=mutated_scenarios())
 def test_every_mutation_keeps_the_exit_status_contract(tmp_path_factory, case):

@@ -126,10 +126,14 @@ def test_directional_sigmas_name_their_key(cli, tmp_path):
 
 
 def test_integrator_messages_never_reach_stderr_raw(cli, tmp_path):
-    p = edited(tmp_path, FAST, {"simulation.rtol": 1e-300, "simulation.t_end": 3.0})
-    res = cli("run", str(p), "-o", str(tmp_path / "o"), "--no-plots")
-    assert res.returncode in (0, 1), res.stderr
+    # K_u = 1e200: CVODE's corrector fails at t = 0 (the build before this printed "[CVODE ERROR] ..." raw)
+    p = edited(tmp_path, FAST, {"controller.k_u": 1e200, "simulation.t_end": 5.0})
+    out = tmp_path / "o"
+    res = cli("run", str(p), "-o", str(out), "--no-plots")
+    assert res.returncode == 0, res.stderr
     assert "[CVODE" not in res.stderr and "[ARKODE" not in res.stderr, res.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "corrector convergence test failed" in summary["message"]
 
 
 def test_out_that_cannot_be_a_folder(cli, tmp_path):
