@@ -44,7 +44,7 @@ target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
   Eigen3::Eigen CHOLMOD::CHOLMOD
   SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
-  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)
+  SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared ${CMAKE_DL_LIBS})
 target_compile_options(hpfvva_core PRIVATE -Wall -Wextra)
 
 if(SKBUILD)

@@ -20,6 +20,7 @@ void bind_geometry(py::module_& m) {
                                return py::make_tuple(g.shape[0], g.shape[1], g.shape[2]);
                              })
       .def_property_readonly("size", &Grid::size)
+      .def_property_readonly("tie", &Grid::tie, "Distances within this of a threshold count as on it.")
       .def("__repr__", [](const Grid& g) {
         std::string s = "Grid(" + std::to_string(g.shape[0]) + " x " + std::to_string(g.shape[1]);
         if (g.dims == 3) s += " x " + std::to_string(g.shape[2]);

@@ -254,6 +254,30 @@ void bind_plan_result(py::module_& m) {
 // The planner, the replanner and direct use of the stencil and solver.
 void bind_plan_functions(py::module_& m) {
   m.def(
+      "polyline_distances",
+      [](PointArray points, PointArray path) {
+        if (points.ndim() != 2 || path.ndim() != 2 || points.shape(1) != path.shape(1) || points.shape(1) < 2 ||
+            points.shape(1) > 3)
+          throw std::invalid_argument("points and path must be N x d and M x d arrays, d = 2 or 3");
+        const int d = static_cast<int>(points.shape(1));
+        auto to_vec = [d](const PointArray& a) {
+          std::vector<Vec3> v(static_cast<std::size_t>(a.shape(0)), Vec3{0.0, 0.0, 0.0});
+          auto u = a.unchecked<2>();
+          for (py::ssize_t i = 0; i < a.shape(0); ++i)
+            for (int k = 0; k < d; ++k) v[i][k] = u(i, k);
+          return v;
+        };
+        const std::vector<Vec3> p = to_vec(points), q = to_vec(path);
+        std::vector<double> out;
+        {
+          py::gil_scoped_release release;
+          out = polyline_distances(p, q, d);
+        }
+        return py::array(py::cast(out));
+      },
+      py::arg("points"), py::arg("path"),
+      "Distance from each point (N x d) to the polyline through path (M x d): proposition 3's deviation.");
+  m.def(
       "plan",
       [](const PlannerSettings& s) {
         py::gil_scoped_release release;

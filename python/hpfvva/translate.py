@@ -249,7 +249,7 @@ def fitness(world: World, spec: Any, g: Any) -> tuple[np.ndarray, list]:
                                                  world.upper[2] if world.dims == 3 else 0.0))
     regions = spec.fitness_regions
     for shp, reg in zip(shapes(world, regions), regions, strict=True):
-        inside = geometry.signed_distances([shp], np.ascontiguousarray(pts)) <= 0.0
+        inside = geometry.signed_distances([shp], np.ascontiguousarray(pts)) <= g.tie  # the core's tie rule
         beta[inside] = reg.value
         if reg.value == 0.0:
             forbidden.append(shp)

@@ -54,7 +54,7 @@ TEST(Geometry, NodeMarkingIsConservative) {
   const auto mask = mark_nodes(g, shapes, margin);
   for (std::int64_t i = 0; i < g.size(); ++i) {
     const double d = signed_distance(shapes, g.node(i));
-    EXPECT_EQ(mask[i] != 0, d < margin) << i;
+    EXPECT_EQ(mask[i] != 0, d < margin - g.tie()) << i;  // a node on the margin (to 1e-7 of a cell) is free
   }
   // Every cell whose four nodes are free lies outside the geometry: sample points inside such cells.
   std::mt19937 rng(5);

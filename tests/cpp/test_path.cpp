@@ -110,3 +110,29 @@ TEST(Replanner, MatchesAFreshPlanAndKeepsTheAnalysis) {
   EXPECT_EQ(rp.replans(), 4);
   EXPECT_EQ(rp.analyses(), 1);
 }
+
+// Issue 15: ties in node-in-shape tests are not decided by rounding. A world mirror-symmetric about x = 3 with a
+// goal radius that is an exact multiple of the spacing (the build before this counted 11 goal nodes, lopsided,
+// and ln W differed from its mirror by 0.12).
+TEST(Planner, MirrorSymmetricWorldGivesAMirrorSymmetricField) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 4, 0}, 0.1);
+  st.obstacles = {std::make_shared<BoxShape>(2, Vec3{1.0, 0.5, 0}, Vec3{1.5, 3.5, 0}),
+                  std::make_shared<BoxShape>(2, Vec3{4.5, 0.5, 0}, Vec3{5.0, 3.5, 0})};
+  st.start = {0.5, 2.0, 0.0};
+  st.goal = {3.0, 2.0, 0.0};
+  st.goal_radius = 0.2;
+  const PlanResult r = plan(st);
+  EXPECT_EQ(r.nodes.goal_cells, 13);  // the lattice points within two cells of the goal
+  const Grid& g = st.grid;
+  const auto& kind = r.field->kind();
+  const auto logw = r.field->log_attraction();
+  double worst = 0.0;
+  for (std::int64_t i = 0; i < g.shape[0]; ++i)
+    for (std::int64_t j = 0; j < g.shape[1]; ++j) {
+      const auto a = g.index(i, j, 0), b = g.index(g.shape[0] - 1 - i, j, 0);
+      ASSERT_EQ(kind[a], kind[b]) << i << " " << j;
+      if (std::isfinite(logw[a])) worst = std::max(worst, std::abs(logw[a] - logw[b]));
+    }
+  EXPECT_LT(worst, 1e-10);
+}

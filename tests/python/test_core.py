@@ -122,3 +122,23 @@ def test_defaults_live_in_the_structs():
     assert (c.k_u, c.k_lambda, s.t_end, s.output_dt, s.rtol, s.atol) == (1.0, 1.0, 30.0, 0.01, 1e-6, 1e-9)
     assert (p.sigma_forward, p.sigma_backward, p.formulation) == (1.0, 0.01, planner.Formulation.scaled)
     assert geometry.XFLOAT_SHIFT == 256
+
+
+def _numpy_polyline_distances(points, path):
+    """The reference: projection on every segment, clamped, in numpy (the Python layer's former code)."""
+    a, b = path[:-1], path[1:]
+    ab = b - a
+    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
+    t = np.clip(np.sum((points[:, None, :] - a[None]) * ab[None], axis=2) / L2[None], 0.0, 1.0)
+    return np.linalg.norm(points[:, None, :] - (a[None] + t[..., None] * ab[None]), axis=2).min(axis=1)
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_polyline_distances_match_numpy(dims):
+    rng = np.random.default_rng(dims)
+    path = np.cumsum(rng.normal(size=(40, dims)), axis=0)
+    path[7] = path[6]  # a zero-length segment
+    pts = rng.uniform(path.min(0) - 1, path.max(0) + 1, size=(300, dims))
+    ours = planner.polyline_distances(pts, path)
+    np.testing.assert_allclose(ours, _numpy_polyline_distances(pts, path), rtol=1e-12, atol=1e-12)
+    assert np.all(planner.polyline_distances(path, path) < 1e-12)  # the path's own points lie on it

@@ -1,5 +1,7 @@
 #include "hpfvva/planner/cholmod_factor.hpp"
 
+#include <dlfcn.h>
+
 #include <stdexcept>
 #include <string>
 
@@ -65,7 +67,35 @@ CholmodFactor::~CholmodFactor() {
   if (a_) cholmod_l_free_sparse(&a_, c);
 }
 
+namespace {
+// The supernodal factorization's dense kernels are OpenBLAS's; with several threads their reduction order, and
+// so the last bits of the factor, depend on the thread count (OPENBLAS_NUM_THREADS, one in a Dask worker). The
+// factorization runs with one BLAS thread, so that plans are the same whatever the thread count. The symbols
+// are looked up at run time: with another BLAS nothing is changed.
+class SingleBlasThread {
+ public:
+  SingleBlasThread() {
+    set_ = reinterpret_cast<void (*)(int)>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"));
+    auto get = reinterpret_cast<int (*)()>(dlsym(RTLD_DEFAULT, "openblas_get_num_threads"));
+    if (set_ && get) {
+      saved_ = get();
+      if (saved_ != 1) set_(1);
+    }
+  }
+  ~SingleBlasThread() {
+    if (set_ && saved_ > 1) set_(saved_);
+  }
+  SingleBlasThread(const SingleBlasThread&) = delete;
+  SingleBlasThread& operator=(const SingleBlasThread&) = delete;
+
+ private:
+  void (*set_)(int) = nullptr;
+  int saved_ = 1;
+};
+}  // namespace
+
 void CholmodFactor::factorize() {
+  const SingleBlasThread single;
   cholmod_common* c = common_.get();
   cholmod_l_factorize(a_, l_, c);
   check(c, "cholmod_l_factorize");
@@ -87,7 +117,11 @@ std::vector<double> CholmodFactor::solve(const std::vector<double>& b) {
   cholmod_dense* bd = cholmod_l_allocate_dense(n_, 1, n_, CHOLMOD_REAL, c);
   check(c, "cholmod_l_allocate_dense");
   std::copy(b.begin(), b.end(), static_cast<double*>(bd->x));
-  cholmod_dense* xd = cholmod_l_solve(CHOLMOD_A, l_, bd, c);
+  cholmod_dense* xd = nullptr;
+  {
+    const SingleBlasThread single;  // the supernodal solve's dense kernels too
+    xd = cholmod_l_solve(CHOLMOD_A, l_, bd, c);
+  }
   cholmod_l_free_dense(&bd, c);
   check(c, "cholmod_l_solve");
   std::vector<double> x(static_cast<double*>(xd->x), static_cast<double*>(xd->x) + n_);

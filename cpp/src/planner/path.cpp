@@ -194,4 +194,35 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
   return path;
 }
 
+std::vector<double> polyline_distances(const std::vector<Vec3>& points, const std::vector<Vec3>& path, int dims) {
+  std::vector<double> out(points.size(), std::numeric_limits<double>::infinity());
+  if (path.empty()) return out;
+  for (std::size_t q = 0; q < points.size(); ++q) {
+    const Vec3& p = points[q];
+    double best = std::numeric_limits<double>::infinity();
+    if (path.size() == 1) {
+      double s2 = 0.0;
+      for (int k = 0; k < dims; ++k) s2 += (p[k] - path[0][k]) * (p[k] - path[0][k]);
+      best = s2;
+    }
+    for (std::size_t i = 0; i + 1 < path.size(); ++i) {
+      const Vec3 &a = path[i], &b = path[i + 1];
+      double ab2 = 0.0, dot = 0.0;
+      for (int k = 0; k < dims; ++k) {
+        ab2 += (b[k] - a[k]) * (b[k] - a[k]);
+        dot += (p[k] - a[k]) * (b[k] - a[k]);
+      }
+      const double t = std::clamp(dot / std::max(ab2, 1e-300), 0.0, 1.0);
+      double d2 = 0.0;
+      for (int k = 0; k < dims; ++k) {
+        const double e = p[k] - (a[k] + t * (b[k] - a[k]));
+        d2 += e * e;
+      }
+      best = std::min(best, d2);
+    }
+    out[q] = std::sqrt(best);
+  }
+  return out;
+}
+
 }  // namespace hpfvva

@@ -105,7 +105,7 @@ std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Proble
 
   std::deque<std::int64_t> queue;
   for (std::int64_t i = 0; i < n; ++i)
-    if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= res.goal_radius) {
+    if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= res.goal_radius + g.tie()) {  // rim: goal
       kind[i] = kGoal;
       queue.push_back(i);
     }

@@ -82,7 +82,7 @@ class DirectionalProblem : public HarmonicProblem {
       if (kind[i] != kFree && kind[i] != kGoal) continue;
       const Vec3 p = g.node(i);
       for (const auto& r : st_.regions)
-        if (r.shape->signed_distance(p) <= 0.0) {
+        if (r.shape->signed_distance(p) <= g.tie()) {  // on its edge: inside
           nodes_.push_back(i);
           dirs_.push_back(r.direction);
           cond[i] = st_.sigma_forward;
@@ -164,7 +164,7 @@ class WeightedProblem : public Problem {
     }
     std::int64_t start_nodes = 0;
     for (std::int64_t i = 0; i < n; ++i)
-      if (kind[i] == kFree && distance(g.node(i), st_.start, g.dims) <= start_radius()) {
+      if (kind[i] == kFree && distance(g.node(i), st_.start, g.dims) <= start_radius() + g.tie()) {
         kind[i] = kStart;
         ++start_nodes;
       }

@@ -31,6 +31,11 @@ class Grid:
     def spacing(self) -> float:
         ...
     @property
+    def tie(self) -> float:
+        """
+        Distances within this of a threshold count as on it.
+        """
+    @property
     def upper(self) -> typing.Annotated[list[float], "FixedSize(3)"]:
         ...
 class Shape:

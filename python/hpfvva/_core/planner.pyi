@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'plan', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
@@ -655,6 +655,10 @@ def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
 def plan(settings: PlannerSettings) -> PlanResult:
     """
     Solve eq. (1), (3) or (4) and trace the kinematic path of eq. (2).
+    """
+def polyline_distances(points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], path: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.ndarray:
+    """
+    Distance from each point (N x d) to the polyline through path (M x d): proposition 3's deviation.
     """
 def solve_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], open_boundary: bool = False, extended: bool = False) -> numpy.typing.NDArray[numpy.float64]:
     """

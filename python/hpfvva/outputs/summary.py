@@ -63,19 +63,14 @@ def plan_summary(p: Any) -> dict[str, Any]:
 
 
 def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
-    """Max and mean distance from each point to the polyline `path` (None for a one-point path)."""
+    """Max and mean distance from each point to the polyline `path` (None for a one-point path), in the core."""
     if len(path) < 2:
         return None
-    a, b = path[:-1], path[1:]
-    ab = b - a
-    L2 = np.maximum(np.sum(ab * ab, axis=1), 1e-300)
-    best = np.full(len(points), np.inf)
-    for start in range(0, len(points), 256):
-        q = points[start : start + 256, None, :]
-        t = np.clip(np.sum((q - a[None]) * ab[None], axis=2) / L2[None], 0.0, 1.0)
-        d = np.linalg.norm(q - (a[None] + t[..., None] * ab[None]), axis=2)
-        best[start : start + 256] = d.min(axis=1)
-    return {"max": float(best.max()), "mean": float(best.mean())}
+    from .. import _core
+
+    d = _core.planner.polyline_distances(np.ascontiguousarray(points, dtype=float),
+                                         np.ascontiguousarray(path, dtype=float))
+    return {"max": float(d.max()), "mean": float(d.mean())}
 
 
 def run_summary(run: Any, obstacles: list) -> dict[str, Any]:

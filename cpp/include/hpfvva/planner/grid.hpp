@@ -35,6 +35,10 @@ struct Grid {
     return node(a[0], a[1], a[2]);
   }
   bool on_boundary(std::int64_t n) const;
+  // Node-in-shape decisions (obstacle margins, goal and start regions, directional and fitness regions) treat
+  // distances within this of the threshold as on it, so that floating-point rounding of node coordinates never
+  // decides a tie: a mirror-symmetric world gets a mirror-symmetric node marking.
+  double tie() const { return 1e-7 * spacing; }
   bool contains(const Vec3& p, double slack = 0.0) const;
 };
 

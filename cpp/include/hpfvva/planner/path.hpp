@@ -33,6 +33,10 @@ struct KinematicPath {
   long steps = 0, rhs_evals = 0;
 };
 
+// Distance from each point to the polyline through `path` (over the first dims coordinates): how far a dynamic
+// trajectory strays from the kinematic path of eq. (2) (proposition 3). A one-point path: the distance to it.
+std::vector<double> polyline_distances(const std::vector<Vec3>& points, const std::vector<Vec3>& path, int dims);
+
 KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstacles, const Vec3& start,
                              const Vec3& goal, double goal_radius, const PathSettings& settings);
 
