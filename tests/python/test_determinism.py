@@ -41,3 +41,59 @@ def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):
             assert a.read_bytes() == b.read_bytes(), rel
         compared += 1
     assert compared > 50
+
+
+MIRRORED = """
+name = "mirror"
+[world]
+dims = 2
+lower = [0.0, 0.0]
+upper = [6.0, 4.0]
+resolution = 0.1
+[[world.obstacles]]
+shape = "sphere"
+center = [1.6, 2.8]
+radius = 0.5
+[[world.obstacles]]
+shape = "sphere"
+center = [4.4, 2.8]
+radius = 0.5
+[field]
+type = "harmonic"
+goal = [3.0, 2.0]
+goal_radius = 0.2
+[vehicle]
+model = "spherical"
+position = [{x}, 1.5, 1.0]
+state = {{ v = 0.1, theta = 1.5707963, phi = {phi} }}
+[controller]
+k_u = 2.0
+k_lambda = 2.0
+[simulation]
+t_end = 25.0
+output_dt = 0.05
+"""
+
+
+def test_mirrored_starts_in_a_mirror_symmetric_world_plan_mirrored_paths(tmp_path):
+    # The field is mirror-symmetric (tests/cpp: Planner.MirrorSymmetricWorldGivesAMirrorSymmetricField), so the
+    # kinematic paths of eq. (2) from mirrored starts are mirror images. (The vehicles' own runs are not: the
+    # actuation matrix of eq. (57) couples u4 into v and phi, which is not mirror-symmetric.)
+    import math
+
+    import hpfvva
+    import numpy as np
+
+    plans = []
+    for x, phi in ((0.5, 0.0), (5.5, math.pi)):
+        p = tmp_path / f"m{x}.toml"
+        p.write_text(MIRRORED.format(x=x, phi=phi))
+        plans.append(hpfvva.plan(hpfvva.load_scenario(p)))
+    a, b = plans
+    assert a.status == b.status == "reached"
+    assert a.summary()["goal_cells"] == b.summary()["goal_cells"] == 13
+    assert abs(a.summary()["path_length"] - b.summary()["path_length"]) < 1e-4  # the build before: 0.013
+    mirrored = b.path.copy()
+    mirrored[:, 0] = 6.0 - mirrored[:, 0]
+    n = min(len(a.path), len(mirrored))
+    assert np.abs(a.path[:n] - mirrored[:n]).max() < 1e-4
