@@ -88,7 +88,8 @@ void bind_control(py::module_& m) {
       .def_readwrite("max_steps", &SimulationSettings::max_steps)
       .def_readwrite("max_events", &SimulationSettings::max_events)
       .def_readwrite("compiled_kernels", &SimulationSettings::compiled_kernels)
-      .def_readwrite("exact_jacobian", &SimulationSettings::exact_jacobian);
+      .def_readwrite("exact_jacobian", &SimulationSettings::exact_jacobian)
+      .def_readwrite("arrival_distance", &SimulationSettings::arrival_distance);
 
   py::enum_<SimulationEnd>(m, "SimulationEnd")
       .value("completed", SimulationEnd::completed)
@@ -118,6 +119,7 @@ void bind_control(py::module_& m) {
       .def_readonly("end", &SimulationResult::end)
       .def_readonly("message", &SimulationResult::message)
       .def_readonly("t_final", &SimulationResult::t_final)
+      .def_readonly("arrived", &SimulationResult::arrived)
       .def_readonly("integrator", &SimulationResult::integrator)
       .def_readonly("barrier", &SimulationResult::barrier)
       .def_readonly("min_clearance", &SimulationResult::min_clearance)
@@ -147,6 +149,7 @@ void bind_control(py::module_& m) {
           "A new reference field from now on (the integrator restarts from the current state).")
       .def("reseed", &Stepper::reseed, py::arg("seed"))
       .def_property_readonly("time", &Stepper::time)
+      .def_property_readonly("min_distance", &Stepper::min_distance)
       .def_property_readonly("ended", &Stepper::ended)
       .def_property_readonly("state", &Stepper::state)
       .def("result", &Stepper::result);

@@ -68,6 +68,8 @@ class Run:
     status: str
     message: str | None
     summary_fields: dict[str, Any] = field(default_factory=dict)
+    arrival_time: float | None = None  # first time within goal_tolerance (None: never)
+    at_rest_short: float | None = None  # the distance, when the vehicle ended at rest short of its target
 
     def __repr__(self) -> str:
         return (f"Run({self.setup.vehicle.name}, {self.status}, final distance {float(self.result.distance[-1]):.4g},"
@@ -119,7 +121,7 @@ def classify(run_t: np.ndarray, result: Any, reference: Any, model: Any, local_s
         return end, result.message
     t = run_t
     d = float(result.distance[-1])
-    if d <= goal_tolerance:
+    if d <= goal_tolerance or result.arrived:  # arrived: stopped at goal_tolerance (stop_on_arrival)
         return "converged", None
     speed = float(np.linalg.norm(model.global_velocity(local_state_end)))
     p_end = position[-1]
@@ -136,14 +138,50 @@ def classify(run_t: np.ndarray, result: Any, reference: Any, model: Any, local_s
     return "timeout", f"not converged by t_end {where}"
 
 
-def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> Run:
-    from .outputs import run_summary
+def arrival_time(t: np.ndarray, distance: np.ndarray, tolerance: float) -> float | None:
+    """The first time within `tolerance` of the target (goal fields) or the path (line, orbit, spiral), from the
+    output rows, the crossing interpolated linearly between the two rows around it; None if never."""
+    inside = np.nonzero(distance <= tolerance)[0]
+    if inside.size == 0:
+        return None
+    k = int(inside[0])
+    if k == 0:
+        return float(t[0])
+    d0, d1 = float(distance[k - 1]), float(distance[k])
+    return float(t[k - 1] + (d0 - tolerance) / (d0 - d1) * (t[k] - t[k - 1]))
 
+
+def at_rest_short(run: Run) -> float | None:
+    """Contract v2: the distance to the target when the vehicle's speed stays below 1% of the reference speed at
+    its position over the last 10% of the run while that reference is non-zero; None otherwise."""
+    t = run.t
+    window = t >= t[-1] - 0.1 * (t[-1] - t[0])
+    ref = np.linalg.norm(run.reference_velocity[window], axis=1)
+    if not window.any() or not np.all(ref > 0):
+        return None
+    speed = np.linalg.norm(np.array([run.setup.model.global_velocity(lam) for lam in run.local_state[window]]),
+                           axis=1)
+    return float(run.result.distance[-1]) if np.all(speed < 0.01 * ref) else None
+
+
+def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> Run:
     run = Run(sc, setup, result, "", None)
     run.status, run.message = classify(run.t, result, setup.reference, setup.model, run.local_state[-1],
                                        run.position, sc.simulation.goal_tolerance, setup.simulation.t_end)
-    run.summary_fields = run_summary(run, obstacles)
+    run.arrival_time = arrival_time(run.t, np.asarray(result.distance), sc.simulation.goal_tolerance)
+    run.at_rest_short = at_rest_short(run)
+    if run.at_rest_short is not None:
+        note = (f"at rest {run.at_rest_short:.4g} short of the target (speed below 1% of the reference over the "
+                "last 10% of the run)")
+        run.message = f"{run.message}; {note}" if run.message else note
+    _summarise(run, obstacles)
     return run
+
+
+def _summarise(run: Run, obstacles: list) -> None:
+    from .outputs import run_summary
+
+    run.summary_fields = run_summary(run, obstacles)
 
 
 def _stepper(sc: Scenario, s: VehicleSetup, obstacles: list) -> Any:
@@ -244,6 +282,9 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
         for st in steppers:
             st.advance(target)
         t = target
+        if sc.simulation.stop_on_arrival and all(
+                st.min_distance <= sc.simulation.goal_tolerance for st in steppers):
+            break  # every vehicle has arrived (to within this segment)
     runs = [_finish(sc, s, st.result(), obstacles) for s, st in zip(setups, steppers, strict=True)]
     # Separation on the common output times (a vehicle whose run ended stays where it ended).
     n_rows = max(len(r.t) for r in runs)
@@ -257,10 +298,31 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
     separation = (np.column_stack([np.linalg.norm(pos[a] - pos[b], axis=1) for a, b in pairs]) if pairs
                   else np.zeros((n_rows, 0)))
     names = [s.vehicle.name for s in setups]
+    _collisions(runs, pairs, separation, names, obstacles)
     replanning = {names[i]: {"rate": setups[i].vehicle.replan_rate, "replans": rp.replans,
                              "symbolic_analyses": rp.analyses, "seconds": rp.seconds,
                              "last_flat_cells": rp.last_flat_cells} for i, rp in replanners.items()}
     return RunResult(sc, runs, separation, [(names[a], names[b]) for a, b in pairs], replanning)
+
+
+def _collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.ndarray, names: list[str],
+                obstacles: list) -> None:
+    """Contract v2: two vehicles closer than the sum of their radii have collided; their status says so."""
+    t = max((r.t for r in runs), key=len)
+    for k, (a, b) in enumerate(pairs):
+        limit = runs[a].setup.vehicle.radius + runs[b].setup.vehicle.radius
+        hit = np.nonzero(separation[:, k] < limit)[0]
+        if hit.size == 0:
+            continue
+        i = int(hit[0])
+        for me, other in ((a, b), (b, a)):
+            r = runs[me]
+            if r.status == "failed":
+                continue
+            r.status = "collided"
+            r.message = (f"collided with {names[other]}: separation {separation[i, k]:.4g} below the radii sum "
+                         f"{limit:g} at t = {t[i]:g}")
+            _summarise(r, obstacles)
 
 
 __all__ = ["STATUSES", "Run", "RunResult", "VehicleSetup", "classify", "run", "setup_vehicle"]

@@ -393,6 +393,8 @@ def simulation_settings(sc: Scenario, m: Any) -> Any:
     ss.output_dt = min(ss.output_dt, ss.t_end)
     if sim.jacobian is not None:
         ss.exact_jacobian = sim.jacobian == "exact"
+    if sim.stop_on_arrival and not sc.multi:  # several vehicles: the loop ends when every one has arrived
+        ss.arrival_distance = sim.goal_tolerance
     if sim.noise is not None:
         ss.noise_std = _named(sc, "simulation.noise", "std", sim.noise.std, list(m.control_names), 0.0, "control")
         if sim.noise.seed is not None:

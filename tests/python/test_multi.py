@@ -37,7 +37,12 @@ def test_without_avoidance_the_vehicles_meet(scenarios_dir, tmp_path):
     text = (scenarios_dir / "paper" / "fig21-24-antipodal.toml").read_text().replace("avoid = true", "avoid = false")
     (tmp_path / "s.toml").write_text(text)
     r = hpfvva.run(hpfvva.load_scenario(tmp_path / "s.toml"))
-    assert r.summary()["min_separation"] < 0.5  # the avoidance above is what kept them apart
+    s = r.summary()
+    assert s["min_separation"] < 0.5  # the avoidance above is what kept them apart
+    # contract v2: a separation below the radii sum is a collision, for both vehicles and overall
+    assert s["status"] == "collided"
+    assert {v["status"] for v in s["vehicles"].values()} == {"collided"}
+    assert "below the radii sum 1.5" in s["vehicles"]["a"]["message"]
 
 
 def test_avoid_needs_a_harmonic_field(cli, scenarios_dir, tmp_path):

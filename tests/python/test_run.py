@@ -9,6 +9,7 @@ import math
 import hpfvva
 import numpy as np
 import pytest
+from conftest import SCENARIOS as ROOT_SCENARIOS
 from scipy.integrate import solve_ivp
 
 G0 = 9.81
@@ -283,3 +284,31 @@ def test_fixed_wing_needs_positive_speed(cli, tmp_path):
     res = cli("run", str(p), "-o", str(tmp_path / "out"))
     assert res.returncode == 2
     assert "[vehicle] state.v" in res.stderr and "v > 0" in res.stderr
+
+
+def test_arrival_time_and_stop_on_arrival(tmp_path):
+    import tomllib
+
+    import tomli_w
+
+    src = ROOT_SCENARIOS / "paper" / "fig25-29-spherical-target.toml"
+    doc = tomllib.loads(src.read_text())
+    full = hpfvva.run(hpfvva.load_scenario(src)).summary()
+    arrival = full["arrival_time"]
+    assert arrival is not None and 0 < arrival < full["t_final"]
+    doc["simulation"]["stop_on_arrival"] = True
+    (tmp_path / "stop.toml").write_text(tomli_w.dumps(doc))
+    stopped = hpfvva.run(hpfvva.load_scenario(tmp_path / "stop.toml")).summary()
+    # the run ends at the crossing CVODE locates; the summary's arrival_time interpolates the output rows
+    assert stopped["status"] == "converged"
+    assert stopped["final_distance"] == pytest.approx(doc["simulation"]["goal_tolerance"], abs=1e-9)
+    assert abs(stopped["t_final"] - arrival) < doc["simulation"]["output_dt"]
+    assert stopped["arrival_time"] == pytest.approx(stopped["t_final"], abs=1e-9)
+
+
+def test_at_rest_short_of_the_target_is_reported(tmp_path):
+    s = hpfvva.run(hpfvva.load_scenario(ROOT_SCENARIOS / "paper" / "fig25-29-printed-stalls.toml")).summary()
+    assert s["status"] == "stalled" and s["at_rest_short"] == pytest.approx(s["final_distance"])
+    assert "at rest" in s["message"] and f"{s['final_distance']:.4g}" in s["message"]
+    line = hpfvva.run(hpfvva.load_scenario(ROOT_SCENARIOS / "paper" / "fig14-20-fixed-wing-line.toml")).summary()
+    assert line["at_rest_short"] is None  # flying along its line at the commanded speed

@@ -115,6 +115,7 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
     throw SettingError("output_dt", "t_end / output_dt asks for more than 1e9 output rows (" +
                                         std::to_string(n_rows) + ")");
   system_ = std::make_unique<VvaSystem>(m, *field_, &obstacles_, controller_);
+  if (s.arrival_distance > 0.0) system_->set_arrival_distance(s.arrival_distance);
   const Barrier& barrier = system_->barrier();
   for (int i = 0; i < mc; ++i)
     if (control[i] < barrier.lower(i) || control[i] > barrier.upper(i))
@@ -147,6 +148,10 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   // A control that starts on its bound with the attractor pushing outward starts held.
   system_->barrier().start(yd + 3 + n, system_->rates(yd).q.data());
   record(0.0, yd);
+  if (s.arrival_distance > 0.0 && res_.distance.back() <= s.arrival_distance) {
+    res_.arrived = true;  // stop_on_arrival, and already there
+    ended_ = true;
+  }
 
   void* mem = cv_->mem.get();
   sundials_check(N_VEnableFusedOps_Serial(cv_->y, SUNTRUE), "N_VEnableFusedOps_Serial");
@@ -202,6 +207,7 @@ void Stepper::record(double t, const double* y) {
   res_.e_p.push_back((r.pr - r.g).squaredNorm());          // eq. (27)
   res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());  // eq. (20)
   res_.distance.push_back(field_->distance(Eigen::Map<const Vector3d>(y)));
+  min_distance_ = std::min(min_distance_, res_.distance.back());
   const Barrier& b = system_->barrier();
   for (int i = 0; i < system_->m(); ++i) res_.barrier.max_abs_q = std::max(res_.barrier.max_abs_q, std::abs(r.q[i]));
   for (int i : b.bounded()) res_.barrier.max_abs_q_bounded = std::max(res_.barrier.max_abs_q_bounded, std::abs(r.q[i]));
@@ -255,6 +261,10 @@ bool Stepper::step_to(double target) {
       if (system_->has_contact() && info[system_->contact_slot()]) {
         res_.end = SimulationEnd::collided;
         res_.message = "entered an obstacle at " + where(t_, yd);
+        stop = true;
+      }
+      if (!stop && system_->arrival_slot() >= 0 && info[system_->arrival_slot()]) {
+        res_.arrived = true;  // stop_on_arrival: a complete run that ends here
         stop = true;
       }
       if (stop) {

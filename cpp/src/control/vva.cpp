@@ -103,7 +103,9 @@ void VvaSystem::jacobian(const double* y, double* jac) const {
   }
 }
 
-int VvaSystem::n_roots() const { return barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0); }
+int VvaSystem::n_roots() const {
+  return barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0) + (arrival_ > 0.0 ? 1 : 0);
+}
 
 // Per bounded control two slots (bounds while free; the outward push while held), then the model's
 // regularity conditions, then the clearance to the obstacles.
@@ -121,6 +123,7 @@ void VvaSystem::roots(const double* y, double* g) const {
   const Eigen::Map<const VectorXd> lam(y + 3, n_);
   for (double v : model_->regularity(lam)) g[k++] = v;
   if (has_contact()) g[k++] = signed_distance(*obstacles_, {y[0], y[1], y[2]});
+  if (arrival_ > 0.0) g[k++] = field_->distance(Eigen::Map<const Vector3d>(y)) - arrival_;
 }
 
 namespace {

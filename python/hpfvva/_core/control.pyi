@@ -162,6 +162,12 @@ class SimulationSettings:
     def __init__(self) -> None:
         ...
     @property
+    def arrival_distance(self) -> float:
+        ...
+    @arrival_distance.setter
+    def arrival_distance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def atol(self) -> float:
         ...
     @atol.setter
@@ -308,6 +314,9 @@ class SimulationResult:
     def __repr__(self) -> str:
         ...
     @property
+    def arrived(self) -> bool:
+        ...
+    @property
     def barrier(self) -> BarrierReport:
         ...
     @property
@@ -360,6 +369,9 @@ class Stepper:
         """
     @property
     def ended(self) -> bool:
+        ...
+    @property
+    def min_distance(self) -> float:
         ...
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:

@@ -104,6 +104,8 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         "min_clearance": float(r.min_clearance) if obstacles else None,
         "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
         "t_final": float(r.t_final),
+        "arrival_time": run.arrival_time,
+        "at_rest_short": run.at_rest_short,
         "final_position": run.position[-1].tolist(),
         "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
         "model": m.name,
@@ -154,6 +156,8 @@ def fleet_summary(res: Any) -> dict[str, Any]:
         "min_clearance": min(clear) if clear else None,
         "max_abs_control": controls,
         "t_final": max(s["t_final"] for s in per.values()),
+        "arrival_time": (max(s["arrival_time"] for s in per.values())
+                         if all(s["arrival_time"] is not None for s in per.values()) else None),
         "min_separation": min(mins.values()),
         "separation": mins,
         "replanning": res.replanning,

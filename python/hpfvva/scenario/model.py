@@ -355,6 +355,7 @@ class Simulation(Table):
     goal_tolerance: Positive = 0.05
     noise: Noise | None = None
     jacobian: Literal["difference", "exact"] | None = None  # None: the core's (difference quotients)
+    stop_on_arrival: bool = False  # end the run at arrival_time (several vehicles: when every one has arrived)
 
 
 class Expect(Table):

@@ -3,6 +3,7 @@
 // simulate() is one Stepper advanced to t_end; several vehicles are several Steppers driven from one loop.
 #pragma once
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <random>
 #include <string>
@@ -28,6 +29,8 @@ struct SimulationSettings {
   // CVODE's Newton matrix from the exact Jacobian of the whole right-hand side (true) or from CVODE's
   // difference quotients (false: the default, measured 5-8% faster for the same Newton iterations).
   bool exact_jacobian = false;
+  // stop_on_arrival: > 0 ends the run when the field's distance (to the target, goal or path) falls to it.
+  double arrival_distance = 0.0;
   SimulationSettings() = default;
 };
 
@@ -55,6 +58,7 @@ struct SimulationResult {
   SimulationEnd end = SimulationEnd::completed;
   std::string message;
   double t_final = 0.0;
+  bool arrived = false;  // ended by arrival_distance
   IntegratorStats integrator;
   BarrierReport barrier;
   double min_clearance;  // to the obstacles (+inf without)
@@ -78,6 +82,8 @@ class Stepper {
   // A new noise stream from now on, drawn at once.
   void reseed(std::uint64_t seed);
   double time() const { return t_; }
+  // The smallest of the field's distance over the rows recorded so far.
+  double min_distance() const { return min_distance_; }
   bool ended() const { return ended_; }
   VectorXd state() const;  // (P, lambda, u) now
   const ReferenceField& field() const { return *field_; }
@@ -111,6 +117,7 @@ class Stepper {
   double t_ = 0.0;
   bool ended_ = false;
   double wall_ = 0.0;
+  double min_distance_ = std::numeric_limits<double>::infinity();
 };
 
 SimulationResult simulate(const VehicleModel& model, const ReferenceField& field, const ShapeList& obstacles,

@@ -54,6 +54,9 @@ class VvaSystem {
   // Root slots after the barrier's: the model's regularity conditions, then obstacle contact.
   int regularity_slot() const { return barrier_.n_roots(); }
   int contact_slot() const { return has_contact() ? barrier_.n_roots() + n_regular_ : -1; }
+  // stop_on_arrival: a root where the field's distance falls to `distance` (> 0; 0: none), the last slot.
+  void set_arrival_distance(double distance) { arrival_ = distance; }
+  int arrival_slot() const { return arrival_ > 0.0 ? n_roots() - 1 : -1; }
   bool has_contact() const { return obstacles_ != nullptr && !obstacles_->empty(); }
 
  private:
@@ -64,6 +67,7 @@ class VvaSystem {
   Barrier barrier_;
   int n_, m_, n_regular_;
   VectorXd noise_;
+  double arrival_ = 0.0;
 };
 
 // Q(P, lambda, u) of eq. (14) (no barrier), for tests and diagnostics.
