@@ -21,7 +21,8 @@ py::array_t<double> over_points(PointArray pts, int cols, F&& f) {
 }
 }  // namespace
 
-void bind_control(py::module_& m) {
+// The reference fields P_r_dot(P), each vectorised over arrays of points.
+void bind_fields(py::module_& m) {
   py::class_<ReferenceField, std::shared_ptr<ReferenceField>>(m, "ReferenceField")
       .def("velocity", &ReferenceField::velocity, py::arg("position"))
       .def("distance", &ReferenceField::distance, py::arg("position"))
@@ -67,6 +68,10 @@ void bind_control(py::module_& m) {
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));
 
+}
+
+// The settings structs (defaults: the C++ constructors) and the nested results.
+void bind_settings_and_results(py::module_& m) {
   py::class_<ControllerSettings>(m, "ControllerSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())
       .def_readwrite("k_u", &ControllerSettings::k_u)
@@ -128,6 +133,10 @@ void bind_control(py::module_& m) {
                std::to_string(r.t.size()) + " rows>";
       });
 
+}
+
+// The RAII CVODE stepper, simulate() and the right-hand side for tests and diagnostics.
+void bind_integration(py::module_& m) {
   py::class_<Stepper>(m, "Stepper", "An RAII CVODE integration of the VVA system, advanced in time by the caller.")
       .def(py::init([](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field,
                        const std::vector<std::shared_ptr<Shape>>& obstacles, const Vector3d& p, const VectorXd& lam,
@@ -186,6 +195,12 @@ void bind_control(py::module_& m) {
       py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("y"), py::arg("held") = std::vector<int>{},
       "Its exact Jacobian (the field's own derivative by central differences).");
   m.attr("BARRIER_GAIN_MARGIN") = Barrier::kChosenGainMargin;
+}
+
+void bind_control(py::module_& m) {
+  bind_fields(m);
+  bind_settings_and_results(m);
+  bind_integration(m);
 }
 
 }  // namespace hpfvva_py
