@@ -26,6 +26,8 @@ void bind_fields(py::module_& m) {
   py::class_<ReferenceField, std::shared_ptr<ReferenceField>>(m, "ReferenceField")
       .def("velocity", &ReferenceField::velocity, py::arg("position"))
       .def("distance", &ReferenceField::distance, py::arg("position"))
+      .def("arrival_distance", &ReferenceField::arrival_distance, py::arg("position"),
+           "To the target point or path (a loiter's distance() is to its circle).")
       .def(
           "velocities",
           [](const ReferenceField& f, PointArray pts) {
@@ -65,6 +67,14 @@ void bind_fields(py::module_& m) {
            }),
            py::arg("field"), py::arg("goal"), py::arg("goal_radius"), py::arg("speed"), py::arg("slow_radius"),
            py::arg("altitude"), py::arg("altitude_gain"));
+  py::class_<LoiterField, ReferenceField, std::shared_ptr<LoiterField>>(m, "LoiterField")
+      .def(py::init([](std::shared_ptr<ReferenceField> inner, Vector3d goal, double radius, double speed,
+                       double blend_radius, bool planar) {
+             return std::make_shared<LoiterField>(inner, goal, radius, speed, blend_radius, planar);
+           }),
+           py::arg("inner"), py::arg("goal"), py::arg("radius"), py::arg("loiter_speed"), py::arg("blend_radius"),
+           py::arg("planar"))
+      .def_readonly("radius", &LoiterField::radius_);
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));
 
@@ -79,6 +89,8 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("u_min", &ControllerSettings::u_min)
       .def_readwrite("u_max", &ControllerSettings::u_max)
       .def_readwrite("barrier_gain", &ControllerSettings::barrier_gain)
+      .def_readwrite("feed_forward", &ControllerSettings::feed_forward)
+      .def_readwrite("feed_forward_window", &ControllerSettings::feed_forward_window)
       .def_readwrite("frozen_local_reference", &ControllerSettings::frozen_local_reference)
       .def_readwrite("local_reference", &ControllerSettings::local_reference);
   py::class_<SimulationSettings>(m, "SimulationSettings", "Defaults are the C++ constructor's.")
@@ -121,6 +133,7 @@ void bind_settings_and_results(py::module_& m) {
       .def_readonly("e_lambda", &SimulationResult::e_lambda)
       .def_readonly("e_p", &SimulationResult::e_p)
       .def_readonly("distance", &SimulationResult::distance)
+      .def_readonly("arrival_distance", &SimulationResult::arrival_distance)
       .def_readonly("end", &SimulationResult::end)
       .def_readonly("message", &SimulationResult::message)
       .def_readonly("t_final", &SimulationResult::t_final)

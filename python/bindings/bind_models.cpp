@@ -29,6 +29,9 @@ void bind_models(py::module_& m) {
            "J_u = dF/du, eq. (12)")
       .def("regularity", &VehicleModel::regularity, py::arg("local_state"))
       .def_property_readonly("regularity_names", &VehicleModel::regularity_names)
+      .def_property_readonly("stall_speed", &VehicleModel::stall_speed, "params.v_min (0: the vehicle can hover)")
+      .def_property_readonly("loiter_radius", &VehicleModel::loiter_radius,
+                             "params.loiter_radius (0: half of goal_tolerance)")
       .def_property_readonly("regularity_states", &VehicleModel::regularity_states,
                              "Per regularity condition, the index in lambda of the state it bounds.");
   m.def("list_models", &list_models);

@@ -199,7 +199,9 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("min_clearance", &KinematicPath::min_clearance)
       .def_readonly("min_boundary_clearance", &KinematicPath::min_boundary_clearance)
       .def_readonly("steps", &KinematicPath::steps)
-      .def_readonly("rhs_evals", &KinematicPath::rhs_evals);
+      .def_readonly("rhs_evals", &KinematicPath::rhs_evals)
+      .def_property_readonly("points", [](const KinematicPath& p) { return points_array(p.points, 3); },
+                             "The stored points (N x 3; z is 0 on a 2-D world).");
 
   py::class_<NodeCounts>(m, "NodeCounts")
       .def_readonly("cells", &NodeCounts::cells)
@@ -284,6 +286,15 @@ void bind_plan_functions(py::module_& m) {
         return plan(s);
       },
       py::arg("settings"), "Solve eq. (1), (3) or (4) and trace the kinematic path of eq. (2).");
+  m.def(
+      "path_from",
+      [](const PlannerSettings& s, const PlanResult& planned, const Vec3& start) {
+        py::gil_scoped_release release;
+        return path_from(s, planned, start);
+      },
+      py::arg("settings"), py::arg("plan"), py::arg("start"),
+      "The kinematic path of eq. (2) on a solved plan's field from another start (unreachable at once when the "
+      "start's cell is cut off from the goal).");
   m.def("default_margin", &default_margin, py::arg("grid"));
   py::class_<Replanner>(m, "Replanner")
       .def(py::init([](const PlannerSettings& s) {

@@ -55,6 +55,7 @@ def setup_vehicle(sc: Scenario, flight: Flight) -> VehicleSetup:
         reference = p.field.reference
     else:
         reference = translate.analytic_reference(flight)
+    reference = translate.loiter(sc, flight, m, reference)
     return VehicleSetup(flight, m, reference, p, lam0, u0, cs, translate.simulation_settings(sc, m))
 
 
@@ -168,7 +169,7 @@ def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> 
     run = Run(sc, setup, result, "", None)
     run.status, run.message = classify(run.t, result, setup.reference, setup.model, run.local_state[-1],
                                        run.position, sc.simulation.goal_tolerance, setup.simulation.t_end)
-    run.arrival_time = arrival_time(run.t, np.asarray(result.distance), sc.simulation.goal_tolerance)
+    run.arrival_time = arrival_time(run.t, np.asarray(result.arrival_distance), sc.simulation.goal_tolerance)
     run.at_rest_short = at_rest_short(run)
     if run.at_rest_short is not None:
         note = (f"at rest {run.at_rest_short:.4g} short of the target (speed below 1% of the reference over the "
@@ -242,6 +243,24 @@ def run(scenario: Scenario) -> RunResult:
     return _fly_together(scenario, setups, obstacles)
 
 
+TIE_BREAK = 0.3  # the sphere's shift to the avoider's left, as a fraction of the radii sum
+
+
+def tie_break(own: np.ndarray, other: np.ndarray, own_radius: float, other_radius: float) -> tuple[np.ndarray, float]:
+    """The sphere an avoiding vehicle at `own` plans around for a vehicle at `other`: the other's sphere shifted
+    by delta = TIE_BREAK x (radii sum) to the avoider's left (horizontally, across the line between them) and grown
+    by delta. It contains the other's own sphere, so avoidance still keeps the radii sum, and it moves the saddle
+    point of the field off the line between them: head-on, the avoider turns right, as the rules of the air say."""
+    own, other = np.asarray(own, dtype=float), np.asarray(other, dtype=float)
+    delta = TIE_BREAK * (own_radius + other_radius)
+    line = other[:2] - own[:2]
+    norm = float(np.hypot(line[0], line[1]))
+    centre = other.copy()
+    if norm > 0:
+        centre[:2] += delta * np.array([-line[1], line[0]]) / norm  # left of the line from own to other
+    return centre, other_radius + delta
+
+
 def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> RunResult:
     dims = sc.world.dims if sc.world is not None else 3
     replanners: dict[int, Any] = {}
@@ -257,11 +276,17 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
            else max(1, round(t_end / dt))) * dt
 
     def replanned(i: int, positions: list[np.ndarray]) -> Any:
-        """Vehicle i's field with every other vehicle, where it is now, as a sphere of its radius."""
+        """Vehicle i's field with every other vehicle, where it is now, as a sphere of its radius (grown by i's
+        own in the core), with the tie-break of passing right (docs/controller.md)."""
         others = [j for j in range(len(setups)) if j != i]
-        field = replanners[i].replan([translate._pad3(positions[j][:dims]) for j in others],
-                                     [setups[j].vehicle.radius for j in others])
-        return translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius)
+        centres, radii = [], []
+        for j in others:
+            c, r = tie_break(positions[i], positions[j], setups[i].vehicle.radius, setups[j].vehicle.radius)
+            centres.append(translate._pad3(c[:dims]))
+            radii.append(r)
+        field = replanners[i].replan(centres, radii)
+        ref = translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius)
+        return translate.loiter(sc, setups[i].vehicle, setups[i].model, ref)
 
     start = [s.vehicle.position for s in setups]
     for i in replanners:  # the field each avoiding vehicle starts on already knows the others

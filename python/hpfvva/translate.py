@@ -310,6 +310,24 @@ def analytic_reference(flight: Flight) -> Any:
                                spec.altitude_gain)
 
 
+def loiter(sc: Scenario, flight: Flight, m: Any, reference: Any) -> Any:
+    """Contract v2, "Outcomes": a vehicle that cannot hover (a stall speed params.v_min > 0) flying to a goal
+    loiters there, on a circle of params.loiter_radius (default half of goal_tolerance) at its stall speed; the
+    reference is wrapped so (other fields and vehicles that can hover: unchanged)."""
+    spec = flight.field
+    if m.stall_speed <= 0 or spec.type not in ("harmonic", "directional", "weighted", "attractor"):
+        return reference
+    radius = m.loiter_radius if m.loiter_radius > 0 else 0.5 * sc.simulation.goal_tolerance
+    if spec.type == "attractor":
+        goal, planar = list(spec.target), False
+    else:
+        planar = len(spec.goal) == 2
+        altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
+        goal = [*spec.goal[:2], altitude] if planar else list(spec.goal)
+    with keyed(sc, flight):
+        return control.LoiterField(reference, goal, radius, m.stall_speed, 2.0 * radius, planar)
+
+
 # ---- the vehicle and the controller ---------------------------------------------------------------------
 
 
@@ -370,6 +388,8 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
         cs.k_lambda = c.k_lambda
     if c.barrier_gain is not None:
         cs.barrier_gain = c.barrier_gain
+    if c.feed_forward is not None:
+        cs.feed_forward = c.feed_forward
     u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
     u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
     _, u0 = initial_state(sc, flight, m)

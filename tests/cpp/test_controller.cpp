@@ -5,6 +5,7 @@
 #include <random>
 
 #include "hpfvva/control/stepper.hpp"
+#include "hpfvva/errors.hpp"
 #include "hpfvva/planner/planner.hpp"
 
 using namespace hpfvva;
@@ -81,10 +82,11 @@ TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
   for (const auto& model : all_models()) {
     const int n = model->n_state(), m = model->n_control(), dim = 3 + n + m;
     for (const auto& field : fields) {
-      for (int trial = 0; trial < 4; ++trial) {
+      for (int trial = 0; trial < 5; ++trial) {
         ControllerSettings c;
         c.k_u = 3.0;
         c.k_lambda = 1.5;
+        c.feed_forward = trial == 4;  // the feed-forward term (its own derivatives by differences)
         if (trial == 3) {
           c.frozen_local_reference = true;
           c.local_reference = VectorXd::Constant(n, 0.2);
@@ -102,7 +104,7 @@ TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
           a[j] += h;
           b[j] -= h;
           const VectorXd fd = (vva_rate(*model, *field, c, a, held) - vva_rate(*model, *field, c, b, held)) / (2 * h);
-          EXPECT_LT((fd - jac.col(j)).norm(), 2e-6 * (1.0 + fd.norm()))
+          EXPECT_LT((fd - jac.col(j)).norm(), (trial == 4 ? 2e-4 : 2e-6) * (1.0 + fd.norm()))
               << model->name() << " " << field->kind() << " trial " << trial << " column " << j;
           ++checked;
         }
@@ -111,6 +113,53 @@ TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
     }
   }
   EXPECT_GT(checked, 500);
+}
+
+TEST(Controller, StallFloorNeverAsksForLessThanTheStallSpeed) {
+  // Contract v2, "Outcomes": for a vehicle with params.v_min, the reference the controller receives has at
+  // least v_min along the heading, whatever the field asks (here a uniform reference in every direction,
+  // ahead, aside and straight behind), and a reference behind becomes a level turn.
+  ModelParams p;
+  p.scalars["v_min"] = 0.4;
+  const auto fw = make_model("fixed_wing", p);
+  EXPECT_EQ(fw->stall_speed(), 0.4);
+  EXPECT_EQ(make_model("spherical", {})->stall_speed(), 0.0);
+  ModelParams bad;
+  bad.scalars["v_min"] = -1.0;
+  EXPECT_THROW(make_model("fixed_wing", bad), SettingError);
+  for (double angle = -M_PI; angle <= M_PI + 1e-9; angle += M_PI / 8) {
+    for (double magnitude : {0.0, 0.1, 1.0}) {
+      const UniformField field(Vector3d(magnitude * std::cos(angle), magnitude * std::sin(angle), 0.0));
+      ControllerSettings c;
+      VvaSystem sys(*fw, field, nullptr, c);
+      const Vector3d g(0.7, 0.0, 0.0);  // flying along +x, level
+      const Vector3d pr = sys.reference(Vector3d::Zero(), g);
+      EXPECT_GE(pr[0], 0.4 - 1e-12) << angle << " " << magnitude;
+      EXPECT_NEAR(pr[2], 0.0, 1e-12);
+      if (magnitude > 0 && std::cos(angle) < 0) {
+        // behind: the level part turns at the reference's whole magnitude, towards its side (right if dead behind)
+        EXPECT_NEAR(std::abs(pr[1]), magnitude, 1e-9) << angle;
+        const double side = std::abs(std::sin(angle)) < 1e-9 ? -1.0 : std::copysign(1.0, std::sin(angle));
+        EXPECT_EQ(std::copysign(1.0, pr[1]), side) << angle;
+      } else if (magnitude * std::cos(angle) >= 0.4) {
+        EXPECT_LT((pr - field.v_).norm(), 1e-12);  // enough ahead: unchanged
+      }
+    }
+  }
+}
+
+TEST(Controller, LoiterDistancesAreToTheCircleAndToTheGoal) {
+  auto inner = std::make_shared<AttractorField>(Vector3d(1.0, 2.0, 3.0), 1.0, 1.0);
+  const LoiterField loiter(inner, Vector3d(1.0, 2.0, 3.0), 0.5, 0.3, 1.0, false);
+  EXPECT_NEAR(loiter.distance({1.0, 2.5, 3.0}), 0.0, 1e-12);
+  EXPECT_NEAR(loiter.arrival_distance({1.0, 2.5, 3.0}), 0.5, 1e-12);
+  EXPECT_NEAR(loiter.distance({1.0, 2.0, 3.0}), 0.5, 1e-12);
+  EXPECT_NEAR(loiter.distance({4.0, 2.0, 7.0}), std::hypot(2.5, 4.0), 1e-12);
+  // beyond twice the blend radius the inner field unchanged; on the circle the loiter's tangent at its speed
+  EXPECT_LT((loiter.velocity({5.0, 2.0, 3.0}) - inner->velocity({5.0, 2.0, 3.0})).norm(), 1e-15);
+  const Vector3d on = loiter.velocity({1.5, 2.0, 3.0});
+  EXPECT_NEAR(on[0], 0.0, 1e-12);
+  EXPECT_NEAR(on[1], 0.3, 1e-12);  // counter-clockwise
 }
 
 TEST(Models, PrintedJacobianErratumIsNotReproduced) {

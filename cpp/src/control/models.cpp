@@ -306,13 +306,25 @@ void check_params(const std::string& model, const ModelParams& p, const std::vec
 }
 }  // namespace
 
+void VehicleModel::set_flight_envelope(double stall_speed, double loiter_radius) {
+  if (!(stall_speed >= 0.0) || !std::isfinite(stall_speed))
+    throw SettingError("params.v_min", "must be a finite number >= 0");
+  if (!(loiter_radius >= 0.0) || !std::isfinite(loiter_radius))
+    throw SettingError("params.loiter_radius", "must be a finite number >= 0");
+  stall_speed_ = stall_speed;
+  loiter_radius_ = loiter_radius;
+}
+
 std::vector<ModelDescription> list_models() {
   return {
       {"fixed_wing",
        "point-mass fixed-wing aircraft, eq. (6); controls: force along and normal to the velocity, bank",
        {"v", "gamma", "psi"},
        {"F_T", "F_N", "sigma"},
-       {{"mass", 1.0, "mass M"}, {"g", 9.81, "gravity"}}},
+       {{"mass", 1.0, "mass M"},
+        {"g", 9.81, "gravity"},
+        {"v_min", 0.3, "stall speed: the reference never asks for less"},
+        {"loiter_radius", 0.0, "radius of the loiter circle at a goal (0: half of goal_tolerance)"}}},
       {"fixed_wing_aero",
        "fixed-wing aircraft with thrust, angle of attack and bank as controls, drag and lift from eq. (7)-(8)",
        {"v", "gamma", "psi"},
@@ -321,7 +333,9 @@ std::vector<ModelDescription> list_models() {
         {"g", 9.81, "gravity"},
         {"C_D", 0.02, "drag coefficient"},
         {"C_L", 0.1, "lift coefficient"},
-        {"rho", 1.0, "air density"}}},
+        {"rho", 1.0, "air density"},
+        {"v_min", 0.3, "stall speed: the reference never asks for less"},
+        {"loiter_radius", 0.0, "radius of the loiter circle at a goal (0: half of goal_tolerance)"}}},
       {"spherical",
        "spherical vehicle, eq. (56) corrected: lambda' = B u with params.actuation = B (3 x m, rows v, theta, phi); "
        "default B is the redundant 6-input matrix of eq. (57)",
@@ -335,10 +349,17 @@ std::shared_ptr<const VehicleModel> make_model(const std::string& name, const Mo
   for (const auto& d : list_models()) {
     if (d.name != name) continue;
     check_params(name, p, d.params, name == "spherical");
-    if (name == "fixed_wing") return std::make_shared<FixedWing>(param(p, "mass", 1.0), param(p, "g", 9.81));
-    if (name == "fixed_wing_aero")
-      return std::make_shared<FixedWingAero>(param(p, "mass", 1.0), param(p, "g", 9.81), param(p, "C_D", 0.02),
-                                             param(p, "C_L", 0.1), param(p, "rho", 1.0));
+    std::shared_ptr<VehicleModel> model;
+    if (name == "fixed_wing") {
+      model = std::make_shared<FixedWing>(param(p, "mass", 1.0), param(p, "g", 9.81));
+    } else if (name == "fixed_wing_aero") {
+      model = std::make_shared<FixedWingAero>(param(p, "mass", 1.0), param(p, "g", 9.81), param(p, "C_D", 0.02),
+                                              param(p, "C_L", 0.1), param(p, "rho", 1.0));
+    }
+    if (model) {
+      model->set_flight_envelope(param(p, "v_min", 0.3), param(p, "loiter_radius", 0.0));
+      return model;
+    }
     return std::make_shared<Spherical>(p.actuation.size() ? p.actuation : paper_actuation());
   }
   std::ostringstream msg;

@@ -121,4 +121,35 @@ double HarmonicReference::distance(const Vector3d& p) const {
   return std::sqrt(s);
 }
 
+LoiterField::LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius,
+                         double loiter_speed, double blend_radius, bool planar)
+    : inner_(std::move(inner)),
+      goal_(goal),
+      radius_(radius),
+      blend_radius_(blend_radius),
+      planar_(planar),
+      orbit_(goal[0], goal[1], radius, goal[2], loiter_speed, false, 0.5 * M_PI, 1.0 / radius, 1.0) {
+  if (!inner_) throw std::invalid_argument("LoiterField: no inner field");
+  if (!(radius > 0.0)) throw std::invalid_argument("loiter radius must be positive");
+  if (!(blend_radius > radius)) throw std::invalid_argument("the loiter blend radius must exceed its radius");
+  if (!(loiter_speed > 0.0)) throw std::invalid_argument("the loiter speed must be positive");
+  speed = inner_->speed;
+}
+
+Vector3d LoiterField::velocity(const Vector3d& p) const {
+  const Vector3d far = inner_->velocity(p);
+  const double rho = std::hypot(p[0] - goal_[0], p[1] - goal_[1]);
+  const double s = std::clamp((rho - blend_radius_) / blend_radius_, 0.0, 1.0);
+  const double w = s * s * (3.0 - 2.0 * s);  // 1 beyond 2 R_b, 0 inside R_b
+  if (w >= 1.0) return far;
+  Vector3d near = orbit_.velocity(p);
+  if (planar_) near[2] = far[2];  // a 2-D world: the inner field holds the altitude
+  return w * far + (1.0 - w) * near;
+}
+
+double LoiterField::distance(const Vector3d& p) const {
+  const double rho = std::hypot(p[0] - goal_[0], p[1] - goal_[1]);
+  return planar_ ? std::abs(rho - radius_) : std::hypot(rho - radius_, p[2] - goal_[2]);
+}
+
 }  // namespace hpfvva

@@ -110,6 +110,8 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   if (!(s.output_dt > 0.0)) throw SettingError("output_dt", "must be positive");
   if (!(s.rtol > 0.0)) throw SettingError("rtol", "must be positive");
   if (!(s.atol > 0.0)) throw SettingError("atol", "must be positive");
+  if (c.feed_forward && !(c.feed_forward_window > 0.0))
+    throw SettingError("feed_forward_window", "must be positive");
   const double n_rows = s.t_end / s.output_dt;
   if (!(n_rows < 1e9))
     throw SettingError("output_dt", "t_end / output_dt asks for more than 1e9 output rows (" +
@@ -145,10 +147,11 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   res_.e_p.reserve(times_.size());
   res_.e_lambda.reserve(times_.size());
   res_.distance.reserve(times_.size());
+  res_.arrival_distance.reserve(times_.size());
   // A control that starts on its bound with the attractor pushing outward starts held.
   system_->barrier().start(yd + 3 + n, system_->rates(yd).q.data());
   record(0.0, yd);
-  if (s.arrival_distance > 0.0 && res_.distance.back() <= s.arrival_distance) {
+  if (s.arrival_distance > 0.0 && res_.arrival_distance.back() <= s.arrival_distance) {
     res_.arrived = true;  // stop_on_arrival, and already there
     ended_ = true;
   }
@@ -207,7 +210,8 @@ void Stepper::record(double t, const double* y) {
   res_.e_p.push_back((r.pr - r.g).squaredNorm());          // eq. (27)
   res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());  // eq. (20)
   res_.distance.push_back(field_->distance(Eigen::Map<const Vector3d>(y)));
-  min_distance_ = std::min(min_distance_, res_.distance.back());
+  res_.arrival_distance.push_back(field_->arrival_distance(Eigen::Map<const Vector3d>(y)));
+  min_distance_ = std::min(min_distance_, res_.arrival_distance.back());
   const Barrier& b = system_->barrier();
   for (int i = 0; i < system_->m(); ++i) res_.barrier.max_abs_q = std::max(res_.barrier.max_abs_q, std::abs(r.q[i]));
   for (int i : b.bounded()) res_.barrier.max_abs_q_bounded = std::max(res_.barrier.max_abs_q_bounded, std::abs(r.q[i]));

@@ -35,14 +35,71 @@ AttractorRates VvaSystem::rates(const double* y) const {
   model_->evaluate(y + 3, ua, e);
   r.g = e.g;
   r.f = e.f;
-  r.pr = field_->velocity(p);
+  r.pr = reference(p, r.g);
   if (c_.frozen_local_reference) {
     r.lam_r = c_.local_reference;
   } else {
     r.lam_r.noalias() = c_.k_lambda * e.jl.transpose() * (r.pr - r.g);  // lambda_r_dot = K_lambda J_lambda^T P_e (10)
+    if (c_.feed_forward) r.lam_r += feed_forward(p, y + 3, e);
   }
   r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
   return r;
+}
+
+Vector3d VvaSystem::reference(const Vector3d& p, const Vector3d& g) const {
+  Vector3d pr = field_->velocity(p);
+  const double v_min = model_->stall_speed(), speed = g.norm();
+  if (v_min > 0.0 && speed > 0.0) {
+    const Vector3d heading = g / speed;
+    const double along = heading.dot(pr);
+    if (along < v_min) {
+      // Never ask for less than the stall speed. A reference behind the vehicle (along < 0) becomes a full
+      // turn towards it, the perpendicular part at the reference's whole magnitude: a vehicle that cannot stop
+      // turns back (straight behind: to the right, which the rules of the air prescribe).
+      // The turn is horizontal (a bank), the reference's own vertical part kept: a turn scaled up in the
+      // vertical plane would pitch the vehicle up and trade its speed for height.
+      Vector3d perp = pr - along * heading;
+      const double level = std::hypot(pr[0], pr[1]);
+      if (along < 0.0 && level > 0.0) {
+        Vector3d side(perp[0], perp[1], 0.0);
+        if (side.norm() > 1e-9 * level) {
+          side *= level / side.norm();
+        } else {
+          const Vector3d right = heading.cross(Vector3d::UnitZ());
+          side = right.norm() > 1e-9 ? Vector3d(level * right.normalized()) : Vector3d::Zero();
+        }
+        perp = side + Vector3d(0.0, 0.0, pr[2]);
+      }
+      pr = v_min * heading + perp;
+    }
+  }
+  return pr;
+}
+
+// J_lambda^+ (dP_r_dot/dt along G): the rate of lambda that keeps G turning with the reference along the motion.
+// The pseudo-inverse is damped, J^T (J J^T + mu I)^-1 with mu = 1e-9 |J|^2, so that it stays continuous where
+// J_lambda loses rank (v -> 0).
+SmallVector VvaSystem::feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const {
+  (void)lam;
+  // d/dt of the reference along the motion: a central difference along G over the distance flown in
+  // feed_forward_window seconds (a jump of the reference, as at a goal region's edge, becomes a turn spread over
+  // that window, not a spike). The floored reference's, so that at the stall floor nothing asks to fly slower.
+  const double tau = c_.feed_forward_window;
+  const Vector3d along = (reference(p + 0.5 * tau * e.g, e.g) - reference(p - 0.5 * tau * e.g, e.g)) / tau;
+  const Eigen::Matrix3d jjt = e.jl * e.jl.transpose();
+  const double mu = 1e-9 * std::max(jjt.trace(), 1e-300);
+  const auto solver = (jjt + mu * Eigen::Matrix3d::Identity()).ldlt();
+  SmallVector ff = e.jl.transpose() * solver.solve(along);
+  const double v_min = model_->stall_speed(), speed = e.g.norm();
+  if (v_min > 0.0 && speed > 0.0) {
+    // The stall floor holds for the whole local reference: the feedback part asks for the speed change
+    // K_lambda (heading . P_r_dot - |G|) >= K_lambda (v_min - |G|); the feed-forward may use only the slack.
+    const Vector3d heading = e.g / speed;
+    const double slack = c_.k_lambda * (heading.dot(reference(p, e.g)) - v_min);
+    const double asked = heading.dot(e.jl * ff);  // the rate of |G| the feed-forward asks for
+    if (asked < -slack) ff += e.jl.transpose() * solver.solve(Vector3d((-slack - asked) * heading));
+  }
+  return ff;
 }
 
 // (P, lambda, u)' = (G, F, Q + chi): eq. (5), (14) and (15).
@@ -53,8 +110,8 @@ void VvaSystem::rhs(const double* y, double* d) const {
   for (int k = 0; k < m_; ++k) d[3 + n_ + k] = barrier_.rate(k, r.q[k]);
 }
 
-// Exact (nested automatic differentiation of G and F) but for the reference field's own derivative
-// dP_r_dot/dP, by central differences of the field. With e = lambda_r_dot - F and d = P_r_dot - G:
+// Exact (nested automatic differentiation of G and F) but for the reference's own derivatives (dP_r_dot/dP;
+// the stall floor's d/dlambda; the feed-forward term), by central differences. With e = lambda_r_dot - F and d = P_r_dot - G:
 //   d lambda_r_dot = K_lambda [J_lambda^T dP_r_dot + (sum_r d_r G_r'' - J_lambda^T J_lambda) dlambda]
 //   dQ = K_u [(sum_k e_k F_k,u'') d(lambda, u) + J_u^T (d lambda_r_dot - F_lambda dlambda - J_u du)]
 void VvaSystem::jacobian(const double* y, double* jac) const {
@@ -66,17 +123,53 @@ void VvaSystem::jacobian(const double* y, double* jac) const {
   for (int i = 0; i < m; ++i) ua[i] = y[3 + n + i] + noise_[i];
   ModelEvaluation e;
   model_->evaluate(y + 3, ua, e);
-  const Vector3d pr = field_->velocity(p), dvec = pr - e.g;
-  MatrixXd dpr(3, 3);
+  const Vector3d pr = reference(p, e.g), dvec = pr - e.g;
+  // d(reference)/dP and, where the stall floor is active, d(reference)/dlambda (central differences).
+  Eigen::Matrix3d dpr;
   for (int k = 0; k < 3; ++k) {
     const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
     Vector3d a = p, b = p;
     a[k] += h;
     b[k] -= h;
-    dpr.col(k) = (field_->velocity(a) - field_->velocity(b)) / (a[k] - b[k]);
+    dpr.col(k) = (reference(a, e.g) - reference(b, e.g)) / (a[k] - b[k]);
   }
-  const VectorXd lam_r =
+  MatrixXd dpr_dl = MatrixXd::Zero(3, n);
+  const bool floored = model_->stall_speed() > 0.0 && (pr - field_->velocity(p)).squaredNorm() > 0.0;
+  // The feed-forward term's derivatives (central differences of the whole term).
+  MatrixXd dff_dp = MatrixXd::Zero(n, 3), dff_dl = MatrixXd::Zero(n, n);
+  if (floored || (c_.feed_forward && !c_.frozen_local_reference)) {
+    double lam[16];
+    std::copy(y + 3, y + 3 + n, lam);
+    auto eval_at = [&](const double* l) {
+      ModelEvaluation ek;
+      model_->evaluate(l, ua, ek);
+      return ek;
+    };
+    for (int j = 0; j < n; ++j) {
+      const double h = 6e-6 * std::max(1.0, std::abs(lam[j]));
+      double la[16], lb[16];
+      std::copy(lam, lam + n, la);
+      std::copy(lam, lam + n, lb);
+      la[j] += h;
+      lb[j] -= h;
+      const ModelEvaluation ea = eval_at(la), eb = eval_at(lb);
+      if (floored) dpr_dl.col(j) = (reference(p, ea.g) - reference(p, eb.g)) / (la[j] - lb[j]);
+      if (c_.feed_forward && !c_.frozen_local_reference)
+        dff_dl.col(j) = (feed_forward(p, la, ea) - feed_forward(p, lb, eb)) / (la[j] - lb[j]);
+    }
+    if (c_.feed_forward && !c_.frozen_local_reference) {
+      for (int k = 0; k < 3; ++k) {
+        const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
+        Vector3d a = p, b = p;
+        a[k] += h;
+        b[k] -= h;
+        dff_dp.col(k) = (feed_forward(a, lam, e) - feed_forward(b, lam, e)) / (a[k] - b[k]);
+      }
+    }
+  }
+  VectorXd lam_r =
       c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * e.jl.transpose() * dvec);
+  if (c_.feed_forward && !c_.frozen_local_reference) lam_r += feed_forward(p, y + 3, e);
   const VectorXd err = lam_r - e.f;
   SecondOrderTerms so;
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
@@ -88,8 +181,8 @@ void VvaSystem::jacobian(const double* y, double* jac) const {
   }
   MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
   if (!c_.frozen_local_reference) {
-    dlr_dp = c_.k_lambda * e.jl.transpose() * dpr;
-    dlr_dl = c_.k_lambda * (so.h_g - e.jl.transpose() * e.jl);
+    dlr_dp = c_.k_lambda * e.jl.transpose() * dpr + dff_dp;
+    dlr_dl = c_.k_lambda * (so.h_g - e.jl.transpose() * e.jl + e.jl.transpose() * dpr_dl) + dff_dl;
   }
   const MatrixXd ju = e.ju;
   const MatrixXd dq_dp = c_.k_u * ju.transpose() * dlr_dp;
@@ -123,7 +216,7 @@ void VvaSystem::roots(const double* y, double* g) const {
   const Eigen::Map<const VectorXd> lam(y + 3, n_);
   for (double v : model_->regularity(lam)) g[k++] = v;
   if (has_contact()) g[k++] = signed_distance(*obstacles_, {y[0], y[1], y[2]});
-  if (arrival_ > 0.0) g[k++] = field_->distance(Eigen::Map<const Vector3d>(y)) - arrival_;
+  if (arrival_ > 0.0) g[k++] = field_->arrival_distance(Eigen::Map<const Vector3d>(y)) - arrival_;
 }
 
 namespace {

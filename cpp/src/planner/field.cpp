@@ -135,14 +135,83 @@ bool HarmonicField::direction(const Vec3& p, Vec3& out) const {
       return true;
     }
   }
-  const Sample s = sample(p);
+  const Vec3 v = has_conductivity() ? flux(p) : sample(p).gradient;
   double norm = 0.0;
-  for (int k = 0; k < grid_.dims; ++k) norm += s.gradient[k] * s.gradient[k];
+  for (int k = 0; k < grid_.dims; ++k) norm += v[k] * v[k];
   norm = std::sqrt(norm);
   out = {0.0, 0.0, 0.0};
   if (!(norm > 0.0) || !std::isfinite(norm)) return false;
-  for (int k = 0; k < grid_.dims; ++k) out[k] = s.gradient[k] / norm;
+  for (int k = 0; k < grid_.dims; ++k) out[k] = v[k] / norm;
   return true;
+}
+
+void HarmonicField::set_conductivity(std::vector<double> conductivity) {
+  if (static_cast<std::int64_t>(conductivity.size()) != grid_.size())
+    throw std::invalid_argument("HarmonicField::set_conductivity: one value per node expected");
+  sigma_ = std::move(conductivity);
+}
+
+Vec3 HarmonicField::flux(const Vec3& p, std::int64_t* exponent) const {
+  const int dims = grid_.dims;
+  const double h = grid_.spacing;
+  const std::int64_t stride[3] = {grid_.shape[1] * grid_.shape[2], grid_.shape[2], 1};
+  // For component k: the face lattice index (the face between node i and i + 1 along k, i in -1 .. n_k - 1)
+  // and its weight t along k; along the other axes the node lattice's cell and weight.
+  struct Corner {
+    std::int64_t a = -1;  // node on the low side of the face; -1: a face beyond the grid
+    double weight = 0.0;  // negative: a ghost face beyond a zero-flux boundary, the mirror of the first inner one
+  };
+  Corner corners[3][8];
+  int count[3] = {0, 0, 0};
+  std::int64_t emax = std::numeric_limits<std::int64_t>::min();
+  for (int k = 0; k < dims; ++k) {
+    std::int64_t lo[3];
+    double t[3];
+    for (int m = 0; m < dims; ++m) {
+      const double u = (p[m] - grid_.lower[m]) / h - (m == k ? 0.5 : 0.0);
+      const std::int64_t first = m == k ? -1 : 0, last = m == k ? grid_.shape[m] - 2 : grid_.shape[m] - 2;
+      lo[m] = std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(u)), first, std::max(first, last));
+      t[m] = std::clamp(u - static_cast<double>(lo[m]), 0.0, 1.0);
+    }
+    for (int c = 0; c < (1 << dims); ++c) {
+      double weight = 1.0;
+      std::int64_t idx[3] = {0, 0, 0};
+      for (int m = 0; m < dims; ++m) {
+        const int bit = (c >> m) & 1;
+        idx[m] = lo[m] + bit;
+        weight *= bit ? t[m] : 1.0 - t[m];
+      }
+      Corner& corner = corners[k][count[k]++];
+      corner.weight = weight;
+      if (weight == 0.0) continue;
+      if (idx[k] < 0 || idx[k] + 1 >= grid_.shape[k]) {
+        // Beyond the grid: with a zero-flux boundary, the mirror image of the first face inside (so that the
+        // normal flux vanishes on the boundary itself, where the last node lies); otherwise no flux.
+        if (!open_ || grid_.shape[k] < 2) continue;
+        idx[k] = idx[k] < 0 ? 0 : grid_.shape[k] - 2;
+        corner.weight = -weight;
+      }
+      bool inside = true;
+      for (int m = 0; m < dims; ++m) inside = inside && idx[m] >= 0 && idx[m] < grid_.shape[m];
+      if (!inside) continue;
+      corner.a = grid_.index(idx[0], idx[1], dims == 3 ? idx[2] : 0);
+      for (std::int64_t n : {corner.a, corner.a + stride[k]})
+        if (w_[n].m != 0.0) emax = std::max(emax, w_[n].e);
+    }
+  }
+  Vec3 out{0.0, 0.0, 0.0};
+  if (emax == std::numeric_limits<std::int64_t>::min()) return out;
+  if (exponent) *exponent = emax;
+  for (int k = 0; k < dims; ++k)
+    for (int c = 0; c < count[k]; ++c) {
+      const Corner& corner = corners[k][c];
+      if (corner.a < 0) continue;
+      const std::int64_t a = corner.a, b = a + stride[k];
+      const double sa = sigma_[a], sb = sigma_[b];
+      const double conductance = sa + sb > 0.0 ? 2.0 * sa * sb / (sa + sb) : 0.0;
+      out[k] += corner.weight * conductance * (w_[b].relative(emax) - w_[a].relative(emax)) / h;
+    }
+  return out;
 }
 
 std::vector<double> HarmonicField::potential() const {

@@ -220,6 +220,30 @@ void trace_path(const PlannerSettings& st, const Problem& problem, PlanResult& r
 }
 }  // namespace
 
+KinematicPath path_from(const PlannerSettings& st, const PlanResult& planned, const Vec3& start) {
+  if (!planned.field) throw std::invalid_argument("path_from: the plan has no field");
+  if (st.fitness.size() || planned.problem == ProblemType::weighted)
+    throw std::invalid_argument("path_from: an eq. (4) field depends on its start (V = 1 there): plan again");
+  PlannerSettings moved = st;
+  moved.start = start;
+  const std::unique_ptr<Problem> problem = make_problem(moved);
+  const std::vector<std::uint8_t>& kind = planned.field->kind();
+  bool corner_connected = false;
+  for (auto c : cell_corners(st.grid, start)) corner_connected = corner_connected || kind[c] == kFree || kind[c] == kGoal;
+  if (!problem->start_connected(kind, corner_connected)) {
+    KinematicPath out;
+    out.points.push_back(start);
+    out.s.push_back(0.0);
+    out.status = PathStatus::unreachable;
+    out.message = "the start is not connected to the goal: no free route exists at this resolution";
+    out.min_clearance =
+        st.obstacles.empty() ? std::numeric_limits<double>::infinity() : signed_distance(st.obstacles, start);
+    out.min_boundary_clearance = std::numeric_limits<double>::infinity();
+    return out;
+  }
+  return integrate_path(*planned.field, problem->avoided(), start, st.goal, planned.goal_radius, st.path);
+}
+
 double default_margin(const Grid& grid) { return 0.5 * grid.spacing * std::sqrt(static_cast<double>(grid.dims)); }
 
 PlanResult plan(const PlannerSettings& st) {
@@ -243,6 +267,7 @@ PlanResult plan(const PlannerSettings& st) {
   problem->finish(kind, w);                                                          // stage 4
   auto field = std::make_shared<HarmonicField>(g, std::move(w), kind, problem->zero_flux());
   problem->configure(*field);
+  if (!cond.empty()) field->set_conductivity(cond);  // eq. (3), (4): the direction of the discrete flux
   res.nodes.flat_cells = field->count_flat(st.flat_tolerance, st.formulation == Formulation::scaled);
   res.field = field;
 

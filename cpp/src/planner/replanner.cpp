@@ -32,11 +32,21 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
   const LaplacianSystem& sys = solver_->system();
   std::vector<std::uint8_t> moving(sys.matrix.n, 0);
   std::vector<std::uint8_t> kind = kind_;
+  // A vehicle's goal is never covered by another's sphere (the other may sit on it at the start, as in the
+  // antipodal test): the nodes within the goal radius plus two cells of it stay free, so the field keeps
+  // leading to the goal and the vehicle meets the other there only if it is still there.
+  const double keep = goal_radius_ + 2.0 * g.spacing;
+  auto near_goal = [&](std::int64_t i) {
+    const Vec3 x = g.node(i);
+    double d2 = 0.0;
+    for (int k = 0; k < g.dims; ++k) d2 += (x[k] - st_.goal[k]) * (x[k] - st_.goal[k]);
+    return d2 <= keep * keep;
+  };
   for (std::size_t c = 0; c < centers.size(); ++c) {
     ShapeList one{std::make_shared<SphereShape>(g.dims, centers[c], std::max(radii[c], 1e-12))};
     const auto mask = mark_nodes(g, one, margin_);
     for (std::int64_t i = 0; i < g.size(); ++i)
-      if (mask[i] && sys.unknown_of_node[i] >= 0) {
+      if (mask[i] && sys.unknown_of_node[i] >= 0 && !near_goal(i)) {
         moving[sys.unknown_of_node[i]] = 1;
         kind[i] = kObstacle;
       }

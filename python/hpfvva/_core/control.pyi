@@ -8,7 +8,7 @@ import hpfvva._core.planner
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property
     def default(self) -> float:
@@ -58,6 +58,11 @@ class VehicleModel:
     def control_names(self) -> list[str]:
         ...
     @property
+    def loiter_radius(self) -> float:
+        """
+        params.loiter_radius (0: half of goal_tolerance)
+        """
+    @property
     def name(self) -> str:
         ...
     @property
@@ -69,11 +74,20 @@ class VehicleModel:
         Per regularity condition, the index in lambda of the state it bounds.
         """
     @property
+    def stall_speed(self) -> float:
+        """
+        params.v_min (0: the vehicle can hover)
+        """
+    @property
     def state_names(self) -> list[str]:
         ...
 class ReferenceField:
     def __repr__(self) -> str:
         ...
+    def arrival_distance(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        To the target point or path (a loiter's distance() is to its circle).
+        """
     def distance(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
         ...
     def distances(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
@@ -107,6 +121,12 @@ class SpiralField(ReferenceField):
 class HarmonicReference(ReferenceField):
     def __init__(self, field: hpfvva._core.planner.HarmonicField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, slow_radius: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+class LoiterField(ReferenceField):
+    def __init__(self, inner: ReferenceField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, loiter_speed: typing.SupportsFloat | typing.SupportsIndex, blend_radius: typing.SupportsFloat | typing.SupportsIndex, planar: bool) -> None:
+        ...
+    @property
+    def radius(self) -> float:
+        ...
 class UniformField(ReferenceField):
     def __init__(self, velocity: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
         ...
@@ -114,6 +134,7 @@ class ControllerSettings:
     """
     Defaults are the C++ constructor's.
     """
+    feed_forward: bool
     frozen_local_reference: bool
     def __init__(self) -> None:
         ...
@@ -122,6 +143,12 @@ class ControllerSettings:
         ...
     @barrier_gain.setter
     def barrier_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def feed_forward_window(self) -> float:
+        ...
+    @feed_forward_window.setter
+    def feed_forward_window(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def k_lambda(self) -> float:
@@ -312,6 +339,9 @@ class BarrierReport:
         ...
 class SimulationResult:
     def __repr__(self) -> str:
+        ...
+    @property
+    def arrival_distance(self) -> list[float]:
         ...
     @property
     def arrived(self) -> bool:

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
@@ -498,6 +498,11 @@ class KinematicPath:
     def min_clearance(self) -> float:
         ...
     @property
+    def points(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The stored points (N x 3; z is 0 on a 2-D world).
+        """
+    @property
     def rhs_evals(self) -> int:
         ...
     @property
@@ -652,6 +657,10 @@ def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annot
     """
 def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
     ...
+def path_from(settings: PlannerSettings, plan: PlanResult, start: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]) -> KinematicPath:
+    """
+    The kinematic path of eq. (2) on a solved plan's field from another start (unreachable at once when the start's cell is cut off from the goal).
+    """
 def plan(settings: PlannerSettings) -> PlanResult:
     """
     Solve eq. (1), (3) or (4) and trace the kinematic path of eq. (2).

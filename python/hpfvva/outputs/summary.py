@@ -73,6 +73,38 @@ def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | N
     return {"max": float(d.max()), "mean": float(d.mean())}
 
 
+def heading_lag(run: Any) -> np.ndarray:
+    """Per row, the angle in degrees between the vehicle's velocity G(lambda) and the reference it receives
+    (NaN where either vanishes)."""
+    m = run.setup.model
+    g = np.array([m.global_velocity(lam) for lam in run.local_state])
+    pr = run.reference_velocity
+    norm = np.linalg.norm(g, axis=1) * np.linalg.norm(pr, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        cos = np.where(norm > 0, np.sum(g * pr, axis=1) / np.where(norm > 0, norm, 1.0), np.nan)
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
+def tracking(run: Any) -> dict[str, Any]:
+    """How closely the vehicle followed its field over the run: E_lambda of eq. (20) and the heading lag (the
+    angle between G and the reference), over the whole run and over its second half (the steady part)."""
+    e_lam = np.asarray(run.result.e_lambda)
+    lag = heading_lag(run)
+    t = run.t
+    late = t >= t[0] + 0.5 * (t[-1] - t[0])
+
+    def stat(f: Any, x: np.ndarray) -> float | None:
+        x = x[np.isfinite(x)]
+        return float(f(x)) if x.size else None
+
+    loiter = run.setup.reference.kind.startswith("loiter")
+    return {"E_lambda_max": stat(np.max, e_lam), "E_lambda_mean_second_half": stat(np.mean, e_lam[late]),
+            "lag_deg_max": stat(np.max, lag), "lag_deg_mean_second_half": stat(np.mean, lag[late]),
+            "lag_deg_final": stat(lambda x: x[-1], lag[-1:]),
+            "stall_speed": float(run.setup.model.stall_speed) or None,
+            "loiter_radius": float(run.setup.reference.radius) if loiter else None}
+
+
 def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
     r = run.result
     setup = run.setup
@@ -109,7 +141,8 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         "final_position": run.position[-1].tolist(),
         "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
         "model": m.name,
-        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
+        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": bool(c.feed_forward)},
+        "tracking": tracking(run),
         "barrier": None,
         "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
                    "E_P_initial": float(e_p[0]), "E_P_final": float(e_p[-1])},

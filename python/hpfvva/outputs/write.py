@@ -48,8 +48,9 @@ def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
     """trajectory[-name].csv and diagnostics[-name].csv."""
     write_csv(out / f"trajectory{suffix}.csv", run.header(), run.table())
     r = run.result
-    write_csv(out / f"diagnostics{suffix}.csv", ["t", "E_lambda", "E_P", "distance"],
-              np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance)]))
+    write_csv(out / f"diagnostics{suffix}.csv", ["t", "E_lambda", "E_P", "distance", "arrival_distance"],
+              np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance),
+                               np.asarray(r.arrival_distance)]))
 
 
 def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) -> Path:

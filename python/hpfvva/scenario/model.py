@@ -320,6 +320,8 @@ class Controller(Table):
     u_min: Names = {}
     u_max: Names = {}
     barrier_gain: Positive | None = None  # K of eq. (17); None: chosen and reported
+    # lambda_r_dot += J_lambda^+ (dP_r_dot/dP) G (docs/controller.md); None: the core's default (off, eq. (14))
+    feed_forward: bool | None = None
 
 
 class Vehicle(Table):

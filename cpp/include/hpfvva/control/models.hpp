@@ -62,6 +62,15 @@ class VehicleModel {
   virtual std::vector<int> regularity_states() const { return {}; }
   // Index of the radial speed in lambda (for the stall test); -1 when there is none.
   virtual int speed_index() const { return 0; }
+  // Vehicles that cannot hover (contract v2, "Outcomes"): the stall speed params.v_min, below which the
+  // reference never asks the vehicle to fly (0: none), and the radius of the circle it loiters on at a goal
+  // (params.loiter_radius; 0: half of goal_tolerance, resolved by the caller).
+  double stall_speed() const { return stall_speed_; }
+  double loiter_radius() const { return loiter_radius_; }
+  void set_flight_envelope(double stall_speed, double loiter_radius);
+
+ protected:
+  double stall_speed_ = 0.0, loiter_radius_ = 0.0;
 };
 
 // Parameters by name; matrices (the spherical model's actuation) separately.

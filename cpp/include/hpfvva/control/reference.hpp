@@ -14,6 +14,9 @@ class ReferenceField {
   virtual Vector3d velocity(const Vector3d& p) const = 0;  // P_r_dot
   // Distance used by the run status: to the target or goal (point fields) or to the path (line, orbit, spiral).
   virtual double distance(const Vector3d& p) const = 0;
+  // Distance for arrival (arrival_time, stop_on_arrival): to the target point or the path. The same as
+  // distance() but for a loiter, whose distance() is to its circle.
+  virtual double arrival_distance(const Vector3d& p) const { return distance(p); }
   virtual std::string kind() const = 0;
   double speed = 1.0;
 };
@@ -78,6 +81,26 @@ class HarmonicReference : public ReferenceField {
   std::shared_ptr<const HarmonicField> field_;
   Vector3d goal_;
   double goal_radius_, slow_radius_, altitude_, altitude_gain_;
+};
+
+// A goal field for a vehicle that cannot hover (contract v2, "Outcomes"): the inner field far from the goal,
+// blending (smoothstep in the horizontal distance rho, from 2 R_b down to R_b, R_b = blend_radius) into a loiter
+// orbit of radius R about the goal at the stall speed, flown counter-clockwise, with the approach gain 1 / R.
+// distance() is to the loiter circle (in the horizontal plane through the goal; with its altitude in 3-D
+// worlds), arrival_distance() to the goal point (the inner field's distance).
+class LoiterField : public ReferenceField {
+ public:
+  LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius, double loiter_speed,
+              double blend_radius, bool planar);
+  Vector3d velocity(const Vector3d& p) const override;
+  double distance(const Vector3d& p) const override;
+  double arrival_distance(const Vector3d& p) const override { return inner_->distance(p); }
+  std::string kind() const override { return "loiter(" + inner_->kind() + ")"; }
+  std::shared_ptr<const ReferenceField> inner_;
+  Vector3d goal_;
+  double radius_, blend_radius_;
+  bool planar_;
+  OrbitField orbit_;
 };
 
 // A constant reference velocity (the "frozen reference" of the proofs).

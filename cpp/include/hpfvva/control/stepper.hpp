@@ -29,7 +29,7 @@ struct SimulationSettings {
   // CVODE's Newton matrix from the exact Jacobian of the whole right-hand side (true) or from CVODE's
   // difference quotients (false: the default, measured 5-8% faster for the same Newton iterations).
   bool exact_jacobian = false;
-  // stop_on_arrival: > 0 ends the run when the field's distance (to the target, goal or path) falls to it.
+  // stop_on_arrival: > 0 ends the run when the arrival distance (to the target point or path) falls to it.
   double arrival_distance = 0.0;
   SimulationSettings() = default;
 };
@@ -54,7 +54,8 @@ struct SimulationResult {
   std::vector<double> t;
   MatrixXd rows;                      // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
   std::vector<double> e_lambda, e_p;  // eq. (20) and (27) at each row
-  std::vector<double> distance;       // the reference field's distance at each row
+  std::vector<double> distance;       // the reference field's distance at each row (a loiter: to its circle)
+  std::vector<double> arrival_distance;  // to the target point or path at each row (arrival_time)
   SimulationEnd end = SimulationEnd::completed;
   std::string message;
   double t_final = 0.0;
@@ -82,7 +83,7 @@ class Stepper {
   // A new noise stream from now on, drawn at once.
   void reseed(std::uint64_t seed);
   double time() const { return t_; }
-  // The smallest of the field's distance over the rows recorded so far.
+  // The smallest arrival distance (to the target point or path) over the rows recorded so far.
   double min_distance() const { return min_distance_; }
   bool ended() const { return ended_; }
   VectorXd state() const;  // (P, lambda, u) now

@@ -17,6 +17,10 @@ struct ControllerSettings {
   double k_lambda = 1.0;    // K_lambda of eq. (14)
   VectorXd u_min, u_max;    // box of eq. (16), one entry per control (+-inf: unbounded); empty: no bounds
   double barrier_gain = 0;  // K of eq. (17); 0: chosen from the run (Barrier::chosen_gain)
+  // Feed the reference's derivative along the motion forward into eq. (10):
+  // lambda_r_dot += J_lambda^+ (dP_r_dot/dP) G, which removes the steady lag on curved fields (docs/controller.md).
+  bool feed_forward = false;
+  double feed_forward_window = 0.05;  // s: the derivative along the motion is taken over this flight time
   // Test hook of proposition 1's proof: hold the local reference lambda_r_dot at this constant.
   bool frozen_local_reference = false;
   VectorXd local_reference;
@@ -25,7 +29,7 @@ struct ControllerSettings {
 
 // Everything eq. (14) computes at one state.
 struct AttractorRates {
-  Vector3d g, pr;            // G(lambda), P_r_dot(P)
+  Vector3d g, pr;            // G(lambda), the reference the controller receives (P_r_dot, floored at stall)
   SmallVector f, lam_r, q;   // F(lambda, u + noise), lambda_r_dot (eq. 10), Q (eq. 14)
 };
 
@@ -47,6 +51,11 @@ class VvaSystem {
   VectorXd& noise() { return noise_; }
 
   AttractorRates rates(const double* y) const;         // eq. (10), (14)
+  // The reference the controller receives at P with global velocity g: P_r_dot(P), and for a vehicle with a
+  // stall speed v_min, the part along the heading g/|g| raised to at least v_min (contract v2, "Outcomes").
+  Vector3d reference(const Vector3d& p, const Vector3d& g) const;
+  // The feed-forward term J_lambda^+ (dP_r_dot/dP) G (zero unless feed_forward; call only then).
+  SmallVector feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
   void rhs(const double* y, double* ydot) const;       // eq. (5), (14), (15)
   void jacobian(const double* y, double* jac) const;   // column-major, leading dimension dim()
   int n_roots() const;

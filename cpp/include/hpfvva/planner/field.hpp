@@ -33,7 +33,19 @@ class HarmonicField {
   // straight line to `exit`, the point of steepest ascent on its rim.
   void set_start_region(const Vec3& center, double radius, const Vec3& exit);
   // Unit vector of -grad V = grad W at p (over the first dims axes); false where the gradient vanishes.
+  // With a conductivity (eq. (3) and (4)): the unit vector of the discrete flux sigma grad W instead, see
+  // flux().
   bool direction(const Vec3& p, Vec3& out) const;
+  // Eq. (3) and (4): the per-node conductivity the potential was solved with. From then on the field's
+  // direction is that of the discrete flux, so that it has no false sinks at conductance jumps.
+  void set_conductivity(std::vector<double> conductivity);
+  bool has_conductivity() const { return !sigma_.empty(); }
+  // The discrete flux at p (times 2^(-256 e), e returned): component k is the multilinear interpolation, over
+  // the staggered lattice of k-faces, of F = c_e (W_b - W_a) / h on each edge (a, b) along k, c_e = 2 s_a s_b /
+  // (s_a + s_b) the conductance the Laplacian used (zero flux beyond the grid). Across an interface the normal
+  // flux is continuous, and between faces each component is a convex combination of face fluxes: it keeps
+  // the sign they share, so no interpolated stationary point appears where the discrete flux has none.
+  Vec3 flux(const Vec3& p, std::int64_t* exponent = nullptr) const;
   // V at each node in the paper's convention (1 - W, rounded to double).
   std::vector<double> potential() const;
   // ln W at each node (-inf where W = 0).
@@ -50,6 +62,7 @@ class HarmonicField {
   std::vector<XFloat> w_;
   std::vector<std::uint8_t> kind_;
   bool open_;
+  std::vector<double> sigma_;
 };
 
 }  // namespace hpfvva

@@ -98,5 +98,8 @@ struct PlanResult {
 double default_margin(const Grid& grid);
 // Throws SettingError (errors.hpp) naming the setting at fault.
 PlanResult plan(const PlannerSettings& settings);
+// The kinematic path of eq. (2) on a solved plan's field from another start (settings.start ignored): not traced
+// (status unreachable, at once) when no node of the start's grid cell is connected to the goal.
+KinematicPath path_from(const PlannerSettings& settings, const PlanResult& plan, const Vec3& start);
 
 }  // namespace hpfvva
