@@ -130,6 +130,7 @@ void bind_settings_and_results(py::module_& m) {
   py::class_<SimulationResult>(m, "SimulationResult")
       .def_readonly("t", &SimulationResult::t)
       .def_readonly("rows", &SimulationResult::rows)
+      .def_readonly("noise", &SimulationResult::noise, "With noise: n at each row (the actuators get u + n); else 0 x 0.")
       .def_readonly("e_lambda", &SimulationResult::e_lambda)
       .def_readonly("e_p", &SimulationResult::e_p)
       .def_readonly("distance", &SimulationResult::distance)

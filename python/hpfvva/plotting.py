@@ -13,6 +13,37 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402
 
+# Axis units. The paper's examples are in SI (g = 9.81 m/s^2, M = 1 kg): lengths in m, time in s.
+T_LABEL = "t [s]"
+_CONTROL_UNITS = {"F_T": "N", "F_N": "N", "T": "N", "sigma": "rad", "epsilon": "rad"}
+
+
+def control_label(name: str) -> str:
+    """A control's axis label with its unit (the spherical models' u_i act through B: lambda' = B u, so they
+    carry the units of the local state's rates, m/s^2 for v and rad/s for the angles)."""
+    unit = _CONTROL_UNITS.get(name)
+    return f"{name} [{unit}]" if unit else f"{name} [via B: m/s^2, rad/s]"
+
+
+def state_label(name: str) -> str:
+    return f"{name} [m/s]" if name == "v" else f"{name} [rad]"
+
+
+def _equal_3d(ax, pts: np.ndarray, extra: list | None = None) -> None:
+    """Equal scale on x, y and z (a 3-D view that does not exaggerate any axis): limits at the data's
+    bounding box, the box aspect its ranges (at least 5% of the largest, so a level flight stays visible)."""
+    allp = np.vstack([pts[:, :3], *[np.atleast_2d(e)[:, :3] for e in (extra or []) if e is not None]])
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    span = hi - lo
+    big = float(max(span.max(), 1e-9))
+    span = np.maximum(span, 0.05 * big)
+    mid = 0.5 * (lo + hi)
+    lo, hi = mid - 0.55 * span, mid + 0.55 * span
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_box_aspect(tuple(span))
+
 
 def _draw_obstacles_2d(ax, world, z: float | None = None) -> None:
     for ob in world.obstacles:
@@ -109,8 +140,8 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
     ax.plot([], [], "o", color="gold", mec="black", label="goal")
     ax.set_xlim(world.lower[0], world.upper[0])
     ax.set_ylim(world.lower[1], world.upper[1])
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     ax.set_title(title, fontsize=10)
     ax.legend(loc="upper right", fontsize=7, framealpha=0.8)
 
@@ -188,12 +219,10 @@ def plan_figure(plan):
     ax.scatter(*p[0], color="orangered", edgecolor="black", s=40, label="start")
     ax.scatter(*f.spec.goal, color="gold", edgecolor="black", s=60, label="goal")
     w = plan.scenario.world
-    ax.set_xlim(w.lower[0], w.upper[0])
-    ax.set_ylim(w.lower[1], w.upper[1])
-    ax.set_zlim(w.lower[2], w.upper[2])
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_zlabel("z")
+    _equal_3d(ax, np.array([w.lower, w.upper], dtype=float))
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
     ax.legend(fontsize=7)
     ax.set_title("3-D path", fontsize=10)
     fig.suptitle(head, fontsize=10)
@@ -221,7 +250,7 @@ def _time_figure(t, series, ylabel: str, title: str):
     times = t if isinstance(t, list) else [t] * len(series)
     for ti, (values, label, style) in zip(times, series, strict=True):
         ax.plot(ti, values, style, label=label)
-    ax.set_xlabel("t")
+    ax.set_xlabel(T_LABEL)
     ax.set_ylabel(ylabel)
     ax.legend()
     ax.grid(alpha=0.3)
@@ -259,13 +288,14 @@ def run_figures(result):
         tgt = _target_point(run)
         if tgt is not None:
             ax.scatter(*tgt, color="gold", edgecolor="black", s=60, label="target")
-        _pad_z(ax, p)
-        ax.set_xlabel("x")
-        ax.set_ylabel("y")
-        ax.set_zlabel("z")
+        _equal_3d(ax, p, [tgt])
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_zlabel("z [m]")
         ax.legend(fontsize=7)
-        ax.set_title(f"{title} - spatial trajectory", fontsize=10)
+        ax.set_title(f"{title} - spatial trajectory (equal scale)", fontsize=10)
         figs.append(("trajectory_3d.png", fig))
+        figs.append(("projections.png", _projections(run, title, tgt)))
 
         plan = run.setup.plan
         if plan is not None and plan.field.dims == 2:
@@ -285,48 +315,134 @@ def run_figures(result):
 
         speed = np.linalg.norm(np.array([m.global_velocity(row) for row in lam]), axis=1)
         figs.append(("position.png", _time_figure(t, [(p[:, i], name, "-") for i, name in enumerate("xyz")],
-                                                  "position", f"{title} - x, y, z")))
+                                                  "position [m]", f"{title} - x, y, z")))
         ref_speed = np.linalg.norm(run.reference_velocity, axis=1)
-        figs.append(("speed.png", _time_figure(
-            t, [(speed, "|P'| (radial speed)", "-"), (ref_speed, "|P_r'| (reference)", "--")], "speed",
-            f"{title} - speed")))
+        speed_series = [(lam[:, 0], f"{m.state_names[0]} (the speed state, signed)", "-"),
+                        (speed, "|P'| = |G(lambda)|", ":"), (ref_speed, "|P_r'| (reference)", "--")]
+        figs.append(("speed.png", _time_figure(t, speed_series, "speed [m/s]", f"{title} - speed")))
         figs.append(("orientation.png", _time_figure(
             t, [(lam[:, i], name, "-") for i, name in enumerate(m.state_names[1:], start=1)], "angle [rad]",
             f"{title} - orientation")))
 
         fig, axes = plt.subplots(k, 1, figsize=(7, 1.6 * k + 1), sharex=True, squeeze=False)
+        bounded = False
+        applied = run.noise is not None
         for i, name in enumerate(m.control_names):
             a = axes[i, 0]
-            a.plot(t, u[:, i], lw=1)
-            for bound in (run.setup.u_min[i], run.setup.u_max[i]):
+            if applied:
+                a.plot(t, run.applied_control[:, i], lw=0.6, color="0.6", label="u + n (applied)")
+            a.plot(t, u[:, i], lw=1, color="C0", label="u (commanded)")
+            for j, bound in enumerate((run.setup.u_min[i], run.setup.u_max[i])):
                 if np.isfinite(bound):
-                    a.axhline(bound, color="red", ls="--", lw=0.8)
-            a.set_ylabel(name)
+                    bounded = True
+                    a.axhline(bound, color="red", ls="--", lw=0.8, label="bound" if j == 0 or
+                              not np.isfinite(run.setup.u_min[i]) else None)
+            a.set_ylabel(control_label(name), fontsize=7)
             a.grid(alpha=0.3)
-        axes[-1, 0].set_xlabel("t")
-        axes[0, 0].set_title(f"{title} - controls (bounds dashed)", fontsize=10)
+            if i == 0 or applied:
+                a.legend(fontsize=6, loc="upper right")
+        axes[-1, 0].set_xlabel(T_LABEL)
+        note = " (bounds dashed)" if bounded else ""
+        note += "; grey: u + n applied (fig. 42)" if applied else ""
+        axes[0, 0].set_title(f"{title} - controls{note}", fontsize=9)
         figs.append(("controls.png", fig))
+
+        rates = np.array([m.local_dynamics(lam[j], run.applied_control[j]) for j in range(len(t))])
+        figs.append(("actuation.png", _time_figure(
+            t, [(rates[:, i], f"{name}' = F_{name}", "-") for i, name in enumerate(m.state_names)],
+            "local rates F(lambda, u) [m/s^2, rad/s]",
+            f"{title} - actuation F(lambda, u) (B u for the spherical model, fig. 33)")))
 
         fig, ax = plt.subplots(figsize=(7, 4))
         floor = 1e-300
-        ax.semilogy(t, np.maximum(run.result.e_lambda, floor), label="E_lambda, eq. (20)")
-        ax.semilogy(t, np.maximum(run.result.e_p, floor), label="E_P, eq. (27)")
-        ax.set_xlabel("t")
+        ax.semilogy(t, np.maximum(run.result.e_lambda, floor), label="E_lambda, eq. (20) [(m/s^2, rad/s)^2]")
+        ax.semilogy(t, np.maximum(run.result.e_p, floor), label="E_P, eq. (27) [m^2/s^2]")
+        ax.set_xlabel(T_LABEL)
+        ax.set_ylabel("squared error")
         ax.legend()
         ax.grid(alpha=0.3)
         ax.set_title(f"{title} - velocity errors", fontsize=10)
         figs.append(("errors.png", fig))
-        for _, f in figs[-6:]:
+        for _, f in figs:
             f.tight_layout()
     return figs
 
 
-def _pad_z(ax, pts) -> None:
-    """Keep a flat flight from being drawn as a wiggle: at least one unit of z range."""
-    z0, z1 = float(pts[:, 2].min()), float(pts[:, 2].max())
-    if z1 - z0 < 1.0:
-        mid = 0.5 * (z0 + z1)
-        ax.set_zlim(mid - 0.5, mid + 0.5)
+def _projections(run, title: str, target) -> object:
+    """The trajectory on the x-y, x-z and y-z planes, equal scale (figs. 34 and 44), with the reference path
+    (kinematic path or line) and the target."""
+    p = run.position
+    fig, axes = plt.subplots(1, 3, figsize=(14, 4.6))
+    ref = None
+    if run.setup.plan is not None:
+        ref = run.setup.plan.path
+        if ref.shape[1] == 2:
+            ref = np.column_stack([ref, np.full(len(ref), run.setup.vehicle.position[2])])
+    for ax, (i, j) in zip(axes, ((0, 1), (0, 2), (1, 2)), strict=True):
+        a, b = "xyz"[i], "xyz"[j]
+        if ref is not None:
+            ax.plot(ref[:, i], ref[:, j], "--", color="0.3", lw=1, label="kinematic path (eq. 2)")
+        ax.plot(p[:, i], p[:, j], color="orangered", lw=1.5, label="trajectory")
+        ax.plot(p[0, i], p[0, j], "o", color="orangered", mec="black", label="start")
+        if target is not None:
+            ax.plot(target[i], target[j], "*", color="gold", mec="black", ms=12, label="target")
+        ax.set_xlabel(f"{a} [m]")
+        ax.set_ylabel(f"{b} [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.grid(alpha=0.3)
+        ax.set_title(f"{a}-{b} projection", fontsize=10)
+    axes[0].legend(fontsize=7)
+    fig.suptitle(f"{title} - projections (equal scale)", fontsize=10)
+    return fig
+
+
+def encounter_figure(result):
+    """Top view of several vehicles: trajectories, each pair's closest approach (both positions with their
+    radius, the line between them, the separation and the time), starts and targets."""
+    sc = result.scenario
+    fig, ax = plt.subplots(figsize=(7.5, 6.5))
+    if sc.world is not None:
+        _draw_obstacles_2d(ax, sc.world)
+    colors = {}
+    for r in result.runs:
+        p = r.position
+        name = r.setup.vehicle.name
+        tag = "avoids" if r.setup.vehicle.avoid else "non-cooperative"
+        (line,) = ax.plot(p[:, 0], p[:, 1], lw=1.5, label=f"{name} ({tag}): {r.status}")
+        colors[name] = line.get_color()
+        ax.plot(p[0, 0], p[0, 1], "o", color=line.get_color(), mec="black")
+        tgt = _target_point(r)
+        if tgt is not None:
+            ax.plot(tgt[0], tgt[1], "*", color=line.get_color(), ms=12, mec="black")
+    rows = len(result.t)
+    worst = None
+    for k, (a, b) in enumerate(result.pairs):
+        j = int(np.argmin(result.separation[:, k]))
+        d = float(result.separation[j, k])
+        if worst is None or d < worst[0]:
+            worst = (d, k, j, a, b)
+    if worst is not None:
+        d, k, j, a, b = worst
+        by_name = {r.setup.vehicle.name: r for r in result.runs}
+        ra, rb = by_name[a], by_name[b]
+        pa = ra.position[min(j, len(ra.t) - 1)]
+        pb = rb.position[min(j, len(rb.t) - 1)]
+        for run, pos in ((ra, pa), (rb, pb)):
+            ax.add_patch(patches.Circle(pos[:2], run.setup.vehicle.radius, fill=False, ls="--",
+                                        ec=colors[run.setup.vehicle.name], lw=1.2))
+        ax.plot([pa[0], pb[0]], [pa[1], pb[1]], "k:", lw=1,
+                label=f"closest approach {a}-{b}: {d:.3g} at t = {result.t[min(j, rows - 1)]:.3g} "
+                      f"(radii sum {ra.setup.vehicle.radius + rb.setup.vehicle.radius:.3g}; dashed: radii)")
+    ax.plot([], [], "o", color="0.5", mec="black", label="starts")
+    ax.plot([], [], "*", color="0.5", mec="black", ms=10, label="targets")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="best")
+    ax.set_title(f"{sc.title}: top view of the encounter", fontsize=10)
+    fig.tight_layout()
+    return fig
 
 
 def multi_figures(result):
@@ -347,21 +463,25 @@ def multi_figures(result):
         tgt = _target_point(r)
         if tgt is not None:
             ax.scatter(*tgt, color=line.get_color(), marker="*", s=120, edgecolor="black")
-    _pad_z(ax, allp)
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
-    ax.set_zlabel("z")
+    _equal_3d(ax, allp)
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.set_zlabel("z [m]")
+    ax.scatter([], [], [], color="0.5", edgecolor="black", s=30, label="starts")
+    ax.scatter([], [], [], color="0.5", marker="*", s=120, edgecolor="black", label="targets")
     ax.legend(fontsize=7)
-    ax.set_title(f"{sc.title}: trajectories", fontsize=10)
+    ax.set_title(f"{sc.title}: trajectories (equal scale)", fontsize=10)
     fig.tight_layout()
     figs.append(("trajectories_3d.png", fig))
+    figs.append(("encounter_xy.png", encounter_figure(result)))
 
     series = [(result.separation[:, k], f"|P_{a} - P_{b}|", "-") for k, (a, b) in enumerate(result.pairs)]
-    fig = _time_figure(result.t, series, "distance",
+    fig = _time_figure(result.t, series, "distance [m]",
                        f"{sc.title}: distance between the vehicles (dashed: sum of radii)")
     radii = {r.setup.vehicle.name: r.setup.vehicle.radius for r in result.runs}
-    for a, b in result.pairs:
-        fig.axes[0].axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8)
+    for n, (a, b) in enumerate(result.pairs):
+        fig.axes[0].axhline(radii[a] + radii[b], color="red", ls="--", lw=0.8, label="sum of radii" if n == 0 else None)
+    fig.axes[0].legend(fontsize=7)
     fig.tight_layout()
     figs.append(("separation.png", fig))
 
@@ -369,8 +489,10 @@ def multi_figures(result):
     for r in result.runs:
         m = r.setup.model
         speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.local_state]), axis=1)
-        series.append((speed, r.setup.vehicle.name, "-"))
-    fig = _time_figure([r.t for r in result.runs], series, "radial speed", f"{sc.title}: radial speeds")
+        series.append((r.local_state[:, 0], f"{r.setup.vehicle.name}: {m.state_names[0]} (signed)", "-"))
+        series.append((speed, f"{r.setup.vehicle.name}: |P'|", ":"))
+    fig = _time_figure([r.t for r in result.runs for _ in range(2)], series, "speed [m/s]",
+                       f"{sc.title}: speeds (figs. 23-24)")
     fig.tight_layout()
     figs.append(("speeds.png", fig))
     return figs
@@ -397,8 +519,8 @@ def animation(result, frames: int = 120):
     ax.set_xlim(lo[0] - pad, hi[0] + pad)
     ax.set_ylim(lo[1] - pad, hi[1] + pad)
     ax.set_aspect("equal")
-    ax.set_xlabel("x")
-    ax.set_ylabel("y")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
     lines, dots, rings = [], [], []
     for r in runs:
         (line,) = ax.plot([], [], lw=1.6, label=r.setup.vehicle.name)

@@ -103,12 +103,28 @@ class Run:
     def reference_velocity(self) -> np.ndarray:
         return self.rows[:, -3:]
 
+    @property
+    def noise(self) -> np.ndarray | None:
+        """With control noise: n at each row (the actuators receive u + n); None without."""
+        n = np.asarray(self.result.noise)
+        return n if n.size else None
+
+    @property
+    def applied_control(self) -> np.ndarray:
+        """The control the actuators receive: u + n (u without noise)."""
+        n = self.noise
+        return self.control if n is None else self.control + n
+
     def header(self) -> list[str]:
         m = self.setup.model
-        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref"]
+        applied = [f"{c}_applied" for c in m.control_names] if self.noise is not None else []
+        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied]
 
     def table(self) -> np.ndarray:
-        return np.column_stack([self.t, self.rows])
+        cols = [self.t, self.rows]
+        if self.noise is not None:
+            cols.append(self.applied_control)
+        return np.column_stack(cols)
 
     def summary(self) -> dict[str, Any]:
         return self.summary_fields

@@ -10,15 +10,14 @@ from __future__ import annotations
 import math
 import os
 
+import hpfvva
 import numpy as np
 import pytest
+from hpfvva import _core, translate
+from hpfvva.scenario import parse_scenario
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy import ndimage
-
-import hpfvva
-from hpfvva import _core, translate
-from hpfvva.scenario import parse_scenario
 
 EXAMPLES = int(os.environ.get("HPFVVA_PROPERTY_EXAMPLES", "5"))
 STARTS = int(os.environ.get("HPFVVA_PROPERTY_STARTS", "200"))

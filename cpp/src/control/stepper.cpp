@@ -206,6 +206,7 @@ void Stepper::record(double t, const double* y) {
   const int dim = system_->dim();
   rows_.insert(rows_.end(), y, y + dim);
   rows_.insert(rows_.end(), r.pr.data(), r.pr.data() + 3);
+  if (noisy_) noise_rows_.insert(noise_rows_.end(), system_->noise().data(), system_->noise().data() + system_->m());
   res_.t.push_back(t);
   res_.e_p.push_back((r.pr - r.g).squaredNorm());          // eq. (27)
   res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());  // eq. (20)
@@ -308,6 +309,9 @@ SimulationResult Stepper::result() const {
   const auto nrows = static_cast<Eigen::Index>(res_.t.size());
   out.rows = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(rows_.data(),
                                                                                                       nrows, width);
+  if (noisy_)
+    out.noise = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        noise_rows_.data(), nrows, system_->m());
   const Barrier& b = system_->barrier();
   if (b.active()) {
     out.barrier.gain = Barrier::chosen_gain(controller_.barrier_gain, res_.barrier.max_abs_q_bounded);

@@ -371,6 +371,11 @@ class SimulationResult:
     def min_clearance(self) -> float:
         ...
     @property
+    def noise(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        With noise: n at each row (the actuators get u + n); else 0 x 0.
+        """
+    @property
     def rows(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         ...
     @property

@@ -53,6 +53,7 @@ struct BarrierReport {
 struct SimulationResult {
   std::vector<double> t;
   MatrixXd rows;                      // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
+  MatrixXd noise;                     // with noise: the additive control noise n at each row (u + n is applied)
   std::vector<double> e_lambda, e_p;  // eq. (20) and (27) at each row
   std::vector<double> distance;       // the reference field's distance at each row (a loiter: to its circle)
   std::vector<double> arrival_distance;  // to the target point or path at each row (arrival_time)
@@ -108,6 +109,7 @@ class Stepper {
   std::vector<double> times_;
   std::size_t next_ = 1;
   std::vector<double> rows_;  // row-major
+  std::vector<double> noise_rows_;  // row-major, with noise only
   SimulationResult res_;
   IntegratorStats done_;  // counters of the integrator instances before the last reinit
   std::mt19937_64 rng_;

@@ -1,0 +1,78 @@
+"""Each figure group of the paper's section VI flown with the gains and initial state the paper prints, beside
+the bundled scenario (which docs/paper.md explains). Prints one Markdown table row per group.
+
+    python tools/printed_gains.py
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import hpfvva
+from hpfvva.errors import ScenarioError
+
+ROOT = Path(__file__).resolve().parent.parent / "scenarios" / "paper"
+PI = math.pi
+# group: (scenario, printed K_u, K_lambda (None: the scenario's), printed initial state or None (as the scenario), note)
+GROUPS = [
+    ("14-20", "fig14-20-fixed-wing-line.toml", 1.0, 2.0, {"v": 0.0, "gamma": 0.0, "psi": PI / 4}, "printed"),
+    ("14-20", "fig14-20-fixed-wing-line.toml", 1.0, 2.0, {"v": 0.1, "gamma": 0.0, "psi": PI / 4},
+     "printed; v(0) = 0.1 as the scenario"),
+    ("21-24", "fig21-24-antipodal.toml", 1.0, 2.0, None, "gains of 14-20 assumed (none printed)"),
+    ("25-29", "fig25-29-spherical-target.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 2, "phi": PI / 2}, "printed"),
+    ("30-33", "fig30-33-spherical-bounded.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 2, "phi": PI / 2},
+     "printed (as 25-29)"),
+    ("34-37", "fig34-37-spiral-search.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 2, "phi": PI / 2},
+     "none printed: 25-29's assumed"),
+    ("38-42", "fig38-42-spiral-noise.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 2, "phi": PI / 2},
+     "none printed: 25-29's assumed"),
+    ("43-45", "fig43-45-kinematic-vs-dynamic.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 4, "phi": PI / 4},
+     "state printed, gains 25-29's assumed"),
+    ("46", "fig46-matched-start.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 4, "phi": -0.225 * PI},
+     "state printed, gains 25-29's assumed"),
+    ("46", "fig46-matched-start.toml", None, None, {"v": 0.0, "theta": PI / 4, "phi": -0.225 * PI},
+     "the scenario's gains, the printed state"),
+    ("47-48", "fig47-48-underactuated.toml", 1.0, 1.0, {"v": 0.0, "theta": PI / 2, "phi": PI / 2},
+     "printed (as 25-29)"),
+]
+
+
+def outcome(sc: hpfvva.Scenario) -> str:
+    try:
+        hpfvva.translate.check(sc)
+        res = hpfvva.run(sc)
+    except ScenarioError as exc:
+        return f"refused: {str(exc).split(': ', 1)[-1]}"
+    s = res.summary()
+    text = f"{s['status']}, final distance {s['final_distance']:.3g}"
+    if s.get("min_separation") is not None:
+        text += f", min separation {s['min_separation']:.3g}"
+    if s["status"] == "failed":
+        text += f" ({s['message'].split(' at t = ')[0]} at t = {float(s['t_final']):.3g})"
+    return text
+
+
+def main() -> None:
+    print("| figures | printed K_u, K_lambda | printed initial state | outcome as printed | scenario's gains |"
+          " scenario's outcome |")
+    print("| --- | --- | --- | --- | --- | --- |")
+    for group, name, ku, kl, state, note in GROUPS:
+        base = hpfvva.load_scenario(ROOT / name)
+        printed = hpfvva.load_scenario(ROOT / name)
+        for flight in printed.flights:
+            if ku is not None:
+                flight.controller.k_u, flight.controller.k_lambda = ku, kl
+            if flight.controller.feed_forward is not None:
+                flight.controller.feed_forward = False
+            if state is not None:
+                flight.vehicle.state = dict(state)
+        f0 = base.flights[0]
+        shown = ", ".join(f"{k} = {v:.4g}" for k, v in (state or {}).items()) or "as the scenario"
+        gains = f"{ku:g}, {kl:g}" if ku is not None else f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g}"
+        print(f"| {group} | {gains} ({note}) | {shown} | {outcome(printed)} | "
+              f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g} | {outcome(base)} |")
+
+
+if __name__ == "__main__":
+    main()
