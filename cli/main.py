@@ -116,6 +116,10 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
         click.echo(f"  directional iteration (eq. 3): {d['status']}{period} after {d['iterations']} iterations; "
                    f"{d['backward_nodes']} of {d['region_nodes']} region nodes against the direction, "
                    f"last change {d['changed_nodes']} nodes, {d['final_change']:.3g} in W")
+        if d.get("changed_box"):
+            lo, hi = ("(" + ", ".join(f"{v:.4g}" for v in b) + ")" for b in d["changed_box"])
+            click.echo(f"  the pattern still moves: the last iteration flipped {d['changed_nodes']} region nodes "
+                       f"within {lo} .. {hi}; the path is traced on the last field")
     if check:
         _check_expectations(sc, s)
 

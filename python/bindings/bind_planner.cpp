@@ -222,7 +222,9 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("changed", &DirectionalReport::changed)
       .def_readonly("backward", &DirectionalReport::backward)
       .def_readonly("period", &DirectionalReport::period)
-      .def_readonly("change", &DirectionalReport::change);
+      .def_readonly("change", &DirectionalReport::change)
+      .def_readonly("changed_lower", &DirectionalReport::changed_lower)
+      .def_readonly("changed_upper", &DirectionalReport::changed_upper);
   py::class_<PlanTimings>(m, "PlanTimings")
       .def_readonly("assemble", &PlanTimings::assemble)
       .def_readonly("factor", &PlanTimings::factor)

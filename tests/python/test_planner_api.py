@@ -162,6 +162,12 @@ def test_one_way_corridor_is_taken_with_its_direction_and_refused_against_it(sce
     assert d_b["backward_nodes"] > 0.8 * d_b["region_nodes"]
     assert d_f["backward_nodes"] < 0.2 * d_f["region_nodes"]
     assert fwd.summary()["flat_cells"] == 0 and back.summary()["flat_cells"] == 0
+    # Where the pattern still moves is reported, and it lies in the one-way corridor (box 4..6 x 1..2).
+    for d in (d_f, d_b):
+        if d["status"] != "settled":
+            lo, hi = np.array(d["changed_box"])
+            assert np.all(lo >= [4.0 - 1e-9, 1.0 - 1e-9]) and np.all(hi <= [6.0 + 1e-9, 2.0 + 1e-9])
+            assert np.all(lo <= hi)
 
 
 def test_weighted_planner_detours_around_low_fitness_and_never_enters_zero_fitness(scenarios_dir, tmp_path):

@@ -107,7 +107,16 @@ class DirectionalProblem : public HarmonicProblem {
     for (int it = 1; it <= st_.max_directional_iterations; ++it) {
       const std::vector<std::uint8_t> flags = forward_flags(g, w, nodes_, dirs_);
       std::int64_t changed = 0;
-      for (std::size_t q = 0; q < flags.size(); ++q) changed += flags[q] != current[q];
+      Vec3 lo{0.0, 0.0, 0.0}, hi{0.0, 0.0, 0.0};
+      for (std::size_t q = 0; q < flags.size(); ++q) {
+        if (flags[q] == current[q]) continue;
+        const Vec3 x = g.node(nodes_[q]);
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = changed == 0 ? x[k] : std::min(lo[k], x[k]);
+          hi[k] = changed == 0 ? x[k] : std::max(hi[k], x[k]);
+        }
+        ++changed;
+      }
       rep.iterations = it;
       if (changed == 0) {
         rep.status = DirectionalStatus::settled;
@@ -120,6 +129,8 @@ class DirectionalProblem : public HarmonicProblem {
           rep.period = static_cast<int>(history.size() - h);
         }
       rep.changed = changed;
+      rep.changed_lower = lo;
+      rep.changed_upper = hi;
       if (rep.status == DirectionalStatus::cycle) break;
       current = flags;
       for (std::size_t q = 0; q < nodes_.size(); ++q)

@@ -47,7 +47,10 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "directional": None if d.status.name == "none" else {
             "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,
             "backward_nodes": d.backward, "changed_nodes": d.changed, "cycle_period": d.period or None,
-            "final_change": d.change, "sigma_forward": p.settings.sigma_forward,
+            "final_change": d.change,
+            "changed_box": None if d.status.name == "settled" or not d.changed else
+            [list(d.changed_lower)[: p.field.dims], list(d.changed_upper)[: p.field.dims]],
+            "sigma_forward": p.settings.sigma_forward,
             "sigma_backward": p.settings.sigma_backward},
         "weighted": None if spec.type != "weighted" else {
             "start_radius": r.start_radius,

@@ -75,6 +75,9 @@ struct DirectionalReport {
   std::int64_t nodes = 0, changed = 0, backward = 0;
   int period = 0;
   double change = 0.0;  // max relative change of W in the last iteration
+  // Where the pattern still moved in the last iteration (not settled, or a cycle): the box of the nodes whose
+  // forward/backward flag changed (lower = upper = 0 when none did).
+  Vec3 changed_lower{0.0, 0.0, 0.0}, changed_upper{0.0, 0.0, 0.0};
 };
 struct PlanTimings {
   double assemble = 0.0, factor = 0.0, triangular = 0.0, solve = 0.0, path = 0.0;
