@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.18)
-project(hpfvva LANGUAGES CXX)  # the version: pyproject.toml only
+project(hpfvva LANGUAGES C CXX)  # the version: pyproject.toml only; C for FindMPI
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,6 +22,8 @@ endif()
 find_package(Eigen3 3.3 REQUIRED CONFIG)
 find_package(SUNDIALS 6 REQUIRED CONFIG)
 find_package(CHOLMOD REQUIRED)
+find_package(MPI REQUIRED COMPONENTS C CXX)  # Debian's libHYPRE also needs libmpi_cxx
+find_package(HYPRE REQUIRED)
 
 # The pure C++ core: no Python in here.
 add_library(hpfvva_core STATIC
@@ -29,6 +31,7 @@ add_library(hpfvva_core STATIC
   cpp/src/planner/grid.cpp
   cpp/src/planner/cholmod_factor.cpp
   cpp/src/planner/harmonic.cpp
+  cpp/src/planner/multigrid.cpp
   cpp/src/planner/field.cpp
   cpp/src/planner/path.cpp
   cpp/src/planner/problem.cpp
@@ -42,7 +45,7 @@ add_library(hpfvva_core STATIC
   cpp/src/control/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
-  Eigen3::Eigen CHOLMOD::CHOLMOD
+  Eigen3::Eigen CHOLMOD::CHOLMOD HYPRE::HYPRE MPI::MPI_C MPI::MPI_CXX
   SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared ${CMAKE_DL_LIBS})
 target_compile_options(hpfvva_core PRIVATE -Wall -Wextra)
@@ -67,6 +70,7 @@ if(HPFVVA_BUILD_TESTS)
   add_executable(hpfvva_tests
     tests/cpp/test_assembly.cpp
     tests/cpp/test_solver.cpp
+    tests/cpp/test_multigrid.cpp
     tests/cpp/test_field.cpp
     tests/cpp/test_geometry.cpp
     tests/cpp/test_path.cpp

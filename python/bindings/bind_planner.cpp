@@ -62,6 +62,10 @@ void bind_settings(py::module_& m) {
   py::enum_<Formulation>(m, "Formulation")
       .value("scaled", Formulation::scaled)
       .value("direct", Formulation::direct);
+  py::enum_<SolverMethod>(m, "SolverMethod")
+      .value("automatic", SolverMethod::automatic)
+      .value("direct", SolverMethod::direct)
+      .value("multigrid", SolverMethod::multigrid);
   py::enum_<PlanStatus>(m, "PlanStatus").value("reached", PlanStatus::reached).value("not_reached", PlanStatus::not_reached);
   py::enum_<PathStatus>(m, "PathStatus")
       .value("reached", PathStatus::reached)
@@ -108,6 +112,9 @@ void bind_settings(py::module_& m) {
       .def_readwrite("start", &PlannerSettings::start)
       .def_readwrite("goal", &PlannerSettings::goal)
       .def_readwrite("goal_radius", &PlannerSettings::goal_radius)
+      .def_readwrite("method", &PlannerSettings::method)
+      .def_readwrite("tolerance", &PlannerSettings::tolerance)
+      .def_readwrite("max_iterations", &PlannerSettings::max_iterations)
       .def_readwrite("formulation", &PlannerSettings::formulation)
       .def_readwrite("margin", &PlannerSettings::margin)
       .def_readwrite("flat_tolerance", &PlannerSettings::flat_tolerance)
@@ -211,6 +218,9 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("unknowns", &NodeCounts::unknowns)
       .def_readonly("flat_cells", &NodeCounts::flat_cells);
   py::class_<SolverReport>(m, "SolverReport")
+      .def_readonly("method", &SolverReport::method)
+      .def_readonly("iterations", &SolverReport::iterations)
+      .def_readonly("relative_residual", &SolverReport::relative_residual)
       .def_readonly("levels", &SolverReport::levels)
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
       .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)

@@ -31,6 +31,7 @@ SETTING_KEYS: dict[str, tuple[str, str | None]] = {
     "t_end": ("simulation", "t_end"), "output_dt": ("simulation", "output_dt"), "rtol": ("simulation", "rtol"),
     "atol": ("simulation", "atol"), "local_state": ("vehicle", "state"), "control": ("vehicle", "control"),
     "u_min": ("controller", "u_min"), "u_max": ("controller", "u_max"), "model": ("vehicle", "model"),
+    "method": ("solver", "method"), "tolerance": ("solver", "tolerance"),
 }
 
 
@@ -58,7 +59,7 @@ def keyed(sc: Scenario, flight: Flight | None = None) -> Iterator[None]:
         if head == "params":
             where, key = "vehicle", setting
         key = key or setting
-        table = {"world": "world", "simulation": "simulation"}.get(where)
+        table = {"world": "world", "simulation": "simulation", "solver": "solver"}.get(where)
         if table is None:
             f = flight or sc.flights[0]
             table = {"vehicle": f.table, "field": f.field_table, "controller": f.controller_table}[where]
@@ -272,6 +273,9 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
         st.margin = world.margin
     if spec.type == "harmonic" and spec.formulation is not None:
         st.formulation = planner.Formulation.__members__[spec.formulation]
+    st.method = planner.SolverMethod.__members__[{"auto": "automatic"}.get(sc.solver.method, sc.solver.method)]
+    if sc.solver.tolerance is not None:
+        st.tolerance = sc.solver.tolerance
     if spec.type == "directional":
         st.regions = [planner.DirectionalRegion(shp, _pad3(r.direction / np.linalg.norm(r.direction)))
                       for shp, r in zip(shapes(world, spec.regions), spec.regions, strict=True)]

@@ -1,5 +1,7 @@
 #include "hpfvva/planner/planner.hpp"
 
+#include "hpfvva/planner/multigrid.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -175,6 +177,38 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : 0.0);
     return w;
   }
+  const std::int64_t mg_threshold = g.dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
+  const bool multigrid =
+      st.formulation == Formulation::scaled &&
+      (st.method == SolverMethod::multigrid ||
+       (st.method == SolverMethod::automatic && res.nodes.unknowns > mg_threshold && !problem.iterates()));
+  if (st.method == SolverMethod::multigrid && problem.iterates())
+    throw SettingError("method", "multigrid does not yet solve the eq. (3) iteration: use method = \"direct\"");
+  if (multigrid) {
+    if (!(st.tolerance > 0.0 && st.tolerance < 1e-3))
+      throw SettingError("tolerance", "must lie in (0, 1e-3) (a relative residual)");
+    res.solver.method = SolverMethod::multigrid;
+    const auto t_solve = Clock::now();
+    std::vector<double> values(n);
+    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
+    MultigridReport report;
+    const std::vector<double> v = solve_multigrid(system, values, st.tolerance, st.max_iterations, report);
+    if (!report.converged)
+      throw std::runtime_error("multigrid: the CG iteration did not reach the tolerance " +
+                               std::to_string(st.tolerance) + " in " + std::to_string(st.max_iterations) +
+                               " iterations (relative residual " + std::to_string(report.relative_residual) + ")");
+    res.solver.iterations = report.iterations;
+    res.solver.relative_residual = report.relative_residual;
+    res.solver.levels = 1;
+    for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : std::max(v[i], 0.0));
+    DeepSolve how;
+    how.multigrid_tolerance = st.tolerance;
+    how.max_iterations = st.max_iterations;
+    resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond, how);
+    res.timings.triangular = seconds_since(t_solve);
+    return w;
+  }
+  res.solver.method = SolverMethod::direct;
   const auto t_factor = Clock::now();
   HarmonicSolver solver(std::move(system));
   res.timings.factor = seconds_since(t_factor);
@@ -242,6 +276,18 @@ KinematicPath path_from(const PlannerSettings& st, const PlanResult& planned, co
     return out;
   }
   return integrate_path(*planned.field, problem->avoided(), start, st.goal, planned.goal_radius, st.path);
+}
+
+const char* to_string(SolverMethod m) {
+  switch (m) {
+    case SolverMethod::automatic:
+      return "auto";
+    case SolverMethod::direct:
+      return "direct";
+    case SolverMethod::multigrid:
+      return "multigrid";
+  }
+  return "?";
 }
 
 double default_margin(const Grid& grid) { return 0.5 * grid.spacing * std::sqrt(static_cast<double>(grid.dims)); }

@@ -1,5 +1,7 @@
 #include "hpfvva/planner/problem.hpp"
 
+#include "hpfvva/planner/multigrid.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -62,6 +64,7 @@ class DirectionalProblem : public HarmonicProblem {
  public:
   using HarmonicProblem::HarmonicProblem;
   ProblemType type() const override { return ProblemType::directional; }
+  bool iterates() const override { return !st_.regions.empty(); }
 
   std::vector<double> conductivity(const std::vector<std::uint8_t>& kind, PlanResult& res) const override {
     // The smallest conductance 2 s_b s_f / (s_b + s_f) must stay a normal double, or edges vanish from the
@@ -280,9 +283,11 @@ std::unique_ptr<Problem> make_problem(const PlannerSettings& st) {
 // unresolved nodes with the resolved values around them as boundary data, rescaled to O(1) by the largest
 // exponent among them.
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res, const std::vector<double>& conductivity) {
+                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how) {
   const std::int64_t n = g.size();
-  const double log_floor = std::log(1e-200), ln2 = std::log(2.0);
+  const double direct_floor = std::log(1e-200), ln2 = std::log(2.0);
+  const double mg_floor = how.multigrid_tolerance > 0.0 ? std::log(how.safety * how.multigrid_tolerance) : 0.0;
+  const double log_floor = how.multigrid_tolerance > 0.0 ? mg_floor : direct_floor;
   const auto stride = strides(g);
   std::vector<std::uint8_t> deep(n, 0);
   std::int64_t count = 0;
@@ -313,11 +318,25 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     for (auto i : ring) values[i] = w[i].relative(emax);
     std::vector<std::uint8_t> dirichlet(n);
     for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
-    HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open, conductivity));
-    const std::vector<XFloat> x = sub.solve_extended(values);
+    LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, open, conductivity);
+    // The remainder by multigrid again while it is large (each level gains the solver's tolerance in orders
+    // of magnitude); by the direct extended-range solve once it is small enough (it gains 200 orders).
+    const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit;
+    std::vector<XFloat> x;
+    if (by_multigrid) {
+      MultigridReport report;
+      const std::vector<double> v = solve_multigrid(system, values, how.multigrid_tolerance, how.max_iterations, report);
+      res.solver.iterations += report.iterations;
+      x.resize(n);
+      for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(std::max(v[i], 0.0));
+    } else {
+      HarmonicSolver sub(std::move(system));
+      x = sub.solve_extended(values);
+    }
     res.solver.levels = level + 1;
     res.solver.deep_unknowns += count;
-    const double level_floor = log_floor + static_cast<double>(emax * XFloat::kShift) * ln2;
+    const double level_floor =
+        (by_multigrid ? mg_floor : direct_floor) + static_cast<double>(emax * XFloat::kShift) * ln2;
     std::int64_t left = 0;
     for (std::int64_t i = 0; i < n; ++i) {
       if (!deep[i]) continue;

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverReport', 'assemble_laplacian', 'default_margin', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'default_margin', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
@@ -87,6 +87,54 @@ class Formulation:
         ...
     @typing.overload
     def __ne__(self, other: Formulation) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
+class SolverMethod:
+    """
+    Members:
+    
+      automatic
+    
+      direct
+    
+      multigrid
+    """
+    __members__: typing.ClassVar[dict[str, SolverMethod]]
+    automatic: typing.ClassVar[SolverMethod]
+    direct: typing.ClassVar[SolverMethod]
+    multigrid: typing.ClassVar[SolverMethod]
+    @typing.overload
+    def __eq__(self, other: SolverMethod) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: SolverMethod) -> bool:
         ...
     @typing.overload
     def __ne__(self, other: typing.Any) -> bool:
@@ -373,6 +421,7 @@ class PlannerSettings:
     compute_path: bool
     formulation: Formulation
     grid: hpfvva._core.geometry.Grid
+    method: SolverMethod
     open_boundary: bool
     path: PathSettings
     def __init__(self) -> None:
@@ -420,6 +469,12 @@ class PlannerSettings:
     def max_directional_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def max_iterations(self) -> int:
+        ...
+    @max_iterations.setter
+    def max_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
     def obstacles(self) -> list[hpfvva._core.geometry.Shape]:
         ...
     @obstacles.setter
@@ -454,6 +509,12 @@ class PlannerSettings:
         ...
     @start_radius.setter
     def start_radius(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def tolerance(self) -> float:
+        ...
+    @tolerance.setter
+    def tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class HarmonicField:
     def __repr__(self) -> str:
@@ -541,10 +602,19 @@ class SolverReport:
     def factor_nonzeros(self) -> float:
         ...
     @property
+    def iterations(self) -> int:
+        ...
+    @property
     def levels(self) -> int:
         ...
     @property
+    def method(self) -> SolverMethod:
+        ...
+    @property
     def ordering(self) -> str:
+        ...
+    @property
+    def relative_residual(self) -> float:
         ...
 class DirectionalReport:
     @property

@@ -12,6 +12,13 @@ def _min_finite(a: np.ndarray) -> float | None:
     return float(a.min()) if a.size else None
 
 
+def peak_memory_mib() -> float:
+    """The process's peak resident memory so far (getrusage: ru_maxrss, KiB on Linux), in MiB."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
 def plan_summary(p: Any) -> dict[str, Any]:
     r = p.result
     world = p.scenario.world
@@ -41,7 +48,12 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "start": p.path[0].tolist(),
         "goal": spec.goal.tolist(),
         "goal_radius": r.goal_radius,
-        "solver": {"unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
+        "solver": {"method": r.solver.method.name,
+                   "iterations": r.solver.iterations if r.solver.method.name == "multigrid" else None,
+                   "relative_residual": r.solver.relative_residual if r.solver.method.name == "multigrid" else None,
+                   "tolerance": p.settings.tolerance if r.solver.method.name == "multigrid" else None,
+                   "ranks": 1, "peak_memory_mib": peak_memory_mib(),
+                   "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
                    "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == 0])},
         "directional": None if d.status.name == "none" else {

@@ -21,13 +21,13 @@ from . import model as M
 
 # loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
 _TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
-           "fitness_regions", "noise"}
+           "fitness_regions", "noise", "solver"}
 _TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image,
                 "harmonic": M.HarmonicField, "directional": M.DirectionalField, "weighted": M.WeightedField,
                 "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField, "spiral": M.SpiralField}
 _TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "controller": M.Controller,
                   "simulation": M.Simulation, "expect": M.Expect, "noise": M.Noise, "regions": M.DirectionalRegion,
-                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle}
+                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle, "solver": M.Solver}
 _ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
            "vehicles": "vehicles"}
 MAX_IMAGE_PIXELS = 50_000_000

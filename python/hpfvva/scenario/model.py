@@ -409,6 +409,13 @@ class Flight:
         return f"Flight({self.name}, {self.vehicle.model}, {self.field.type})"
 
 
+class Solver(Table):
+    """Contract v2: the linear solver of the planner's boundary-value problem."""
+
+    method: Literal["auto", "direct", "multigrid"] = "auto"
+    tolerance: Annotated[float, Field(gt=0, lt=1e-3)] | None = None  # multigrid's relative residual
+
+
 class Scenario(Table):
     """A whole scenario file. `path` (not a key) is the file it was read from."""
 
@@ -420,6 +427,7 @@ class Scenario(Table):
     controller: Controller | None = None
     vehicles: Annotated[list[FleetVehicle], Field(min_length=1)] | None = None
     simulation: Simulation = Simulation()
+    solver: Solver = Solver()
     expect: Expect = Expect()
     _path: Path = PrivateAttr(default=Path("scenario.toml"))
 

@@ -21,12 +21,17 @@ enum class ProblemType { harmonic, directional, weighted };
 // "scaled": W = 1 - V, extended range; "direct": eq. (1) as printed, V in double precision.
 enum class Formulation { scaled, direct };
 enum class PlanStatus { reached, not_reached };
+// The linear solver of the boundary-value problem: `automatic` picks multigrid for 3-D problems of more
+// than kMultigridUnknowns3d unknowns (2-D: kMultigridUnknowns2d), the direct sparse Cholesky otherwise.
+enum class SolverMethod { automatic, direct, multigrid };
+constexpr std::int64_t kMultigridUnknowns3d = 150000, kMultigridUnknowns2d = 4000000;
 // The fixed-point iteration of eq. (3): `none` without directional regions.
 enum class DirectionalStatus { none, settled, cycle, not_settled };
 const char* to_string(ProblemType t);
 const char* to_string(Formulation f);
 const char* to_string(PlanStatus s);
 const char* to_string(DirectionalStatus s);
+const char* to_string(SolverMethod m);
 
 // Eq. (3): a region Omega' where motion along `direction` (Lambda) is preferred.
 struct DirectionalRegion {
@@ -42,6 +47,9 @@ struct PlannerSettings {
   Vec3 goal{0.0, 0.0, 0.0};
   double goal_radius = 0.0;  // 0: two grid cells
   Formulation formulation = Formulation::scaled;
+  SolverMethod method = SolverMethod::automatic;
+  double tolerance = 1e-10;  // multigrid: relative residual of the CG iteration
+  int max_iterations = 500;  // multigrid: CG iterations per solve
   double margin = -1.0;  // obstacle inflation for node marking; < 0: half a cell diagonal
   double flat_tolerance = 1e-12;
   bool compute_path = true;
@@ -64,6 +72,9 @@ struct NodeCounts {
   std::int64_t cells = 0, free_cells = 0, reachable_cells = 0, goal_cells = 0, unknowns = 0, flat_cells = 0;
 };
 struct SolverReport {
+  SolverMethod method = SolverMethod::direct;  // the one used
+  int iterations = 0;                          // multigrid: CG iterations over every solve (0: direct)
+  double relative_residual = 0.0;              // multigrid: of the first solve
   int levels = 0;                  // solves: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;  // unknowns of those extra solves
   double factor_nonzeros = 0.0;

@@ -21,6 +21,8 @@ class Problem {
   virtual ProblemType type() const = 0;
   // Zero flux across the outer boundary (eq. (4) always; eq. (1) and (3) with an open boundary).
   virtual bool zero_flux() const { return st_.open_boundary; }
+  // Whether the problem iterates after its first solve (eq. (3) with regions).
+  virtual bool iterates() const { return false; }
   // Node kinds the problem adds once obstacles are marked (before the goal region and connectivity).
   virtual void mark(std::vector<std::uint8_t>& kind) const = 0;
   // Whether the start reaches the goal's component, given the connectivity of every node.
@@ -52,9 +54,19 @@ class Problem {
 
 std::unique_ptr<Problem> make_problem(const PlannerSettings& settings);
 
-// Deep mazes: nodes whose W the solve could not resolve (below 1e-200 of the goal's scale, or 0) solved again
-// as their own Dirichlet problems, rescaled, until every connected free node is resolved.
+// How deep remainders are solved: after a direct solve (multigrid_tolerance 0), by the direct extended-range
+// solve, below 1e-200; after a multigrid solve, below safety x tolerance, by multigrid while more than
+// direct_limit unknowns remain and by the direct solve after that.
+struct DeepSolve {
+  double multigrid_tolerance = 0.0;
+  double safety = 1e3;
+  std::int64_t direct_limit = 200000;
+  int max_iterations = 500;
+};
+
+// Deep mazes: nodes whose W the solve could not resolve (below the floor of `how`, or 0) solved again as their
+// own Dirichlet problems, rescaled, until every connected free node is resolved.
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res, const std::vector<double>& conductivity);
+                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how = {});
 
 }  // namespace hpfvva
