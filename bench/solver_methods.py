@@ -11,9 +11,8 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-import numpy as np
-
 import hpfvva
+import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent / "scenarios"
 NAMES = ["maze-2d.toml", "room-3d.toml", "weighted-detour.toml", "quickstart.toml"]
