@@ -8,7 +8,7 @@ import subprocess
 
 from conftest import SCENARIOS, hpfvva_exe
 
-TIMINGS = {"wall_seconds", "solve_seconds", "timings", "seconds", "replanning"}
+TIMINGS = {"wall_seconds", "solve_seconds", "timings", "seconds", "replanning", "peak_memory_mib"}  # measurements
 
 
 def _strip(d):

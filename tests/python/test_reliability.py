@@ -34,7 +34,7 @@ def edited(tmp_path: Path, src: Path, changes: dict, name: str = "s.toml") -> Pa
         parts = [int(k) if k.isdigit() else k for k in dotted.split(".")]
         table = doc
         for k in parts[:-1]:
-            table = table[k]
+            table = table.setdefault(k, {}) if isinstance(k, str) else table[k]  # a missing table is added
         if value is None:
             table.pop(parts[-1], None)
         else:
@@ -200,7 +200,8 @@ def test_memory_check_uses_the_process_limit(tmp_path):
 
 
 def test_batch_survives_children_that_die_or_overrun(cli, tmp_path, monkeypatch):
-    slow = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05}, name="slow.toml")
+    slow = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05, "solver.method": "direct"},
+                  name="slow.toml")  # the direct solve of 600,000 unknowns: well over the time limit
     (tmp_path / "dup").mkdir()
     same = edited(tmp_path / "dup", FAST, {"simulation.t_end": 2.0}, name=FAST.name)
     res = cli("batch", str(slow), str(FAST), str(same), "-o", str(tmp_path / "b"), "--no-plots", "--timeout", "20")
