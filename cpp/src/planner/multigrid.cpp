@@ -3,6 +3,7 @@
 #include <HYPRE_struct_ls.h>
 #include <mpi.h>
 
+#include <csignal>
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
@@ -66,8 +67,14 @@ void ensure_mpi() {
     MPI_Initialized(&running);
     if (running) return;
     int provided = 0;
-    if (MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided) != MPI_SUCCESS)
-      throw std::runtime_error("MPI_Init_thread: MPI could not be started (multigrid needs it)");
+    // OpenMPI installs its own signal handlers at MPI_Init: keep the process's (Python's SIGINT handler, so that
+    // Ctrl-C during a solve still reaches the CLI and ends it with its one line).
+    struct sigaction saved[3];
+    const int kept[3] = {SIGINT, SIGTERM, SIGHUP};
+    for (int q = 0; q < 3; ++q) sigaction(kept[q], nullptr, &saved[q]);
+    const int rc = MPI_Init_thread(nullptr, nullptr, MPI_THREAD_SERIALIZED, &provided);
+    for (int q = 0; q < 3; ++q) sigaction(kept[q], &saved[q], nullptr);
+    if (rc != MPI_SUCCESS) throw std::runtime_error("MPI_Init_thread: MPI could not be started (multigrid needs it)");
     std::atexit([] {
       int finalized = 0;
       MPI_Finalized(&finalized);
