@@ -79,4 +79,11 @@ if(HPFVVA_BUILD_TESTS)
   target_link_libraries(hpfvva_tests PRIVATE hpfvva_core GTest::gtest_main)
   include(GoogleTest)
   gtest_discover_tests(hpfvva_tests DISCOVERY_TIMEOUT 60)
+  # The distributed solve on two ranks: the test starts them itself (OpenMPI as root needs its two variables;
+  # oversubscribe where the machine has fewer slots than ranks).
+  add_test(NAME MultigridMpi.TwoRanks
+           COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 ${MPIEXEC_PREFLAGS} $<TARGET_FILE:hpfvva_tests>
+                   --gtest_filter=MultigridMpi.*)
+  set_tests_properties(MultigridMpi.TwoRanks PROPERTIES ENVIRONMENT
+    "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
 endif()

@@ -44,21 +44,38 @@ def _interruptible(work, out_of):
     return box["value"]
 
 
+def _mpi_rank() -> int:
+    """Under `mpiexec -n N` (N > 1): start MPI in the main thread and return this process's rank (every rank runs
+    the same command; the multigrid solves are split over them). Otherwise 0, and MPI is left alone."""
+    size = os.environ.get("OMPI_COMM_WORLD_SIZE") or os.environ.get("PMI_SIZE") or os.environ.get("PMIX_SIZE")
+    if not size or int(size) <= 1:
+        return 0
+    from hpfvva import _core
+
+    rank, _ = _core.planner.mpi_world()
+    if rank != 0:  # only rank 0 writes and speaks
+        devnull = open(os.devnull, "w")  # noqa: SIM115 - for the life of the process
+        sys.stdout = sys.stderr = devnull
+    return rank
+
+
 def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **write_options):
     """Load SCENARIO, solve it (hpfvva.plan or hpfvva.run), write its outputs: bad input exits 2 with one
-    line, a solver failure or a refused output exits 1 with one line."""
+    line, a solver failure or a refused output exits 1 with one line. Under mpiexec only rank 0 writes."""
     import hpfvva
     from hpfvva.errors import OutputError
     from hpfvva.outputs.folder import check_target
 
     where: dict = {}
+    rank = _mpi_rank()
 
     def work():
         sc = hpfvva.load_scenario(scenario)
         target = where["out"] = _out_dir(out, sc.title)
-        check_target(target)  # a -o that cannot be a folder is refused before anything is solved
+        check_target(target)  # a -o that cannot be a folder is refused before anything is solved (on every rank)
         result = solve(sc)
-        result.write(target, plots=not no_plots, **write_options)
+        if rank == 0:
+            result.write(target, plots=not no_plots, **write_options)
         return sc, result, target
 
     try:

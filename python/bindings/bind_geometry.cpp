@@ -27,8 +27,9 @@ void bind_geometry(py::module_& m) {
         return s + " nodes, spacing " + std::to_string(g.spacing) + ")";
       });
   m.attr("XFLOAT_SHIFT") = XFloat::kShift;
-  m.def("estimate_plan_memory", &estimate_plan_memory, py::arg("dims"), py::arg("shape"),
-        "Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries).");
+  m.def("estimate_plan_memory", &estimate_plan_memory, py::arg("dims"), py::arg("shape"), py::arg("multigrid") = false,
+        "Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries), with the direct "
+        "solver or with multigrid.");
 
   py::class_<Shape, std::shared_ptr<Shape>>(m, "Shape")
       .def("signed_distance", &Shape::signed_distance, py::arg("point"))

@@ -1,6 +1,7 @@
 #include <cmath>
 #include <limits>
 
+#include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
 #include "hpfvva/planner/replanner.hpp"
 #include "pybind.hpp"
@@ -221,6 +222,7 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("method", &SolverReport::method)
       .def_readonly("iterations", &SolverReport::iterations)
       .def_readonly("relative_residual", &SolverReport::relative_residual)
+      .def_readonly("ranks", &SolverReport::ranks)
       .def_readonly("levels", &SolverReport::levels)
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
       .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)
@@ -325,12 +327,25 @@ void bind_plan_functions(py::module_& m) {
             }
             return std::const_pointer_cast<HarmonicField>(f);
           },
-          py::arg("centers"), py::arg("radii"), "The field with these spheres as obstacles (refactorization only).")
+          py::arg("centers"), py::arg("radii"), "The field with these spheres as obstacles (direct: a refactorization; multigrid: a warm-started solve).")
       .def_property_readonly("replans", &Replanner::replans)
       .def_property_readonly("analyses", &Replanner::analyses)
       .def_property_readonly("last_flat_cells", &Replanner::last_flat_cells)
       .def_property_readonly("seconds", &Replanner::seconds)
-      .def_property_readonly("goal_radius", &Replanner::goal_radius);
+      .def_property_readonly("goal_radius", &Replanner::goal_radius)
+      .def_property_readonly("method", &Replanner::method)
+      .def_property_readonly("iterations", &Replanner::iterations)
+      .def_property_readonly("initial_plan", &Replanner::initial_plan, py::return_value_policy::copy);
+  m.attr("MULTIGRID_UNKNOWNS_3D") = kMultigridUnknowns3d;
+  m.attr("MULTIGRID_UNKNOWNS_2D") = kMultigridUnknowns2d;
+  m.def(
+      "mpi_world",
+      [] {
+        const MpiWorld w = mpi_world();
+        return py::make_tuple(w.rank, w.size);
+      },
+      "(rank, size) of MPI_COMM_WORLD, starting MPI in this thread if it is not running: under mpiexec -n N the "
+      "multigrid solves are split over the N ranks.");
 
   m.def(
       "assemble_laplacian",

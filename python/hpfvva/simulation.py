@@ -341,7 +341,10 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
     names = [s.vehicle.name for s in setups]
     _collisions(runs, pairs, separation, names, obstacles)
     replanning = {names[i]: {"rate": setups[i].vehicle.replan_rate, "replans": rp.replans,
-                             "symbolic_analyses": rp.analyses, "seconds": rp.seconds,
+                             "method": rp.method.name, "symbolic_analyses": rp.analyses,
+                             "iterations": rp.iterations if rp.method.name == "multigrid" else None,
+                             "seconds": rp.seconds, "replan_seconds": rp.seconds / max(rp.replans, 1),
+                             "cold_solve_seconds": rp.initial_plan.timings.solve,
                              "last_flat_cells": rp.last_flat_cells} for i, rp in replanners.items()}
     return RunResult(sc, runs, separation, [(names[a], names[b]) for a, b in pairs], replanning)
 

@@ -212,7 +212,13 @@ def check_grid_size(sc: Scenario) -> None:
 def check_grid_memory(sc: Scenario, g: Any) -> float:
     """Refuse, before allocating anything, a grid whose planning would not fit in memory."""
     shape = list(g.shape) + [1] * (3 - g.dims)
-    need = geometry.estimate_plan_memory(g.dims, shape)
+    nodes = math.prod(shape)
+    printed = any(getattr(f.field, "formulation", None) == "direct" for f in sc.flights)  # eq. (1) as printed
+    threshold = planner.MULTIGRID_UNKNOWNS_3D if g.dims == 3 else planner.MULTIGRID_UNKNOWNS_2D
+    # The solver plan() will use: auto picks multigrid above the threshold of unknowns (at most the nodes; a
+    # problem with fewer unknowns is small enough for the direct estimate not to matter).
+    multigrid = not printed and (sc.solver.method == "multigrid" or (sc.solver.method == "auto" and nodes > threshold))
+    need = geometry.estimate_plan_memory(g.dims, shape, multigrid)
     _too_much(sc, "world", "resolution", f"a grid of {' x '.join(str(n) for n in g.shape)} nodes", need)
     return need
 

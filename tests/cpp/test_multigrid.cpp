@@ -7,6 +7,7 @@
 
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/replanner.hpp"
 
 using namespace hpfvva;
 
@@ -78,4 +79,89 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
   solve_multigrid(sys, values, 1e-8, 200, warm, x);
   EXPECT_GT(cold.iterations, 3);
   EXPECT_LE(warm.iterations, 1);
+}
+
+namespace {
+PlannerSettings room3d(SolverMethod method) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(3, {0, 0, 0}, {4, 4, 2}, 0.125);
+  st.obstacles = {std::make_shared<BoxShape>(3, Vec3{1.5, 0.0, 0.0}, Vec3{1.8, 2.6, 1.4})};
+  st.start = {0.5, 0.5, 1.0};
+  st.goal = {3.5, 3.0, 1.0};
+  st.method = method;
+  st.compute_path = false;
+  return st;
+}
+
+double max_log_difference(const HarmonicField& a, const HarmonicField& b) {
+  const auto la = a.log_attraction(), lb = b.log_attraction();
+  double worst = 0.0;
+  for (std::size_t i = 0; i < la.size(); ++i) {
+    if (std::isfinite(la[i]) != std::isfinite(lb[i])) return INFINITY;
+    if (std::isfinite(la[i])) worst = std::max(worst, std::abs(la[i] - lb[i]));
+  }
+  return worst;
+}
+}  // namespace
+
+// Issue 11: a multigrid replan (the changed rows set again, a warm start) is the fresh direct plan of the same
+// world, to the solver's tolerance, and needs fewer CG iterations than the cold solve.
+TEST(Multigrid, ReplannerMatchesAFreshDirectPlan) {
+  const PlannerSettings st = room3d(SolverMethod::multigrid);
+  Replanner rp(st);
+  ASSERT_EQ(rp.method(), SolverMethod::multigrid);
+  EXPECT_EQ(rp.analyses(), 0);
+  const int cold = rp.initial_plan().solver.iterations;
+  for (double cx : {2.4, 2.6, 2.8, 3.0}) {
+    const auto field = rp.replan({{cx, 2.0, 1.0}}, {0.4});
+    PlannerSettings fresh = room3d(SolverMethod::direct);
+    fresh.obstacles.push_back(std::make_shared<SphereShape>(3, Vec3{cx, 2.0, 1.0}, 0.4));
+    const PlanResult ref = plan(fresh);
+    EXPECT_LT(max_log_difference(*field, *ref.field), 1e-5) << "cx = " << cx;
+  }
+  EXPECT_EQ(rp.replans(), 4);
+  EXPECT_EQ(rp.last_flat_cells(), 0);
+  EXPECT_LT(rp.iterations(), 4 * cold);
+}
+
+// Eq. (3) by multigrid: each step of the fixed-point iteration sets the operator up again and starts from the last
+// solution; the pattern it settles on and the field are the direct iteration's.
+TEST(Multigrid, DirectionalIterationMatchesTheDirectOne) {
+  PlannerSettings st;
+  st.grid = Grid::from_box(2, {0, 0, 0}, {10, 6, 0}, 0.1);  // the one-way band of scenarios/one-way-band.toml
+  st.start = {9.0, 2.0, 0.0};
+  st.goal = {1.0, 2.0, 0.0};
+  st.regions = {DirectionalRegion{std::make_shared<BoxShape>(2, Vec3{4.0, 0.0, 0.0}, Vec3{6.0, 4.0, 0.0}),
+                                  Vec3{1.0, 0.0, 0.0}}};
+  st.compute_path = false;
+  st.method = SolverMethod::direct;
+  const PlanResult direct = plan(st);
+  st.method = SolverMethod::multigrid;
+  const PlanResult mg = plan(st);
+  EXPECT_EQ(mg.solver.method, SolverMethod::multigrid);
+  EXPECT_EQ(mg.directional.status, direct.directional.status);
+  EXPECT_EQ(mg.directional.iterations, direct.directional.iterations);
+  EXPECT_EQ(mg.directional.backward, direct.directional.backward);
+  EXPECT_GT(mg.solver.iterations, 0);
+  EXPECT_EQ(mg.nodes.flat_cells, 0);
+  EXPECT_LT(max_log_difference(*mg.field, *direct.field), 1e-5);
+}
+
+// Under mpiexec -n 2 (the ctest entry MultigridMpi.TwoRanks starts it): the grid is split over both ranks, every
+// rank receives the whole solution, and it is the direct solve's to the tolerance. Skipped in one process.
+TEST(MultigridMpi, TwoRanksGiveTheDirectSolution) {
+  const MpiWorld world = mpi_world();
+  if (world.size < 2) GTEST_SKIP() << "needs mpiexec -n 2";
+  const PlannerSettings st = room3d(SolverMethod::multigrid);
+  const PlanResult mg = plan(st);
+  EXPECT_EQ(mg.solver.ranks, world.size);
+  EXPECT_EQ(mg.nodes.flat_cells, 0);
+  const PlanResult direct = plan(room3d(SolverMethod::direct));
+  EXPECT_LT(max_log_difference(*mg.field, *direct.field), 1e-5) << "rank " << world.rank;
+  // The replanner too: its collective solves split the same way.
+  Replanner rp(st);
+  const auto field = rp.replan({{2.6, 2.0, 1.0}}, {0.4});
+  PlannerSettings fresh = room3d(SolverMethod::direct);
+  fresh.obstacles.push_back(std::make_shared<SphereShape>(3, Vec3{2.6, 2.0, 1.0}, 0.4));
+  EXPECT_LT(max_log_difference(*field, *plan(fresh).field), 1e-5) << "rank " << world.rank;
 }

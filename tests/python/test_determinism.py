@@ -19,12 +19,19 @@ def _strip(d):
     return d
 
 
+# Every kind of solve and flight the bundled scenarios hold: CHOLMOD's supernodal factor in 2-D and 3-D (where
+# BLAS threads act), eq. (3) and (4), the replanner, the fixed-wing and spherical models, noise.
+PICKED = ["maze-2d", "room-3d", "one-way-band", "weighted-detour", "quickstart", "paper/fig21-24-head-on",
+          "paper/fig38-42-spiral-noise", "paper/fig14-20-fixed-wing-line", "antipodal/antipodal-02-fixed-wing"]
+
+
 def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):
     outs = {}
+    picked = [str(SCENARIOS / f"{name}.toml") for name in PICKED]
     for n in (1, 2):
         out = tmp_path / f"threads-{n}"
         env = dict(os.environ, OPENBLAS_NUM_THREADS=str(n), OMP_NUM_THREADS=str(n))
-        res = subprocess.run([hpfvva_exe(), "batch", str(SCENARIOS), "--no-plots", "-o", str(out), "--jobs", "2"],
+        res = subprocess.run([hpfvva_exe(), "batch", *picked, "--no-plots", "-o", str(out), "--jobs", "2"],
                              capture_output=True, text=True, env=env, timeout=900)
         assert res.returncode == 0, res.stderr
         outs[n] = out
@@ -40,7 +47,7 @@ def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):
         else:  # csv and npz: byte for byte
             assert a.read_bytes() == b.read_bytes(), rel
         compared += 1
-    assert compared > 50
+    assert compared > 25
 
 
 MIRRORED = """

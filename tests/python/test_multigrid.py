@@ -1,13 +1,18 @@
-"""Issue 11 (part): [solver] method = "multigrid" (HYPRE PFMG-PCG) gives the direct solve's field and path, keeps
-flat_cells 0 on the deep maze (its unresolved remainder re-solved), reports what it used, and bad [solver]
-input is one line naming the key."""
+"""Issue 11: [solver] method = "multigrid" (HYPRE PFMG-PCG) gives the direct solve's field and path (eq. (1), (3)
+and (4)), keeps flat_cells 0 on the deep maze (its unresolved remainder re-solved), reports what it used; bad
+[solver] input is one line naming the key; under mpiexec -n 2 the solve is split over the ranks, the result is one
+rank's and only rank 0 writes."""
 
 from __future__ import annotations
+
+import json
+import os
+import subprocess
 
 import hpfvva
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, hpfvva_exe
 
 
 def _plan(name: str, method: str) -> hpfvva.Plan:
@@ -60,9 +65,65 @@ def test_bad_solver_input_is_one_line(tmp_path, cli, table, message):
     assert not (tmp_path / "out").exists()
 
 
-def test_multigrid_refuses_the_eq3_iteration_with_a_line(tmp_path, cli):
-    path = tmp_path / "ow.toml"
-    path.write_text((SCENARIOS / "one-way-band.toml").read_text() + '\n[solver]\nmethod = "multigrid"\n')
-    r = cli("plan", str(path), "-o", str(tmp_path / "out"))
-    assert r.returncode == 2
-    assert "[solver] method" in r.stderr and "eq. (3)" in r.stderr
+@pytest.mark.parametrize("name", ["one-way-band.toml", "one-way-against.toml"])
+def test_the_eq3_iteration_by_multigrid_is_the_direct_one(name):
+    direct, mg = _plan(name, "direct"), _plan(name, "multigrid")
+    sd, sm = direct.summary(), mg.summary()
+    assert sm["solver"]["method"] == "multigrid" and sm["solver"]["iterations"] > 0
+    for key in ("status", "iterations", "backward_nodes", "region_nodes"):
+        assert sm["directional"][key] == sd["directional"][key], key
+    assert sm["status"] == sd["status"] and sm["flat_cells"] == 0
+    assert sm["path_length"] == pytest.approx(sd["path_length"], rel=1e-4)
+
+
+def test_auto_takes_multigrid_for_a_large_3d_grid():
+    sc = hpfvva.load_scenario(SCENARIOS / "room-3d.toml")
+    sc.world.resolution = 0.05  # 600,000 unknowns
+    s = hpfvva.plan(sc).summary()
+    assert s["solver"]["method"] == "multigrid" and s["status"] == "reached" and s["flat_cells"] == 0
+    assert s["solver"]["unknowns"] > 150_000
+
+
+MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+
+
+def _mpiexec(ranks: int, *args: str) -> subprocess.CompletedProcess:
+    env = dict(os.environ, **MPI_ENV)
+    return subprocess.run(["mpiexec", "-n", str(ranks), hpfvva_exe(), *args], capture_output=True, text=True,
+                          env=env, timeout=600)
+
+
+def test_mpiexec_splits_the_plan_over_two_ranks_and_only_rank_0_writes(tmp_path, cli):
+    path = tmp_path / "room.toml"
+    path.write_text((SCENARIOS / "room-3d.toml").read_text() + '\n[solver]\nmethod = "multigrid"\n')
+    one = cli("plan", str(path), "-o", str(tmp_path / "one"), "--no-plots")
+    two = _mpiexec(2, "plan", str(path), "-o", str(tmp_path / "two"), "--no-plots")
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    assert len(two.stdout.strip().splitlines()) == len(one.stdout.strip().splitlines())  # rank 0 alone speaks
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["one", "room.toml", "two"]
+    assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert s1["solver"]["ranks"] == 1 and s2["solver"]["ranks"] == 2
+    assert s2["status"] == s1["status"] == "reached" and s2["flat_cells"] == 0
+    assert s2["path_length"] == pytest.approx(s1["path_length"], rel=1e-5)
+    f1, f2 = (np.load(tmp_path / d / "field.npz") for d in ("one", "two"))
+    a, b = f1["log_attraction"], f2["log_attraction"]
+    ok = np.isfinite(a)
+    assert np.array_equal(ok, np.isfinite(b)) and np.max(np.abs(a[ok] - b[ok])) < 1e-5
+
+
+def test_mpiexec_runs_the_replanning_flight_on_two_ranks(tmp_path, cli):
+    # The avoiding vehicle's replans are collective multigrid solves: every rank flies the same run.
+    path = tmp_path / "head-on.toml"
+    path.write_text((SCENARIOS / "paper" / "fig21-24-head-on.toml").read_text()
+                    + '\n[solver]\nmethod = "multigrid"\n')
+    one = cli("run", str(path), "-o", str(tmp_path / "one"), "--no-plots")
+    two = _mpiexec(2, "run", str(path), "-o", str(tmp_path / "two"), "--no-plots")
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    r1, r2 = s1["replanning"]["a"], s2["replanning"]["a"]
+    assert r1["method"] == r2["method"] == "multigrid" and r1["replans"] == r2["replans"] > 20
+    assert r2["replan_seconds"] > 0 and r2["cold_solve_seconds"] > 0 and r2["symbolic_analyses"] == 0
+    assert s2["status"] == s1["status"] == "converged"
+    assert s2["min_separation"] == pytest.approx(s1["min_separation"], abs=1e-3)

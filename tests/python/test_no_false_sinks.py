@@ -138,7 +138,8 @@ def _check_world(raw: dict) -> tuple[int, int]:
     _, connected, _ = _oracle(raw)
     size = raw["world"]["upper"][0]
     weighted = raw["field"]["type"] == "weighted"
-    starts = _starts(raw, rng, STARTS if not weighted else max(10, STARTS // 10))
+    count = STARTS if raw["world"]["dims"] == 2 else STARTS // 3  # 3-D paths cost ~3x as much to trace
+    starts = _starts(raw, rng, count if not weighted else max(10, count // 10))
     sc = _scenario(raw, list(starts[0]))
     translate.check(sc)
     st_ = translate.planner_settings(sc, sc.flights[0])

@@ -171,16 +171,20 @@ def test_output_folders_are_replaced_whole(cli, tmp_path):
 
 
 def test_ctrl_c_interrupts_a_long_solve_within_a_second(tmp_path):
-    p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05})
+    # 600,000 unknowns, factored directly (multigrid would solve them within the 4 s)
+    p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05, "solver.method": "direct"})
     out = tmp_path / "out"
-    proc = subprocess.Popen([hpfvva_exe(), "plan", str(p), "-o", str(out), "--no-plots"], stderr=subprocess.PIPE,
-                            stdout=subprocess.PIPE, text=True)
-    time.sleep(4.0)  # well into the factorization
-    assert proc.poll() is None
-    t0 = time.perf_counter()
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    took = time.perf_counter() - t0
+    with subprocess.Popen([hpfvva_exe(), "plan", str(p), "-o", str(out), "--no-plots"], stderr=subprocess.PIPE,
+                          stdout=subprocess.PIPE, text=True) as proc:
+        try:
+            time.sleep(4.0)  # well into the factorization
+            assert proc.poll() is None
+            t0 = time.perf_counter()
+            proc.send_signal(signal.SIGINT)
+            _, err = proc.communicate(timeout=30)
+            took = time.perf_counter() - t0
+        finally:
+            proc.kill()
     assert proc.returncode == 1 and took < 1.0, (proc.returncode, took, err)
     assert err.strip().splitlines() == ["hpfvva: interrupted; no output was written"]
     assert sorted(q.name for q in tmp_path.iterdir()) == ["s.toml"]
@@ -190,7 +194,8 @@ def test_memory_check_uses_the_process_limit(tmp_path):
     def limit():
         resource.setrlimit(resource.RLIMIT_AS, (8 * 2**30, 8 * 2**30))
 
-    p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.025})
+    # 72 M nodes: multigrid (auto) would need ~30 GB
+    p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.01})
     env = {k: v for k, v in os.environ.items() if k != "HPFVVA_MEMORY_LIMIT"}
     t0 = time.perf_counter()
     res = subprocess.run([hpfvva_exe(), "plan", str(p), "-o", str(tmp_path / "o")], capture_output=True, text=True,

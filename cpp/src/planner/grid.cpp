@@ -60,11 +60,14 @@ bool Grid::contains(const Vec3& p, double slack) const {
   return true;
 }
 
-double estimate_plan_memory(int dims, const Index3& shape) {
-  // Calibrated on bench/planner_vs_spsolve.py (grid nested dissection, supernodal CHOLMOD): the factor held
+double estimate_plan_memory(int dims, const Index3& shape, bool multigrid) {
+  const double n = static_cast<double>(shape[0]) * shape[1] * shape[2];
+  // Multigrid: no factor. Peak resident memory was 655-693 MiB at 129^3 and 326 MiB at 1025^2 (about 320 bytes a
+  // node: the stencil, PFMG's hierarchy, the CG vectors, W and the node kinds; bench/multigrid_scale.py).
+  if (multigrid) return 420.0 * n + 64.0 * 1048576.0;
+  // Direct: calibrated on bench/planner_vs_spsolve.py (grid nested dissection, supernodal CHOLMOD): the factor held
   // 2.7 n log2 n entries at 513^2 and 1025^2 and 7.7 n^(4/3) at 65^3; peak resident memory was 851 MiB at
   // 1025^2 and 1495 MiB at 65^3. 12 bytes a factor entry and 500 bytes a node bound both from above.
-  const double n = static_cast<double>(shape[0]) * shape[1] * shape[2];
   const double fill = dims == 2 ? 2.8 * n * std::log2(std::max(n, 2.0)) : 8.0 * std::pow(n, 4.0 / 3.0);
   return 12.0 * fill + 500.0 * n;
 }

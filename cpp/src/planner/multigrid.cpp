@@ -3,8 +3,9 @@
 #include <HYPRE_struct_ls.h>
 #include <mpi.h>
 
-#include <csignal>
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
@@ -20,42 +21,21 @@ void check(HYPRE_Int code, const char* function) {
     throw std::runtime_error(std::string(function) + ": HYPRE error " + std::to_string(code) + " (" + text + ")");
   }
 }
+void check_mpi(int code, const char* function) {
+  if (code != MPI_SUCCESS) throw std::runtime_error(std::string(function) + ": MPI error " + std::to_string(code));
+}
 
-// RAII owners of the HYPRE Struct objects.
-struct Grid3 {
-  HYPRE_StructGrid h = nullptr;
-  ~Grid3() {
-    if (h) HYPRE_StructGridDestroy(h);
-  }
-};
-struct Stencil {
-  HYPRE_StructStencil h = nullptr;
-  ~Stencil() {
-    if (h) HYPRE_StructStencilDestroy(h);
-  }
-};
-struct Matrix {
-  HYPRE_StructMatrix h = nullptr;
-  ~Matrix() {
-    if (h) HYPRE_StructMatrixDestroy(h);
-  }
-};
-struct Vector {
-  HYPRE_StructVector h = nullptr;
-  ~Vector() {
-    if (h) HYPRE_StructVectorDestroy(h);
-  }
-};
-struct Pcg {
-  HYPRE_StructSolver h = nullptr;
-  ~Pcg() {
-    if (h) HYPRE_StructPCGDestroy(h);
-  }
-};
-struct Pfmg {
-  HYPRE_StructSolver h = nullptr;
-  ~Pfmg() {
-    if (h) HYPRE_StructPFMGDestroy(h);
+// RAII owner of one HYPRE Struct object: its handle and the function that destroys it.
+template <class Handle, HYPRE_Int (*Destroy)(Handle)>
+struct Owned {
+  Handle h = nullptr;
+  Owned() = default;
+  Owned(const Owned&) = delete;
+  Owned& operator=(const Owned&) = delete;
+  ~Owned() { reset(); }
+  void reset() {
+    if (h) Destroy(h);
+    h = nullptr;
   }
 };
 }  // namespace
@@ -83,118 +63,303 @@ void ensure_mpi() {
   });
 }
 
-std::vector<double> solve_multigrid(const LaplacianSystem& sys, const std::vector<double>& values, double tolerance,
-                                    int max_iterations, MultigridReport& report, const std::vector<double>& initial) {
-  const hpfvva::Grid& g = sys.grid;
-  const std::int64_t n = g.size();
-  if (static_cast<std::int64_t>(values.size()) != n)
-    throw std::invalid_argument("solve_multigrid: one Dirichlet value per node expected");
-  if (!initial.empty() && static_cast<std::int64_t>(initial.size()) != n)
-    throw std::invalid_argument("solve_multigrid: one initial value per node expected");
-  if (!(tolerance > 0.0 && tolerance < 1.0)) throw std::invalid_argument("solve_multigrid: tolerance must be in (0, 1)");
+MpiWorld mpi_world() {
   ensure_mpi();
-  const int dims = g.dims;
+  MpiWorld w;
+  check_mpi(MPI_Comm_rank(MPI_COMM_WORLD, &w.rank), "MPI_Comm_rank");
+  check_mpi(MPI_Comm_size(MPI_COMM_WORLD, &w.size), "MPI_Comm_size");
+  return w;
+}
+
+struct MultigridSolver::Impl {
+  Grid g;
+  double tolerance;
+  int max_iterations;
+  MPI_Comm comm = MPI_COMM_SELF;
+  int rank = 0, size = 1;
+  int dims = 2, entries = 5;
+  std::int64_t plane = 1;             // nodes per index of the grid's first axis
+  std::int64_t first = 0, last = 0;   // this rank's slab: first-axis indices [first, last)
+  std::vector<int> counts, displs;    // per rank: nodes and offsets of its slab (the all-gather)
+  std::vector<std::uint8_t> dirichlet;
+  bool open = false;
+  std::vector<double> conductivity;
+  bool ready = false;  // an operator is set
+  Owned<HYPRE_StructGrid, HYPRE_StructGridDestroy> grid;
+  Owned<HYPRE_StructStencil, HYPRE_StructStencilDestroy> stencil;
+  Owned<HYPRE_StructMatrix, HYPRE_StructMatrixDestroy> matrix;
+  Owned<HYPRE_StructVector, HYPRE_StructVectorDestroy> b, x;
+  Owned<HYPRE_StructSolver, HYPRE_StructPCGDestroy> pcg;
+  Owned<HYPRE_StructSolver, HYPRE_StructPFMGDestroy> pfmg;
+
   // HYPRE orders a box x-fastest; the grid's node order is C order (the last axis fastest). HYPRE's axis d is
-  // therefore the grid's axis dims - 1 - d, and the node array is the box's value array as it is.
-  int lower[3] = {0, 0, 0}, upper[3] = {0, 0, 0};
-  for (int d = 0; d < dims; ++d) upper[d] = static_cast<int>(g.shape[dims - 1 - d] - 1);
-  const int entries = 1 + 2 * dims;
-  // Stencil coefficients per node: entry 0 the centre, 1 + 2 a (-) and 2 + 2 a (+) along the grid's axis a.
-  std::vector<double> coef(static_cast<std::size_t>(n) * entries, 0.0), rhs(n, 0.0), x0(n, 0.0);
+  // therefore the grid's axis dims - 1 - d, and a slab's node range is its box's value array as it is.
+  void box(std::int64_t a0, std::int64_t a1, int lower[3], int upper[3]) const {
+    for (int d = 0; d < 3; ++d) lower[d] = upper[d] = 0;
+    for (int d = 0; d < dims - 1; ++d) upper[d] = static_cast<int>(g.shape[dims - 1 - d] - 1);
+    lower[dims - 1] = static_cast<int>(a0);
+    upper[dims - 1] = static_cast<int>(a1 - 1);
+  }
+
+  double edge_weight(std::int64_t a, std::int64_t nb, int axis, const Index3& ia) const {
+    double w = 1.0;
+    if (!conductivity.empty()) {
+      const double sa = conductivity[a], sb = conductivity[nb];
+      w = (sa > 0.0 && sb > 0.0) ? 2.0 * sa * sb / (sa + sb) : 0.0;
+    }
+    if (open)
+      for (int k = 0; k < dims; ++k)
+        if (k != axis && (ia[k] == 0 || ia[k] == g.shape[k] - 1)) w *= 0.5;
+    return w;
+  }
+
+  // Stencil rows of the nodes in the index box [lo, hi] (inclusive) within this rank's slab, in chunks of
+  // first-axis planes (a bounded buffer), handed to HYPRE.
+  void fill_rows(Index3 lo, Index3 hi) {
+    lo[0] = std::max<std::int64_t>(lo[0], first);
+    hi[0] = std::min<std::int64_t>(hi[0], last - 1);
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::max<std::int64_t>(lo[k], 0);
+      hi[k] = std::min<std::int64_t>(hi[k], g.shape[k] - 1);
+    }
+    if (lo[0] > hi[0] || lo[1] > hi[1] || lo[2] > hi[2]) return;
+    const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+    const int e = entries;
+    std::vector<HYPRE_Int> which(e);
+    for (int q = 0; q < e; ++q) which[q] = q;
+    const std::int64_t per_plane = (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1);
+    const std::int64_t chunk = std::max<std::int64_t>(1, (1 << 20) / per_plane);
+    std::vector<double> coef;
+    for (std::int64_t a0 = lo[0]; a0 <= hi[0]; a0 += chunk) {
+      const std::int64_t a1 = std::min(hi[0], a0 + chunk - 1);
+      coef.assign(static_cast<std::size_t>((a1 - a0 + 1) * per_plane * e), 0.0);
+      std::size_t q = 0;
+      // HYPRE's box order: its axis 0 (the grid's last) fastest, i.e. the grid's C order within the box.
+      for (std::int64_t i0 = a0; i0 <= a1; ++i0)
+        for (std::int64_t i1 = lo[1]; i1 <= hi[1]; ++i1)
+          for (std::int64_t i2 = lo[2]; i2 <= hi[2]; ++i2, q += e) {
+            const std::int64_t i = g.index(i0, i1, i2);
+            double* row = &coef[q];
+            if (dirichlet[i]) {
+              row[0] = 1.0;  // an identity row
+              continue;
+            }
+            const Index3 ia{i0, i1, i2};
+            double diag = 0.0;
+            for (int k = 0; k < dims; ++k)
+              for (int side = 0; side < 2; ++side) {
+                const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
+                if (!inside) continue;
+                const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
+                const double w = edge_weight(i, nb, k, ia);
+                diag += w;
+                if (!dirichlet[nb]) row[1 + 2 * k + side] = -w;  // a Dirichlet neighbour: the right-hand side
+              }
+            row[0] = diag;
+          }
+      int lower[3] = {0, 0, 0}, upper[3] = {0, 0, 0};
+      for (int d = 0; d < dims; ++d) {
+        const int axis = dims - 1 - d;  // HYPRE's axis d is the grid's axis dims - 1 - d
+        lower[d] = static_cast<int>(axis == 0 ? a0 : lo[axis]);
+        upper[d] = static_cast<int>(axis == 0 ? a1 : hi[axis]);
+      }
+      check(HYPRE_StructMatrixSetBoxValues(matrix.h, lower, upper, e, which.data(), coef.data()),
+            "HYPRE_StructMatrixSetBoxValues");
+    }
+  }
+
+  void create_solver() {
+    pcg.reset();
+    pfmg.reset();
+    check(HYPRE_StructPCGCreate(comm, &pcg.h), "HYPRE_StructPCGCreate");
+    check(HYPRE_StructPCGSetTol(pcg.h, tolerance), "HYPRE_StructPCGSetTol");
+    check(HYPRE_StructPCGSetTwoNorm(pcg.h, 1), "HYPRE_StructPCGSetTwoNorm");
+    check(HYPRE_StructPCGSetMaxIter(pcg.h, max_iterations), "HYPRE_StructPCGSetMaxIter");
+    check(HYPRE_StructPFMGCreate(comm, &pfmg.h), "HYPRE_StructPFMGCreate");
+    check(HYPRE_StructPFMGSetMaxIter(pfmg.h, 1), "HYPRE_StructPFMGSetMaxIter");
+    check(HYPRE_StructPFMGSetTol(pfmg.h, 0.0), "HYPRE_StructPFMGSetTol");
+    check(HYPRE_StructPFMGSetZeroGuess(pfmg.h), "HYPRE_StructPFMGSetZeroGuess");
+    // One V(1,1)-cycle of symmetric red-black Gauss-Seidel, Galerkin coarse operators, relaxation skipped where
+    // the semi-coarsening allows (HYPRE's default): of the variants measured at 129^3 (weighted Jacobi, V(2,2),
+    // non-Galerkin, no skipping) the fastest.
+    check(HYPRE_StructPFMGSetRelaxType(pfmg.h, 2), "HYPRE_StructPFMGSetRelaxType");
+    check(HYPRE_StructPFMGSetRAPType(pfmg.h, 0), "HYPRE_StructPFMGSetRAPType");
+    check(HYPRE_StructPFMGSetSkipRelax(pfmg.h, 1), "HYPRE_StructPFMGSetSkipRelax");
+    check(HYPRE_StructPFMGSetNumPreRelax(pfmg.h, 1), "HYPRE_StructPFMGSetNumPreRelax");
+    check(HYPRE_StructPFMGSetNumPostRelax(pfmg.h, 1), "HYPRE_StructPFMGSetNumPostRelax");
+    check(HYPRE_StructPCGSetPrecond(pcg.h, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, pfmg.h),
+          "HYPRE_StructPCGSetPrecond");
+  }
+};
+
+MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_iterations) : impl_(new Impl) {
+  if (!(tolerance > 0.0 && tolerance < 1.0))
+    throw std::invalid_argument("MultigridSolver: tolerance must be in (0, 1)");
+  if (grid.size() > std::int64_t{2147483647})
+    throw std::invalid_argument("MultigridSolver: more than 2^31 nodes");
+  ensure_mpi();
+  Impl& m = *impl_;
+  m.g = grid;
+  m.tolerance = tolerance;
+  m.max_iterations = max_iterations;
+  m.dims = grid.dims;
+  m.entries = 1 + 2 * grid.dims;
+  m.plane = grid.shape[1] * grid.shape[2];
+  const MpiWorld world = mpi_world();
+  // Distributed only over a world of several ranks (mpiexec -n N); slabs of at least two planes each.
+  const std::int64_t n0 = grid.shape[0];
+  const int usable = static_cast<int>(std::min<std::int64_t>(world.size, std::max<std::int64_t>(1, n0 / 2)));
+  if (world.size > 1 && usable > 1) {
+    m.comm = MPI_COMM_WORLD;
+    m.rank = world.rank;
+    m.size = world.size;
+  }
+  m.counts.assign(m.size, 0);
+  m.displs.assign(m.size, 0);
+  for (int r = 0; r < m.size; ++r) {
+    // Rank r >= usable holds an empty slab (a world larger than the grid's planes allow).
+    const std::int64_t lo = r < usable ? n0 * r / usable : n0, hi = r < usable ? n0 * (r + 1) / usable : n0;
+    if (r == m.rank) m.first = lo, m.last = hi;
+    m.counts[r] = static_cast<int>((hi - lo) * m.plane);
+    m.displs[r] = static_cast<int>(lo * m.plane);
+  }
+  check(HYPRE_StructGridCreate(m.comm, m.dims, &m.grid.h), "HYPRE_StructGridCreate");
+  if (m.last > m.first) {
+    int lower[3], upper[3];
+    m.box(m.first, m.last, lower, upper);
+    check(HYPRE_StructGridSetExtents(m.grid.h, lower, upper), "HYPRE_StructGridSetExtents");
+  }
+  check(HYPRE_StructGridAssemble(m.grid.h), "HYPRE_StructGridAssemble");
+  check(HYPRE_StructStencilCreate(m.dims, m.entries, &m.stencil.h), "HYPRE_StructStencilCreate");
+  int centre[3] = {0, 0, 0};
+  check(HYPRE_StructStencilSetElement(m.stencil.h, 0, centre), "HYPRE_StructStencilSetElement");
+  // Entry 0 the centre, 1 + 2 a the (-) and 2 + 2 a the (+) neighbour along the grid's axis a.
+  for (int axis = 0; axis < m.dims; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      int off[3] = {0, 0, 0};
+      off[m.dims - 1 - axis] = side == 0 ? -1 : 1;
+      check(HYPRE_StructStencilSetElement(m.stencil.h, 1 + 2 * axis + side, off), "HYPRE_StructStencilSetElement");
+    }
+  check(HYPRE_StructMatrixCreate(m.comm, m.grid.h, m.stencil.h, &m.matrix.h), "HYPRE_StructMatrixCreate");
+  check(HYPRE_StructMatrixInitialize(m.matrix.h), "HYPRE_StructMatrixInitialize");
+  check(HYPRE_StructVectorCreate(m.comm, m.grid.h, &m.b.h), "HYPRE_StructVectorCreate");
+  check(HYPRE_StructVectorCreate(m.comm, m.grid.h, &m.x.h), "HYPRE_StructVectorCreate");
+  check(HYPRE_StructVectorInitialize(m.b.h), "HYPRE_StructVectorInitialize");
+  check(HYPRE_StructVectorInitialize(m.x.h), "HYPRE_StructVectorInitialize");
+}
+
+MultigridSolver::~MultigridSolver() = default;
+
+int MultigridSolver::ranks() const { return impl_->size; }
+
+void MultigridSolver::set_operator(const std::vector<std::uint8_t>& dirichlet, bool open,
+                                   const std::vector<double>& conductivity) {
+  Impl& m = *impl_;
+  const Grid& g = m.g;
+  const std::int64_t n = g.size();
+  if (static_cast<std::int64_t>(dirichlet.size()) != n)
+    throw std::invalid_argument("MultigridSolver::set_operator: one Dirichlet flag per node expected");
+  if (!conductivity.empty() && static_cast<std::int64_t>(conductivity.size()) != n)
+    throw std::invalid_argument("MultigridSolver::set_operator: one conductivity per node expected");
+  m.dirichlet = dirichlet;
+  m.open = open;
+  m.conductivity = conductivity;
+  Index3 lower{0, 0, 0}, upper{g.shape[0] - 1, g.shape[1] - 1, g.shape[2] - 1};
+  m.fill_rows(lower, upper);
+  check(HYPRE_StructMatrixAssemble(m.matrix.h), "HYPRE_StructMatrixAssemble");
+  // The multigrid hierarchy depends on the operator: a new set-up (the grid, matrix and vectors are kept).
+  m.create_solver();
+  check(HYPRE_StructPCGSetup(m.pcg.h, m.matrix.h, m.b.h, m.x.h), "HYPRE_StructPCGSetup");
+  m.ready = true;
+}
+
+void MultigridSolver::update_rows(const std::vector<std::uint8_t>& dirichlet, const Index3& lower,
+                                  const Index3& upper, bool setup) {
+  Impl& m = *impl_;
+  if (!m.ready) throw std::logic_error("MultigridSolver::update_rows: no operator set");
+  if (dirichlet.size() != m.dirichlet.size())
+    throw std::invalid_argument("MultigridSolver::update_rows: one Dirichlet flag per node expected");
+  m.dirichlet = dirichlet;
+  m.fill_rows(lower, upper);
+  check(HYPRE_StructMatrixAssemble(m.matrix.h), "HYPRE_StructMatrixAssemble");  // collective: the ghost values
+  if (setup) {
+    m.create_solver();
+    check(HYPRE_StructPCGSetup(m.pcg.h, m.matrix.h, m.b.h, m.x.h), "HYPRE_StructPCGSetup");
+  }
+}
+
+std::vector<double> MultigridSolver::solve(const std::vector<double>& values, MultigridReport& report,
+                                           const std::vector<double>& initial) {
+  Impl& m = *impl_;
+  const Grid& g = m.g;
+  const std::int64_t n = g.size();
+  if (!m.ready) throw std::logic_error("MultigridSolver::solve: no operator set");
+  if (static_cast<std::int64_t>(values.size()) != n)
+    throw std::invalid_argument("MultigridSolver::solve: one Dirichlet value per node expected");
+  if (!initial.empty() && static_cast<std::int64_t>(initial.size()) != n)
+    throw std::invalid_argument("MultigridSolver::solve: one initial value per node expected");
   const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
-  for (std::int64_t i = 0; i < n; ++i)
-    if (sys.unknown_of_node[i] < 0) {
-      coef[static_cast<std::size_t>(i) * entries] = 1.0;
-      rhs[i] = values[i];
-      x0[i] = values[i];
+  const std::int64_t begin = m.first * m.plane, end = m.last * m.plane;
+  std::vector<double> rhs(static_cast<std::size_t>(end - begin), 0.0), x0(static_cast<std::size_t>(end - begin), 0.0);
+  for (std::int64_t i = begin; i < end; ++i) {
+    const std::size_t q = static_cast<std::size_t>(i - begin);
+    if (m.dirichlet[i]) {
+      rhs[q] = x0[q] = values[i];
+      continue;
     }
-  const std::vector<double> b = sys.rhs(values);
-  const SymmetricCsc& a = sys.matrix;
-  for (std::int64_t j = 0; j < a.n; ++j) {
-    const std::int64_t nj = sys.node_of_unknown[j];
-    rhs[nj] = b[j];
-    x0[nj] = initial.empty() ? 0.0 : initial[nj];
-    for (std::int64_t k = a.colptr[j]; k < a.colptr[j + 1]; ++k) {
-      const std::int64_t i = a.rowind[k];
-      const std::int64_t ni = sys.node_of_unknown[i];
-      if (i == j) {
-        coef[static_cast<std::size_t>(nj) * entries] = a.values[k];
-        continue;
-      }
-      const std::int64_t diff = nj - ni;  // ni < nj: ni lies at -stride along some axis of nj
-      int axis = -1;
-      for (int q = 0; q < dims; ++q)
-        if (diff == stride[q]) axis = q;
-      if (axis < 0) throw std::logic_error("solve_multigrid: the matrix is not a nearest-neighbour stencil");
-      coef[static_cast<std::size_t>(nj) * entries + 1 + 2 * axis] = a.values[k];  // nj's - neighbour
-      coef[static_cast<std::size_t>(ni) * entries + 2 + 2 * axis] = a.values[k];  // ni's + neighbour
-    }
-  }
-
-  const MPI_Comm comm = MPI_COMM_SELF;
-  Grid3 grid;
-  check(HYPRE_StructGridCreate(comm, dims, &grid.h), "HYPRE_StructGridCreate");
-  check(HYPRE_StructGridSetExtents(grid.h, lower, upper), "HYPRE_StructGridSetExtents");
-  check(HYPRE_StructGridAssemble(grid.h), "HYPRE_StructGridAssemble");
-  Stencil stencil;
-  check(HYPRE_StructStencilCreate(dims, entries, &stencil.h), "HYPRE_StructStencilCreate");
-  {
-    int offset[3] = {0, 0, 0};
-    check(HYPRE_StructStencilSetElement(stencil.h, 0, offset), "HYPRE_StructStencilSetElement");
-    for (int axis = 0; axis < dims; ++axis)
+    x0[q] = initial.empty() ? 0.0 : initial[i];
+    const Index3 ia = g.unravel(i);
+    double acc = 0.0;
+    for (int k = 0; k < m.dims; ++k)
       for (int side = 0; side < 2; ++side) {
-        int off[3] = {0, 0, 0};
-        off[dims - 1 - axis] = side == 0 ? -1 : 1;
-        check(HYPRE_StructStencilSetElement(stencil.h, 1 + 2 * axis + side, off), "HYPRE_StructStencilSetElement");
+        const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
+        if (!inside) continue;
+        const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
+        if (m.dirichlet[nb] && values[nb] != 0.0) acc += m.edge_weight(i, nb, k, ia) * values[nb];
       }
+    rhs[q] = acc;
   }
-  Matrix matrix;
-  check(HYPRE_StructMatrixCreate(comm, grid.h, stencil.h, &matrix.h), "HYPRE_StructMatrixCreate");
-  check(HYPRE_StructMatrixInitialize(matrix.h), "HYPRE_StructMatrixInitialize");
-  std::vector<HYPRE_Int> which(entries);
-  for (int e = 0; e < entries; ++e) which[e] = e;
-  check(HYPRE_StructMatrixSetBoxValues(matrix.h, lower, upper, entries, which.data(), coef.data()),
-        "HYPRE_StructMatrixSetBoxValues");
-  check(HYPRE_StructMatrixAssemble(matrix.h), "HYPRE_StructMatrixAssemble");
-  Vector bv, xv;
-  check(HYPRE_StructVectorCreate(comm, grid.h, &bv.h), "HYPRE_StructVectorCreate");
-  check(HYPRE_StructVectorCreate(comm, grid.h, &xv.h), "HYPRE_StructVectorCreate");
-  check(HYPRE_StructVectorInitialize(bv.h), "HYPRE_StructVectorInitialize");
-  check(HYPRE_StructVectorInitialize(xv.h), "HYPRE_StructVectorInitialize");
-  check(HYPRE_StructVectorSetBoxValues(bv.h, lower, upper, rhs.data()), "HYPRE_StructVectorSetBoxValues");
-  check(HYPRE_StructVectorSetBoxValues(xv.h, lower, upper, x0.data()), "HYPRE_StructVectorSetBoxValues");
-  check(HYPRE_StructVectorAssemble(bv.h), "HYPRE_StructVectorAssemble");
-  check(HYPRE_StructVectorAssemble(xv.h), "HYPRE_StructVectorAssemble");
-
-  Pcg pcg;
-  Pfmg pfmg;
-  check(HYPRE_StructPCGCreate(comm, &pcg.h), "HYPRE_StructPCGCreate");
-  check(HYPRE_StructPCGSetTol(pcg.h, tolerance), "HYPRE_StructPCGSetTol");
-  check(HYPRE_StructPCGSetTwoNorm(pcg.h, 1), "HYPRE_StructPCGSetTwoNorm");
-  check(HYPRE_StructPCGSetMaxIter(pcg.h, max_iterations), "HYPRE_StructPCGSetMaxIter");
-  check(HYPRE_StructPFMGCreate(comm, &pfmg.h), "HYPRE_StructPFMGCreate");
-  check(HYPRE_StructPFMGSetMaxIter(pfmg.h, 1), "HYPRE_StructPFMGSetMaxIter");
-  check(HYPRE_StructPFMGSetTol(pfmg.h, 0.0), "HYPRE_StructPFMGSetTol");
-  check(HYPRE_StructPFMGSetZeroGuess(pfmg.h), "HYPRE_StructPFMGSetZeroGuess");
-  check(HYPRE_StructPFMGSetRelaxType(pfmg.h, 2), "HYPRE_StructPFMGSetRelaxType");  // symmetric red-black GS
-  check(HYPRE_StructPFMGSetNumPreRelax(pfmg.h, 1), "HYPRE_StructPFMGSetNumPreRelax");
-  check(HYPRE_StructPFMGSetNumPostRelax(pfmg.h, 1), "HYPRE_StructPFMGSetNumPostRelax");
-  check(HYPRE_StructPCGSetPrecond(pcg.h, HYPRE_StructPFMGSolve, HYPRE_StructPFMGSetup, pfmg.h),
-        "HYPRE_StructPCGSetPrecond");
-  check(HYPRE_StructPCGSetup(pcg.h, matrix.h, bv.h, xv.h), "HYPRE_StructPCGSetup");
-  const HYPRE_Int solved = HYPRE_StructPCGSolve(pcg.h, matrix.h, bv.h, xv.h);
+  if (end > begin) {
+    int lower[3], upper[3];
+    m.box(m.first, m.last, lower, upper);
+    check(HYPRE_StructVectorSetBoxValues(m.b.h, lower, upper, rhs.data()), "HYPRE_StructVectorSetBoxValues");
+    check(HYPRE_StructVectorSetBoxValues(m.x.h, lower, upper, x0.data()), "HYPRE_StructVectorSetBoxValues");
+  }
+  check(HYPRE_StructVectorAssemble(m.b.h), "HYPRE_StructVectorAssemble");
+  check(HYPRE_StructVectorAssemble(m.x.h), "HYPRE_StructVectorAssemble");
+  const HYPRE_Int solved = HYPRE_StructPCGSolve(m.pcg.h, m.matrix.h, m.b.h, m.x.h);
   HYPRE_Int its = 0;
   HYPRE_Real res = 0.0;
-  check(HYPRE_StructPCGGetNumIterations(pcg.h, &its), "HYPRE_StructPCGGetNumIterations");
-  check(HYPRE_StructPCGGetFinalRelativeResidualNorm(pcg.h, &res), "HYPRE_StructPCGGetFinalRelativeResidualNorm");
+  check(HYPRE_StructPCGGetNumIterations(m.pcg.h, &its), "HYPRE_StructPCGGetNumIterations");
+  check(HYPRE_StructPCGGetFinalRelativeResidualNorm(m.pcg.h, &res), "HYPRE_StructPCGGetFinalRelativeResidualNorm");
   report.iterations = static_cast<int>(its);
   report.relative_residual = static_cast<double>(res);
-  report.converged = res <= tolerance && std::isfinite(res);
+  report.converged = res <= m.tolerance && std::isfinite(res);
   if (solved != 0 && !HYPRE_CheckError(solved, HYPRE_ERROR_CONV)) check(solved, "HYPRE_StructPCGSolve");
   HYPRE_ClearAllErrors();
-  std::vector<double> out(n);
-  check(HYPRE_StructVectorGetBoxValues(xv.h, lower, upper, out.data()), "HYPRE_StructVectorGetBoxValues");
+  std::vector<double> out(static_cast<std::size_t>(n), 0.0);
+  if (end > begin) {
+    int lower[3], upper[3];
+    m.box(m.first, m.last, lower, upper);
+    check(HYPRE_StructVectorGetBoxValues(m.x.h, lower, upper, out.data() + begin), "HYPRE_StructVectorGetBoxValues");
+  }
+  if (m.size > 1)
+    check_mpi(MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, out.data(), m.counts.data(), m.displs.data(),
+                             MPI_DOUBLE, m.comm),
+              "MPI_Allgatherv");
   return out;
+}
+
+std::vector<double> solve_multigrid(const LaplacianSystem& sys, const std::vector<double>& values, double tolerance,
+                                    int max_iterations, MultigridReport& report, const std::vector<double>& initial) {
+  const std::int64_t n = sys.grid.size();
+  if (static_cast<std::int64_t>(values.size()) != n)
+    throw std::invalid_argument("solve_multigrid: one Dirichlet value per node expected");
+  std::vector<std::uint8_t> dirichlet(static_cast<std::size_t>(n));
+  for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = sys.unknown_of_node[i] < 0;
+  MultigridSolver solver(sys.grid, tolerance, max_iterations);
+  solver.set_operator(dirichlet, sys.open_boundary, sys.conductivity);
+  return solver.solve(values, report, initial);
 }
 
 }  // namespace hpfvva

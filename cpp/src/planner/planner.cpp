@@ -167,47 +167,73 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
   const std::int64_t n = g.size();
   const auto t_assemble = Clock::now();
   std::vector<std::uint8_t> dirichlet(n);
-  for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = kind[i] != kFree;
-  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, problem.zero_flux(), cond);
-  res.nodes.unknowns = system.matrix.n;
-  res.timings.assemble = seconds_since(t_assemble);
+  std::int64_t unknowns = 0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    dirichlet[i] = kind[i] != kFree;
+    unknowns += !dirichlet[i];
+  }
+  res.nodes.unknowns = unknowns;
 
   std::vector<XFloat> w(n);
-  if (res.nodes.unknowns == 0) {
+  if (unknowns == 0) {
     for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : 0.0);
+    res.timings.assemble = seconds_since(t_assemble);
     return w;
   }
   const std::int64_t mg_threshold = g.dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
-  const bool multigrid =
-      st.formulation == Formulation::scaled &&
-      (st.method == SolverMethod::multigrid ||
-       (st.method == SolverMethod::automatic && res.nodes.unknowns > mg_threshold && !problem.iterates()));
-  if (st.method == SolverMethod::multigrid && problem.iterates())
-    throw SettingError("method", "multigrid does not yet solve the eq. (3) iteration: use method = \"direct\"");
+  const bool multigrid = st.formulation == Formulation::scaled &&
+                         (st.method == SolverMethod::multigrid ||
+                          (st.method == SolverMethod::automatic && unknowns > mg_threshold));
+  std::vector<double> values(n);
   if (multigrid) {
     if (!(st.tolerance > 0.0 && st.tolerance < 1e-3))
       throw SettingError("tolerance", "must lie in (0, 1e-3) (a relative residual)");
     res.solver.method = SolverMethod::multigrid;
-    const auto t_solve = Clock::now();
-    std::vector<double> values(n);
+    // MPI's start (once a process, ~0.3 s) is not the solve's: outside its timings.
+    const auto t_mpi = Clock::now();
+    ensure_mpi();
+    const double mpi_seconds = seconds_since(t_mpi);
+    MultigridSolver solver(g, st.tolerance, st.max_iterations);
+    res.solver.ranks = solver.ranks();
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
-    MultigridReport report;
-    const std::vector<double> v = solve_multigrid(system, values, st.tolerance, st.max_iterations, report);
-    if (!report.converged)
-      throw std::runtime_error("multigrid: the CG iteration did not reach the tolerance " +
-                               std::to_string(st.tolerance) + " in " + std::to_string(st.max_iterations) +
-                               " iterations (relative residual " + std::to_string(report.relative_residual) + ")");
-    res.solver.iterations = report.iterations;
-    res.solver.relative_residual = report.relative_residual;
-    res.solver.levels = 1;
-    for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : std::max(v[i], 0.0));
     DeepSolve how;
     how.multigrid_tolerance = st.tolerance;
     how.max_iterations = st.max_iterations;
-    resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond, how);
-    res.timings.triangular = seconds_since(t_solve);
+    bool first = true;
+    // One multigrid solve (from `initial`), its deep remainders re-solved: eq. (1) rewritten for W = 1 - V.
+    auto solve = [&](const std::vector<double>& sigma, const std::vector<double>& initial) {
+      const auto t_setup = Clock::now();
+      if (first) res.timings.assemble = seconds_since(t_assemble) - mpi_seconds;
+      solver.set_operator(dirichlet, problem.zero_flux(), sigma);
+      res.timings.factor += seconds_since(t_setup);
+      const auto t_solve = Clock::now();
+      MultigridReport report;
+      const std::vector<double> v = solver.solve(values, report, initial);
+      if (!report.converged)
+        throw std::runtime_error("multigrid: the CG iteration did not reach the tolerance " +
+                                 std::to_string(st.tolerance) + " in " + std::to_string(st.max_iterations) +
+                                 " iterations (relative residual " + std::to_string(report.relative_residual) + ")");
+      res.solver.iterations += report.iterations;
+      if (first) res.solver.relative_residual = report.relative_residual;
+      first = false;
+      std::vector<XFloat> out(n);
+      for (std::int64_t i = 0; i < n; ++i)
+        out[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : (dirichlet[i] ? 0.0 : std::max(v[i], 0.0)));
+      res.solver.levels = std::max(res.solver.levels, 1);
+      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how);
+      res.timings.triangular += seconds_since(t_solve);
+      return out;
+    };
+    w = solve(cond, {});
+    problem.iterate(cond, [&](const std::vector<double>& sigma, const std::vector<XFloat>& previous) {
+      std::vector<double> initial(n);
+      for (std::int64_t i = 0; i < n; ++i) initial[i] = previous[i].to_double();
+      return solve(sigma, initial);
+    }, w, res);
     return w;
   }
+  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, problem.zero_flux(), cond);
+  res.timings.assemble = seconds_since(t_assemble);
   res.solver.method = SolverMethod::direct;
   const auto t_factor = Clock::now();
   HarmonicSolver solver(std::move(system));
@@ -215,13 +241,17 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
   res.solver.factor_nonzeros = solver.factor().factor_nonzeros();
   res.solver.ordering = ordering_name(solver.factor().ordering());
   const auto t_solve = Clock::now();
-  std::vector<double> values(n);
   if (st.formulation == Formulation::scaled) {
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
     w = solver.solve_extended(values);
     res.solver.levels = 1;
     resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond);
-    problem.iterate(kind, values, cond, solver, w, res);
+    problem.iterate(cond, [&](const std::vector<double>& sigma, const std::vector<XFloat>&) {
+      solver.refactor(sigma);
+      std::vector<XFloat> next = solver.solve_extended(values);
+      resolve_deep_regions(g, kind, problem.zero_flux(), next, res, sigma);
+      return next;
+    }, w, res);
   } else {
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
     const std::vector<double> v = solver.solve(values);

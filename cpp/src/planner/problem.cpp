@@ -96,11 +96,12 @@ class DirectionalProblem : public HarmonicProblem {
     return cond;
   }
 
-  // Fixed-point iteration on the forward/backward pattern; each step only refactors (the sparsity pattern is
-  // fixed because sigma > 0). Stops when the pattern repeats itself (settled), when it returns to an earlier
-  // pattern (a cycle), or after the iteration limit.
-  void iterate(const std::vector<std::uint8_t>& kind, const std::vector<double>& values, std::vector<double>& cond,
-               HarmonicSolver& solver, std::vector<XFloat>& w, PlanResult& res) const override {
+  // Fixed-point iteration on the forward/backward pattern; each step only refactors (direct: the sparsity
+  // pattern is fixed because sigma > 0) or sets up again and starts from the last solution (multigrid). Stops
+  // when the pattern repeats itself (settled), when it returns to an earlier pattern (a cycle), or after the
+  // iteration limit.
+  void iterate(std::vector<double>& cond, const Resolve& resolve, std::vector<XFloat>& w,
+               PlanResult& res) const override {
     if (nodes_.empty()) return;
     const Grid& g = st_.grid;
     DirectionalReport& rep = res.directional;
@@ -138,9 +139,7 @@ class DirectionalProblem : public HarmonicProblem {
       current = flags;
       for (std::size_t q = 0; q < nodes_.size(); ++q)
         cond[nodes_[q]] = flags[q] ? st_.sigma_forward : st_.sigma_backward;  // sigma_d of eq. (3)
-      solver.refactor(cond);
-      std::vector<XFloat> next = solver.solve_extended(values);
-      resolve_deep_regions(g, kind, solver.system().open_boundary, next, res, cond);
+      std::vector<XFloat> next = resolve(cond, w);
       double change = 0.0;
       for (std::size_t i = 0; i < w.size(); ++i)
         if (w[i].m != 0.0 && next[i].m != 0.0)
@@ -318,19 +317,23 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     for (auto i : ring) values[i] = w[i].relative(emax);
     std::vector<std::uint8_t> dirichlet(n);
     for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
-    LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, open, conductivity);
     // The remainder by multigrid again while it is large (each level gains the solver's tolerance in orders
     // of magnitude); by the direct extended-range solve once it is small enough (it gains 200 orders).
     const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit;
     std::vector<XFloat> x;
     if (by_multigrid) {
+      MultigridSolver sub(g, how.multigrid_tolerance, how.max_iterations);
+      sub.set_operator(dirichlet, open, conductivity);
       MultigridReport report;
-      const std::vector<double> v = solve_multigrid(system, values, how.multigrid_tolerance, how.max_iterations, report);
+      const std::vector<double> v = sub.solve(values, report);
+      if (!report.converged)
+        throw std::runtime_error("multigrid: a deep remainder's CG iteration did not reach the tolerance (relative "
+                                 "residual " + std::to_string(report.relative_residual) + ")");
       res.solver.iterations += report.iterations;
       x.resize(n);
-      for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(std::max(v[i], 0.0));
+      for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(deep[i] ? std::max(v[i], 0.0) : 0.0);
     } else {
-      HarmonicSolver sub(std::move(system));
+      HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open, conductivity));
       x = sub.solve_extended(values);
     }
     res.solver.levels = level + 1;

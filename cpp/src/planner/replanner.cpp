@@ -2,6 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
+#include <string>
+
+#include "hpfvva/planner/multigrid.hpp"
+#include "hpfvva/planner/problem.hpp"
 
 namespace hpfvva {
 namespace {
@@ -12,25 +17,41 @@ double seconds_since(Clock::time_point t0) { return std::chrono::duration<double
 Replanner::Replanner(const PlannerSettings& st) : st_(st) {
   PlannerSettings probe = st;
   probe.compute_path = false;
-  const PlanResult base = plan(probe);  // validates the world and marks the static nodes
-  kind_ = base.field->kind();
-  margin_ = base.margin;
-  goal_radius_ = base.goal_radius;
+  base_ = plan(probe);  // validates the world and marks the static nodes
+  kind_ = base_.field->kind();
+  margin_ = base_.margin;
+  goal_radius_ = base_.goal_radius;
+  method_ = base_.solver.method;
   const Grid& g = st.grid;
   std::vector<std::uint8_t> dirichlet(g.size());
   for (std::int64_t i = 0; i < g.size(); ++i) dirichlet[i] = kind_[i] != kFree;
+  if (method_ == SolverMethod::multigrid) {
+    multigrid_ = std::make_unique<MultigridSolver>(g, st.tolerance, st.max_iterations);
+    multigrid_->set_operator(dirichlet, st.open_boundary, {});  // the static world's hierarchy, kept
+    operator_ = dirichlet;
+    previous_.resize(g.size());
+    for (std::int64_t i = 0; i < g.size(); ++i) previous_[i] = base_.field->attraction()[i].to_double();
+    return;
+  }
   solver_ = std::make_unique<HarmonicSolver>(LaplacianSystem::assemble(g, dirichlet, st.open_boundary));
   std::vector<double> values(g.size());
   for (std::int64_t i = 0; i < g.size(); ++i) values[i] = kind_[i] == kGoal ? 1.0 : 0.0;
   base_rhs_ = solver_->system().rhs(values);
 }
 
+Replanner::~Replanner() = default;
+
+std::int64_t Replanner::last_flat_cells() const {
+  return last_ ? last_->count_flat(st_.flat_tolerance, true) : 0;
+}
+
+int Replanner::analyses() const { return solver_ ? solver_->factor().analyze_count() : 0; }
+
 std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& centers,
                                                        const std::vector<double>& radii) {
   const auto t0 = Clock::now();
   const Grid& g = st_.grid;
-  const LaplacianSystem& sys = solver_->system();
-  std::vector<std::uint8_t> moving(sys.matrix.n, 0);
+  const std::int64_t n = g.size();
   std::vector<std::uint8_t> kind = kind_;
   // A vehicle's goal is never covered by another's sphere (the other may sit on it at the start, as in the
   // antipodal test): the nodes within the goal radius plus two cells of it stay free, so the field keeps
@@ -42,36 +63,79 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
     for (int k = 0; k < g.dims; ++k) d2 += (x[k] - st_.goal[k]) * (x[k] - st_.goal[k]);
     return d2 <= keep * keep;
   };
+  std::vector<std::uint8_t> moving(n, 0);  // by node
   for (std::size_t c = 0; c < centers.size(); ++c) {
     ShapeList one{std::make_shared<SphereShape>(g.dims, centers[c], std::max(radii[c], 1e-12))};
     const auto mask = mark_nodes(g, one, margin_);
-    for (std::int64_t i = 0; i < g.size(); ++i)
-      if (mask[i] && sys.unknown_of_node[i] >= 0 && !near_goal(i)) {
-        moving[sys.unknown_of_node[i]] = 1;
+    for (std::int64_t i = 0; i < n; ++i)
+      if (mask[i] && kind_[i] == kFree && !near_goal(i)) {
+        moving[i] = 1;
         kind[i] = kObstacle;
       }
   }
-  std::vector<double> values = sys.matrix.values;
-  for (std::int64_t j = 0; j < sys.matrix.n; ++j)
-    for (std::int64_t k = sys.matrix.colptr[j]; k < sys.matrix.colptr[j + 1]; ++k) {
-      const std::int64_t i = sys.matrix.rowind[k];
-      if (i == j) {
-        if (moving[j]) values[k] = 1.0;
-      } else if (moving[i] || moving[j]) {
-        values[k] = 0.0;
+  std::vector<XFloat> w(n);
+  for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind_[i] == kGoal ? 1.0 : 0.0);
+  if (multigrid_) {
+    std::vector<std::uint8_t> dirichlet(n);
+    std::vector<double> values(n, 0.0);
+    for (std::int64_t i = 0; i < n; ++i) {
+      dirichlet[i] = kind[i] != kFree;
+      if (kind[i] == kGoal) values[i] = 1.0;
+      if (dirichlet[i]) previous_[i] = values[i];
+    }
+    // Only the rows that changed since the last operator (the spheres' old and new nodes, and their neighbours).
+    Index3 lo{g.shape[0], g.shape[1], g.shape[2]}, hi{-1, -1, -1};
+    for (std::int64_t i = 0; i < n; ++i)
+      if (dirichlet[i] != operator_[i]) {
+        const Index3 a = g.unravel(i);
+        for (int k = 0; k < 3; ++k) {
+          lo[k] = std::min(lo[k], a[k] - 1);
+          hi[k] = std::max(hi[k], a[k] + 1);
+        }
+      }
+    // A new hierarchy for the new operator: a set-up costs less than the CG iterations a stale one adds (measured
+    // at 65^3: 8.8 iterations a replan with it, 12.8 without).
+    multigrid_->update_rows(dirichlet, lo, hi, true);
+    operator_ = std::move(dirichlet);
+    MultigridReport report;
+    const std::vector<double> v = multigrid_->solve(values, report, previous_);
+    if (!report.converged)
+      throw std::runtime_error("replan: the multigrid CG iteration did not reach the tolerance (relative residual " +
+                               std::to_string(report.relative_residual) + ")");
+    iterations_ += report.iterations;
+    for (std::int64_t i = 0; i < n; ++i)
+      if (kind[i] == kFree) w[i] = XFloat::from_double(std::max(v[i], 0.0));
+    previous_ = v;
+    PlanResult scratch;
+    DeepSolve how;
+    how.multigrid_tolerance = st_.tolerance;
+    how.max_iterations = st_.max_iterations;
+    resolve_deep_regions(g, kind, st_.open_boundary, w, scratch, {}, how);
+    iterations_ += scratch.solver.iterations;
+  } else {
+    const LaplacianSystem& sys = solver_->system();
+    std::vector<double> values = sys.matrix.values;
+    for (std::int64_t j = 0; j < sys.matrix.n; ++j) {
+      const bool mj = moving[sys.node_of_unknown[j]];
+      for (std::int64_t k = sys.matrix.colptr[j]; k < sys.matrix.colptr[j + 1]; ++k) {
+        const std::int64_t i = sys.matrix.rowind[k];
+        if (i == j) {
+          if (mj) values[k] = 1.0;
+        } else if (mj || moving[sys.node_of_unknown[i]]) {
+          values[k] = 0.0;
+        }
       }
     }
-  solver_->factor().refactor(values);
-  std::vector<double> b = base_rhs_;
-  for (std::int64_t u = 0; u < sys.matrix.n; ++u)
-    if (moving[u]) b[u] = 0.0;
-  const std::vector<XFloat> x = solver_->factor().solve_extended(b);
-  std::vector<XFloat> w(g.size());
-  for (std::int64_t i = 0; i < g.size(); ++i) w[i] = XFloat::from_double(kind_[i] == kGoal ? 1.0 : 0.0);
-  for (std::int64_t u = 0; u < sys.matrix.n; ++u)
-    if (!moving[u]) w[sys.node_of_unknown[u]] = x[u];
+    solver_->factor().refactor(values);
+    std::vector<double> b = base_rhs_;
+    for (std::int64_t u = 0; u < sys.matrix.n; ++u)
+      if (moving[sys.node_of_unknown[u]]) b[u] = 0.0;
+    const std::vector<XFloat> x = solver_->factor().solve_extended(b);
+    for (std::int64_t u = 0; u < sys.matrix.n; ++u)
+      if (!moving[sys.node_of_unknown[u]]) w[sys.node_of_unknown[u]] = x[u];
+  }
   auto field = std::make_shared<HarmonicField>(g, std::move(w), std::move(kind), st_.open_boundary);
-  last_flat_ = field->count_flat(st_.flat_tolerance, true);
+  last_ = field;  // its flat cells are counted when asked for (not on every replan)
   ++replans_;
   seconds_ += seconds_since(t0);
   return field;

@@ -58,9 +58,9 @@ class CylinderShape(Shape):
 class ImageShape(Shape):
     def __init__(self, dims: typing.SupportsInt | typing.SupportsIndex, occupied: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], x_min: typing.SupportsFloat | typing.SupportsIndex, x_max: typing.SupportsFloat | typing.SupportsIndex, y_min: typing.SupportsFloat | typing.SupportsIndex, y_max: typing.SupportsFloat | typing.SupportsIndex, z_min: typing.SupportsFloat | typing.SupportsIndex = 0.0, z_max: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         ...
-def estimate_plan_memory(dims: typing.SupportsInt | typing.SupportsIndex, shape: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"]) -> float:
+def estimate_plan_memory(dims: typing.SupportsInt | typing.SupportsIndex, shape: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"], multigrid: bool = False) -> float:
     """
-    Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries).
+    Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries), with the direct solver or with multigrid.
     """
 def signed_distances(shapes: collections.abc.Sequence[Shape], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'default_margin', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'default_margin', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
@@ -614,6 +614,9 @@ class SolverReport:
     def ordering(self) -> str:
         ...
     @property
+    def ranks(self) -> int:
+        ...
+    @property
     def relative_residual(self) -> float:
         ...
 class DirectionalReport:
@@ -710,7 +713,7 @@ class Replanner:
         ...
     def replan(self, centers: collections.abc.Sequence[typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]], radii: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> HarmonicField:
         """
-        The field with these spheres as obstacles (refactorization only).
+        The field with these spheres as obstacles (direct: a refactorization; multigrid: a warm-started solve).
         """
     @property
     def analyses(self) -> int:
@@ -719,7 +722,16 @@ class Replanner:
     def goal_radius(self) -> float:
         ...
     @property
+    def initial_plan(self) -> PlanResult:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
     def last_flat_cells(self) -> int:
+        ...
+    @property
+    def method(self) -> SolverMethod:
         ...
     @property
     def replans(self) -> int:
@@ -733,6 +745,10 @@ def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annot
     """
 def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
     ...
+def mpi_world() -> tuple[int, int]:
+    """
+    (rank, size) of MPI_COMM_WORLD, starting MPI in this thread if it is not running: under mpiexec -n N the multigrid solves are split over the N ranks.
+    """
 def path_from(settings: PlannerSettings, plan: PlanResult, start: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]) -> KinematicPath:
     """
     The kinematic path of eq. (2) on a solved plan's field from another start (unreachable at once when the start's cell is cut off from the goal).
@@ -749,3 +765,5 @@ def solve_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotate
     """
     Solve the discrete Laplace equation with Dirichlet values at the masked nodes; extended=True returns ln of the solution.
     """
+MULTIGRID_UNKNOWNS_2D: int = 250000
+MULTIGRID_UNKNOWNS_3D: int = 150000

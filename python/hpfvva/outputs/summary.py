@@ -52,7 +52,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
                    "iterations": r.solver.iterations if r.solver.method.name == "multigrid" else None,
                    "relative_residual": r.solver.relative_residual if r.solver.method.name == "multigrid" else None,
                    "tolerance": p.settings.tolerance if r.solver.method.name == "multigrid" else None,
-                   "ranks": 1, "peak_memory_mib": peak_memory_mib(),
+                   "ranks": r.solver.ranks, "peak_memory_mib": peak_memory_mib(),
                    "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
                    "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == 0])},

@@ -42,7 +42,8 @@ struct Grid {
   bool contains(const Vec3& p, double slack = 0.0) const;
 };
 
-// Rough peak memory, in bytes, of planning on a grid of this shape (checked before allocating).
-double estimate_plan_memory(int dims, const Index3& shape);
+// Rough peak memory, in bytes, of planning on a grid of this shape (checked before allocating): with the direct
+// solver (the Cholesky factor dominates) or with multigrid.
+double estimate_plan_memory(int dims, const Index3& shape, bool multigrid = false);
 
 }  // namespace hpfvva

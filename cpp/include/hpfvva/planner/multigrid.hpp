@@ -1,8 +1,15 @@
 // The boundary-value problems' linear systems solved by structured-grid multigrid: HYPRE's PFMG as the
-// preconditioner of conjugate gradients on HYPRE's Struct interface. The system is the direct path's
-// (LaplacianSystem: the same conductances, the same Dirichlet elimination), so both solve the same discrete
-// problem; Dirichlet nodes are identity rows. One process (MPI_COMM_SELF); MPI is initialised on first use.
+// preconditioner of conjugate gradients on HYPRE's Struct interface. The operator is the direct path's
+// (LaplacianSystem: the same conductances 2 s_i s_j / (s_i + s_j), the same halved boundary edges of an open
+// boundary), with every Dirichlet node an identity row, so both solve the same discrete problem.
+//
+// Distributed: launched by mpiexec with N > 1 ranks, the grid is split into N slabs along its first axis
+// (HYPRE's struct boxes, one per rank); each rank assembles the stencil of its own slab only, the solve is
+// collective over MPI_COMM_WORLD, and every rank receives the whole solution (an all-gather), so that the
+// rest of the plan runs identically everywhere. One process: MPI_COMM_SELF, MPI initialised on first use.
 #pragma once
+#include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "hpfvva/planner/harmonic.hpp"
@@ -15,14 +22,49 @@ struct MultigridReport {
   bool converged = false;
 };
 
-// Full-grid solution of the LaplacianSystem with the given Dirichlet values (by node), to a relative
-// residual of `tolerance` (at most max_iterations CG iterations). `initial` (by node, may be empty): the
-// starting iterate (a warm start). Throws std::runtime_error naming the HYPRE function on an error code.
+// MPI_Init_thread (serialized) unless MPI is running already; MPI_Finalize at exit when it was started here.
+void ensure_mpi();
+// This process's rank and the number of ranks of MPI_COMM_WORLD (starts MPI).
+struct MpiWorld {
+  int rank = 0, size = 1;
+};
+MpiWorld mpi_world();
+
+// One HYPRE Struct system on the grid, kept across solves: the grid, stencil, matrix, vectors and solver
+// objects are created once; set_operator() replaces the matrix values (new Dirichlet nodes, new
+// conductivities) and redoes the multigrid set-up, solve() may be called for many right-hand sides and warm
+// starts. Every call is collective when distributed. Throws std::runtime_error naming the HYPRE function.
+class MultigridSolver {
+ public:
+  MultigridSolver(const Grid& grid, double tolerance, int max_iterations);
+  ~MultigridSolver();
+  MultigridSolver(const MultigridSolver&) = delete;
+  MultigridSolver& operator=(const MultigridSolver&) = delete;
+
+  // div(sigma grad) on the nodes with dirichlet[i] == 0 (sigma: per node, empty for 1), identity rows on the
+  // others; `open`: zero flux across the outer boundary.
+  void set_operator(const std::vector<std::uint8_t>& dirichlet, bool open, const std::vector<double>& conductivity);
+  // Rows of the nodes within the index box [lower, upper] (per grid axis, inclusive) set again from `dirichlet`
+  // (the boundary and conductivity of the last set_operator), keeping that call's multigrid set-up: CG then runs
+  // on the new operator, preconditioned by the hierarchy of a nearby one (exact still, only its iterations may
+  // grow). The replanner's moving spheres change a few rows: this costs those rows, not a set-up.
+  // `setup`: build the hierarchy again for the new operator (fewer CG iterations, at the cost of a set-up).
+  void update_rows(const std::vector<std::uint8_t>& dirichlet, const Index3& lower, const Index3& upper,
+                   bool setup = false);
+  // The solution (by node, the whole grid) with the Dirichlet nodes at `values`; `initial` (by node, may be
+  // empty): the starting iterate.
+  std::vector<double> solve(const std::vector<double>& values, MultigridReport& report,
+                            const std::vector<double>& initial = {});
+  int ranks() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// One solve of an assembled LaplacianSystem (its Dirichlet nodes, conductivities and boundary) by multigrid.
 std::vector<double> solve_multigrid(const LaplacianSystem& system, const std::vector<double>& dirichlet_values,
                                     double tolerance, int max_iterations, MultigridReport& report,
                                     const std::vector<double>& initial = {});
-
-// MPI_Init_thread (serialized) unless MPI is running already; MPI_Finalize at exit when it was started here.
-void ensure_mpi();
 
 }  // namespace hpfvva

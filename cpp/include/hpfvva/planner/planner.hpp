@@ -22,9 +22,10 @@ enum class ProblemType { harmonic, directional, weighted };
 enum class Formulation { scaled, direct };
 enum class PlanStatus { reached, not_reached };
 // The linear solver of the boundary-value problem: `automatic` picks multigrid for 3-D problems of more
-// than kMultigridUnknowns3d unknowns (2-D: kMultigridUnknowns2d), the direct sparse Cholesky otherwise.
+// than kMultigridUnknowns3d unknowns (2-D: kMultigridUnknowns2d), the direct sparse Cholesky otherwise. The
+// eq. (1) formulation as printed (Formulation::direct, V in double precision) always solves directly.
 enum class SolverMethod { automatic, direct, multigrid };
-constexpr std::int64_t kMultigridUnknowns3d = 150000, kMultigridUnknowns2d = 4000000;
+constexpr std::int64_t kMultigridUnknowns3d = 150000, kMultigridUnknowns2d = 250000;
 // The fixed-point iteration of eq. (3): `none` without directional regions.
 enum class DirectionalStatus { none, settled, cycle, not_settled };
 const char* to_string(ProblemType t);
@@ -75,6 +76,7 @@ struct SolverReport {
   SolverMethod method = SolverMethod::direct;  // the one used
   int iterations = 0;                          // multigrid: CG iterations over every solve (0: direct)
   double relative_residual = 0.0;              // multigrid: of the first solve
+  int ranks = 1;                   // MPI ranks the multigrid solve was split over
   int levels = 0;                  // solves: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;  // unknowns of those extra solves
   double factor_nonzeros = 0.0;

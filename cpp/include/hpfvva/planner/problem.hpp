@@ -7,6 +7,7 @@
 //   eq. (4)  weighted:    div(beta grad V) = 0, V = 1 on the start region, V = 0 at the goal, zero flux outside;
 //                         beta = 0 nodes leave the problem.
 #pragma once
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -32,11 +33,14 @@ class Problem {
   }
   // Conductivity per node for the first solve (empty: 1 everywhere, the plain Laplacian).
   virtual std::vector<double> conductivity(const std::vector<std::uint8_t>& kind, PlanResult& res) const = 0;
+  // The solve again with new conductivities on the same nodes, its deep remainders resolved; `previous`: the
+  // last solution (a multigrid solve starts from it).
+  using Resolve =
+      std::function<std::vector<XFloat>(const std::vector<double>& conductivity, const std::vector<XFloat>& previous)>;
   // After the first solve: eq. (3)'s iteration on sigma; nothing for the linear problems.
-  virtual void iterate(const std::vector<std::uint8_t>& kind, const std::vector<double>& values,
-                       std::vector<double>& conductivity, HarmonicSolver& solver, std::vector<XFloat>& w,
+  virtual void iterate(std::vector<double>& conductivity, const Resolve& resolve, std::vector<XFloat>& w,
                        PlanResult& res) const {
-    (void)kind, (void)values, (void)conductivity, (void)solver, (void)w, (void)res;
+    (void)conductivity, (void)resolve, (void)w, (void)res;
   }
   // Before the field is sampled: values for nodes outside the problem, and the field's own set-up.
   virtual void finish(const std::vector<std::uint8_t>& kind, std::vector<XFloat>& w) const {

@@ -1,7 +1,12 @@
-// Replanning eq. (1) around moving spheres (other vehicles) on a fixed world, re-using the factorization's
-// symbolic analysis: the unknowns are every free node connected to the goal; a node inside a moving sphere
-// (grown by the margin) becomes Dirichlet W = 0 by turning its row and column of the matrix into the identity,
-// which changes values only, so each replan is one numeric refactorization and two triangular solves.
+// Replanning eq. (1) around moving spheres (other vehicles) on a fixed world. The unknowns are every free node
+// connected to the goal in the static world; a node inside a moving sphere (grown by the margin) becomes
+// Dirichlet W = 0.
+//   direct:    its row and column of the matrix turn into the identity, which changes values only, so each replan
+//              is one numeric refactorization on the one symbolic analysis and two triangular solves;
+//   multigrid: the HYPRE grid, matrix and vectors are kept; a replan sets only the rows the spheres changed,
+//              builds the hierarchy again and runs CG from the previous replan's solution (a warm start), its
+//              deep remainders re-solved as in plan().
+// The method follows the settings as plan() chooses it (auto: multigrid for large 3-D grids).
 #pragma once
 #include <memory>
 #include <vector>
@@ -10,23 +15,34 @@
 
 namespace hpfvva {
 
+class MultigridSolver;
+
 class Replanner {
  public:
   explicit Replanner(const PlannerSettings& settings);  // harmonic (eq. 1) settings: grid, obstacles, goal
+  ~Replanner();
   std::shared_ptr<const HarmonicField> replan(const std::vector<Vec3>& centers, const std::vector<double>& radii);
   int replans() const { return replans_; }
-  int analyses() const { return solver_->factor().analyze_count(); }
-  std::int64_t last_flat_cells() const { return last_flat_; }
-  double seconds() const { return seconds_; }
+  int analyses() const;  // symbolic analyses of the direct factor (0 with multigrid)
+  std::int64_t last_flat_cells() const;  // of the last replan's field
+  double seconds() const { return seconds_; }  // over every replan
   double goal_radius() const { return goal_radius_; }
+  SolverMethod method() const { return method_; }
+  int iterations() const { return iterations_; }  // multigrid: CG iterations over every replan
+  const PlanResult& initial_plan() const { return base_; }  // the static world's plan (timings: a cold solve)
 
  private:
   PlannerSettings st_;
+  PlanResult base_;
   std::vector<std::uint8_t> kind_;
+  SolverMethod method_ = SolverMethod::direct;
   std::unique_ptr<HarmonicSolver> solver_;
+  std::unique_ptr<MultigridSolver> multigrid_;
   std::vector<double> base_rhs_;
-  int replans_ = 0;
-  std::int64_t last_flat_ = 0;
+  std::vector<std::uint8_t> operator_;  // multigrid: the Dirichlet nodes of the operator as last set
+  std::vector<double> previous_;  // multigrid: the last solution (by node), the next replan's first iterate
+  int replans_ = 0, iterations_ = 0;
+  std::shared_ptr<const HarmonicField> last_;
   double seconds_ = 0.0;
   double margin_ = 0.0;
   double goal_radius_ = 0.0;
