@@ -34,7 +34,8 @@ import time
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
-MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1", "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1"}
 
 
 def settings(dims: int, n: int, method: str):
@@ -124,9 +125,10 @@ def run_pyamg(dims: int, n: int, save: str) -> dict:
 def child(args: list[str], timeout: float, mpi: int = 0) -> dict:
     cmd = [sys.executable, str(Path(__file__)), "--one", *args]
     env = dict(os.environ)
-    if mpi:
+    if mpi:  # each rank its share of the cores for HYPRE's OpenMP, as the CLI sets it under mpiexec
         cmd = ["mpiexec", "-n", str(mpi), *cmd]
         env.update(MPI_ENV)
+        env.setdefault("OMP_NUM_THREADS", str(max(1, (os.cpu_count() or 1) // mpi)))
     try:
         res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
     except subprocess.TimeoutExpired:
@@ -161,8 +163,10 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
             g = [str(dims), str(n)]
             ours = child(["planner", *g, "multigrid", save], timeout)
             mpi2 = child(["planner", *g, "multigrid", save], timeout, mpi=2) if dims == 3 and n >= 129 else {}
-            amg = child(["pyamg", *g, save], timeout) if n * dims <= 129 * 3 else {"note": "not run"}
-            direct = child(["planner", *g, "direct", ""], timeout) if n ** dims <= 65 ** 3 else {"note": "not run"}
+            # pyamg beyond 129^3 and the direct factor beyond 65^3 (3-D) would need more memory than the machine has
+            amg = child(["pyamg", *g, save], timeout) if n ** dims <= 129 ** 3 else {"note": "not run (memory)"}
+            fits = n ** dims <= (65 ** 3 if dims == 3 else 1025 ** 2)
+            direct = child(["planner", *g, "direct", ""], timeout) if fits else {"note": "not run (memory)"}
             d_mpi = difference(save, "w-multigrid-1.npy", "w-multigrid-2.npy")
             d_amg = difference(save, "w-multigrid-1.npy", "w-pyamg.npy")
         finally:
@@ -171,7 +175,8 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
         speed2 = ours["seconds"] / mpi2["seconds"] if mpi2.get("seconds") and ours.get("seconds") else None
         label = f"{n}^{dims}"
         print(f"{label:>7} {n ** dims:>10} | {fmt(ours.get('seconds')):>8} {fmt(ours.get('peak_mib'), '.0f'):>6} "
-              f"{ours.get('iterations', '-'):>4} | {fmt(mpi2.get('seconds')):>7} {fmt(mpi2.get('peak_mib'), '.0f'):>6} | "
+              f"{ours.get('iterations', '-'):>4} | {fmt(mpi2.get('seconds')):>7} "
+              f"{fmt(mpi2.get('peak_mib'), '.0f'):>6} | "
               f"{fmt(amg.get('seconds')):>8} {fmt(amg.get('peak_mib'), '.0f'):>6} {amg.get('iterations', '-'):>4} | "
               f"{fmt(direct.get('seconds')):>8} {fmt(direct.get('peak_mib'), '.0f'):>6} | {fmt(ratio, '.1f'):>12} "
               f"{fmt(speed2, '.2f'):>9} | {fmt(d_mpi, '.2g')}, {fmt(d_amg, '.2g')}", flush=True)
@@ -245,7 +250,8 @@ def main() -> None:
         print(f"\n65^3, {rep['replans']} replans ({rep['method']}): mean replan {rep['mean_replan']:.3f} s "
               f"({rep['replan_iterations']:.1f} CG iterations), mean cold plan {rep['mean_cold']:.3f} s "
               f"({rep['cold_iterations']:.1f} iterations): {rep['mean_cold'] / rep['mean_replan']:.2f}x; "
-              f"max |ln W| difference {rep['max_ln_w_difference']:.2g}; replanner set-up {rep['replanner_build']:.2f} s")
+              f"max |ln W| difference {rep['max_ln_w_difference']:.2g}; "
+              f"replanner set-up {rep['replanner_build']:.2f} s")
     if args.json:
         Path(args.json).write_text(json.dumps({"scale": rows, "replans": rep}, indent=2))
     print(f"\nmachine: {os.cpu_count()} cores; seconds: the planner's timings.solve (hpfvva, direct), set-up + "

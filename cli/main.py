@@ -44,11 +44,26 @@ def _interruptible(work, out_of):
     return box["value"]
 
 
+def _mpi_size() -> int:
+    """The number of ranks mpiexec started (1 without mpiexec), from the launcher's environment."""
+    size = os.environ.get("OMPI_COMM_WORLD_SIZE") or os.environ.get("PMI_SIZE") or os.environ.get("PMIX_SIZE")
+    return int(size) if size and size.isdigit() else 1
+
+
+def _share_cores() -> None:
+    """Under mpiexec: the ranks on one node share its cores, so each rank's OpenMP (HYPRE's kernels) gets its
+    share, unless the user set OMP_NUM_THREADS. Before the core is loaded (libgomp reads it then)."""
+    size = _mpi_size()
+    if size > 1:
+        local = os.environ.get("OMPI_COMM_WORLD_LOCAL_SIZE") or os.environ.get("MPI_LOCALNRANKS") or str(size)
+        per_rank = max(1, (os.cpu_count() or 1) // max(1, int(local) if local.isdigit() else size))
+        os.environ.setdefault("OMP_NUM_THREADS", str(per_rank))
+
+
 def _mpi_rank() -> int:
     """Under `mpiexec -n N` (N > 1): start MPI in the main thread and return this process's rank (every rank runs
     the same command; the multigrid solves are split over them). Otherwise 0, and MPI is left alone."""
-    size = os.environ.get("OMPI_COMM_WORLD_SIZE") or os.environ.get("PMI_SIZE") or os.environ.get("PMIX_SIZE")
-    if not size or int(size) <= 1:
+    if _mpi_size() <= 1:
         return 0
     from hpfvva import _core
 
@@ -109,6 +124,7 @@ def _out_dir(out: str | None, name: str) -> Path:
 @click.version_option(package_name="hpfvva")
 def cli() -> None:
     """Harmonic potential field planning and virtual-velocity-attractor control of UAVs."""
+    _share_cores()
 
 
 @cli.command("plan")
@@ -165,9 +181,14 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
         click.echo(f"  barrier: K = {b['barrier_gain']:.3g}, max |Q| = {b['max_abs_Q']:.3g}, "
                    f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}")
     if s.get("min_separation") is not None:
-        click.echo(f"  min separation {s['min_separation']:.4g}; " + ", ".join(
-            f"{k}: {v['replans']} replans, {v['symbolic_analyses']} symbolic analysis, {v['seconds']:.2g} s"
-            for k, v in s["replanning"].items()))
+        def replans(v: dict) -> str:
+            how = (f"multigrid, {v['iterations'] / max(v['replans'], 1):.1f} CG iterations each"
+                   if v["method"] == "multigrid" else f"direct, {v['symbolic_analyses']} symbolic analysis")
+            return (f"{v['replans']} replans ({how}), mean {v['replan_seconds']:.2g} s against a cold solve of "
+                    f"{v['cold_solve_seconds']:.2g} s")
+
+        click.echo(f"  min separation {s['min_separation']:.4g}; "
+                   + ", ".join(f"{k}: {replans(v)}" for k, v in s["replanning"].items()))
     if s["message"]:
         click.echo(f"  {s['message']}")
     if check:

@@ -83,6 +83,11 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
     masked = np.ma.masked_invalid(np.where(kind_slice == 1, np.nan, log10w))
     extent = (xs[0], xs[-1], ys[0], ys[-1])
     im = ax.imshow(masked.T, origin="lower", extent=extent, cmap="viridis", aspect="equal", interpolation="nearest")
+    # the obstacle nodes as the planner marked them (inflated by the margin): every kind of shape, maps included
+    blocked = np.zeros(kind_slice.shape + (4,))
+    blocked[kind_slice == 1] = (0.55, 0.55, 0.55, 0.9)
+    ax.imshow(np.transpose(blocked, (1, 0, 2)), origin="lower", extent=extent, aspect="equal",
+              interpolation="nearest", zorder=1)
     cb = plt.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
     cb.set_label("log10(1 - V)")
     finite = masked.compressed()
@@ -190,6 +195,30 @@ def draw_obstacles_3d(ax, world, z_span: tuple[float, float] = (0.0, 1.0)) -> No
                         [ob.z_min, ob.z_max], color="0.4", lw=0.5)
 
 
+def obstacle_surface(plan, max_points: int = 20000) -> np.ndarray:
+    """Points (N x 3) on the surface of the obstacles as the planner marked them (obstacle nodes with a
+    non-obstacle neighbour; the outer boundary of a closed world left out), thinned to at most max_points by
+    keeping one node in s^3 blocks. The planner's own view of the world: every shape kind, maps included."""
+    f = plan.field
+    kind = f.kind
+    obstacle = kind == 1
+    if plan.settings.open_boundary is False:
+        inner = np.zeros_like(obstacle)
+        inner[1:-1, 1:-1, 1:-1] = True
+        obstacle &= inner
+    exposed = np.zeros_like(obstacle)
+    for axis in range(3):
+        for step in (1, -1):
+            exposed |= obstacle & ~np.roll(obstacle, step, axis=axis)
+    idx = np.argwhere(exposed)
+    if len(idx) > max_points:
+        s = int(np.ceil((len(idx) / max_points) ** (1.0 / 2.0)))  # a surface: points scale as s^-2
+        _, keep = np.unique(idx // s, axis=0, return_index=True)
+        idx = idx[np.sort(keep)]
+    coords = f.node_coordinates()
+    return np.column_stack([coords[k][idx[:, k]] for k in range(3)]) if len(idx) else np.zeros((0, 3))
+
+
 def plan_figure(plan):
     """Potential contours, streamlines, obstacles and path; for 3-D, slices through start and goal and a 3-D view."""
     f = plan.field
@@ -213,6 +242,10 @@ def plan_figure(plan):
         _potential_panel(ax, plan, f.log_attraction[:, :, k], f.kind[:, :, k], coords[0], coords[1],
                          f"slice z = {zs[k]:.3g} (through the {label})", z=zs[k])
     ax = fig.add_subplot(1, 3, 3, projection="3d")
+    surface = obstacle_surface(plan)
+    if len(surface):
+        ax.scatter(*surface.T, s=6, color="slategray", alpha=0.4, depthshade=True, linewidths=0,
+                   label="obstacle nodes (surface)")
     draw_obstacles_3d(ax, plan.scenario.world)
     p = plan.path
     ax.plot(p[:, 0], p[:, 1], p[:, 2], color="orangered", lw=2, label="path (eq. 2)")

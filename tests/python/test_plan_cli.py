@@ -74,3 +74,21 @@ def test_check_fails_on_unmet_expectation(cli, scenarios_dir, tmp_path):
     res = cli("plan", str(sc), "-o", str(tmp_path / "o"), "--check", "--no-plots")
     assert res.returncode == 1
     assert "min_clearance_min" in res.stderr
+
+
+def test_the_3d_plan_figure_draws_the_obstacles_as_the_planner_marked_them(scenarios_dir):
+    from hpfvva.plotting import obstacle_surface
+
+    sc = hpfvva.load_scenario(scenarios_dir / "room-3d.toml")
+    p = hpfvva.plan(sc)
+    pts = obstacle_surface(p)
+    assert len(pts) > 100
+    margin = p.summary()["grid"]["margin"]
+    # every point is an obstacle node: within the margin of a shape (independent distance code)
+    assert signed_distance(sc.world.obstacles, pts, 3).max() <= margin + 1e-9
+    # the wall at x = 2.9 .. 3.1, with its window, is drawn; the closed outer boundary is not
+    on_wall = (pts[:, 0] > 2.9 - margin - 1e-9) & (pts[:, 0] < 3.1 + margin + 1e-9)
+    assert on_wall.sum() > 50
+    lo, hi = np.array(sc.world.lower), np.array(sc.world.upper)
+    assert not np.any(np.isclose(pts, lo) | np.isclose(pts, hi))
+    assert len(obstacle_surface(p, max_points=500)) <= 2000  # thinned
