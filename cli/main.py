@@ -214,6 +214,9 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
     from hpfvva.errors import OutputError
     from hpfvva.outputs.folder import check_target
 
+    if _mpi_size() > 1:
+        _fail("batch does not run under mpiexec (every rank would run every scenario): run the batch without "
+              "mpiexec, and mpiexec for one large plan or run")
     files = batch.collect(list(paths))
     missing = [p for p in files if not p.exists()]
     if missing:

@@ -127,3 +127,9 @@ def test_mpiexec_runs_the_replanning_flight_on_two_ranks(tmp_path, cli):
     assert r2["replan_seconds"] > 0 and r2["cold_solve_seconds"] > 0 and r2["symbolic_analyses"] == 0
     assert s2["status"] == s1["status"] == "converged"
     assert s2["min_separation"] == pytest.approx(s1["min_separation"], abs=1e-3)
+
+
+def test_batch_under_mpiexec_is_refused_in_one_line(tmp_path, cli):
+    r = cli("batch", str(SCENARIOS / "maze-2d.toml"), "-o", str(tmp_path / "b"), env={"OMPI_COMM_WORLD_SIZE": "2"})
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "mpiexec" in r.stderr
+    assert not (tmp_path / "b").exists()
