@@ -156,13 +156,13 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
     rows = []
     print(f"{'grid':>7} {'nodes':>10} | {'hpfvva s':>8} {'MiB':>6} {'its':>4} | {'mpi-2 s':>7} {'MiB':>6} | "
           f"{'pyamg s':>8} {'MiB':>6} {'its':>4} | {'direct s':>8} {'MiB':>6} | {'pyamg/hpfvva':>12} "
-          f"{'1/2 ranks':>9} | max|dW| mpi, pyamg", flush=True)
+          f"{'pyamg/mpi-2':>11} {'1/2 ranks':>9} | max|dW| mpi, pyamg", flush=True)
     for dims, n in grids:
         save = tempfile.mkdtemp(prefix="hpfvva-bench-")
         try:
             g = [str(dims), str(n)]
             ours = child(["planner", *g, "multigrid", save], timeout)
-            mpi2 = child(["planner", *g, "multigrid", save], timeout, mpi=2) if dims == 3 and n >= 129 else {}
+            mpi2 = child(["planner", *g, "multigrid", save], timeout, mpi=2) if n ** dims > 65 ** 3 else {}
             # pyamg beyond 129^3 and the direct factor beyond 65^3 (3-D) would need more memory than the machine has
             amg = child(["pyamg", *g, save], timeout) if n ** dims <= 129 ** 3 else {"note": "not run (memory)"}
             fits = n ** dims <= (65 ** 3 if dims == 3 else 1025 ** 2)
@@ -172,6 +172,7 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
         finally:
             shutil.rmtree(save, ignore_errors=True)
         ratio = amg["seconds"] / ours["seconds"] if amg.get("seconds") and ours.get("seconds") else None
+        ratio2 = amg["seconds"] / mpi2["seconds"] if amg.get("seconds") and mpi2.get("seconds") else None
         speed2 = ours["seconds"] / mpi2["seconds"] if mpi2.get("seconds") and ours.get("seconds") else None
         label = f"{n}^{dims}"
         print(f"{label:>7} {n ** dims:>10} | {fmt(ours.get('seconds')):>8} {fmt(ours.get('peak_mib'), '.0f'):>6} "
@@ -179,13 +180,14 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
               f"{fmt(mpi2.get('peak_mib'), '.0f'):>6} | "
               f"{fmt(amg.get('seconds')):>8} {fmt(amg.get('peak_mib'), '.0f'):>6} {amg.get('iterations', '-'):>4} | "
               f"{fmt(direct.get('seconds')):>8} {fmt(direct.get('peak_mib'), '.0f'):>6} | {fmt(ratio, '.1f'):>12} "
+              f"{fmt(ratio2, '.1f'):>11} "
               f"{fmt(speed2, '.2f'):>9} | {fmt(d_mpi, '.2g')}, {fmt(d_amg, '.2g')}", flush=True)
         for name, r in (("hpfvva", ours), ("mpiexec -n 2", mpi2), ("pyamg", amg), ("direct", direct)):
             if r.get("note"):
                 print(f"{'':>7} {name}: {r['note']}", flush=True)
         rows.append({"grid": label, "hpfvva": ours, "mpi2": mpi2, "pyamg": amg, "direct": direct,
-                     "pyamg_over_hpfvva": ratio, "one_over_two_ranks": speed2, "max_dw_mpi": d_mpi,
-                     "max_dw_pyamg": d_amg})
+                     "pyamg_over_hpfvva": ratio, "pyamg_over_mpi2": ratio2, "one_over_two_ranks": speed2,
+                     "max_dw_mpi": d_mpi, "max_dw_pyamg": d_amg})
     return rows
 
 

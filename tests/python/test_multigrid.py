@@ -6,6 +6,7 @@ rank's and only rank 0 writes."""
 from __future__ import annotations
 
 import json
+import math
 import os
 import subprocess
 
@@ -133,3 +134,15 @@ def test_batch_under_mpiexec_is_refused_in_one_line(tmp_path, cli):
     r = cli("batch", str(SCENARIOS / "maze-2d.toml"), "-o", str(tmp_path / "b"), env={"OMPI_COMM_WORLD_SIZE": "2"})
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "mpiexec" in r.stderr
     assert not (tmp_path / "b").exists()
+
+
+def test_a_deep_maze_too_large_for_auto_to_solve_directly_keeps_flat_cells_0(tmp_path):
+    # 32 walls on 600^2 cells (361,201 nodes: auto takes multigrid); 1 - V falls to 10^-1327 at the start. The
+    # first solve resolves the goal's corridors; the remainder goes to the direct extended-range solve.
+    from test_planner_api import maze_scenario
+
+    sc = maze_scenario(tmp_path, 32, 600)
+    s = hpfvva.plan(sc).summary()
+    assert s["solver"]["method"] == "multigrid" and s["solver"]["levels"] >= 3
+    assert s["flat_cells"] == 0 and s["status"] == "reached"
+    assert s["solver"]["min_log_attraction"] < math.log(1e-300) * 4

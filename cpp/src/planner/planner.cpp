@@ -196,9 +196,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     MultigridSolver solver(g, st.tolerance, st.max_iterations);
     res.solver.ranks = solver.ranks();
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
-    DeepSolve how;
-    how.multigrid_tolerance = st.tolerance;
-    how.max_iterations = st.max_iterations;
+    const DeepSolve how = DeepSolve::after_multigrid(g, st.tolerance, st.max_iterations);
     bool first = true;
     // One multigrid solve (from `initial`), its deep remainders re-solved: eq. (1) rewritten for W = 1 - V.
     auto solve = [&](const std::vector<double>& sigma, const std::vector<double>& initial) {

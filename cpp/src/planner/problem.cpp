@@ -295,7 +295,7 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
       deep[i] = 1;
       ++count;
     }
-  for (int level = 1; count > 0 && level < 256; ++level) {
+  for (int level = 1; count > 0 && level < 4096; ++level) {
     std::vector<double> values(n, 0.0);
     std::int64_t emax = std::numeric_limits<std::int64_t>::min();
     std::vector<std::int64_t> ring;

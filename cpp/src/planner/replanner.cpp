@@ -107,9 +107,7 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
       if (kind[i] == kFree) w[i] = XFloat::from_double(std::max(v[i], 0.0));
     previous_ = v;
     PlanResult scratch;
-    DeepSolve how;
-    how.multigrid_tolerance = st_.tolerance;
-    how.max_iterations = st_.max_iterations;
+    const DeepSolve how = DeepSolve::after_multigrid(g, st_.tolerance, st_.max_iterations);
     resolve_deep_regions(g, kind, st_.open_boundary, w, scratch, {}, how);
     iterations_ += scratch.solver.iterations;
   } else {

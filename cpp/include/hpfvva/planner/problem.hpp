@@ -66,6 +66,16 @@ struct DeepSolve {
   double safety = 1e3;
   std::int64_t direct_limit = 200000;
   int max_iterations = 500;
+  // After a multigrid solve on this grid: the direct solve takes every remainder whose factor is small enough
+  // (2-D: up to 2,000,000 unknowns, ~2 GB; 3-D: 200,000, ~1.5 GB), since it gains 200 orders of magnitude a
+  // level against multigrid's ~7 (a deep 2-D maze would need hundreds of multigrid levels).
+  static DeepSolve after_multigrid(const Grid& grid, double tolerance, int max_iterations) {
+    DeepSolve how;
+    how.multigrid_tolerance = tolerance;
+    how.max_iterations = max_iterations;
+    how.direct_limit = grid.dims == 2 ? 2000000 : 200000;
+    return how;
+  }
 };
 
 // Deep mazes: nodes whose W the solve could not resolve (below the floor of `how`, or 0) solved again as their
