@@ -18,6 +18,7 @@ Then the replan benchmark: a 65^3 world with a static obstacle and a moving sphe
 
     python bench/multigrid_scale.py             # 3-D 65^3, 129^3, 257^3; 2-D 1025^2; the replans
     python bench/multigrid_scale.py --quick     # 3-D 65^3 and the replans only
+    python bench/multigrid_scale.py --grids 2:1025,3:129   # these grids only
 """
 
 from __future__ import annotations
@@ -229,6 +230,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--one", nargs="+")
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--grids", help="only these grids, e.g. 3:129,2:1025 (and no replans)")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--json", help="write the results here too")
     args = ap.parse_args()
@@ -244,8 +246,10 @@ def main() -> None:
             print(json.dumps(run_replans(int(rest[0]))))
         return
     grids = [(3, 65)] if args.quick else [(3, 65), (3, 129), (3, 257), (2, 1025)]
+    if args.grids:
+        grids = [(int(d), int(n)) for d, n in (g.split(":") for g in args.grids.split(","))]
     rows = scale(grids, args.timeout)
-    rep = child(["replans", "20"], args.timeout)
+    rep = child(["replans", "20"], args.timeout) if not args.grids else {"note": "not run (--grids)"}
     if rep.get("note"):
         print(f"replans: {rep['note']}")
     else:

@@ -139,8 +139,11 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
     sc, p, target = _solve_and_write(scenario, hpfvva.plan, out, no_plots)
     s = p.summary()
     clearance = "n/a" if s["min_clearance"] is None else f"{s['min_clearance']:.4g}"
+    sv = s["solver"]
+    how = sv["method"] + (f", {sv['iterations']} CG iterations" if sv["iterations"] is not None else "") + (
+        f", {sv['ranks']} ranks" if sv["ranks"] > 1 else "")
     click.echo(f"{sc.title}: {s['status']}  path length {s['path_length']:.4g}  min clearance {clearance}  "
-               f"flat cells {s['flat_cells']}  solve {s['solve_seconds']:.3g} s  -> {target}")
+               f"flat cells {s['flat_cells']}  solve {s['solve_seconds']:.3g} s ({how})  -> {target}")
     if s["message"]:
         click.echo(f"  {s['message']}")
     d = s.get("directional")
