@@ -19,6 +19,7 @@ Then the replan benchmark: a 65^3 world with a static obstacle and a moving sphe
     python bench/multigrid_scale.py             # 3-D 65^3, 129^3, 257^3; 2-D 1025^2; the replans
     python bench/multigrid_scale.py --quick     # 3-D 65^3 and the replans only
     python bench/multigrid_scale.py --grids 2:1025,3:129   # these grids only
+    python bench/multigrid_scale.py --maze      # the 64-wall maze on 1024^2 cells with method = "auto"
 """
 
 from __future__ import annotations
@@ -226,11 +227,31 @@ def run_replans(count: int) -> dict:
             "max_ln_w_difference": diff, "last_flat_cells": rp.last_flat_cells, "peak_mib": peak_mib()}
 
 
+def deep_maze() -> dict:
+    """The zig-zag maze of tests/python/test_planner_api.py with 64 walls on 1024^2 cells (1 - V down to about
+    10^-5216), planned with method = "auto"."""
+    import math
+
+    import hpfvva
+
+    sys.path.insert(0, str(HERE.parent / "tests" / "python"))
+    from test_planner_api import maze_scenario
+
+    sc = maze_scenario(Path(tempfile.mkdtemp(prefix="hpfvva-maze-")), 64, 1024)
+    t = time.perf_counter()
+    s = hpfvva.plan(sc).summary()
+    return {"seconds": time.perf_counter() - t, "method": s["solver"]["method"], "levels": s["solver"]["levels"],
+            "flat_cells": s["flat_cells"], "status": s["status"],
+            "min_log10_attraction": s["solver"]["min_log_attraction"] / math.log(10.0), "peak_mib": peak_mib()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--one", nargs="+")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--grids", help="only these grids, e.g. 3:129,2:1025 (and no replans)")
+    ap.add_argument("--maze", action="store_true",
+                    help="only the deep maze at scale: 64 walls on 1024^2 cells, [solver] method = auto")
     ap.add_argument("--timeout", type=float, default=900.0)
     ap.add_argument("--json", help="write the results here too")
     args = ap.parse_args()
@@ -244,6 +265,9 @@ def main() -> None:
             print(json.dumps(run_pyamg(int(rest[0]), int(rest[1]), rest[2])))
         else:
             print(json.dumps(run_replans(int(rest[0]))))
+        return
+    if args.maze:
+        print(json.dumps(deep_maze()))
         return
     grids = [(3, 65)] if args.quick else [(3, 65), (3, 129), (3, 257), (2, 1025)]
     if args.grids:
