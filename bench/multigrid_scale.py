@@ -20,6 +20,7 @@ Then the replan benchmark: a 65^3 world with a static obstacle and a moving sphe
     python bench/multigrid_scale.py --quick     # 3-D 65^3 and the replans only
     python bench/multigrid_scale.py --grids 2:1025,3:129   # these grids only
     python bench/multigrid_scale.py --maze      # the 64-wall maze on 1024^2 cells with method = "auto"
+    python bench/multigrid_scale.py --flight    # the replans of a 65^3 flight (bench/scenarios/replan-65.toml)
 """
 
 from __future__ import annotations
@@ -227,6 +228,17 @@ def run_replans(count: int) -> dict:
             "max_ln_w_difference": diff, "last_flat_cells": rp.last_flat_cells, "peak_mib": peak_mib()}
 
 
+def flight() -> dict:
+    """The replans of a real run: bench/scenarios/replan-65.toml (65^3 nodes, a wall with a window, one vehicle
+    avoiding another that crosses its route), as summary.json reports them."""
+    import hpfvva
+
+    s = hpfvva.run(hpfvva.load_scenario(HERE / "scenarios" / "replan-65.toml")).summary()
+    r = s["replanning"]["a"]
+    return {"status": s["status"], "min_separation": s["min_separation"], **r,
+            "cold_over_replan": r["cold_solve_seconds"] / r["replan_seconds"]}
+
+
 def deep_maze() -> dict:
     """The zig-zag maze of tests/python/test_planner_api.py with 64 walls on 1024^2 cells (1 - V down to about
     10^-5216), planned with method = "auto"."""
@@ -250,6 +262,8 @@ def main() -> None:
     ap.add_argument("--one", nargs="+")
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--grids", help="only these grids, e.g. 3:129,2:1025 (and no replans)")
+    ap.add_argument("--flight", action="store_true",
+                    help="only the replans of a flight: bench/scenarios/replan-65.toml (summary.json's figures)")
     ap.add_argument("--maze", action="store_true",
                     help="only the deep maze at scale: 64 walls on 1024^2 cells, [solver] method = auto")
     ap.add_argument("--timeout", type=float, default=900.0)
@@ -268,6 +282,9 @@ def main() -> None:
         return
     if args.maze:
         print(json.dumps(deep_maze()))
+        return
+    if args.flight:
+        print(json.dumps(flight()))
         return
     grids = [(3, 65)] if args.quick else [(3, 65), (3, 129), (3, 257), (2, 1025)]
     if args.grids:
