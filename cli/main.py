@@ -124,6 +124,11 @@ def _out_dir(out: str | None, name: str) -> Path:
 @click.version_option(package_name="hpfvva")
 def cli() -> None:
     """Harmonic potential field planning and virtual-velocity-attractor control of UAVs."""
+    import faulthandler
+    import signal
+
+    # `kill -USR1 <pid>` prints every thread's Python stack to stderr (it needs no GIL): for a run that hangs.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     _share_cores()
 
 

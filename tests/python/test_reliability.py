@@ -174,14 +174,24 @@ def test_ctrl_c_interrupts_a_long_solve_within_a_second(tmp_path):
     # 600,000 unknowns, factored directly (multigrid would solve them within the 4 s)
     p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05, "solver.method": "direct"})
     out = tmp_path / "out"
+    # As from a terminal: SIGINT at its default in the child, even when this test runs where it is ignored (a
+    # background job of a non-interactive shell ignores SIGINT, and its children inherit that).
     with subprocess.Popen([hpfvva_exe(), "plan", str(p), "-o", str(out), "--no-plots"], stderr=subprocess.PIPE,
-                          stdout=subprocess.PIPE, text=True) as proc:
+                          stdout=subprocess.PIPE, text=True,
+                          preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL)) as proc:
         try:
             time.sleep(4.0)  # well into the factorization
             assert proc.poll() is None
             t0 = time.perf_counter()
             proc.send_signal(signal.SIGINT)
-            _, err = proc.communicate(timeout=30)
+            try:
+                _, err = proc.communicate(timeout=30)
+            except subprocess.TimeoutExpired:  # where it hangs: the CLI dumps every thread's stack on SIGUSR1
+                proc.send_signal(signal.SIGUSR1)
+                time.sleep(1.0)
+                proc.kill()
+                _, err = proc.communicate()
+                raise AssertionError(f"no exit 30 s after SIGINT; stacks:\n{err}") from None
             took = time.perf_counter() - t0
         finally:
             proc.kill()
