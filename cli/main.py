@@ -128,7 +128,13 @@ def cli() -> None:
     import signal
 
     # `kill -USR1 <pid>` prints every thread's Python stack to stderr (it needs no GIL): for a run that hangs.
-    faulthandler.register(signal.SIGUSR1, all_threads=True)
+    # Only with a real stderr (not a test runner's in-memory capture).
+    err = sys.__stderr__
+    if err is not None:
+        try:
+            faulthandler.register(signal.SIGUSR1, file=err, all_threads=True)
+        except (OSError, ValueError):
+            pass
     _share_cores()
 
 
