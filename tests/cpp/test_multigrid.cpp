@@ -81,6 +81,29 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
   EXPECT_LE(warm.iterations, 1);
 }
 
+// A solve that does not reach its tolerance is an error naming the function, never a result.
+TEST(Multigrid, AnUnconvergedSolveThrows) {
+  const Grid g = Grid::from_box(2, {0, 0, 0}, {1, 1, 1}, 1.0 / 32);
+  std::vector<std::uint8_t> d(g.size(), 0);
+  std::vector<double> values(g.size(), 0.0);
+  for (std::int64_t i = 0; i < g.size(); ++i)
+    if (g.on_boundary(i)) {
+      d[i] = 1;
+      values[i] = g.node(i)[0];
+    }
+  MultigridSolver solver(g, 1e-14, 1);
+  solver.set_operator(d, false, {});
+  MultigridReport report;
+  try {
+    solver.solve(values, report);
+    FAIL() << "no exception";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("MultigridSolver::solve"), std::string::npos) << e.what();
+  }
+  EXPECT_FALSE(report.converged);
+  EXPECT_EQ(report.iterations, 1);
+}
+
 namespace {
 PlannerSettings room3d(SolverMethod method) {
   PlannerSettings st;

@@ -8,6 +8,7 @@
 #include <csignal>
 #include <cstdlib>
 #include <mutex>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 
@@ -93,12 +94,18 @@ struct MultigridSolver::Impl {
   Owned<HYPRE_StructSolver, HYPRE_StructPFMGDestroy> pfmg;
 
   // HYPRE orders a box x-fastest; the grid's node order is C order (the last axis fastest). HYPRE's axis d is
-  // therefore the grid's axis dims - 1 - d, and a slab's node range is its box's value array as it is.
-  void box(std::int64_t a0, std::int64_t a1, int lower[3], int upper[3]) const {
+  // therefore the grid's axis dims - 1 - d, and a box's value array is its nodes in the grid's order.
+  // The grid-index box [lo, hi] (inclusive) as HYPRE's extents.
+  void box(const Index3& lo, const Index3& hi, int lower[3], int upper[3]) const {
     for (int d = 0; d < 3; ++d) lower[d] = upper[d] = 0;
-    for (int d = 0; d < dims - 1; ++d) upper[d] = static_cast<int>(g.shape[dims - 1 - d] - 1);
-    lower[dims - 1] = static_cast<int>(a0);
-    upper[dims - 1] = static_cast<int>(a1 - 1);
+    for (int d = 0; d < dims; ++d) {
+      lower[d] = static_cast<int>(lo[dims - 1 - d]);
+      upper[d] = static_cast<int>(hi[dims - 1 - d]);
+    }
+  }
+  // This rank's slab, first-axis indices [first, last).
+  void slab(int lower[3], int upper[3]) const {
+    box({first, 0, 0}, {last - 1, g.shape[1] - 1, g.shape[2] - 1}, lower, upper);
   }
 
   double edge_weight(std::int64_t a, std::int64_t nb, int axis, const Index3& ia) const {
@@ -157,12 +164,8 @@ struct MultigridSolver::Impl {
               }
             row[0] = diag;
           }
-      int lower[3] = {0, 0, 0}, upper[3] = {0, 0, 0};
-      for (int d = 0; d < dims; ++d) {
-        const int axis = dims - 1 - d;  // HYPRE's axis d is the grid's axis dims - 1 - d
-        lower[d] = static_cast<int>(axis == 0 ? a0 : lo[axis]);
-        upper[d] = static_cast<int>(axis == 0 ? a1 : hi[axis]);
-      }
+      int lower[3], upper[3];
+      box({a0, lo[1], lo[2]}, {a1, hi[1], hi[2]}, lower, upper);
       check(HYPRE_StructMatrixSetBoxValues(matrix.h, lower, upper, e, which.data(), coef.data()),
             "HYPRE_StructMatrixSetBoxValues");
     }
@@ -226,7 +229,7 @@ MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_ite
   check(HYPRE_StructGridCreate(m.comm, m.dims, &m.grid.h), "HYPRE_StructGridCreate");
   if (m.last > m.first) {
     int lower[3], upper[3];
-    m.box(m.first, m.last, lower, upper);
+    m.slab(lower, upper);
     check(HYPRE_StructGridSetExtents(m.grid.h, lower, upper), "HYPRE_StructGridSetExtents");
   }
   check(HYPRE_StructGridAssemble(m.grid.h), "HYPRE_StructGridAssemble");
@@ -321,13 +324,17 @@ std::vector<double> MultigridSolver::solve(const std::vector<double>& values, Mu
   }
   if (end > begin) {
     int lower[3], upper[3];
-    m.box(m.first, m.last, lower, upper);
+    m.slab(lower, upper);
     check(HYPRE_StructVectorSetBoxValues(m.b.h, lower, upper, rhs.data()), "HYPRE_StructVectorSetBoxValues");
     check(HYPRE_StructVectorSetBoxValues(m.x.h, lower, upper, x0.data()), "HYPRE_StructVectorSetBoxValues");
   }
   check(HYPRE_StructVectorAssemble(m.b.h), "HYPRE_StructVectorAssemble");
   check(HYPRE_StructVectorAssemble(m.x.h), "HYPRE_StructVectorAssemble");
   const HYPRE_Int solved = HYPRE_StructPCGSolve(m.pcg.h, m.matrix.h, m.b.h, m.x.h);
+  // HYPRE's error flag is global and sticky: a CG that stopped short (HYPRE_ERROR_CONV) must be cleared before the
+  // queries below, or they report it as their own failure. Any other error is one.
+  if (solved != 0 && !HYPRE_CheckError(solved, HYPRE_ERROR_CONV)) check(solved, "HYPRE_StructPCGSolve");
+  HYPRE_ClearAllErrors();
   HYPRE_Int its = 0;
   HYPRE_Real res = 0.0;
   check(HYPRE_StructPCGGetNumIterations(m.pcg.h, &its), "HYPRE_StructPCGGetNumIterations");
@@ -335,12 +342,16 @@ std::vector<double> MultigridSolver::solve(const std::vector<double>& values, Mu
   report.iterations = static_cast<int>(its);
   report.relative_residual = static_cast<double>(res);
   report.converged = res <= m.tolerance && std::isfinite(res);
-  if (solved != 0 && !HYPRE_CheckError(solved, HYPRE_ERROR_CONV)) check(solved, "HYPRE_StructPCGSolve");
-  HYPRE_ClearAllErrors();
+  if (!report.converged) {
+    std::ostringstream msg;
+    msg << "MultigridSolver::solve: the CG iteration did not reach the relative residual " << m.tolerance << " in "
+        << m.max_iterations << " iterations (it reached " << res << ")";
+    throw std::runtime_error(msg.str());
+  }
   std::vector<double> out(static_cast<std::size_t>(n), 0.0);
   if (end > begin) {
     int lower[3], upper[3];
-    m.box(m.first, m.last, lower, upper);
+    m.slab(lower, upper);
     check(HYPRE_StructVectorGetBoxValues(m.x.h, lower, upper, out.data() + begin), "HYPRE_StructVectorGetBoxValues");
   }
   if (m.size > 1)

@@ -99,9 +99,6 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
     operator_ = std::move(dirichlet);
     MultigridReport report;
     const std::vector<double> v = multigrid_->solve(values, report, previous_);
-    if (!report.converged)
-      throw std::runtime_error("replan: the multigrid CG iteration did not reach the tolerance (relative residual " +
-                               std::to_string(report.relative_residual) + ")");
     iterations_ += report.iterations;
     for (std::int64_t i = 0; i < n; ++i)
       if (kind[i] == kFree) w[i] = XFloat::from_double(std::max(v[i], 0.0));

@@ -52,7 +52,8 @@ class MultigridSolver {
   void update_rows(const std::vector<std::uint8_t>& dirichlet, const Index3& lower, const Index3& upper,
                    bool setup = false);
   // The solution (by node, the whole grid) with the Dirichlet nodes at `values`; `initial` (by node, may be
-  // empty): the starting iterate.
+  // empty): the starting iterate. Throws std::runtime_error when CG does not reach the tolerance within the
+  // iteration limit.
   std::vector<double> solve(const std::vector<double>& values, MultigridReport& report,
                             const std::vector<double>& initial = {});
   int ranks() const;

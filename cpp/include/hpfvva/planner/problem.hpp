@@ -22,8 +22,6 @@ class Problem {
   virtual ProblemType type() const = 0;
   // Zero flux across the outer boundary (eq. (4) always; eq. (1) and (3) with an open boundary).
   virtual bool zero_flux() const { return st_.open_boundary; }
-  // Whether the problem iterates after its first solve (eq. (3) with regions).
-  virtual bool iterates() const { return false; }
   // Node kinds the problem adds once obstacles are marked (before the goal region and connectivity).
   virtual void mark(std::vector<std::uint8_t>& kind) const = 0;
   // Whether the start reaches the goal's component, given the connectivity of every node.
