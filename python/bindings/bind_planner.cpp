@@ -336,6 +336,8 @@ void bind_plan_functions(py::module_& m) {
       .def_property_readonly("method", &Replanner::method)
       .def_property_readonly("iterations", &Replanner::iterations)
       .def_property_readonly("initial_plan", &Replanner::initial_plan, py::return_value_policy::copy);
+  m.def("chooses_multigrid", &chooses_multigrid, py::arg("method"), py::arg("formulation"), py::arg("dims"),
+        py::arg("unknowns"), "Whether plan() solves a problem of this many unknowns by multigrid.");
   m.attr("MULTIGRID_UNKNOWNS_3D") = kMultigridUnknowns3d;
   m.attr("MULTIGRID_UNKNOWNS_2D") = kMultigridUnknowns2d;
   m.def(

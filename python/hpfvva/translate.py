@@ -209,15 +209,19 @@ def check_grid_size(sc: Scenario) -> None:
                                                     "is beyond any memory; coarsen the resolution")
 
 
+def solver_method(sc: Scenario) -> Any:
+    """[solver] method as the core's SolverMethod."""
+    return planner.SolverMethod.__members__[{"auto": "automatic"}.get(sc.solver.method, sc.solver.method)]
+
+
 def check_grid_memory(sc: Scenario, g: Any) -> float:
     """Refuse, before allocating anything, a grid whose planning would not fit in memory."""
     shape = list(g.shape) + [1] * (3 - g.dims)
-    nodes = math.prod(shape)
     printed = any(getattr(f.field, "formulation", None) == "direct" for f in sc.flights)  # eq. (1) as printed
-    threshold = planner.MULTIGRID_UNKNOWNS_3D if g.dims == 3 else planner.MULTIGRID_UNKNOWNS_2D
-    # The solver plan() will use: auto picks multigrid above the threshold of unknowns (at most the nodes; a
-    # problem with fewer unknowns is small enough for the direct estimate not to matter).
-    multigrid = not printed and (sc.solver.method == "multigrid" or (sc.solver.method == "auto" and nodes > threshold))
+    # The solver plan() will use, for at most every node an unknown (a problem with fewer unknowns is small
+    # enough for the direct estimate not to matter).
+    multigrid = planner.chooses_multigrid(solver_method(sc), planner.Formulation.direct if printed
+                                          else planner.Formulation.scaled, g.dims, math.prod(shape))
     need = geometry.estimate_plan_memory(g.dims, shape, multigrid)
     _too_much(sc, "world", "resolution", f"a grid of {' x '.join(str(n) for n in g.shape)} nodes", need)
     return need
@@ -279,7 +283,7 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
         st.margin = world.margin
     if spec.type == "harmonic" and spec.formulation is not None:
         st.formulation = planner.Formulation.__members__[spec.formulation]
-    st.method = planner.SolverMethod.__members__[{"auto": "automatic"}.get(sc.solver.method, sc.solver.method)]
+    st.method = solver_method(sc)
     if sc.solver.tolerance is not None:
         st.tolerance = sc.solver.tolerance
     if spec.type == "directional":

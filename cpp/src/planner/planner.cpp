@@ -53,6 +53,12 @@ const char* to_string(SolverMethod m) {
   return "?";
 }
 
+bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns) {
+  if (formulation != Formulation::scaled) return false;  // eq. (1) as printed: always the direct solve
+  const std::int64_t threshold = dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
+  return method == SolverMethod::multigrid || (method == SolverMethod::automatic && unknowns > threshold);
+}
+
 namespace {
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
@@ -192,10 +198,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     res.timings.assemble = seconds_since(t_assemble);
     return w;
   }
-  const std::int64_t mg_threshold = g.dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
-  const bool multigrid = st.formulation == Formulation::scaled &&
-                         (st.method == SolverMethod::multigrid ||
-                          (st.method == SolverMethod::automatic && unknowns > mg_threshold));
+  const bool multigrid = chooses_multigrid(st.method, st.formulation, g.dims, unknowns);
   std::vector<double> values(n);
   if (multigrid) {
     if (!(st.tolerance > 0.0 && st.tolerance < 1e-3))

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'default_margin', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
@@ -742,6 +742,10 @@ class Replanner:
 def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], open_boundary: bool = False) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node ids.
+    """
+def chooses_multigrid(method: SolverMethod, formulation: Formulation, dims: typing.SupportsInt | typing.SupportsIndex, unknowns: typing.SupportsInt | typing.SupportsIndex) -> bool:
+    """
+    Whether plan() solves a problem of this many unknowns by multigrid.
     """
 def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
     ...

@@ -26,6 +26,8 @@ enum class PlanStatus { reached, not_reached };
 // eq. (1) formulation as printed (Formulation::direct, V in double precision) always solves directly.
 enum class SolverMethod { automatic, direct, multigrid };
 constexpr std::int64_t kMultigridUnknowns3d = 150000, kMultigridUnknowns2d = 250000;
+// Whether plan() solves a problem of this many unknowns by multigrid (the one place that decides it).
+bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns);
 // The fixed-point iteration of eq. (3): `none` without directional regions.
 enum class DirectionalStatus { none, settled, cycle, not_settled };
 const char* to_string(ProblemType t);
