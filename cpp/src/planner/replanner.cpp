@@ -27,7 +27,7 @@ Replanner::Replanner(const PlannerSettings& st) : st_(st) {
   for (std::int64_t i = 0; i < g.size(); ++i) dirichlet[i] = kind_[i] != kFree;
   if (method_ == SolverMethod::multigrid) {
     multigrid_ = std::make_unique<MultigridSolver>(g, st.tolerance, st.max_iterations);
-    multigrid_->set_operator(dirichlet, st.open_boundary, {});  // the static world's hierarchy, kept
+    multigrid_->set_operator(dirichlet, st.open_boundary, {});  // the static world's operator: replans change rows
     operator_ = dirichlet;
     previous_.resize(g.size());
     for (std::int64_t i = 0; i < g.size(); ++i) previous_[i] = base_.field->attraction()[i].to_double();
@@ -93,8 +93,8 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
           hi[k] = std::max(hi[k], a[k] + 1);
         }
       }
-    // A new hierarchy for the new operator: a set-up costs less than the CG iterations a stale one adds (measured
-    // at 65^3: 8.8 iterations a replan with it, 12.8 without).
+    // A new hierarchy for the new operator: a set-up costs less than the CG iterations a stale one adds (on the
+    // replan sweep of bench/multigrid_scale.py at 65^3: 9.8 iterations a replan with it, 12.8 without).
     multigrid_->update_rows(dirichlet, lo, hi, true);
     operator_ = std::move(dirichlet);
     MultigridReport report;
