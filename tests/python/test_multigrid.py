@@ -127,6 +127,8 @@ def test_mpiexec_runs_the_replanning_flight_on_two_ranks(tmp_path, cli):
     assert r1["method"] == r2["method"] == "multigrid" and r1["replans"] == r2["replans"] > 20
     assert r2["replan_seconds"] > 0 and r2["cold_solve_seconds"] > 0 and r2["symbolic_analyses"] == 0
     assert s2["status"] == s1["status"] == "converged"
+    assert s1["solver"]["ranks"] == 1 and s2["solver"]["ranks"] == 2 and s2["solver"]["method"] == "multigrid"
+    assert s2["solver"]["iterations"] > 0 and s2["solver"]["peak_memory_mib"] > 0
     assert s2["min_separation"] == pytest.approx(s1["min_separation"], abs=1e-3)
 
 

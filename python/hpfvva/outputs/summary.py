@@ -168,6 +168,7 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
                        "rtol": setup.simulation.rtol, "atol": setup.simulation.atol,
                        "jacobian": "exact" if setup.simulation.exact_jacobian else "difference"},
         "field": field_info,
+        "solver": field_info.get("solver"),  # contract v2: the plan's solver at the top level too (null: no grid)
     }
     if bounded.any():
         b = r.barrier
@@ -213,5 +214,7 @@ def fleet_summary(res: Any) -> dict[str, Any]:
                        "rhs_evals": sum(s["integrator"]["rhs_evals"] for s in per.values()),
                        "wall_seconds": sum(s["integrator"]["wall_seconds"] for s in per.values())},
         "field": {name: s["field"] for name, s in per.items()},
+        # the solver of the first vehicle planned on the grid (every vehicle's is under vehicles.<name>.solver)
+        "solver": next((s["solver"] for s in per.values() if s["solver"] is not None), None),
         "vehicles": per,
     }
