@@ -14,6 +14,8 @@ import hpfvva
 import numpy as np
 import pytest
 from conftest import SCENARIOS, hpfvva_exe
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 
 def _plan(name: str, method: str) -> hpfvva.Plan:
@@ -53,7 +55,7 @@ def test_auto_keeps_the_direct_solver_for_small_problems():
 
 @pytest.mark.parametrize(("table", "message"), [
     ('[solver]\nmethod = "amg"\n', "[solver] method"),
-    ('[solver]\nmethod = "multigrid"\ntolerance = 0.5\n', "[solver] tolerance"),
+    ('[solver]\nmethod = "multigrid"\ntolerance = 0.5\n', "[solver] tolerance: must be less than 0.001, got 0.5"),
 ])
 def test_bad_solver_input_is_one_line(tmp_path, cli, table, message):
     src = (SCENARIOS / "maze-2d.toml").read_text()
@@ -148,3 +150,28 @@ def test_a_deep_maze_too_large_for_auto_to_solve_directly_keeps_flat_cells_0(tmp
     assert s["solver"]["method"] == "multigrid" and s["solver"]["levels"] >= 3
     assert s["flat_cells"] == 0 and s["status"] == "reached"
     assert s["solver"]["min_log_attraction"] < math.log(1e-300) * 4
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(value=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10), st.text(max_size=5),
+                       st.booleans()),
+       method=st.sampled_from(["auto", "direct", "multigrid", "amg", "", "Multigrid"]))
+def test_any_solver_table_is_accepted_or_refused_naming_its_key(tmp_path_factory, value, method):
+    import tomli_w
+
+    doc = {"solver": {"method": method, "tolerance": value}}
+    path = tmp_path_factory.mktemp("solver") / "s.toml"
+    path.write_text((SCENARIOS / "maze-2d.toml").read_text() + "\n" + tomli_w.dumps(doc))
+    good_method = method in ("auto", "direct", "multigrid")
+    good_tolerance = (isinstance(value, float | int) and not isinstance(value, bool) and math.isfinite(value)
+                      and 0 < value < 1e-3)
+    try:
+        sc = hpfvva.load_scenario(path)
+    except hpfvva.ScenarioError as exc:
+        assert not (good_method and good_tolerance), str(exc)
+        line = str(exc)
+        assert "\n" not in line and str(path) in line
+        assert ("[solver] method" in line) if not good_method else ("[solver] tolerance" in line), line
+        return
+    assert good_method and good_tolerance
+    assert sc.solver.method == method and sc.solver.tolerance == value

@@ -100,6 +100,8 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
         return key, f"must be positive, got {value:g}" if ctx.get("gt") == 0 else f"must exceed {ctx.get('gt')}"
     if kind == "greater_than_equal":
         return key, f"must not be negative, got {value:g}"
+    if kind == "less_than":
+        return key, f"must be less than {ctx.get('lt'):g}, got {value:g}"
     if kind == "less_than_equal":
         lo = "(0" if key in ("threshold",) else "[0"
         return key, f"must lie in {lo}, {ctx.get('le')}], got {value:g}"
