@@ -24,10 +24,12 @@ find_package(SUNDIALS 6 REQUIRED CONFIG)
 find_package(CHOLMOD REQUIRED)
 find_package(MPI REQUIRED COMPONENTS C CXX)  # Debian's libHYPRE also needs libmpi_cxx
 find_package(HYPRE REQUIRED)
+find_package(octomap 1.9 REQUIRED CONFIG)  # Debian's liboctomap-dev: OctoMap .bt maps
 
 # The pure C++ core: no Python in here.
 add_library(hpfvva_core STATIC
   cpp/src/planner/geometry.cpp
+  cpp/src/planner/octomap_io.cpp
   cpp/src/planner/grid.cpp
   cpp/src/planner/cholmod_factor.cpp
   cpp/src/planner/harmonic.cpp
@@ -45,7 +47,7 @@ add_library(hpfvva_core STATIC
   cpp/src/control/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
-  Eigen3::Eigen CHOLMOD::CHOLMOD HYPRE::HYPRE MPI::MPI_C MPI::MPI_CXX
+  Eigen3::Eigen CHOLMOD::CHOLMOD HYPRE::HYPRE MPI::MPI_C MPI::MPI_CXX octomap octomath
   SUNDIALS::arkode_shared SUNDIALS::cvode_shared SUNDIALS::nvecserial_shared
   SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared ${CMAKE_DL_LIBS})
 target_compile_options(hpfvva_core PRIVATE -Wall -Wextra)

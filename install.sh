@@ -8,7 +8,7 @@ cd "$(dirname "$0")"
 
 APT_PACKAGES=(build-essential cmake ninja-build pkg-config python3 python3-venv python3-dev
               libeigen3-dev libsuitesparse-dev libsundials-dev libgtest-dev libopenblas0-pthread
-              libhypre-dev libopenmpi-dev openmpi-bin)
+              libhypre-dev libopenmpi-dev openmpi-bin liboctomap-dev)
 missing=()
 for p in "${APT_PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

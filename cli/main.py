@@ -171,6 +171,30 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
         _check_expectations(sc, s)
 
 
+@cli.command("export")
+@click.argument("out", type=click.Path(path_type=Path))
+@click.option("--format", "fmt", required=True, type=click.Choice(["qgc", "mavlink", "geojson", "kml", "csv"]),
+              help="qgc (QGroundControl .plan), mavlink (QGC WPL 110), geojson (RFC 7946), kml, csv (x, y, z).")
+@click.option("-o", "--out-file", "file", type=click.Path(dir_okay=False, path_type=Path),
+              help="The file to write (default OUT/mission.<ext>, OUT/waypoints.csv for csv).")
+@click.option("--tolerance", type=float, default=None,
+              help="Simplify the route to within this distance of it (default: the grid spacing; 0 keeps every point).")
+@click.option("--vehicle", default=None, help="The vehicle to export (required with several).")
+def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None) -> None:
+    """Export the route of a plan or run folder OUT as a mission: waypoints simplified within the tolerance, no
+    segment between them entering an obstacle (checked on the planner's grid), in geodetic coordinates from
+    [world] origin."""
+    from hpfvva.export import ExportError, export
+
+    try:
+        done = export(out, fmt, file, tolerance, vehicle)
+    except ExportError as exc:
+        _fail(str(exc), 2 if exc.bad_input else 1)
+    who = f" ({done['vehicle']})" if done["vehicle"] else ""
+    click.echo(f"{out}{who}: {done['waypoints']} waypoints from {done['route_points']} {done['source']} points "
+               f"(tolerance {done['tolerance']:.4g}) -> {done['file']}")
+
+
 @cli.command("run")
 @click.argument("scenario", type=click.Path(path_type=Path), required=False)
 @click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>/).")

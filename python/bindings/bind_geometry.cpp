@@ -1,4 +1,5 @@
 #include "hpfvva/planner/geometry.hpp"
+#include "hpfvva/planner/octomap_io.hpp"
 #include "hpfvva/planner/grid.hpp"
 #include "hpfvva/planner/xfloat.hpp"
 #include "pybind.hpp"
@@ -45,13 +46,42 @@ void bind_geometry(py::module_& m) {
   py::class_<ImageShape, Shape, std::shared_ptr<ImageShape>>(m, "ImageShape")
       .def(py::init([](int dims, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> occ, double x0,
                        double x1, double y0, double y1, double z0, double z1) {
-             if (occ.ndim() != 2) throw std::invalid_argument("occupancy must be a 2-D array");
+             if (occ.ndim() != 2 && occ.ndim() != 3)
+               throw std::invalid_argument("occupancy must be a 2-D (rows, cols) or 3-D (layers, rows, cols) array");
              std::vector<std::uint8_t> data(occ.data(), occ.data() + occ.size());
-             return std::make_shared<ImageShape>(dims, occ.shape(0), occ.shape(1), std::move(data), x0, x1, y0, y1, z0,
-                                                 z1);
+             const py::ssize_t layers = occ.ndim() == 3 ? occ.shape(0) : 1;
+             const int a = occ.ndim() == 3 ? 1 : 0;
+             return std::make_shared<ImageShape>(dims, layers, occ.shape(a), occ.shape(a + 1), std::move(data), x0, x1,
+                                                 y0, y1, z0, z1);
            }),
            py::arg("dims"), py::arg("occupied"), py::arg("x_min"), py::arg("x_max"), py::arg("y_min"), py::arg("y_max"),
-           py::arg("z_min") = 0.0, py::arg("z_max") = 0.0);
+           py::arg("z_min") = 0.0, py::arg("z_max") = 0.0,
+           "An occupancy map: occupied[row, col] (row 0 at y = y_max; in 3-D extruded between z_min and z_max) or "
+           "occupied[layer, row, col] (3-D; layer 0 at z = z_min).");
+
+  m.def(
+      "read_octomap",
+      [](const std::string& path, std::int64_t max_voxels) {
+        VoxelMap map;
+        {
+          py::gil_scoped_release release;
+          map = read_octomap(path, max_voxels);
+        }
+        py::array_t<std::uint8_t> state(std::vector<py::ssize_t>{map.layers, map.rows, map.cols});
+        std::copy(map.state.begin(), map.state.end(), state.mutable_data());
+        py::dict out;
+        out["resolution"] = map.resolution;
+        out["lower"] = std::vector<double>(map.lower.begin(), map.lower.end());
+        out["upper"] = std::vector<double>(map.upper.begin(), map.upper.end());
+        out["state"] = state;
+        out["occupied_leaves"] = map.occupied_leaves;
+        out["free_leaves"] = map.free_leaves;
+        return out;
+      },
+      py::arg("path"), py::arg("max_voxels") = 100000000,
+      "An OctoMap .bt file as a dense voxel map at the tree's resolution: a dict of resolution, lower, upper "
+      "(the bounding box of its known leaves), state[layer, row, col] (0 free, 1 occupied, 2 unknown; row 0 at y = "
+      "upper, layer 0 at z = lower), occupied_leaves, free_leaves.");
 
   m.def(
       "signed_distances",

@@ -12,6 +12,7 @@ matplotlib.rcParams["text.parse_math"] = False
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402
+from .scenario.load import map_extent  # noqa: E402
 
 # Axis units. The paper's examples are in SI (g = 9.81 m/s^2, M = 1 kg): lengths in m, time in s.
 T_LABEL = "t [s]"
@@ -65,15 +66,19 @@ def _draw_obstacles_2d(ax, world, z: float | None = None) -> None:
             if z is not None and not (ob.z_min <= z <= ob.z_max):
                 continue
             ax.add_patch(patches.Circle(ob.center[:2], ob.radius, **style))
-        elif ob.shape == "image":
-            z0 = ob.z_min if ob.z_min is not None else -math.inf
-            z1 = ob.z_max if ob.z_max is not None else math.inf
-            if z is not None and not (z0 <= z <= z1):
+        elif ob.shape in ("image", "map"):
+            lo, hi = map_extent(ob, world)
+            occ = ob.occupied
+            if occ.ndim == 3:  # a voxel map: the layer at z (the middle one without z)
+                zz = 0.5 * (lo[2] + hi[2]) if z is None else z
+                if not lo[2] <= zz <= hi[2]:
+                    continue
+                occ = occ[min(occ.shape[0] - 1, int((zz - lo[2]) / (hi[2] - lo[2]) * occ.shape[0]))]
+            elif z is not None and world.dims == 3 and not (lo[2] <= z <= hi[2]):
                 continue
-            rgba = np.zeros(ob.occupied.shape + (4,))
-            rgba[ob.occupied] = (0.35, 0.35, 0.35, 0.9)
-            ax.imshow(rgba, extent=(world.lower[0], world.upper[0], world.lower[1], world.upper[1]), origin="upper",
-                      zorder=3, interpolation="nearest")
+            rgba = np.zeros(occ.shape + (4,))
+            rgba[occ] = (0.35, 0.35, 0.35, 0.9)
+            ax.imshow(rgba, extent=(lo[0], hi[0], lo[1], hi[1]), origin="upper", zorder=3, interpolation="nearest")
 
 
 def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, xs, ys, title: str,

@@ -19,6 +19,7 @@ import numpy as np
 
 from . import _core
 from .scenario import Flight, Scenario, World, error
+from .scenario.load import map_extent
 
 geometry, planner, control = _core.geometry, _core.planner, _core.control
 
@@ -92,11 +93,9 @@ def shapes(world: World, items: list | None = None) -> list:
             out.append(geometry.SphereShape(d, _pad3(ob.center), ob.radius))
         elif ob.shape == "cylinder":
             out.append(geometry.CylinderShape(ob.center[0], ob.center[1], ob.radius, ob.z_min, ob.z_max))
-        else:
-            z0 = ob.z_min if ob.z_min is not None else (world.lower[2] if d == 3 else 0.0)
-            z1 = ob.z_max if ob.z_max is not None else (world.upper[2] if d == 3 else 0.0)
-            out.append(geometry.ImageShape(d, ob.occupied.astype(np.uint8), world.lower[0], world.upper[0],
-                                           world.lower[1], world.upper[1], z0, z1))
+        else:  # image (it spans the world's x-y box) or map (its own extent)
+            lo, hi = map_extent(ob, world)
+            out.append(geometry.ImageShape(d, ob.occupied.astype(np.uint8), lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))
     return out
 
 

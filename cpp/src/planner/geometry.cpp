@@ -120,9 +120,11 @@ Bounds CylinderShape::bounds() const {
   return {{cx_ - radius_, cy_ - radius_, z_min_}, {cx_ + radius_, cy_ + radius_, z_max_}};
 }
 
-ImageShape::ImageShape(int d, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied, double x0,
-                       double x1, double y0, double y1, double z0, double z1)
-    : rows_(rows),
+ImageShape::ImageShape(int d, std::int64_t layers, std::int64_t rows, std::int64_t cols,
+                       std::vector<std::uint8_t> occupied, double x0, double x1, double y0, double y1, double z0,
+                       double z1)
+    : layers_(layers),
+      rows_(rows),
       cols_(cols),
       occ_(std::move(occupied)),
       x_min_(x0),
@@ -132,66 +134,73 @@ ImageShape::ImageShape(int d, std::int64_t rows, std::int64_t cols, std::vector<
       z_min_(z0),
       z_max_(z1) {
   dims = d;
-  if (rows < 1 || cols < 1 || static_cast<std::int64_t>(occ_.size()) != rows * cols)
+  if (layers < 1 || rows < 1 || cols < 1 || static_cast<std::int64_t>(occ_.size()) != layers * rows * cols)
     throw std::invalid_argument("image size does not match its occupancy data");
+  if (layers > 1 && d != 3) throw std::invalid_argument("a map with several layers needs a 3-D world");
   if (!(x1 > x0) || !(y1 > y0)) throw std::invalid_argument("image extent must be positive");
   if (d == 3 && !(z1 > z0)) throw std::invalid_argument("z_max must exceed z_min");
   px_ = (x1 - x0) / cols;
   py_ = (y1 - y0) / rows;
-  // Exact EDT to occupied pixel centres (rows spaced py_, columns px_).
-  center_dist_.assign(rows * cols, kInf);
-  for (std::int64_t i = 0; i < rows * cols; ++i)
+  pz_ = d == 3 ? (z1 - z0) / layers : 0.0;
+  // Exact EDT to occupied cell centres (columns spaced px_, rows py_, layers pz_), squared until the last pass.
+  const std::int64_t plane = rows * cols;
+  center_dist_.assign(layers * plane, kInf);
+  for (std::int64_t i = 0; i < layers * plane; ++i)
     if (occ_[i]) center_dist_[i] = 0.0;
   std::vector<double> line;
-  for (std::int64_t r = 0; r < rows; ++r) {
-    line.assign(center_dist_.begin() + r * cols, center_dist_.begin() + (r + 1) * cols);
-    edt_1d(line, px_);
-    std::copy(line.begin(), line.end(), center_dist_.begin() + r * cols);
-  }
-  line.resize(rows);
-  for (std::int64_t c = 0; c < cols; ++c) {
-    for (std::int64_t r = 0; r < rows; ++r) line[r] = center_dist_[r * cols + c];
-    edt_1d(line, py_);
-    for (std::int64_t r = 0; r < rows; ++r) center_dist_[r * cols + c] = std::sqrt(line[r]);
-  }
+  auto pass = [&](std::int64_t n, std::int64_t stride, double spacing, std::int64_t start) {
+    line.resize(n);
+    for (std::int64_t i = 0; i < n; ++i) line[i] = center_dist_[start + i * stride];
+    edt_1d(line, spacing);
+    for (std::int64_t i = 0; i < n; ++i) center_dist_[start + i * stride] = line[i];
+  };
+  for (std::int64_t l = 0; l < layers; ++l)
+    for (std::int64_t r = 0; r < rows; ++r) pass(cols, 1, px_, l * plane + r * cols);
+  for (std::int64_t l = 0; l < layers; ++l)
+    for (std::int64_t c = 0; c < cols; ++c) pass(rows, cols, py_, l * plane + c);
+  if (layers > 1)
+    for (std::int64_t i = 0; i < plane; ++i) pass(layers, plane, pz_, i);
+  for (double& v : center_dist_) v = std::sqrt(v);
 }
 
-Bounds ImageShape::pixel_bounds(std::int64_t r, std::int64_t c) const {
+Bounds ImageShape::cell_bounds(std::int64_t l, std::int64_t r, std::int64_t c) const {
   const double x = x_min_ + c * px_, y = y_max_ - (r + 1) * py_;
-  return {{x, y, z_min_}, {x + px_, y + py_, z_max_}};
-}
-
-double ImageShape::planar_distance(double x, double y) const {
-  // Pixel holding (x, y), clamped to the image; beyond the image the distance is measured from its edge.
-  const std::int64_t c0 =
-      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((x - x_min_) / px_)), 0, cols_ - 1);
-  const std::int64_t r0 =
-      std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor((y_max_ - y) / py_)), 0, rows_ - 1);
-  const double dc = center_dist_[r0 * cols_ + c0];
-  if (!std::isfinite(dc)) return kInf;
-  const double cx = x_min_ + (c0 + 0.5) * px_, cy = y_max_ - (r0 + 0.5) * py_;
-  // Every occupied square closer than the best bound has its centre within this radius of the point.
-  const double radius = dc + std::hypot(x - cx, y - cy) + std::hypot(px_, py_);
-  const std::int64_t cr = static_cast<std::int64_t>(std::ceil(radius / px_)) + 1;
-  const std::int64_t rr = static_cast<std::int64_t>(std::ceil(radius / py_)) + 1;
-  double best = kInf;
-  for (std::int64_t r = std::max<std::int64_t>(0, r0 - rr); r <= std::min(rows_ - 1, r0 + rr); ++r)
-    for (std::int64_t c = std::max<std::int64_t>(0, c0 - cr); c <= std::min(cols_ - 1, c0 + cr); ++c) {
-      if (!occ_[r * cols_ + c]) continue;
-      const Bounds b = pixel_bounds(r, c);
-      const double dx = std::max({b.lo[0] - x, 0.0, x - b.hi[0]});
-      const double dy = std::max({b.lo[1] - y, 0.0, y - b.hi[1]});
-      best = std::min(best, std::hypot(dx, dy));
-    }
-  return best;
+  if (layers_ == 1) return {{x, y, z_min_}, {x + px_, y + py_, z_max_}};
+  const double z = z_min_ + l * pz_;
+  return {{x, y, z}, {x + px_, y + py_, z + pz_}};
 }
 
 double ImageShape::signed_distance(const Vec3& p) const {
-  // Outside-only distance (0 inside an occupied square): enough for collision tests and clearance.
-  const double dxy = planar_distance(p[0], p[1]);
-  if (dims == 2) return dxy;
-  const double dz = std::max({z_min_ - p[2], 0.0, p[2] - z_max_});
-  return std::hypot(dxy, dz);
+  // Outside-only distance (0 inside an occupied cell): enough for collision tests and clearance. The cell holding
+  // p (clamped to the map) gives, by its centre's EDT value, a bound on the nearest occupied cell; every cell that
+  // could be nearer has its centre within `radius` of that cell's centre.
+  const bool voxels = layers_ > 1;
+  auto cell = [](double t, std::int64_t n) {
+    return std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(t)), 0, n - 1);
+  };
+  const std::int64_t c0 = cell((p[0] - x_min_) / px_, cols_), r0 = cell((y_max_ - p[1]) / py_, rows_);
+  const std::int64_t l0 = voxels ? cell((p[2] - z_min_) / pz_, layers_) : 0;
+  const double dc = center_dist_[(l0 * rows_ + r0) * cols_ + c0];
+  if (!std::isfinite(dc)) return kInf;
+  const double ex = p[0] - (x_min_ + (c0 + 0.5) * px_), ey = p[1] - (y_max_ - (r0 + 0.5) * py_);
+  const double ez = voxels ? p[2] - (z_min_ + (l0 + 0.5) * pz_) : 0.0;
+  const double offset = std::sqrt(ex * ex + ey * ey + ez * ez);
+  const double radius = dc + 2.0 * offset + std::sqrt(px_ * px_ + py_ * py_ + pz_ * pz_);
+  const std::int64_t cr = static_cast<std::int64_t>(std::ceil(radius / px_)) + 1;
+  const std::int64_t rr = static_cast<std::int64_t>(std::ceil(radius / py_)) + 1;
+  const std::int64_t lr = voxels ? static_cast<std::int64_t>(std::ceil(radius / pz_)) + 1 : 0;
+  double best2 = kInf;
+  for (std::int64_t l = std::max<std::int64_t>(0, l0 - lr); l <= std::min(layers_ - 1, l0 + lr); ++l)
+    for (std::int64_t r = std::max<std::int64_t>(0, r0 - rr); r <= std::min(rows_ - 1, r0 + rr); ++r)
+      for (std::int64_t c = std::max<std::int64_t>(0, c0 - cr); c <= std::min(cols_ - 1, c0 + cr); ++c) {
+        if (!occupied(l, r, c)) continue;
+        const Bounds b = cell_bounds(l, r, c);
+        const double dx = std::max({b.lo[0] - p[0], 0.0, p[0] - b.hi[0]});
+        const double dy = std::max({b.lo[1] - p[1], 0.0, p[1] - b.hi[1]});
+        const double dz = dims == 3 ? std::max({b.lo[2] - p[2], 0.0, p[2] - b.hi[2]}) : 0.0;
+        best2 = std::min(best2, dx * dx + dy * dy + dz * dz);
+      }
+  return std::sqrt(best2);
 }
 
 Bounds ImageShape::bounds() const { return {{x_min_, y_min_, z_min_}, {x_max_, y_max_, z_max_}}; }
@@ -227,11 +236,12 @@ std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, 
   std::vector<std::uint8_t> mask(grid.size(), 0);
   for (const auto& s : shapes) {
     if (const auto* img = dynamic_cast<const ImageShape*>(s.get())) {
-      // Per occupied pixel: nodes within `inflation` of its square (and of its z extent in 3-D).
-      for (std::int64_t r = 0; r < img->rows_; ++r)
-        for (std::int64_t c = 0; c < img->cols_; ++c) {
-          if (!img->occupied(r, c)) continue;
-          const Bounds b = img->pixel_bounds(r, c);
+      // Per occupied cell: nodes within `inflation` of its box.
+      for (std::int64_t l = 0; l < img->layers_; ++l)
+        for (std::int64_t r = 0; r < img->rows_; ++r)
+          for (std::int64_t c = 0; c < img->cols_; ++c) {
+            if (!img->occupied(l, r, c)) continue;
+            const Bounds b = img->cell_bounds(l, r, c);
           for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
             if (mask[n]) return;
             double q[3];

@@ -23,21 +23,43 @@ def write_figures(out: Path, figs: list) -> None:
         plt.close(fig)
 
 
+def field_arrays(p: Any) -> dict[str, np.ndarray]:
+    """What field.npz holds: the potential, the node kinds and the grid of a plan."""
+    f = p.field
+    return {"potential": f.potential, "obstacle": f.obstacle, "lower": f.lower, "upper": f.upper,
+            "spacing": np.float64(f.spacing), "kind": f.kind, "log_attraction": f.log_attraction,
+            "goal": f.spec.goal, "start": p.path[0]}
+
+
+def resolved_scenario(sc: Any) -> dict:
+    """scenario.json: the scenario as it was flown, every key the file left out that the loader filled in (world
+    bounds from maps) included, file names made absolute."""
+    data = sc.model_dump(mode="json", exclude_none=True)
+    base = Path(sc.path).parent
+    obstacles = data.get("world", {}).get("obstacles", [])
+    for ob in obstacles:
+        if "file" in ob:
+            ob["file"] = str(Path(ob["file"]) if Path(ob["file"]).is_absolute() else (base / ob["file"]).resolve())
+    for fld in [data.get("field")] + [v.get("field") for v in data.get("vehicles", []) or []]:
+        if fld and fld.get("fitness"):
+            f = Path(fld["fitness"])
+            fld["fitness"] = str(f if f.is_absolute() else (base / f).resolve())
+    return data
+
+
 def write_plan(p: Any, out: Path, plots: bool = True) -> Path:
-    """field.npz, path.csv, plan.png and summary.json."""
+    """field.npz, path.csv, plan.png, scenario.json and summary.json."""
     figs = []
     if plots:
         from ..plotting import plan_figure
 
         figs = [("plan.png", plan_figure(p))]
     f = p.field
-    arrays = {"potential": f.potential, "obstacle": f.obstacle, "lower": f.lower, "upper": f.upper,
-              "spacing": np.float64(f.spacing), "kind": f.kind, "log_attraction": f.log_attraction,
-              "goal": f.spec.goal, "start": p.path[0]}
     header = ["t", "x", "y"] + (["z"] if f.dims == 3 else [])
     summary = p.summary()
     with output_folder(out) as tmp:
-        write_npz(tmp / "field.npz", **arrays)
+        write_npz(tmp / "field.npz", **field_arrays(p))
+        write_json(tmp / "scenario.json", resolved_scenario(p.scenario))
         write_csv(tmp / "path.csv", header, np.column_stack([p.arc_length, p.path]))
         write_figures(tmp, figs)
         write_json(tmp / "summary.json", summary)
@@ -45,8 +67,10 @@ def write_plan(p: Any, out: Path, plots: bool = True) -> Path:
 
 
 def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
-    """trajectory[-name].csv and diagnostics[-name].csv."""
+    """trajectory[-name].csv, diagnostics[-name].csv and, on a planner field, field[-name].npz."""
     write_csv(out / f"trajectory{suffix}.csv", run.header(), run.table())
+    if run.setup.plan is not None:
+        write_npz(out / f"field{suffix}.npz", **field_arrays(run.setup.plan))
     r = run.result
     write_csv(out / f"diagnostics{suffix}.csv", ["t", "E_lambda", "E_P", "distance", "arrival_distance"],
               np.column_stack([run.t, np.asarray(r.e_lambda), np.asarray(r.e_p), np.asarray(r.distance),
@@ -74,6 +98,7 @@ def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) ->
             header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
             write_csv(tmp / "separation.csv", header, np.column_stack([res.t, res.separation]))
         write_figures(tmp, figs)
+        write_json(tmp / "scenario.json", resolved_scenario(res.scenario))
         if animate:
             from ..plotting import animation
 

@@ -21,13 +21,14 @@ from . import model as M
 
 # loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
 _TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
-           "fitness_regions", "noise", "solver"}
-_TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image,
+           "fitness_regions", "noise", "solver", "origin"}
+_TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image, "map": M.Map,
                 "harmonic": M.HarmonicField, "directional": M.DirectionalField, "weighted": M.WeightedField,
                 "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField, "spiral": M.SpiralField}
 _TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "controller": M.Controller,
                   "simulation": M.Simulation, "expect": M.Expect, "noise": M.Noise, "regions": M.DirectionalRegion,
-                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle, "solver": M.Solver}
+                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle, "solver": M.Solver,
+                  "origin": M.GeodeticOrigin}
 _ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
            "vehicles": "vehicles"}
 MAX_IMAGE_PIXELS = 50_000_000
@@ -165,7 +166,9 @@ def _shape_checks(path: Path, table: str, ob: Any, dims: int) -> None:
     for k in required:
         if getattr(ob, k, None) is None:
             raise error(path, table, k, "missing required key")
-    for k in ob.model_fields_set - allowed - ({"threshold", "file", "z_min", "z_max"} if shape == "image" else set()):
+    extra = {"image": {"threshold", "file", "z_min", "z_max"},
+             "map": {"file", "unknown", "z_min", "z_max", "resolution_map"}}.get(shape, set())
+    for k in ob.model_fields_set - allowed - extra:
         raise error(path, table, k, f"unknown key for shape {shape!r} (keys: {', '.join(sorted(required))})")
     if shape == "cylinder" and dims != 3:
         raise error(path, table, "shape", "a cylinder needs a 3-D world (use a sphere, a disk, in 2-D)")
@@ -182,8 +185,83 @@ def _shape_checks(path: Path, table: str, ob: Any, dims: int) -> None:
         _len(path, table, "center", ob.center, 2)
         if not ob.z_max > ob.z_min:
             raise error(path, table, "z_max", f"must exceed z_min ({ob.z_max:g} <= {ob.z_min:g})")
-    elif shape == "image" and dims == 2 and (ob.z_min is not None or ob.z_max is not None):
+    elif shape in ("image", "map") and dims == 2 and (ob.z_min is not None or ob.z_max is not None):
         raise error(path, table, "z_min" if ob.z_min is not None else "z_max", "applies to 3-D worlds only")
+    if shape in ("image", "map") and ob.z_min is not None and ob.z_max is not None and not ob.z_max > ob.z_min:
+        raise error(path, table, "z_max", f"must exceed z_min ({ob.z_max:g} <= {ob.z_min:g})")
+
+
+def _read_map(path: Path, table: str, ob: Any, file: Path, dims: int) -> None:
+    """Read a map obstacle's file (once per file name and resolution_map) and mark its occupied cells."""
+    from .maps import OCCUPIED, UNKNOWN, MapError, read_map
+
+    key = (file, ob.resolution_map)
+    if ob._data is None or ob._key != key:
+        try:
+            data = read_map(file, ob.resolution_map)
+        except MapError as exc:
+            raise error(path, table, "file", str(exc)) from None
+        ob._data, ob._path = data, file
+        ob._key = key
+    data = ob._data
+    if data.dims == 3:
+        if dims != 3:
+            raise error(path, table, "file", f"{file} is a 3-D OctoMap; it needs a 3-D world (dims = 3)")
+        for k in ("z_min", "z_max"):
+            if getattr(ob, k) is not None:
+                raise error(path, table, k, "applies to 2-D maps only (an OctoMap places itself in z)")
+    occupied = data.state == OCCUPIED
+    if ob.unknown == "obstacle":
+        occupied |= data.state == UNKNOWN
+    ob._occupied = occupied
+
+
+def map_extent(ob: Any, world: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The box (3 entries each; z 0 in 2-D) a map or image obstacle covers in the world."""
+    lo, hi = np.zeros(3), np.zeros(3)
+    if ob.shape == "image":
+        lo[:2], hi[:2] = world.lower[:2], world.upper[:2]
+    else:
+        lo[: ob.data.dims], hi[: ob.data.dims] = ob.data.lower, ob.data.upper
+    if world.dims == 3 and (ob.shape == "image" or ob.data.dims == 2):
+        lo[2] = ob.z_min if ob.z_min is not None else world.lower[2]
+        hi[2] = ob.z_max if ob.z_max is not None else world.upper[2]
+    return lo, hi
+
+
+def _world_bounds(path: Path, world: Any, maps: list) -> None:
+    """lower and upper left out: the extent of the maps; with a map, the world rounded outward to whole cells."""
+    d = world.dims
+    for key in ("lower", "upper"):
+        if getattr(world, key) is None:
+            world._auto.add(key)
+    if not maps:
+        for key in ("lower", "upper"):
+            if key in world._auto:
+                raise error(path, "world", key, "missing required key (it may be left out only with a map obstacle)")
+        return
+    for key, pick in (("lower", np.min), ("upper", np.max)):
+        if key not in world._auto:
+            continue
+        values = []
+        for ob in maps:
+            lo, hi = ob.data.lower, ob.data.upper
+            v = np.full(d, np.nan)
+            m = min(d, ob.data.dims)
+            v[:m] = (lo if key == "lower" else hi)[:m]
+            if d == 3 and ob.data.dims == 2:
+                z = ob.z_min if key == "lower" else ob.z_max
+                v[2] = np.nan if z is None else z
+            values.append(v)
+        arr = np.array(values)
+        if d == 3 and np.all(np.isnan(arr[:, 2])):
+            raise error(path, "world", key, "missing required key (a 2-D map has no z extent: give the world's "
+                                            "lower and upper, or z_min and z_max on the map)")
+        world.__dict__[key] = np.array([pick(arr[:, k][~np.isnan(arr[:, k])]) for k in range(d)])
+    lower, upper, h = world.lower, world.upper, world.resolution
+    if len(lower) == d and len(upper) == d and np.all(upper > lower):
+        cells = np.ceil((upper - lower) / h - 1e-9)
+        world.__dict__["upper"] = lower + cells * h
 
 
 def read_grey(path: Path, table: str, key: str, file: Path) -> np.ndarray:
@@ -246,6 +324,14 @@ def check(sc: M.Scenario, path: Path | None = None) -> None:
     world = sc.world
     dims = world.dims if world is not None else 3
     if world is not None:
+        maps = []
+        for i, ob in enumerate(world.obstacles):
+            if ob.shape == "map":
+                table = f"world.obstacles.{i}"
+                _shape_checks(path, table, ob, dims)
+                _read_map(path, table, ob, _resolve(base, ob.file), dims)
+                maps.append(ob)
+        _world_bounds(path, world, maps)
         _len(path, "world", "lower", world.lower, dims)
         _len(path, "world", "upper", world.upper, dims)
         for k in range(dims):

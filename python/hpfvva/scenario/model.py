@@ -189,7 +189,38 @@ class Image(Table):
         return self._occupied
 
 
-Obstacle = Annotated[Box | Sphere | Cylinder | Image, Field(discriminator="shape")]
+class Map(Table):
+    """An occupancy map made by another tool, placed by its own resolution and origin: a ROS map_server YAML, a
+    MovingAI .map or an OctoMap .bt (3-D). Cells the map marks unknown are obstacles unless unknown = "free"."""
+
+    shape: Literal["map"]
+    file: str
+    unknown: Literal["obstacle", "free"] = "obstacle"
+    z_min: float | None = None
+    z_max: float | None = None
+    resolution_map: Positive | None = None  # MovingAI: the length of one map cell (default 1)
+    _path: Path | None = PrivateAttr(default=None)
+    _data: Any = PrivateAttr(default=None)  # scenario.maps.MapData, read by the loader
+    _key: Any = PrivateAttr(default=None)  # (file, resolution_map) it was read with
+    _occupied: np.ndarray | None = PrivateAttr(default=None)
+
+    @property
+    def path(self) -> Path:
+        return self._path if self._path is not None else Path(self.file)
+
+    @property
+    def data(self) -> Any:
+        """The map as read (scenario.maps.MapData): format, cell states, extent."""
+        return self._data
+
+    @property
+    def occupied(self) -> np.ndarray:
+        """Bool rows x cols (2-D maps, row 0 at y = upper) or layers x rows x cols (OctoMap, layer 0 at z = lower):
+        occupied cells, and unknown ones unless unknown = "free"."""
+        return self._occupied
+
+
+Obstacle = Annotated[Box | Sphere | Cylinder | Image | Map, Field(discriminator="shape")]
 Shape = Annotated[Box | Sphere | Cylinder, Field(discriminator="shape")]
 
 
@@ -217,14 +248,29 @@ class FitnessRegion(_Region):
     value: Fraction
 
 
+class GeodeticOrigin(Table):
+    """The geodetic position (WGS-84) of the world point (0, 0, 0); x east, y north, z up."""
+
+    lat: Annotated[float, Field(ge=-90, le=90)]
+    lon: Annotated[float, Field(ge=-180, le=180)]
+    alt: float = 0.0
+
+
 class World(Table):
     dims: Literal[2, 3]
-    lower: Vector
-    upper: Vector
+    lower: Vector | None = None  # None: the extent of the map obstacles (required without one)
+    upper: Vector | None = None
     resolution: Positive
     boundary: Literal["obstacle", "open"] | None = None  # None: the core's (obstacle)
     margin: NonNegative | None = None
     obstacles: list[Obstacle] = []
+    origin: GeodeticOrigin | None = None  # the geodetic position of the world point (0, 0, 0), for exports
+    _auto: set = PrivateAttr(default_factory=set)  # lower, upper: filled in from the maps by the loader
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name in ("lower", "upper"):
+            self._auto.discard(name)  # the user's value from now on
+        super().__setattr__(name, value)
 
 
 # ---- reference fields: one spec per [field] type -------------------------------------------------------

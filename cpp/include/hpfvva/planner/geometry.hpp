@@ -50,25 +50,28 @@ class CylinderShape : public Shape {  // vertical, dims == 3
   double cx_, cy_, radius_, z_min_, z_max_;
 };
 
-// An occupancy map: occupied[row * cols + col], row 0 at y = y_max, spanning [x_min, x_max] x [y_min, y_max];
-// in 3-D extruded between z_min and z_max. Each occupied pixel is a closed square.
+// An occupancy map: occupied[(layer * rows + row) * cols + col], row 0 at y = y_max, layer 0 at z = z_min, spanning
+// [x_min, x_max] x [y_min, y_max] (x [z_min, z_max] in 3-D). One layer: a 2-D map, in 3-D extruded between z_min
+// and z_max; several layers (3-D only): a voxel map, [z_min, z_max] split into equal slabs. Each occupied cell is a
+// closed box.
 class ImageShape : public Shape {
  public:
   ImageShape(int dims, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied, double x_min,
-             double x_max, double y_min, double y_max, double z_min, double z_max);
+             double x_max, double y_min, double y_max, double z_min, double z_max)
+      : ImageShape(dims, 1, rows, cols, std::move(occupied), x_min, x_max, y_min, y_max, z_min, z_max) {}
+  ImageShape(int dims, std::int64_t layers, std::int64_t rows, std::int64_t cols, std::vector<std::uint8_t> occupied,
+             double x_min, double x_max, double y_min, double y_max, double z_min, double z_max);
   double signed_distance(const Vec3& p) const override;
   Bounds bounds() const override;
-  std::string kind() const override { return "image"; }
-  // Distance in the x-y plane to the union of occupied squares (0 inside one).
-  double planar_distance(double x, double y) const;
-  bool occupied(std::int64_t r, std::int64_t c) const { return occ_[r * cols_ + c] != 0; }
-  Bounds pixel_bounds(std::int64_t r, std::int64_t c) const;
-  std::int64_t rows_, cols_;
+  std::string kind() const override { return layers_ > 1 ? "voxels" : "image"; }
+  bool occupied(std::int64_t l, std::int64_t r, std::int64_t c) const { return occ_[(l * rows_ + r) * cols_ + c] != 0; }
+  Bounds cell_bounds(std::int64_t l, std::int64_t r, std::int64_t c) const;
+  std::int64_t layers_, rows_, cols_;
   std::vector<std::uint8_t> occ_;
-  double x_min_, x_max_, y_min_, y_max_, z_min_, z_max_, px_, py_;
+  double x_min_, x_max_, y_min_, y_max_, z_min_, z_max_, px_, py_, pz_;
 
  private:
-  std::vector<double> center_dist_;  // Euclidean distance transform to occupied pixel centers (world units)
+  std::vector<double> center_dist_;  // Euclidean distance transform to occupied cell centres (world units)
 };
 
 using ShapeList = std::vector<std::shared_ptr<const Shape>>;

@@ -1,0 +1,378 @@
+"""Mission export: the route of a plan or run output folder as waypoints a flight stack or a GIS reads.
+
+The route (path.csv of `plan`, trajectory[-NAME].csv of `run`) is simplified (Ramer-Douglas-Peucker) to within a
+tolerance, and every straight segment between consecutive waypoints is checked on the planner's grid
+(field[-NAME].npz): it may pass only through points whose nearest grid node is free. With the planner's default
+margin (half a cell diagonal) such a point lies outside every obstacle as given, so a segment that passes is clear
+of the obstacles, not only of the nodes. A segment that fails is split at the route point farthest from it until
+all pass. Geodetic coordinates come from [world] origin (x east, y north, z up) by pymap3d's ENU conversion.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+FORMATS = ("qgc", "mavlink", "geojson", "kml", "csv")
+EXTENSIONS = {"qgc": "plan", "mavlink": "waypoints", "geojson": "geojson", "kml": "kml", "csv": "csv"}
+GEODETIC = ("qgc", "mavlink", "geojson", "kml")
+
+
+class ExportError(Exception):
+    """Bad input to export (exit 2) when bad_input, else a route that cannot be exported (exit 1)."""
+
+    def __init__(self, message: str, bad_input: bool = True):
+        super().__init__(message)
+        self.bad_input = bad_input
+
+
+@dataclass
+class Route:
+    """The route of one vehicle in an output folder."""
+
+    points: np.ndarray  # N x 3, world coordinates
+    source: str  # "plan" (path.csv) or "run" (trajectory csv)
+    vehicle: str | None
+    grid: dict[str, np.ndarray] | None  # field.npz, where a grid exists
+    goal: np.ndarray | None  # 3 entries, the field's goal (planner fields) or target
+    origin: dict[str, float] | None
+    dims: int
+    fleet: int  # the number of [[vehicles]] (0 for a scenario with one top-level [vehicle])
+
+
+# ---- reading an output folder --------------------------------------------------------------------------------
+
+
+def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return header, data
+
+
+def read_route(out: Path, vehicle: str | None = None) -> Route:
+    """The route, grid and geodetic origin of one vehicle of OUT (written by plan or run)."""
+    out = Path(out)
+    if not out.is_dir():
+        raise ExportError(f"{out}: no such output folder (write it with `hpfvva plan` or `hpfvva run`)")
+    scen = out / "scenario.json"
+    if not scen.is_file():
+        raise ExportError(f"{out}: no scenario.json (write the folder with `hpfvva plan` or `hpfvva run` of this "
+                          "version)")
+    try:
+        sc = json.loads(scen.read_text(encoding="utf-8"))
+    except (OSError, ValueError) as exc:
+        raise ExportError(f"{scen}: cannot read: {exc}") from None
+    world = sc.get("world") or {}
+    dims = int(world.get("dims", 3))
+    fleet = sc.get("vehicles")
+    names = [v["name"] for v in fleet] if fleet else []
+    plan_file, run = out / "path.csv", (out / "trajectory.csv").is_file() or any(out.glob("trajectory-*.csv"))
+    if len(names) > 1:
+        if vehicle is None:
+            raise ExportError(f"{out}: the scenario has {len(names)} vehicles ({', '.join(names)}): choose one with "
+                              "--vehicle NAME")
+        if vehicle not in names:
+            raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {', '.join(names)})")
+        index = names.index(vehicle)
+        flight = fleet[index]
+    else:
+        if vehicle is not None and vehicle not in names and not (not names and vehicle == sc.get("name")):
+            known = ", ".join(names) if names else "none: the scenario has one unnamed vehicle"
+            raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {known})")
+        index = 0
+        flight = fleet[0] if fleet else {"field": sc.get("field") or {}, "vehicle": sc.get("vehicle") or {}}
+    multi = len(names) > 1
+    if run:
+        suffix = f"-{names[index]}" if multi else ""
+        table = out / f"trajectory{suffix}.csv"
+        header, data = _read_csv(table)
+        cols = [header.index(c) for c in ("x", "y", "z")]
+        points = data[:, cols]
+        source = "run"
+        grid_file = out / f"field{suffix}.npz"
+    elif plan_file.is_file():
+        if multi and index != 0:
+            raise ExportError(f"{out}: `plan` wrote the path of the first vehicle ({names[0]}) only; export "
+                              f"{vehicle!r} from a `run` folder")
+        header, data = _read_csv(plan_file)
+        points = np.zeros((len(data), 3))
+        points[:, : dims] = data[:, 1: 1 + dims]
+        if dims == 2:
+            fld = flight.get("field") or {}
+            veh = flight.get("vehicle") or flight
+            alt = fld.get("altitude")
+            points[:, 2] = alt if alt is not None else float((veh.get("position") or [0, 0, 0])[2])
+        source = "plan"
+        grid_file = out / "field.npz"
+    else:
+        raise ExportError(f"{out}: neither path.csv (plan) nor trajectory.csv (run): nothing to export")
+    if len(points) == 0 or not np.all(np.isfinite(points)):
+        raise ExportError(f"{out}: the route is empty or not finite", bad_input=False)
+    grid = None
+    if grid_file.is_file():
+        with np.load(grid_file) as z:
+            grid = {k: z[k] for k in ("obstacle", "lower", "upper", "spacing")}
+    fld = flight.get("field") or {}
+    goal = fld.get("goal") or fld.get("target")
+    goal3 = None
+    if goal is not None:
+        goal3 = np.zeros(3)
+        goal3[: len(goal)] = goal
+        if len(goal) == 2:
+            goal3[2] = points[-1, 2]
+    return Route(points, source, names[index] if names else None, grid, goal3, world.get("origin"), dims, len(names))
+
+
+# ---- simplification and the segment check ---------------------------------------------------------------------
+
+
+def _rdp(points: np.ndarray, tol: float) -> list[int]:
+    """Indices kept by Ramer-Douglas-Peucker: every dropped point within tol of the segment that replaces it."""
+    keep = [0, len(points) - 1]
+    stack = [(0, len(points) - 1)]
+    while stack:
+        a, b = stack.pop()
+        if b <= a + 1:
+            continue
+        i, d = _farthest(points, a, b)
+        if d > tol:
+            keep.append(i)
+            stack += [(a, i), (i, b)]
+    return sorted(set(keep))
+
+
+def _farthest(points: np.ndarray, a: int, b: int) -> tuple[int, float]:
+    """The index strictly between a and b farthest from segment a-b, and its distance."""
+    p, q = points[a], points[b]
+    seg = q - p
+    inner = points[a + 1: b]
+    L2 = float(seg @ seg)
+    t = np.clip((inner - p) @ seg / L2, 0.0, 1.0) if L2 > 0 else np.zeros(len(inner))
+    d = np.linalg.norm(inner - (p + t[:, None] * seg), axis=1)
+    k = int(np.argmax(d))
+    return a + 1 + k, float(d[k])
+
+
+def segment_blocked(grid: dict[str, np.ndarray], dims: int, p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+    """None if every point of segment p-q has a free nearest grid node; else the first point that does not.
+
+    The nearest node of a point is the centre of the grid's dual cell (a box of side h) that holds it: the segment
+    is walked through the dual cells it crosses (Amanatides and Woo), exactly, a corner crossing visiting every
+    cell that meets the corner."""
+    obstacle = np.asarray(grid["obstacle"]).astype(bool)
+    lower = np.asarray(grid["lower"], dtype=float)[:dims]
+    h = float(grid["spacing"])
+    shape = obstacle.shape[:dims]
+    if obstacle.ndim > dims:
+        obstacle = obstacle.reshape(shape)
+    a, b = (np.asarray(p, float)[:dims] - lower) / h, (np.asarray(q, float)[:dims] - lower) / h
+
+    def blocked(cell: tuple[int, ...]) -> bool:
+        idx = tuple(min(max(c, 0), n - 1) for c, n in zip(cell, shape, strict=True))
+        return bool(obstacle[idx])
+
+    cell = [int(math.floor(x + 0.5)) for x in a]
+    end = [int(math.floor(x + 0.5)) for x in b]
+    if blocked(tuple(cell)):
+        return np.asarray(p, float)
+    d = b - a
+    step = [1 if v > 0 else -1 for v in d]
+    t_max, t_delta = [], []
+    for k in range(dims):
+        if d[k] == 0:
+            t_max.append(math.inf)
+            t_delta.append(math.inf)
+        else:
+            boundary = cell[k] + (0.5 if d[k] > 0 else -0.5)
+            t_max.append((boundary - a[k]) / d[k])
+            t_delta.append(1.0 / abs(d[k]))
+    eps = 1e-12
+    for _ in range(sum(abs(e - c) for e, c in zip(end, cell, strict=True)) + 2 * dims + 2):
+        t = min(t_max)
+        if t > 1.0 + eps or cell == end:
+            return None
+        axes = [k for k in range(dims) if t_max[k] <= t + eps]
+        if len(axes) > 1:  # through a corner or an edge: every cell that meets it
+            for mask in range(1, 1 << len(axes)):
+                c = list(cell)
+                for j, k in enumerate(axes):
+                    if mask >> j & 1:
+                        c[k] += step[k]
+                if blocked(tuple(c)):
+                    return lower + h * (a + min(t, 1.0) * d)
+        for k in axes:
+            cell[k] += step[k]
+            t_max[k] += t_delta[k]
+        if blocked(tuple(cell)):
+            return lower + h * (a + min(t, 1.0) * d)
+    return None
+
+
+def waypoints(route: Route, tolerance: float | None = None) -> tuple[np.ndarray, float]:
+    """The simplified route (M x 3) and the tolerance used: within tolerance of the route (default: the grid
+    spacing), no segment entering an obstacle cell. ExportError (exit 1) if the route itself enters one."""
+    pts = route.points
+    # consecutive duplicates (a vehicle at rest) say nothing about the route
+    keep = np.concatenate([[True], np.any(np.abs(np.diff(pts, axis=0)) > 0, axis=1)])
+    pts = pts[keep]
+    if tolerance is None:
+        tolerance = float(route.grid["spacing"]) if route.grid is not None else 0.0
+    if len(pts) == 1:
+        return pts.copy(), tolerance
+    idx = _rdp(pts, tolerance) if tolerance > 0 else list(range(len(pts)))
+    if route.grid is not None:
+        out = [idx[0]]
+        pending = list(reversed(list(zip(idx[:-1], idx[1:], strict=True))))
+        while pending:
+            a, b = pending.pop()
+            hit = segment_blocked(route.grid, route.dims, pts[a], pts[b])
+            if hit is None:
+                out.append(b)
+                continue
+            if b == a + 1:
+                where = ", ".join(f"{v:.4g}" for v in hit)
+                raise ExportError(f"the {route.source} route itself enters an obstacle cell of the planner's grid "
+                                  f"near ({where}); no clear waypoint list exists", bad_input=False)
+            i, _ = _farthest(pts, a, b)
+            pending += [(i, b), (a, i)]
+        idx = out
+    return pts[idx], tolerance
+
+
+# ---- formats ---------------------------------------------------------------------------------------------------
+
+
+def geodetic(points: np.ndarray, origin: dict[str, float]) -> tuple[np.ndarray, np.ndarray]:
+    """Latitude and longitude (degrees, WGS-84) of world points (x east, y north, z up from the origin)."""
+    import pymap3d
+
+    lat, lon, _ = pymap3d.enu2geodetic(points[:, 0], points[:, 1], points[:, 2], origin["lat"], origin["lon"],
+                                       origin.get("alt", 0.0))
+    return np.atleast_1d(lat), np.atleast_1d(lon)
+
+
+def to_qgc(points: np.ndarray, origin: dict[str, float]) -> str:
+    """A QGroundControl plan: NAV_WAYPOINT (16) items, frame 3 (altitude relative to home, the start)."""
+    lat, lon = geodetic(points, origin)
+    alt0 = origin.get("alt", 0.0)
+    z0 = float(points[0, 2])
+    items = []
+    for i, (la, lo, z) in enumerate(zip(lat, lon, points[:, 2], strict=True)):
+        rel = float(z) - z0
+        items.append({"AMSLAltAboveTerrain": None, "Altitude": rel, "AltitudeMode": 1, "autoContinue": True,
+                      "command": 16, "doJumpId": i + 1, "frame": 3,
+                      "params": [0, 0, 0, None, float(la), float(lo), rel], "type": "SimpleItem"})
+    plan = {"fileType": "Plan", "geoFence": {"circles": [], "polygons": [], "version": 2},
+            "groundStation": "QGroundControl",
+            "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1, "hoverSpeed": 5,
+                        "items": items, "plannedHomePosition": [float(lat[0]), float(lon[0]), alt0 + z0],
+                        "vehicleType": 2, "version": 2},
+            "rallyPoints": {"points": [], "version": 2}, "version": 1}
+    return json.dumps(plan, indent=4) + "\n"
+
+
+def to_mavlink(points: np.ndarray, origin: dict[str, float]) -> str:
+    """A `QGC WPL 110` waypoint file: line 0 the home (the start, absolute altitude, frame 0), then one
+    NAV_WAYPOINT per waypoint, frame 3 (relative to home); tab-separated as QGroundControl and MAVProxy write it."""
+    lat, lon = geodetic(points, origin)
+    alt0 = origin.get("alt", 0.0)
+    z0 = float(points[0, 2])
+    lines = ["QGC WPL 110",
+             "\t".join(["0", "1", "0", "16", "0", "0", "0", "0", f"{lat[0]:.10f}", f"{lon[0]:.10f}",
+                        f"{alt0 + z0:.6f}", "1"])]
+    for i, (la, lo, z) in enumerate(zip(lat, lon, points[:, 2], strict=True)):
+        lines.append("\t".join([str(i + 1), "0", "3", "16", "0", "0", "0", "0", f"{la:.10f}", f"{lo:.10f}",
+                                f"{float(z) - z0:.6f}", "1"]))
+    return "\n".join(lines) + "\n"
+
+
+def to_geojson(points: np.ndarray, origin: dict[str, float], goal: np.ndarray | None) -> str:
+    """RFC 7946: a FeatureCollection of the route (LineString of [lon, lat, alt], alt = origin.alt + z) and the
+    start and goal as Points."""
+    alt0 = origin.get("alt", 0.0)
+    lat, lon = geodetic(points, origin)
+    coords = [[float(lo), float(la), alt0 + float(z)] for la, lo, z in zip(lat, lon, points[:, 2], strict=True)]
+    g = points[-1] if goal is None else goal
+    glat, glon = geodetic(np.asarray(g, float)[None, :], origin)
+    feats = [{"type": "Feature", "properties": {"name": "route", "waypoints": len(coords)},
+              "geometry": {"type": "LineString", "coordinates": coords}},
+             {"type": "Feature", "properties": {"name": "start"},
+              "geometry": {"type": "Point", "coordinates": coords[0]}},
+             {"type": "Feature", "properties": {"name": "goal"},
+              "geometry": {"type": "Point", "coordinates": [float(glon[0]), float(glat[0]), alt0 + float(g[2])]}}]
+    return json.dumps({"type": "FeatureCollection", "features": feats}, indent=2) + "\n"
+
+
+def to_kml(points: np.ndarray, origin: dict[str, float], goal: np.ndarray | None, name: str) -> str:
+    """KML (simplekml): the route as a LineString with absolute altitudes (origin.alt + z), start and goal as
+    Placemarks."""
+    import simplekml
+
+    alt0 = origin.get("alt", 0.0)
+    lat, lon = geodetic(points, origin)
+    kml = simplekml.Kml(name=name)
+    coords = [(float(lo), float(la), alt0 + float(z)) for la, lo, z in zip(lat, lon, points[:, 2], strict=True)]
+    line = kml.newlinestring(name="route", coords=coords)
+    line.altitudemode = simplekml.AltitudeMode.absolute
+    start = kml.newpoint(name="start", coords=[coords[0]])
+    start.altitudemode = simplekml.AltitudeMode.absolute
+    g = points[-1] if goal is None else goal
+    glat, glon = geodetic(np.asarray(g, float)[None, :], origin)
+    gp = kml.newpoint(name="goal", coords=[(float(glon[0]), float(glat[0]), alt0 + float(g[2]))])
+    gp.altitudemode = simplekml.AltitudeMode.absolute
+    return kml.kml()
+
+
+def to_csv(points: np.ndarray) -> str:
+    return "x,y,z\n" + "".join(f"{x:.10g},{y:.10g},{z:.10g}\n" for x, y, z in points)
+
+
+def render(fmt: str, route: Route, points: np.ndarray, name: str) -> str:
+    """The file text of `points` in `fmt` (the geodetic formats need route.origin)."""
+    if fmt == "qgc":
+        return to_qgc(points, route.origin)
+    if fmt == "mavlink":
+        return to_mavlink(points, route.origin)
+    if fmt == "geojson":
+        return to_geojson(points, route.origin, route.goal)
+    if fmt == "kml":
+        return to_kml(points, route.origin, route.goal, name)
+    return to_csv(points)
+
+
+def default_file(out: Path, fmt: str, vehicle: str | None, multi: bool) -> Path:
+    stem = "waypoints" if fmt == "csv" else "mission"
+    return Path(out) / f"{stem}{'-' + vehicle if multi and vehicle else ''}.{EXTENSIONS[fmt]}"
+
+
+def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | None = None,
+           vehicle: str | None = None) -> dict[str, Any]:
+    """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance)."""
+    from .outputs.files import atomic_write_bytes
+
+    if fmt not in FORMATS:
+        raise ExportError(f"--format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
+        raise ExportError(f"--tolerance: must be a finite number >= 0, got {tolerance:g}")
+    route = read_route(Path(out), vehicle)
+    if fmt in GEODETIC and route.origin is None:
+        raise ExportError(f"{Path(out) / 'scenario.json'}: [world] origin: missing required key ({fmt} export needs "
+                          "the geodetic position of the world point (0, 0, 0): origin = { lat = .., lon = .., alt = .. })")
+    pts, tol = waypoints(route, tolerance)
+    text = render(fmt, route, pts, Path(out).name)
+    target = Path(file) if file is not None else default_file(Path(out), fmt, route.vehicle, route.fleet > 1)
+    if target.is_dir():
+        raise ExportError(f"-o {target}: is a folder, not a file")
+    try:
+        atomic_write_bytes(target, text.encode("utf-8"))
+    except OSError as exc:
+        raise ExportError(f"-o {target}: cannot write: {exc.strerror or exc}",
+                          bad_input=isinstance(exc, (PermissionError, NotADirectoryError, FileNotFoundError))) from None
+    return {"file": target, "waypoints": len(pts), "route_points": len(route.points), "tolerance": tol,
+            "source": route.source, "vehicle": route.vehicle}
