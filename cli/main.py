@@ -120,7 +120,29 @@ def _out_dir(out: str | None, name: str) -> Path:
     return Path(out) if out else Path("results") / name
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+class _OneLineErrors(click.Group):
+    """Usage errors (an unknown option, a bad choice) as one line, exit 2, like every other bad input."""
+
+    def main(self, *args, **kwargs):
+        kwargs.pop("standalone_mode", None)
+        try:
+            return super().main(*args, standalone_mode=False, **kwargs)
+        except click.UsageError as exc:
+            if type(exc).__name__ == "NoArgsIsHelpError":  # bare `hpfvva`: the help, as click prints it
+                click.echo(exc.format_message())
+                sys.exit(2)
+            cmd = exc.ctx.command_path if exc.ctx is not None else "hpfvva"
+            click.echo(f"{cmd}: {exc.format_message()} (see '{cmd} --help')", err=True)
+            sys.exit(2)
+        except click.ClickException as exc:
+            click.echo(f"hpfvva: {exc.format_message()}", err=True)
+            sys.exit(exc.exit_code)
+        except click.Abort:
+            click.echo("hpfvva: aborted", err=True)
+            sys.exit(1)
+
+
+@click.group(cls=_OneLineErrors, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="hpfvva")
 def cli() -> None:
     """Harmonic potential field planning and virtual-velocity-attractor control of UAVs."""

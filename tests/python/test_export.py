@@ -1,0 +1,238 @@
+"""`hpfvva export` (contract v2, "Mission export"): each format read back with a parser of its own, the
+waypoints within the tolerance of the route, every segment clear of the real map's blocked cells, and the
+geodetic frame checked against closed-form small-distance geodesy."""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hpfvva.export import segment_blocked
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from PIL import Image
+
+MAPS = Path(__file__).resolve().parents[2] / "scenarios" / "maps"
+ORIGIN = {"lat": 47.3977, "lon": 8.5456, "alt": 488.0}
+TB3_ORIGIN, TB3_RES = np.array([-10.0, -10.0]), 0.05
+
+
+def _toml(tmp_path: Path, body: str, name: str = "s") -> Path:
+    p = tmp_path / f"{name}.toml"
+    p.write_text(body)
+    return p
+
+
+def tb3_plan(cli, tmp_path: Path, origin: bool = True, command: str = "plan", dims: int = 2) -> Path:
+    o = (f"origin = {{ lat = {ORIGIN['lat']}, lon = {ORIGIN['lon']}, alt = {ORIGIN['alt']} }}\n" if origin else "")
+    start, goal = ("[-2.0, -0.5, 1.0]", "[1.5, 0.5]") if dims == 2 else ("[-2.0, -0.5, 1.0]", "[1.5, 0.5, 1.4]")
+    z = "" if dims == 2 else 'z_min = 0.0\nz_max = 3.0\n'
+    bounds = "" if dims == 2 else "lower = [-2.6, -2.6, 0.0]\nupper = [2.6, 2.6, 3.0]\n"
+    fieldz = "altitude = 1.0\n" if dims == 2 else ""
+    toml = _toml(tmp_path, f'name = "tb3"\ncommand = "{command}"\n[world]\ndims = {dims}\nresolution = 0.05\n{bounds}'
+                           f'{o}[[world.obstacles]]\nshape = "map"\nfile = "{MAPS / "turtlebot3_world.yaml"}"\n{z}'
+                           f'[vehicle]\nmodel = "spherical"\nposition = {start}\n'
+                           f'[field]\ntype = "harmonic"\ngoal = {goal}\n{fieldz}'
+                           '[simulation]\nt_end = 30.0\n')
+    out = tmp_path / f"out-{command}-{dims}"
+    res = cli(command, str(toml), "-o", str(out), "--no-plots")
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def enu(lat, lon, alt):
+    """World x (east), y (north), z (up) of geodetic points, by the small-distance closed form (spherical Earth
+    of WGS-84's mean radius): accurate to ~1e-3 relative over the few metres here, independent of pymap3d."""
+    R = 6371008.8
+    x = np.radians(np.asarray(lon) - ORIGIN["lon"]) * R * math.cos(math.radians(ORIGIN["lat"]))
+    y = np.radians(np.asarray(lat) - ORIGIN["lat"]) * R
+    return np.column_stack([x, y, np.asarray(alt, float)])
+
+
+def waypoints_csv(out: Path, name="waypoints.csv") -> np.ndarray:
+    with open(out / name) as fh:
+        rows = list(csv.reader(fh))
+    assert rows[0] == ["x", "y", "z"]
+    return np.array(rows[1:], dtype=float)
+
+
+def route(out: Path) -> np.ndarray:
+    with open(out / "path.csv") as fh:
+        rows = list(csv.reader(fh))
+    p = np.array(rows[1:], dtype=float)[:, 1:]
+    return np.column_stack([p, np.full(len(p), 1.0)]) if p.shape[1] == 2 else p
+
+
+def dist_to_polyline(points: np.ndarray, line: np.ndarray) -> np.ndarray:
+    best = np.full(len(points), np.inf)
+    for a, b in zip(line[:-1], line[1:], strict=True):
+        seg = b - a
+        t = np.clip((points - a) @ seg / max(seg @ seg, 1e-300), 0, 1)
+        best = np.minimum(best, np.linalg.norm(points - (a + t[:, None] * seg), axis=1))
+    return best
+
+
+def tb3_blocked() -> np.ndarray:
+    v = np.asarray(Image.open(MAPS / "turtlebot3_world.pgm"), dtype=float)
+    return (255.0 - v) / 255.0 >= 0.196  # occupied or unknown
+
+
+def segments_clear_of_map(wp: np.ndarray) -> bool:
+    blocked = tb3_blocked()
+    rows = blocked.shape[0]
+    for a, b in zip(wp[:-1], wp[1:], strict=True):
+        n = max(2, math.ceil(np.linalg.norm(b - a) / 0.002))
+        pts = a + (b - a) * np.linspace(0, 1, n)[:, None]
+        col = np.floor((pts[:, 0] - TB3_ORIGIN[0]) / TB3_RES).astype(int)
+        row = rows - 1 - np.floor((pts[:, 1] - TB3_ORIGIN[1]) / TB3_RES).astype(int)
+        if blocked[row, col].any():
+            return False
+    return True
+
+
+def test_every_format_round_trips_to_the_same_waypoints(cli, tmp_path):
+    out = tb3_plan(cli, tmp_path)
+    for fmt in ("csv", "qgc", "mavlink", "geojson", "kml"):
+        res = cli("export", str(out), "--format", fmt)
+        assert res.returncode == 0, res.stderr
+    wp = waypoints_csv(out)
+    r = route(out)
+    assert 2 <= len(wp) < len(r) / 5  # simplified
+    assert np.allclose(wp[0], r[0]) and np.allclose(wp[-1], r[-1])
+    h = 0.05
+    assert dist_to_polyline(r, wp).max() <= h + 1e-9  # within the default tolerance, the grid spacing
+    assert segments_clear_of_map(wp)  # and no segment enters an occupied or unknown map cell
+
+    # QGroundControl .plan
+    plan = json.loads((out / "mission.plan").read_text())
+    assert plan["fileType"] == "Plan" and plan["version"] == 1 and plan["mission"]["version"] == 2
+    items = plan["mission"]["items"]
+    assert all(i["type"] == "SimpleItem" and i["command"] == 16 and i["frame"] == 3 for i in items)
+    assert all(len(i["params"]) == 7 and i["params"][3] is None for i in items)
+    lat, lon, alt = (np.array([i["params"][k] for i in items], dtype=float) for k in (4, 5, 6))
+    assert np.allclose(alt, wp[:, 2] - wp[0, 2])  # frame 3: relative to home, the start
+    home = plan["mission"]["plannedHomePosition"]
+    assert home[:2] == pytest.approx([lat[0], lon[0]]) and home[2] == pytest.approx(ORIGIN["alt"] + wp[0, 2])
+    back = enu(lat, lon, alt + wp[0, 2])
+    assert np.abs(back - wp).max() < 5e-3 * max(1.0, np.abs(wp[:, :2]).max())
+
+    # MAVLink QGC WPL 110
+    lines = (out / "mission.waypoints").read_text().splitlines()
+    assert lines[0] == "QGC WPL 110"
+    rows = [ln.split("\t") for ln in lines[1:]]
+    assert all(len(r) == 12 for r in rows)
+    assert rows[0][:4] == ["0", "1", "0", "16"]  # home, absolute
+    assert all(r[2] == "3" and r[3] == "16" for r in rows[1:])
+    m = np.array([[float(r[8]), float(r[9]), float(r[10])] for r in rows[1:]])
+    assert np.allclose(m[:, :2], np.column_stack([lat, lon]), atol=1e-9) and np.allclose(m[:, 2], alt, atol=1e-6)
+
+    # GeoJSON (RFC 7946: [lon, lat, alt])
+    gj = json.loads((out / "mission.geojson").read_text())
+    assert gj["type"] == "FeatureCollection"
+    line = next(f for f in gj["features"] if f["geometry"]["type"] == "LineString")
+    c = np.array(line["geometry"]["coordinates"])
+    assert np.allclose(c[:, 0], lon) and np.allclose(c[:, 1], lat)
+    assert np.allclose(c[:, 2], ORIGIN["alt"] + wp[:, 2])  # absolute
+    names = {f["properties"]["name"] for f in gj["features"] if f["geometry"]["type"] == "Point"}
+    assert names == {"start", "goal"}
+
+    # KML
+    ns = {"k": "http://www.opengis.net/kml/2.2"}
+    root = ET.parse(out / "mission.kml").getroot()
+    coords = root.find(".//k:LineString/k:coordinates", ns).text.split()
+    k = np.array([[float(v) for v in t.split(",")] for t in coords])
+    assert np.allclose(k[:, 0], lon) and np.allclose(k[:, 1], lat) and np.allclose(k[:, 2], ORIGIN["alt"] + wp[:, 2])
+    assert root.find(".//k:LineString/k:altitudeMode", ns).text == "absolute"
+
+
+def test_a_run_exports_its_trajectory_and_a_3d_world_keeps_its_altitudes(cli, tmp_path):
+    out = tb3_plan(cli, tmp_path, command="run", dims=3)
+    assert (out / "scenario.json").is_file() and (out / "field.npz").is_file()
+    res = cli("export", str(out), "--format", "csv", "--tolerance", "0.02")
+    assert res.returncode == 0, res.stderr
+    assert "run points" in res.stdout
+    wp = waypoints_csv(out)
+    with open(out / "trajectory.csv") as fh:
+        rows = list(csv.reader(fh))
+    cols = [rows[0].index(c) for c in "xyz"]
+    traj = np.array(rows[1:], dtype=float)[:, cols]
+    assert dist_to_polyline(traj, wp).max() <= 0.02 + 1e-9
+    assert np.ptp(wp[:, 2]) > 0.1  # the climb to the goal's altitude is kept
+    assert segments_clear_of_map(wp)
+
+
+def test_zero_tolerance_keeps_every_distinct_point(cli, tmp_path):
+    out = tb3_plan(cli, tmp_path)
+    res = cli("export", str(out), "--format", "csv", "--tolerance", "0", "-o", str(tmp_path / "all.csv"))
+    assert res.returncode == 0, res.stderr
+    assert len(waypoints_csv(tmp_path, "all.csv")) == len(route(out))
+
+
+@pytest.mark.parametrize(("args", "says"), [
+    (["--format", "qgc"], "[world] origin: missing required key"),
+    (["--format", "csv", "--tolerance", "-1"], "--tolerance: must be a finite number >= 0"),
+    (["--format", "csv", "--vehicle", "nobody"], "--vehicle 'nobody': no such vehicle"),
+    (["--format", "gpx"], "Invalid value for '--format'"),
+])
+def test_bad_export_input_is_one_line_and_exit_2(cli, tmp_path, args, says):
+    out = tb3_plan(cli, tmp_path, origin=False)
+    before = sorted(p.name for p in out.iterdir())
+    res = cli("export", str(out), *args)
+    assert res.returncode == 2
+    assert says in res.stderr and "Traceback" not in res.stderr
+    assert sorted(p.name for p in out.iterdir()) == before
+
+
+def test_export_of_a_folder_that_is_not_an_output(cli, tmp_path):
+    res = cli("export", str(tmp_path / "nothing"), "--format", "csv")
+    assert res.returncode == 2 and "no such output folder" in res.stderr
+    (tmp_path / "empty").mkdir()
+    res = cli("export", str(tmp_path / "empty"), "--format", "csv")
+    assert res.returncode == 2 and "no scenario.json" in res.stderr
+
+
+def test_fleets_need_vehicle(cli, scenarios_dir, tmp_path):
+    fleet = next(p for p in sorted(scenarios_dir.rglob("*.toml")) if "[[vehicles]]" in p.read_text()
+                 and "harmonic" in p.read_text())
+    out = tmp_path / "fleet"
+    res = cli("run", str(fleet), "-o", str(out), "--no-plots")
+    assert res.returncode in (0, 1), res.stderr
+    names = [v["name"] for v in json.loads((out / "scenario.json").read_text())["vehicles"]]
+    res = cli("export", str(out), "--format", "csv")
+    assert res.returncode == 2 and "--vehicle NAME" in res.stderr
+    res = cli("export", str(out), "--format", "csv", "--vehicle", names[-1])
+    assert res.returncode == 0, res.stderr
+    assert (out / f"waypoints-{names[-1]}.csv").is_file()
+
+
+# ---- the segment check, against brute force ---------------------------------------------------------------------
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=st.integers(0, 2**31), dims=st.sampled_from([2, 3]),
+       ends=st.lists(st.floats(0.0, 7.0, allow_nan=False), min_size=6, max_size=6),
+       density=st.floats(0.02, 0.3))
+def test_segment_check_agrees_with_dense_sampling(seed, dims, ends, density):
+    rng = np.random.default_rng(seed)
+    shape = (8,) * dims
+    obstacle = rng.random(shape) < density
+    grid = {"obstacle": obstacle.astype(np.uint8), "lower": np.zeros(3), "upper": np.full(3, 7.0),
+            "spacing": np.float64(1.0)}
+    p, q = np.array(ends[:dims]), np.array(ends[3: 3 + dims])
+    hit = segment_blocked(grid, dims, p, q)
+    t = np.linspace(0, 1, 4001)
+    pts = p + t[:, None] * (q - p)
+    nearest = np.clip(np.floor(pts + 0.5).astype(int), 0, 7)
+    sampled = bool(obstacle[tuple(nearest.T)].any())
+    if sampled:
+        assert hit is not None  # the exact walk never misses a blocked cell that sampling finds
+    if hit is not None:
+        # what it reports is a point of the segment next to (within a cell's half-diagonal of) a blocked node
+        assert dist_to_polyline(hit[None, :], np.array([p, q]))[0] < 1e-6
+        near = np.argwhere(obstacle)
+        assert np.min(np.max(np.abs(near - hit), axis=1)) <= 0.5 + 1e-6
