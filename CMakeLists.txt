@@ -75,6 +75,7 @@ if(HPFVVA_BUILD_TESTS)
     tests/cpp/test_multigrid.cpp
     tests/cpp/test_field.cpp
     tests/cpp/test_geometry.cpp
+    tests/cpp/test_octomap.cpp
     tests/cpp/test_path.cpp
     tests/cpp/test_controller.cpp
     tests/cpp/test_sundials_kernels.cpp)

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Installs everything hpfvva needs on Debian 12 (as root): the system libraries (Eigen, SuiteSparse/CHOLMOD,
-# SUNDIALS, googletest, OpenBLAS, HYPRE with OpenMPI), a virtual environment in .venv and the package itself,
+# SUNDIALS, googletest, OpenBLAS, HYPRE with OpenMPI, OctoMap), a virtual environment in .venv and the package itself,
 # built from source.
 # Set PYTHON to choose the interpreter for the environment (default: python3).
 set -euo pipefail

@@ -24,9 +24,8 @@ import math
 import time
 from pathlib import Path
 
-import numpy as np
-
 import hpfvva
+import numpy as np
 from hpfvva.scenario.load import parse_scenario
 from hpfvva.scenario.maps import OCCUPIED, read_movingai, read_scen
 

@@ -1,6 +1,6 @@
 #include "hpfvva/planner/geometry.hpp"
-#include "hpfvva/planner/octomap_io.hpp"
 #include "hpfvva/planner/grid.hpp"
+#include "hpfvva/planner/octomap_io.hpp"
 #include "hpfvva/planner/xfloat.hpp"
 #include "pybind.hpp"
 

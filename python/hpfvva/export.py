@@ -182,10 +182,11 @@ def segment_blocked(grid: dict[str, np.ndarray], dims: int, p: np.ndarray, q: np
     if blocked(tuple(cell)):
         return np.asarray(p, float)
     d = b - a
+    d = [float(v) for v in d]
     step = [1 if v > 0 else -1 for v in d]
     t_max, t_delta = [], []
     for k in range(dims):
-        if d[k] == 0:
+        if abs(d[k]) < 1e-12:  # parallel to the axis's cell faces (to 1e-12 of a cell over the segment)
             t_max.append(math.inf)
             t_delta.append(math.inf)
         else:
@@ -205,12 +206,12 @@ def segment_blocked(grid: dict[str, np.ndarray], dims: int, p: np.ndarray, q: np
                     if mask >> j & 1:
                         c[k] += step[k]
                 if blocked(tuple(c)):
-                    return lower + h * (a + min(t, 1.0) * d)
+                    return lower + h * (a + min(t, 1.0) * np.asarray(d))
         for k in axes:
             cell[k] += step[k]
             t_max[k] += t_delta[k]
         if blocked(tuple(cell)):
-            return lower + h * (a + min(t, 1.0) * d)
+            return lower + h * (a + min(t, 1.0) * np.asarray(d))
     return None
 
 
@@ -362,8 +363,9 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
         raise ExportError(f"--tolerance: must be a finite number >= 0, got {tolerance:g}")
     route = read_route(Path(out), vehicle)
     if fmt in GEODETIC and route.origin is None:
-        raise ExportError(f"{Path(out) / 'scenario.json'}: [world] origin: missing required key ({fmt} export needs "
-                          "the geodetic position of the world point (0, 0, 0): origin = { lat = .., lon = .., alt = .. })")
+        raise ExportError(f"{Path(out) / 'scenario.json'}: [world] origin: missing required key ({fmt} export "
+                          "needs the geodetic position of the world point (0, 0, 0): origin = { lat = .., lon = .., "
+                          "alt = .. })")
     pts, tol = waypoints(route, tolerance)
     text = render(fmt, route, pts, Path(out).name)
     target = Path(file) if file is not None else default_file(Path(out), fmt, route.vehicle, route.fleet > 1)

@@ -12,6 +12,7 @@ matplotlib.rcParams["text.parse_math"] = False
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402
+
 from .scenario.load import map_extent  # noqa: E402
 
 # Axis units. The paper's examples are in SI (g = 9.81 m/s^2, M = 1 kg): lengths in m, time in s.

@@ -19,7 +19,10 @@ import numpy as np
 
 from . import _core
 from .scenario import Flight, Scenario, World, error
+from .scenario import maps as _maps
 from .scenario.load import map_extent
+
+_maps.octomap_reader = _core.geometry.read_octomap  # OctoMap files, read by the core's liboctomap (a file reader)
 
 geometry, planner, control = _core.geometry, _core.planner, _core.control
 

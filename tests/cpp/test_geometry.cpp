@@ -38,12 +38,47 @@ TEST(Geometry, ImageDistanceMatchesBruteForce) {
     for (std::int64_t r = 0; r < rows; ++r)
       for (std::int64_t c = 0; c < cols; ++c) {
         if (!occ[r * cols + c]) continue;
-        const Bounds b = img.pixel_bounds(r, c);
+        const Bounds b = img.cell_bounds(0, r, c);
         best = std::min(
             best, std::hypot(std::max({b.lo[0] - x, 0.0, x - b.hi[0]}), std::max({b.lo[1] - y, 0.0, y - b.hi[1]})));
       }
     ASSERT_NEAR(img.signed_distance({x, y, 0}), best, 1e-12) << x << ", " << y;
   }
+}
+
+// A voxel map (several layers) and a 2-D map extruded in 3-D: the distance of every query point equals the
+// brute-force minimum over the occupied boxes, inside, outside and beyond the map.
+TEST(Geometry, VoxelDistanceMatchesBruteForce) {
+  std::mt19937 rng(11);
+  std::bernoulli_distribution dark(0.02);
+  const std::int64_t layers = 9, rows = 13, cols = 17;
+  std::vector<std::uint8_t> occ(layers * rows * cols);
+  for (auto& o : occ) o = dark(rng);
+  const ImageShape vox(3, layers, rows, cols, occ, -1.0, 2.4, 0.5, 3.1, 0.0, 1.8);
+  const ImageShape flat(3, 1, rows, cols, std::vector<std::uint8_t>(occ.begin(), occ.begin() + rows * cols), -1.0, 2.4,
+                        0.5, 3.1, 0.2, 0.9);
+  EXPECT_EQ(vox.kind(), "voxels");
+  std::uniform_real_distribution<double> ux(-2.0, 3.4), uy(-0.5, 4.1), uz(-1.0, 2.8);
+  for (const ImageShape* s : {&vox, &flat}) {
+    for (int t = 0; t < 300; ++t) {
+      const Vec3 p{ux(rng), uy(rng), uz(rng)};
+      double best = 1e300;
+      for (std::int64_t l = 0; l < s->layers_; ++l)
+        for (std::int64_t r = 0; r < rows; ++r)
+          for (std::int64_t c = 0; c < cols; ++c) {
+            if (!s->occupied(l, r, c)) continue;
+            const Bounds b = s->cell_bounds(l, r, c);
+            double d2 = 0.0;
+            for (int k = 0; k < 3; ++k) {
+              const double e = std::max({b.lo[k] - p[k], 0.0, p[k] - b.hi[k]});
+              d2 += e * e;
+            }
+            best = std::min(best, std::sqrt(d2));
+          }
+      ASSERT_NEAR(s->signed_distance(p), best, 1e-12) << p[0] << ", " << p[1] << ", " << p[2];
+    }
+  }
+  EXPECT_THROW(ImageShape(2, 2, 1, 1, {0, 0}, 0, 1, 0, 1, 0, 1), std::invalid_argument);  // layers need 3-D
 }
 
 TEST(Geometry, NodeMarkingIsConservative) {

@@ -236,3 +236,47 @@ def test_segment_check_agrees_with_dense_sampling(seed, dims, ends, density):
         assert dist_to_polyline(hit[None, :], np.array([p, q]))[0] < 1e-6
         near = np.argwhere(obstacle)
         assert np.min(np.max(np.abs(near - hit), axis=1)) <= 0.5 + 1e-6
+
+
+# ---- segments clear on the other real maps ----------------------------------------------------------------------
+
+
+def _state_at(data, pts: np.ndarray) -> np.ndarray:
+    """The map's own state at world points (read_map's array: row 0 at the top, layer 0 at the bottom)."""
+    r = data.resolution
+    col = np.floor((pts[:, 0] - data.lower[0]) / r).astype(int)
+    row = data.state.shape[-2] - 1 - np.floor((pts[:, 1] - data.lower[1]) / r).astype(int)
+    if data.state.ndim == 3:
+        layer = np.floor((pts[:, 2] - data.lower[2]) / r).astype(int)
+        return data.state[layer, row, col]
+    return data.state[row, col]
+
+
+@pytest.mark.parametrize(("file", "dims", "resolution", "start", "goal"), [
+    ("nav2_depot.yaml", 2, 0.1, [2.0, 7.5, 0.0], [28.0, 7.5]),
+    ("random-32-32-10.map", 2, 0.25, [11.5, 25.5, 0.0], [7.5, 13.5]),
+    ("maze-32-32-2.map", 2, 0.25, [1.5, 30.5, 0.0], [31.5, 0.5]),
+    ("geb079.bt", 3, 0.16, [-6.36, 0.2, 2.04], [27.8, -0.84, 0.6]),
+])
+def test_exported_segments_stay_in_free_map_cells(cli, tmp_path, file, dims, resolution, start, goal):
+    from hpfvva.scenario.maps import FREE, read_map
+
+    toml = _toml(tmp_path, f'name = "m"\ncommand = "plan"\n[world]\ndims = {dims}\nresolution = {resolution}\n'
+                           f'[[world.obstacles]]\nshape = "map"\nfile = "{MAPS / file}"\n'
+                           f'[vehicle]\nmodel = "spherical"\nposition = {start}\n'
+                           f'[field]\ntype = "harmonic"\ngoal = {goal}\n')
+    out = tmp_path / "out"
+    res = cli("plan", str(toml), "-o", str(out), "--no-plots")
+    assert res.returncode == 0, res.stderr
+    assert json.loads((out / "summary.json").read_text())["status"] == "reached"
+    res = cli("export", str(out), "--format", "csv")
+    assert res.returncode == 0, res.stderr
+    wp = waypoints_csv(out)
+    r = route(out)
+    assert len(wp) < len(r) / 3
+    assert dist_to_polyline(r if dims == 3 else r[:, :2], wp if dims == 3 else wp[:, :2]).max() <= resolution + 1e-9
+    data = read_map(MAPS / file)
+    for a, b in zip(wp[:-1], wp[1:], strict=True):
+        n = max(2, math.ceil(np.linalg.norm(b - a) / (data.resolution / 10)))
+        pts = a + (b - a) * np.linspace(0, 1, n)[:, None]
+        assert np.all(_state_at(data, pts) == FREE), (a, b)

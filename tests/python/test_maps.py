@@ -324,3 +324,28 @@ def test_octomap_errors_are_one_line(cli, tmp_path):
         assert len(res.stderr.strip().splitlines()) == 1, res.stderr
         assert says in res.stderr and "[world.obstacles.0] file:" in res.stderr
         assert not (tmp_path / "out").exists()
+
+
+def test_nav2_depot_at_a_resolution_that_does_not_divide_it(tmp_path):
+    # 604 x 307 px at 0.05 m: 15.35 m is not a whole number of 0.1 m cells (refused before maps came in)
+    world = {"dims": 2, "resolution": 0.1, "obstacles": [{"shape": "map", "file": str(MAPS / "nav2_depot.yaml")}]}
+    sc = scenario(tmp_path, world, [2.0, 7.5, 0.0], [28.0, 7.5])
+    assert np.allclose(sc.world.lower, [0, 0]) and np.allclose(sc.world.upper, [30.2, 15.4])
+    p = hpfvva.plan(sc)
+    assert p.summary()["status"] == "reached" and p.summary()["flat_cells"] == 0
+    data = sc.world.obstacles[0].data
+    row, col = pixel_of(dense(p.path, 0.01), np.zeros(2), 0.05, data.state.shape[0])
+    assert np.all(data.state[row, col] == FREE)
+
+
+@pytest.mark.parametrize(("origin", "says"), [
+    ({"lat": 91.0, "lon": 0.0}, "[world.origin] lat: must lie in [-90, 90] degrees, got 91"),
+    ({"lat": 10.0, "lon": -190.0}, "[world.origin] lon: must lie in [-180, 180] degrees, got -190"),
+    ({"lon": 0.0}, "[world.origin] lat: missing required key"),
+    ({"lat": 1.0, "lon": 2.0, "height": 3.0}, "[world.origin] height: unknown key"),
+])
+def test_bad_geodetic_origins_name_the_key(tmp_path, origin, says):
+    world = {"dims": 2, "lower": [0.0, 0.0], "upper": [1.0, 1.0], "resolution": 0.1, "origin": origin}
+    with pytest.raises(hpfvva.ScenarioError) as err:
+        scenario(tmp_path, world, [0.2, 0.2, 0.0], [0.8, 0.8])
+    assert says in str(err.value)

@@ -170,7 +170,9 @@ def test_run_default_scenario_outputs(cli, tmp_path):
     assert res.returncode == 0, res.stderr + res.stdout
     names = {p.name for p in out.iterdir()}
     assert {"summary.json", "trajectory.csv", "diagnostics.csv", "trajectory_3d.png", "position.png", "speed.png",
-            "orientation.png", "controls.png", "errors.png"} <= names
+            "orientation.png", "controls.png", "errors.png", "scenario.json", "field.npz"} <= names
+    resolved = json.loads((out / "scenario.json").read_text())
+    assert resolved["world"]["upper"] == [6.0, 4.0, 3.0] and resolved["vehicle"]["model"] == "spherical"
     s = json.loads((out / "summary.json").read_text())
     for key in ("name", "status", "final_distance", "min_clearance", "max_abs_control", "t_final", "integrator",
                 "field"):

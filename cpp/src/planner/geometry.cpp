@@ -242,14 +242,14 @@ std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, 
           for (std::int64_t c = 0; c < img->cols_; ++c) {
             if (!img->occupied(l, r, c)) continue;
             const Bounds b = img->cell_bounds(l, r, c);
-          for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
-            if (mask[n]) return;
-            double q[3];
-            for (int k = 0; k < grid.dims; ++k)
-              q[k] = std::abs(p[k] - 0.5 * (b.lo[k] + b.hi[k])) - 0.5 * (b.hi[k] - b.lo[k]);
-            if (box_sdf(q, grid.dims) < inflation - grid.tie()) mask[n] = 1;  // on the margin: free
-          });
-        }
+            for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
+              if (mask[n]) return;
+              double q[3];
+              for (int k = 0; k < grid.dims; ++k)
+                q[k] = std::abs(p[k] - 0.5 * (b.lo[k] + b.hi[k])) - 0.5 * (b.hi[k] - b.lo[k]);
+              if (box_sdf(q, grid.dims) < inflation - grid.tie()) mask[n] = 1;  // on the margin: free
+            });
+          }
       continue;
     }
     const Bounds b = s->bounds();

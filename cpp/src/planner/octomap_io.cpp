@@ -1,7 +1,6 @@
 #include "hpfvva/planner/octomap_io.hpp"
 
 #include <octomap/OcTree.h>
-
 #include <unistd.h>
 
 #include <cmath>
@@ -24,7 +23,10 @@ class CaptureStderr {
     saved_ = file_ ? ::dup(2) : -1;
     if (saved_ >= 0) ::dup2(::fileno(file_), 2);
   }
-  ~CaptureStderr() { restore(); if (file_) std::fclose(file_); }
+  ~CaptureStderr() {
+    restore();
+    if (file_) std::fclose(file_);
+  }
   CaptureStderr(const CaptureStderr&) = delete;
   CaptureStderr& operator=(const CaptureStderr&) = delete;
   // What was written, on one line, without OctoMap's progress messages.
@@ -102,8 +104,8 @@ VoxelMap read_octomap(const std::string& path, std::int64_t max_voxels) {
   map.layers = n[2];
   if (static_cast<double>(n[0]) * n[1] * n[2] > static_cast<double>(max_voxels)) {
     std::ostringstream msg;
-    msg << "read_octomap: " << path << ": " << n[0] << " x " << n[1] << " x " << n[2]
-        << " voxels at its resolution " << r << ", more than the " << max_voxels << " this tool reads";
+    msg << "read_octomap: " << path << ": " << n[0] << " x " << n[1] << " x " << n[2] << " voxels at its resolution "
+        << r << ", more than the " << max_voxels << " this tool reads";
     throw std::length_error(msg.str());
   }
   map.state.assign(n[0] * n[1] * n[2], VoxelMap::kUnknown);

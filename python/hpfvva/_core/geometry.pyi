@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BoxShape', 'CylinderShape', 'Grid', 'ImageShape', 'Shape', 'SphereShape', 'XFLOAT_SHIFT', 'estimate_plan_memory', 'signed_distances']
+__all__: list[str] = ['BoxShape', 'CylinderShape', 'Grid', 'ImageShape', 'Shape', 'SphereShape', 'XFLOAT_SHIFT', 'estimate_plan_memory', 'read_octomap', 'signed_distances']
 class Grid:
     @staticmethod
     def from_box(dims: typing.SupportsInt | typing.SupportsIndex, lower: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], upper: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], spacing: typing.SupportsFloat | typing.SupportsIndex) -> Grid:
@@ -57,10 +57,16 @@ class CylinderShape(Shape):
         ...
 class ImageShape(Shape):
     def __init__(self, dims: typing.SupportsInt | typing.SupportsIndex, occupied: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], x_min: typing.SupportsFloat | typing.SupportsIndex, x_max: typing.SupportsFloat | typing.SupportsIndex, y_min: typing.SupportsFloat | typing.SupportsIndex, y_max: typing.SupportsFloat | typing.SupportsIndex, z_min: typing.SupportsFloat | typing.SupportsIndex = 0.0, z_max: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
-        ...
+        """
+        An occupancy map: occupied[row, col] (row 0 at y = y_max; in 3-D extruded between z_min and z_max) or occupied[layer, row, col] (3-D; layer 0 at z = z_min).
+        """
 def estimate_plan_memory(dims: typing.SupportsInt | typing.SupportsIndex, shape: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"], multigrid: bool = False) -> float:
     """
     Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries), with the direct solver or with multigrid.
+    """
+def read_octomap(path: str, max_voxels: typing.SupportsInt | typing.SupportsIndex = 100000000) -> dict:
+    """
+    An OctoMap .bt file as a dense voxel map at the tree's resolution: a dict of resolution, lower, upper (the bounding box of its known leaves), state[layer, row, col] (0 free, 1 occupied, 2 unknown; row 0 at y = upper, layer 0 at z = lower), occupied_leaves, free_leaves.
     """
 def signed_distances(shapes: collections.abc.Sequence[Shape], points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
     """

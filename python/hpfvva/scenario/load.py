@@ -99,6 +99,9 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
         return key, f"must be a finite number, got {value}"
     if kind == "greater_than":
         return key, f"must be positive, got {value:g}" if ctx.get("gt") == 0 else f"must exceed {ctx.get('gt')}"
+    if key in ("lat", "lon") and kind in ("greater_than_equal", "less_than_equal"):
+        bound = 90 if key == "lat" else 180
+        return key, f"must lie in [-{bound}, {bound}] degrees, got {value:g}"
     if kind == "greater_than_equal":
         return key, f"must not be negative, got {value:g}"
     if kind == "less_than":

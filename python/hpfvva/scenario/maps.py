@@ -11,6 +11,7 @@ import math
 import os
 import stat
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -260,14 +261,20 @@ def read_movingai(file: Path, resolution: float) -> MapData:
 # ---- OctoMap ----------------------------------------------------------------------------------------------------
 
 
+# The OctoMap library is reached through the compiled module, which the pure scenario layer does not import:
+# hpfvva's package set-up (hpfvva/__init__.py) puts _core.geometry.read_octomap here, a file reader and nothing
+# more (it returns plain arrays and holds nothing).
+octomap_reader: Callable[[str, int], dict[str, Any]] | None = None
+
+
 def read_octomap(file: Path) -> MapData:
     """An OctoMap binary tree, by the OctoMap library (liboctomap): occupied leaves occupied, free leaves free, the
     rest of the tree's bounding box unknown, at the tree's finest resolution."""
-    from .._core import geometry
-
     _regular(file, "map file")
+    if octomap_reader is None:
+        raise MapError(f"map {file}: OctoMap files need the compiled module (import hpfvva)")
     try:
-        m: dict[str, Any] = geometry.read_octomap(str(file), MAX_OCTOMAP_VOXELS)
+        m: dict[str, Any] = octomap_reader(str(file), MAX_OCTOMAP_VOXELS)
     except (RuntimeError, ValueError) as exc:
         text = str(exc)
         prefix = f"read_octomap: {file}: "
