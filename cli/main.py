@@ -193,6 +193,74 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
         _check_expectations(sc, s)
 
 
+@cli.command("sweep")
+@click.argument("scenario", type=click.Path(path_type=Path))
+@click.option("--vary", "vary", multiple=True, metavar="KEY=VALUES",
+              help="A dotted key and its values: a:b:n (n values from a to b) or a comma list. Repeat for a product.")
+@click.option("--seeds", type=int, default=None, help="Fly every combination with noise seeds 0 .. N-1.")
+@click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/<name>-sweep/).")
+@click.option("--jobs", type=int, default=None, help="Worker processes (default: every core).")
+@click.option("--dask", "dask_address", default=None, metavar="ADDRESS",
+              help="Run on the Dask cluster whose scheduler is at ADDRESS (e.g. tcp://host:8786).")
+@click.option("--no-plots", is_flag=True, help="Skip the plots.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str | None, jobs: int | None,
+              dask_address: str | None, no_plots: bool, no_progress: bool) -> None:
+    """Fly SCENARIO over every combination of the varied keys and seeds: sweep.csv, sweep.json, plots."""
+    import hpfvva
+    from hpfvva.errors import OutputError
+    from hpfvva.outputs.folder import check_target
+    from hpfvva.sweep import parse_values, sweep, write_sweep
+
+    values: dict = {}
+    for item in vary:
+        key, sep, text = item.partition("=")
+        if not sep or not key.strip():
+            _fail(f"--vary {item!r}: expected KEY=VALUES, e.g. controller.k_u=1:8:8 or controller.k_u=1,2,4")
+        try:
+            values[key.strip()] = parse_values(text)
+        except ValueError as exc:
+            _fail(f"--vary {item!r}: {exc}")
+    if seeds is not None and seeds < 1:
+        _fail(f"--seeds: must be at least 1, got {seeds}")
+    if jobs is not None and jobs < 1:
+        _fail(f"--jobs: must be at least 1, got {jobs}")
+    client = None
+    where: dict = {}
+
+    def work():
+        nonlocal client
+        sc = hpfvva.load_scenario(scenario)
+        target = where["out"] = Path(out) if out else Path("results") / f"{sc.title}-sweep"
+        check_target(target)
+        if dask_address:
+            try:
+                from distributed import Client
+            except ImportError:
+                _fail("--dask needs Dask: pip install 'hpfvva[dask]'")
+            try:
+                client = Client(dask_address, timeout="10s")
+            except (OSError, TimeoutError) as exc:
+                raise OutputError(f"--dask {dask_address}: cannot reach the scheduler: {exc}", bad_input=True) \
+                    from None
+        df = sweep(sc, values, range(seeds) if seeds else None, jobs=jobs, client=client,
+                   progress=not no_progress)
+        write_sweep(df, target, plots=not no_plots)
+        return sc, df, target
+
+    try:
+        sc, df, target = _interruptible(work, lambda: where.get("out"))
+    except hpfvva.ScenarioError as exc:
+        _fail(str(exc))
+    except OutputError as exc:
+        _fail(str(exc), 2 if exc.bad_input else 1)
+    finally:
+        if client is not None:
+            client.close()
+    counts = ", ".join(f"{k} {v}" for k, v in df["status"].value_counts().items())
+    click.echo(f"{sc.title}: {len(df)} runs ({counts}), {df.attrs['fields_solved']} field(s) solved  -> {target}")
+
+
 @cli.command("export")
 @click.argument("out", type=click.Path(path_type=Path))
 @click.option("--format", "fmt", required=True, type=click.Choice(["qgc", "mavlink", "geojson", "kml", "csv"]),

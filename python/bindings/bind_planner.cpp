@@ -188,6 +188,40 @@ void bind_field(py::module_& m) {
             return out;
           },
           py::arg("points"), "Interpolated ln W = ln(1 - V) at N points (-inf where W = 0).")
+      .def(py::pickle(
+          // Every member, so that a field solved once ships to sweep workers (processes, Dask) whole: the grid,
+          // W as extended-exponent mantissas and exponents, node kinds, the start region and conductivities.
+          [](const HarmonicField& f) {
+            const Grid& g = f.grid();
+            const auto n = static_cast<py::ssize_t>(f.attraction().size());
+            py::array_t<double> mant(n);
+            py::array_t<std::int64_t> expo(n);
+            for (py::ssize_t i = 0; i < n; ++i) {
+              mant.mutable_at(i) = f.attraction()[i].m;
+              expo.mutable_at(i) = f.attraction()[i].e;
+            }
+            py::array_t<std::uint8_t> kind(n, f.kind().data());
+            py::array_t<double> sigma(static_cast<py::ssize_t>(f.conductivity().size()), f.conductivity().data());
+            return py::make_tuple(g.dims, g.lower, g.upper, g.spacing, mant, expo, kind, f.open_boundary(),
+                                  f.has_start_region(), f.start_center(), f.start_radius(), f.start_exit(), sigma);
+          },
+          [](const py::tuple& t) {
+            if (t.size() != 13) throw std::runtime_error("HarmonicField.__setstate__: not a pickled HarmonicField");
+            const Grid g = Grid::from_box(t[0].cast<int>(), t[1].cast<Vec3>(), t[2].cast<Vec3>(), t[3].cast<double>());
+            const auto mant = t[4].cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
+            const auto expo = t[5].cast<py::array_t<std::int64_t, py::array::c_style | py::array::forcecast>>();
+            const auto kind = t[6].cast<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>>();
+            const auto sig = t[12].cast<py::array_t<double, py::array::c_style | py::array::forcecast>>();
+            if (mant.size() != expo.size() || mant.size() != kind.size())
+              throw std::runtime_error("HarmonicField.__setstate__: arrays of different lengths");
+            std::vector<XFloat> w(static_cast<std::size_t>(mant.size()));
+            for (std::size_t i = 0; i < w.size(); ++i) w[i] = XFloat{mant.data()[i], expo.data()[i]};
+            auto f = std::make_shared<HarmonicField>(
+                g, std::move(w), std::vector<std::uint8_t>(kind.data(), kind.data() + kind.size()), t[7].cast<bool>());
+            if (t[8].cast<bool>()) f->set_start_region(t[9].cast<Vec3>(), t[10].cast<double>(), t[11].cast<Vec3>());
+            if (sig.size() > 0) f->set_conductivity(std::vector<double>(sig.data(), sig.data() + sig.size()));
+            return f;
+          }))
       .def("__repr__", [](const HarmonicField& f) {
         const Grid& g = f.grid();
         std::string s = "<HarmonicField " + std::to_string(g.shape[0]) + " x " + std::to_string(g.shape[1]);

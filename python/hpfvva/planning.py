@@ -134,4 +134,31 @@ def solve(scenario: Scenario, vehicle: int = 0) -> Plan:
                 shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st)
 
 
-__all__ = ["Field", "Plan", "plan"]
+class ShippedPlan:
+    """A plan reduced to what a run needs, picklable: the core field (its own pickle), the path, the summary and
+    the goal radius. hpfvva.sweep solves a field once in the calling process and ships one of these to every
+    worker (processes or a Dask cluster); for_flight() gives the Plan-like object a run uses, with the reference
+    velocity built from that run's own [field] speed and altitude keys."""
+
+    def __init__(self, p: Plan):
+        self.core = p.field.core
+        self.goal_radius = p.field.goal_radius
+        self.path = np.asarray(p.path)
+        self.arc_length = np.asarray(p.arc_length)
+        self._summary = p.summary()
+        self.status = p.status
+
+    def summary(self) -> dict[str, Any]:
+        return self._summary
+
+    def for_flight(self, flight: Flight) -> ShippedPlan:
+        import copy
+
+        out = copy.copy(self)
+        out.flight = flight
+        reference = translate.harmonic_reference(flight, self.core, self.goal_radius)
+        out.field = Field(self.core, reference, flight.field, self.goal_radius)
+        return out
+
+
+__all__ = ["Field", "Plan", "ShippedPlan", "plan"]

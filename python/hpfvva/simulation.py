@@ -45,13 +45,15 @@ class VehicleSetup:
         return f"VehicleSetup({self.vehicle.name}, {self.model.name}, {self.reference.kind})"
 
 
-def setup_vehicle(sc: Scenario, flight: Flight) -> VehicleSetup:
+def setup_vehicle(sc: Scenario, flight: Flight, plan: Any = None) -> VehicleSetup:
+    """The vehicle's model, initial state, controller and reference; on a planner field the plan is solved here
+    unless `plan` is given (a Plan, or a planning.ShippedPlan solved once for a whole sweep)."""
     m = translate.model(sc, flight)
     lam0, u0 = translate.initial_state(sc, flight, m)
     cs = translate.controller_settings(sc, flight, m)
     p = None
     if flight.field.type in PLANNER_FIELDS:
-        p = solve(sc, flight.index)
+        p = solve(sc, flight.index) if plan is None else plan.for_flight(flight)
         reference = p.field.reference
     else:
         reference = translate.analytic_reference(flight)
@@ -246,12 +248,14 @@ class RunResult:
         return write_run(self, Path(out), plots=plots, animate=animate)
 
 
-def run(scenario: Scenario) -> RunResult:
+def run(scenario: Scenario, plans: dict[int, Any] | None = None) -> RunResult:
     """Fly the scenario: plan where the field is a planner field, then integrate eq. (14)-(18) with CVODE.
-    The scenario is checked against the core first (it may have changed since it was loaded)."""
+    The scenario is checked against the core first (it may have changed since it was loaded). `plans` maps a
+    vehicle's index to a plan already solved for it (hpfvva.sweep solves a shared field once)."""
     translate.check(scenario)
     obstacles = translate.obstacles(scenario)
-    setups = [setup_vehicle(scenario, f) for f in scenario.flights]
+    plans = plans or {}
+    setups = [setup_vehicle(scenario, f, plans.get(f.index)) for f in scenario.flights]
     if not scenario.multi:
         stepper = _stepper(scenario, setups[0], obstacles)
         stepper.advance(setups[0].simulation.t_end)

@@ -58,6 +58,9 @@ def remove_stale(out: Path) -> None:
                 shutil.rmtree(p, ignore_errors=True)
 
 
+MARKERS = ("summary.json", "batch.json", "sweep.json")  # a folder holding one of these is an hpfvva output
+
+
 def check_target(out: Path) -> None:
     """OUT must be a folder this tool may fill: OutputError(bad_input=True) when it cannot be one."""
     if out.exists() and not out.is_dir():
@@ -70,8 +73,7 @@ def check_target(out: Path) -> None:
             if not os.access(p, os.W_OK | os.X_OK) and p == parent:
                 raise OutputError(f"{out}: no permission to write in {p}", bad_input=True)
             break
-    if out.is_dir() and any(out.iterdir()) and not (out / "summary.json").exists() and \
-            not (out / "batch.json").exists():
+    if out.is_dir() and any(out.iterdir()) and not any((out / m).exists() for m in MARKERS):
         raise OutputError(f"{out}: exists and holds files that are not an hpfvva output (no summary.json); "
                           "choose another -o", bad_input=True)
 

@@ -129,7 +129,7 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
     spec = setup.vehicle.field
     field_info: dict[str, Any] = {"type": spec.type, "speed": spec.speed}
     if setup.plan is not None:
-        ps = plan_summary(setup.plan)
+        ps = setup.plan.summary()
         field_info.update({key: ps[key] for key in ("status", "path_length", "cells", "free_cells", "flat_cells",
                                                     "solve_seconds", "formulation", "grid", "solver",
                                                     "directional")})

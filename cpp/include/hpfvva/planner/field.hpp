@@ -40,6 +40,12 @@ class HarmonicField {
   // direction is that of the discrete flux, so that it has no false sinks at conductance jumps.
   void set_conductivity(std::vector<double> conductivity);
   bool has_conductivity() const { return !sigma_.empty(); }
+  const std::vector<double>& conductivity() const { return sigma_; }
+  // The start region of eq. (4) (set_start_region), for copying a field: has one, centre, radius, exit.
+  bool has_start_region() const { return has_start_; }
+  const Vec3& start_center() const { return start_center_; }
+  double start_radius() const { return start_radius_; }
+  const Vec3& start_exit() const { return start_exit_; }
   // The discrete flux at p (times 2^(-256 e), e returned): component k is the multilinear interpolation, over
   // the staggered lattice of k-faces, of F = c_e (W_b - W_a) / h on each edge (a, b) along k, c_e = 2 s_a s_b /
   // (s_a + s_b) the conductance the Laplacian used (zero flux beyond the grid). Across an interface the normal

@@ -1,0 +1,467 @@
+"""Sweeps and Monte Carlo: one scenario flown over the cartesian product of varied keys and noise seeds.
+
+Every distinct field is solved once, in the calling process, and shipped to the workers (a planning.ShippedPlan:
+the core field pickles whole); a varied key that changes the field (a [world], [solver] or planner [field] key)
+re-plans once per distinct field. The runs go to worker processes on this machine (concurrent.futures, forked
+workers that inherit the scenario) or, with `client`, to a Dask cluster. Rows come back in the order of the
+product, whatever the number of workers, and a run that raises, or whose worker dies, is a row with status
+"failed" and the reason.
+"""
+
+from __future__ import annotations
+
+import itertools
+import json
+import math
+import os
+import pickle
+import re
+import time
+import uuid
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import planning, simulation, translate
+from .errors import ScenarioError
+from .scenario import PLANNER_FIELDS, Scenario
+
+# [field] keys that shape only the reference velocity, not the potential: a sweep over them shares one field
+REFERENCE_ONLY = {"speed", "slow_radius", "altitude", "altitude_gain"}
+COLUMNS = ["status", "final_distance", "t_final", "arrival_time", "min_clearance", "max_abs_control", "wall_seconds"]
+
+
+# ---- keys ------------------------------------------------------------------------------------------------------
+
+
+def _bad_key(sc: Scenario, key: str, problem: str) -> ScenarioError:
+    return ScenarioError(f"{sc.path}: --vary {key}: {problem}", sc.path, "", key)
+
+
+def _parent(sc: Scenario, key: str) -> tuple[Any, str, list[str]]:
+    """(the table holding the key's last part, that part, the parts before it) of a dotted key."""
+    parts = key.split(".")
+    if not all(parts):
+        raise _bad_key(sc, key, "not a dotted key such as controller.k_u")
+    obj: Any = sc
+    walked: list[str] = []
+    if parts[0] == "vehicles":
+        if sc.vehicles is None:
+            raise _bad_key(sc, key, "the scenario has no [[vehicles]]")
+        if len(parts) < 3:
+            raise _bad_key(sc, key, "name a vehicle and a key: vehicles.NAME.controller.k_u")
+        match = [v for v in sc.vehicles if v.name == parts[1]]
+        if not match:
+            raise _bad_key(sc, key, f"no vehicle {parts[1]!r} (vehicles: {', '.join(v.name for v in sc.vehicles)})")
+        obj, walked, parts = match[0], parts[:2], parts[2:]
+    elif sc.vehicles is not None and parts[0] in ("vehicle", "field", "controller"):
+        raise _bad_key(sc, key, "the scenario has [[vehicles]]: use vehicles.NAME." + key)
+    for i, part in enumerate(parts[:-1]):
+        fields = getattr(type(obj), "model_fields", {})
+        if part not in fields:
+            raise _bad_key(sc, key, f"unknown key {'.'.join(walked + [part])!r}")
+        nxt = getattr(obj, part)
+        if nxt is None:
+            if part == "controller" and sc.vehicles is None:
+                nxt = sc.controller
+            if nxt is None:
+                raise _bad_key(sc, key, f"the scenario has no [{'.'.join(walked + [part])}] table to vary")
+        if isinstance(nxt, dict):  # state, control, u_min, u_max, noise.std: name = number tables
+            if i != len(parts) - 2:
+                raise _bad_key(sc, key, f"{'.'.join(walked + [part])} holds numbers, not tables")
+            return (obj, part, walked), parts[-1], walked  # type: ignore[return-value]
+        obj = nxt
+        walked.append(part)
+    last = parts[-1]
+    if last not in getattr(type(obj), "model_fields", {}):
+        raise _bad_key(sc, key, f"unknown key {'.'.join(walked + [last])!r}")
+    return obj, last, walked
+
+
+def set_key(sc: Scenario, key: str, value: Any) -> None:
+    """Set a dotted key (controller.k_u, vehicle.state.phi, simulation.noise.seed, vehicles.a.controller.k_u):
+    validated as the file would be; a bad key or value is a ScenarioError naming it."""
+    holder, last, _ = _parent(sc, key)
+    try:
+        if isinstance(holder, tuple):  # an entry of a name = number table
+            table, name, _ = holder
+            d = dict(getattr(table, name) or {})
+            d[last] = value
+            setattr(table, name, d)
+        else:
+            setattr(holder, last, value)
+    except ScenarioError as exc:
+        raise _bad_key(sc, key, str(exc).split(": ", 1)[-1]) from None
+    except ValueError as exc:  # pydantic's ValidationError
+        from pydantic import ValidationError
+
+        if isinstance(exc, ValidationError):
+            from .scenario.load import from_validation_error
+
+            raise _bad_key(sc, key, f"{value!r}: " + str(from_validation_error(exc, sc.path)).rsplit(": ", 1)[-1]) \
+                from None
+        raise
+
+
+def set_seed(sc: Scenario, seed: int) -> None:
+    """Every seed of the scenario (the noise generator's) to `seed`; a scenario without noise has none."""
+    if sc.simulation.noise is not None:
+        sc.simulation.noise.seed = int(seed)
+
+
+def parse_values(text: str) -> list[Any]:
+    """`a:b:n` (n values from a to b, as numpy.linspace) or a comma list of numbers, true/false or words."""
+    m = re.fullmatch(r"\s*([^:,]+):([^:,]+):(\d+)\s*", text)
+    if m:
+        a, b, n = float(m.group(1)), float(m.group(2)), int(m.group(3))
+        if n < 1:
+            raise ValueError("a:b:n needs n >= 1")
+        return [float(v) for v in np.linspace(a, b, n)]
+    out: list[Any] = []
+    for item in text.split(","):
+        item = item.strip()
+        if not item:
+            raise ValueError(f"empty value in {text!r}")
+        if item.lower() in ("true", "false"):
+            out.append(item.lower() == "true")
+            continue
+        try:
+            out.append(int(item))
+        except ValueError:
+            try:
+                out.append(float(item))
+            except ValueError:
+                out.append(item)
+    return out
+
+
+def _field_key(sc: Scenario, index: int) -> str:
+    """What a vehicle's field depends on: the world, the solver and the planner field's keys (not the reference
+    keys; the start too for eq. (4), where V = 1 at the start)."""
+    f = sc.flights[index]
+    spec = f.field.model_dump(mode="json", exclude=REFERENCE_ONLY)
+    parts = {"world": sc.world.model_dump(mode="json") if sc.world else None,
+             "solver": sc.solver.model_dump(mode="json"), "field": spec}
+    if f.field.type == "weighted":
+        parts["start"] = [float(x) for x in f.position]
+    return json.dumps(parts, sort_keys=True)
+
+
+# ---- one run ---------------------------------------------------------------------------------------------------
+
+# Per process: the shipped plans of a sweep, unpickled once (they are only read), and the scenario's own bytes,
+# unpickled afresh for every run (a run changes its copy).
+_CACHE: dict[str, tuple[bytes, dict]] = {}
+
+
+def _row(res: Any, fleet: bool) -> dict[str, Any]:
+    s = res.summary()
+    row = {"status": s["status"], "final_distance": s["final_distance"], "t_final": s["t_final"],
+           "arrival_time": s["arrival_time"], "min_clearance": s["min_clearance"],
+           "max_abs_control": max(s["max_abs_control"].values()) if s["max_abs_control"] else None,
+           "message": s.get("message")}
+    if fleet:
+        row["min_separation"] = s["min_separation"]
+        for name, v in s["vehicles"].items():
+            row[f"{name}.status"] = v["status"]
+            row[f"{name}.final_distance"] = v["final_distance"]
+    return row
+
+
+def run_one(blob: bytes, task: tuple[int, dict[str, Any], int | None, str | None, str]) -> dict[str, Any]:
+    """Fly one row of a sweep: the scenario (pickled with its shipped plans) with the task's values and seed."""
+    index, values, seed, field, token = task
+    t0 = time.perf_counter()
+    try:
+        if token not in _CACHE:
+            _CACHE.clear()
+            _CACHE[token] = pickle.loads(blob)
+        scenario_bytes, plans = _CACHE[token]
+        sc = pickle.loads(scenario_bytes)
+        for key, value in values.items():
+            set_key(sc, key, value)
+        if seed is not None:
+            set_seed(sc, seed)
+        res = simulation.run(sc, plans.get(field, {}) if field is not None else {})
+        row = _row(res, sc.multi)
+    except MemoryError:
+        row = {"status": "failed", "message": "out of memory"}
+    except Exception as exc:  # noqa: BLE001 - any failure of one run is that run's row, the sweep goes on
+        row = {"status": "failed", "message": f"{type(exc).__name__}: {exc}"}
+    row["wall_seconds"] = time.perf_counter() - t0
+    row["_index"] = index
+    return row
+
+
+_WORKER_BLOB: bytes | None = None
+
+
+def _local_task(task: tuple) -> dict[str, Any]:
+    return run_one(_WORKER_BLOB, task)
+
+
+def _init_worker(blob: bytes) -> None:
+    global _WORKER_BLOB
+    _WORKER_BLOB = blob
+
+
+# ---- the sweep -------------------------------------------------------------------------------------------------
+
+
+def _progress(total: int, enabled: bool | None):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc="sweep", unit="run", disable=(enabled is False), leave=False, dynamic_ncols=True)
+
+
+def _run_local(blob: bytes, tasks: list, jobs: int, bar) -> list[dict]:
+    import multiprocessing as mp
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    rows: dict[int, dict] = {}
+    if jobs <= 1:
+        for t in tasks:
+            rows[t[0]] = run_one(blob, t)
+            bar.update(1)
+        return [rows[t[0]] for t in tasks]
+    # forked workers start at once and inherit the loaded module; each receives the scenario once
+    ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
+    pending = list(tasks)
+    isolate: list = []
+    while pending:
+        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(blob,)) as pool:
+            futures = {pool.submit(_local_task, t): t for t in pending}
+            pending = []
+            for fut in as_completed(futures):
+                t = futures[fut]
+                try:
+                    rows[t[0]] = fut.result()
+                    bar.update(1)
+                except BrokenProcessPool:
+                    isolate.append(t)  # a worker died: which task killed it is found below, one at a time
+        for t in isolate:
+            with ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_worker,
+                                     initargs=(blob,)) as solo:
+                try:
+                    rows[t[0]] = solo.submit(_local_task, t).result()
+                except BrokenProcessPool:
+                    rows[t[0]] = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
+                                  "message": "the worker process died (killed, or out of memory) during this run"}
+            bar.update(1)
+        isolate = []
+    return [rows[t[0]] for t in tasks]
+
+
+def _run_dask(blob: bytes, tasks: list, client: Any, bar) -> list[dict]:
+    from distributed import as_completed
+
+    shared = client.scatter(blob, broadcast=True)
+    futures = client.map(run_one, [shared] * len(tasks), tasks, pure=False, key=[f"hpfvva-run-{t[0]}" for t in tasks])
+    index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
+    rows: dict[int, dict] = {}
+    for fut in as_completed(futures):
+        t = index[fut.key]
+        try:
+            rows[t[0]] = fut.result()
+        except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: the run's worker died (crash, memory)
+            rows[t[0]] = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
+                          "message": f"{type(exc).__name__}: {exc}"}
+        bar.update(1)
+    return [rows[t[0]] for t in tasks]
+
+
+def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, seeds: Iterable[int] | None = None,
+          jobs: int | None = None, client: Any = None, progress: bool | None = None):
+    """Fly `scenario` once per combination of the varied values (the cartesian product, keys in the order given)
+    and seeds. Returns a pandas DataFrame, one row per run in that order: a column per varied key (its dotted
+    name), seed, status, final_distance, t_final, arrival_time, min_clearance, max_abs_control (the largest over
+    every control), wall_seconds and message (the reason, for a failed run); with several vehicles also
+    min_separation and <vehicle>.status, <vehicle>.final_distance.
+
+    jobs: worker processes (default: every core; 1 runs in this process). client: a dask.distributed.Client,
+    the runs then go to its cluster. progress: a tqdm bar (None or True: shown; False: not)."""
+    import pandas as pd
+
+    vary = dict(vary or {})
+    seed_list = [int(s) for s in seeds] if seeds is not None else None
+    for key, values in vary.items():
+        if not len(values):
+            raise _bad_key(scenario, key, "no values")
+    translate.check(scenario)
+    base = pickle.loads(pickle.dumps(scenario))  # the caller's scenario is never changed
+    keys = list(vary)
+    combos = list(itertools.product(*(list(vary[k]) for k in keys))) if keys else [()]
+    seed_iter: list[int | None] = seed_list if seed_list is not None else [None]
+    # check every value and find each run's fields, solving each distinct one once, here
+    plans: dict[str, dict[int, Any]] = {}
+    tasks = []
+    token = uuid.uuid4().hex
+    for combo in combos:
+        values = dict(zip(keys, combo, strict=True))
+        trial = pickle.loads(pickle.dumps(base))
+        for key, value in values.items():
+            set_key(trial, key, value)
+        translate.check(trial)
+        fkey = None
+        planned = [f.index for f in trial.flights if f.field.type in PLANNER_FIELDS]
+        if planned:
+            fkey = json.dumps([_field_key(trial, i) for i in planned])
+            if fkey not in plans:
+                plans[fkey] = {i: planning.ShippedPlan(planning.solve(trial, i)) for i in planned}
+        for seed in seed_iter:
+            tasks.append((len(tasks), values, seed, fkey, token))
+    blob = pickle.dumps((pickle.dumps(base), plans))
+    jobs = (os.cpu_count() or 1) if jobs is None else max(1, int(jobs))
+    with _progress(len(tasks), progress) as bar:
+        rows = _run_dask(blob, tasks, client, bar) if client is not None else _run_local(blob, tasks, jobs, bar)
+    records = []
+    for t, row in zip(tasks, rows, strict=True):
+        rec: dict[str, Any] = dict(t[1])
+        rec["seed"] = t[2]
+        for c in COLUMNS:
+            rec[c] = row.get(c)
+        for c, v in row.items():
+            if c not in rec and not c.startswith("_"):
+                rec[c] = v
+        records.append(rec)
+    df = pd.DataFrame.from_records(records)
+    df.attrs["varied"] = keys
+    df.attrs["fields_solved"] = len(plans)
+    return df
+
+
+# ---- summaries and outputs -------------------------------------------------------------------------------------
+
+
+def wilson(successes: int, n: int, confidence: float = 0.95) -> tuple[float, float]:
+    """Wilson's score interval for a success rate (scipy.stats.binomtest)."""
+    from scipy.stats import binomtest
+
+    if n == 0:
+        return (math.nan, math.nan)
+    ci = binomtest(successes, n).proportion_ci(confidence_level=confidence, method="wilson")
+    return float(ci.low), float(ci.high)
+
+
+def summarize(df, varied: list[str]) -> dict[str, Any]:
+    """sweep.json: counts by status overall and per varied value, and the success rate (status converged) with
+    Wilson's 95% interval, overall and per varied value."""
+
+    def block(sub) -> dict[str, Any]:
+        n = int(len(sub))
+        ok = int((sub["status"] == "converged").sum())
+        lo, hi = wilson(ok, n)
+        fd = sub["final_distance"].dropna()
+        return {"runs": n, "status": {str(k): int(v) for k, v in sub["status"].value_counts().items()},
+                "success_rate": ok / n if n else None, "success_ci95": [lo, hi],
+                "final_distance": {"median": float(fd.median()) if len(fd) else None,
+                                   "max": float(fd.max()) if len(fd) else None}}
+
+    out: dict[str, Any] = {"runs": int(len(df)), "varied": varied,
+                           "seeds": sorted({int(s) for s in df["seed"].dropna()}) if "seed" in df else [],
+                           "fields_solved": df.attrs.get("fields_solved"), "overall": block(df), "by_value": {}}
+    for key in varied:
+        out["by_value"][key] = [{"value": _plain(v), **block(df[df[key] == v])} for v in dict.fromkeys(df[key])]
+    return out
+
+
+def _plain(v: Any) -> Any:
+    return v.item() if hasattr(v, "item") else v
+
+
+def figures(df, varied: list[str]) -> list[tuple[str, Any]]:
+    """Each outcome against each varied value, status counts, and for seeds the success rate with its interval
+    and the distribution of final distances."""
+    import matplotlib.pyplot as plt
+
+    figs = []
+    outcomes = [c for c in ("final_distance", "arrival_time", "min_clearance", "max_abs_control", "t_final")
+                if c in df and df[c].notna().any()]
+    statuses = sorted(df["status"].unique())
+    colors = {s: plt.cm.tab10(i % 10) for i, s in enumerate(statuses)}
+    for key in varied:
+        numeric = all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in df[key])
+        fig, axes = plt.subplots(1, len(outcomes), figsize=(4.2 * len(outcomes), 3.6), squeeze=False)
+        for ax, col in zip(axes[0], outcomes, strict=True):
+            for s in statuses:
+                sub = df[df["status"] == s]
+                x = sub[key] if numeric else sub[key].astype(str)
+                ax.scatter(x, sub[col], s=14, color=colors[s], label=s, alpha=0.8)
+            ax.set_xlabel(key)
+            ax.set_ylabel(col)
+            ax.grid(alpha=0.3)
+        axes[0][0].legend(fontsize=8)
+        fig.suptitle(f"outcomes against {key}")
+        fig.tight_layout()
+        figs.append((f"outcomes-{_safe(key)}.png", fig))
+        values = list(dict.fromkeys(df[key]))
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        bottom = np.zeros(len(values))
+        for s in statuses:
+            counts = np.array([int(((df[key] == v) & (df["status"] == s)).sum()) for v in values])
+            ax.bar([str(v) for v in values], counts, bottom=bottom, color=colors[s], label=s)
+            bottom += counts
+        ax.set_xlabel(key)
+        ax.set_ylabel("runs")
+        ax.legend(fontsize=8)
+        ax.set_title(f"status by {key}")
+        fig.tight_layout()
+        figs.append((f"status-{_safe(key)}.png", fig))
+        if df["seed"].notna().any():
+            rates = [summarize(df[df[key] == v], []) ["overall"] for v in values]
+            fig, ax = plt.subplots(figsize=(6, 3.6))
+            r = np.array([b["success_rate"] for b in rates], dtype=float)
+            lo = np.array([b["success_ci95"][0] for b in rates])
+            hi = np.array([b["success_ci95"][1] for b in rates])
+            xs = np.arange(len(values))
+            ax.errorbar(xs, r, yerr=[r - lo, hi - r], fmt="o", capsize=4)
+            ax.set_xticks(xs, [str(v) for v in values])
+            ax.set_ylim(-0.05, 1.05)
+            ax.set_xlabel(key)
+            ax.set_ylabel("success rate (Wilson 95%)")
+            fig.tight_layout()
+            figs.append((f"success-{_safe(key)}.png", fig))
+    if not varied:
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        counts = df["status"].value_counts()
+        ax.bar(counts.index.astype(str), counts.values, color=[colors[s] for s in counts.index])
+        ax.set_ylabel("runs")
+        ax.set_title("status")
+        fig.tight_layout()
+        figs.append(("status.png", fig))
+    if df["seed"].notna().any() and df["final_distance"].notna().any():
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        ax.hist(df["final_distance"].dropna(), bins=min(30, max(5, len(df) // 4)), color="tab:blue", alpha=0.8)
+        ok = summarize(df, [])["overall"]
+        ax.set_xlabel("final distance")
+        ax.set_ylabel("runs")
+        ax.set_title(f"{len(df)} runs: success {ok['success_rate']:.0%} "
+                     f"(95% {ok['success_ci95'][0]:.0%}-{ok['success_ci95'][1]:.0%})")
+        fig.tight_layout()
+        figs.append(("final_distance.png", fig))
+    return figs
+
+
+def _safe(key: str) -> str:
+    return re.sub(r"[^A-Za-z0-9._-]", "_", key)
+
+
+def write_sweep(df, out: Path, plots: bool = True) -> Path:
+    """OUT/sweep.csv (the DataFrame), OUT/sweep.json (summarize) and the figures, the folder atomically."""
+    from .outputs.files import atomic_write_bytes, write_json
+    from .outputs.folder import output_folder
+    from .outputs.write import write_figures
+
+    varied = list(df.attrs.get("varied", []))
+    summary = summarize(df, varied)
+    figs = figures(df, varied) if plots else []
+    text = df.to_csv(index=False, na_rep="")
+    with output_folder(Path(out)) as tmp:
+        atomic_write_bytes(tmp / "sweep.csv", text.encode())
+        write_figures(tmp, figs)
+        write_json(tmp / "sweep.json", summary)
+    return Path(out)
