@@ -210,7 +210,7 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
     import hpfvva
     from hpfvva.errors import OutputError
     from hpfvva.outputs.folder import check_target
-    from hpfvva.sweep import parse_values, sweep, write_sweep
+    from hpfvva.sweeps import parse_values, sweep, write_sweep
 
     values: dict = {}
     for item in vary:

@@ -18,6 +18,7 @@ from .expect import check_expectations
 from .planning import Field, Plan, plan
 from .scenario import Scenario, json_schema, parse_scenario, read_scenario
 from .simulation import Run, RunResult, run
+from .sweeps import sweep
 
 try:
     __version__ = version("hpfvva")
@@ -47,5 +48,5 @@ def quickstart_scenario():
 
 __all__ = [
     "Field", "Plan", "Run", "RunResult", "Scenario", "ScenarioError", "check_expectations", "load_scenario",
-    "parse_scenario", "plan", "quickstart_scenario", "run", "scenario_schema",
+    "parse_scenario", "plan", "quickstart_scenario", "run", "scenario_schema", "sweep",
 ]

@@ -300,9 +300,9 @@ def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, s
     plans: dict[str, dict[int, Any]] = {}
     tasks = []
     token = uuid.uuid4().hex
+    trial = pickle.loads(pickle.dumps(base))  # every combination sets every varied key: one copy serves all
     for combo in combos:
         values = dict(zip(keys, combo, strict=True))
-        trial = pickle.loads(pickle.dumps(base))
         for key, value in values.items():
             set_key(trial, key, value)
         translate.check(trial)
