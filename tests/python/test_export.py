@@ -280,3 +280,15 @@ def test_exported_segments_stay_in_free_map_cells(cli, tmp_path, file, dims, res
         n = max(2, math.ceil(np.linalg.norm(b - a) / (data.resolution / 10)))
         pts = a + (b - a) * np.linspace(0, 1, n)[:, None]
         assert np.all(_state_at(data, pts) == FREE), (a, b)
+
+
+def test_a_route_that_itself_enters_an_obstacle_is_refused_with_where(cli, tmp_path):
+    out = tb3_plan(cli, tmp_path)
+    # replace the path by a straight line through the pillar at (-1.1, 0): no waypoint list can be clear
+    xs = np.linspace(-2.0, 0.0, 81)
+    rows = "t,x,y\n" + "".join(f"{i * 0.025:.6f},{x:.6f},0.0\n" for i, x in enumerate(xs))
+    (out / "path.csv").write_text(rows)
+    res = cli("export", str(out), "--format", "csv")
+    assert res.returncode == 1
+    assert "route itself enters an obstacle cell" in res.stderr and len(res.stderr.strip().splitlines()) == 1
+    assert not (out / "waypoints.csv").exists()

@@ -349,3 +349,35 @@ def test_bad_geodetic_origins_name_the_key(tmp_path, origin, says):
     with pytest.raises(hpfvva.ScenarioError) as err:
         scenario(tmp_path, world, [0.2, 0.2, 0.0], [0.8, 0.8])
     assert says in str(err.value)
+
+
+@settings(max_examples=60, deadline=None)
+@given(text=st.text(alphabet=".@GSTOWx\n 0123456789typemaphigtwdoc", max_size=120))
+def test_any_movingai_text_loads_or_is_one_scenario_error(tmp_path_factory, text):
+    tmp = tmp_path_factory.mktemp("mai")
+    f = tmp / "m.map"
+    f.write_text(text)
+    world = {"dims": 2, "resolution": 0.5, "obstacles": [{"shape": "map", "file": str(f)}]}
+    try:
+        scenario(tmp, world, [0.25, 0.25, 0.0], [0.25, 0.25])
+    except hpfvva.ScenarioError as exc:
+        assert "\n" not in str(exc) and "[world.obstacles.0]" in str(exc)
+
+
+@settings(max_examples=60, deadline=None)
+@given(doc=st.dictionaries(st.sampled_from(["image", "resolution", "origin", "occupied_thresh", "free_thresh",
+                                            "negate", "mode", "other"]),
+                           st.one_of(st.none(), st.booleans(), st.integers(-5, 300), st.floats(allow_nan=True),
+                                     st.text(max_size=8), st.lists(st.floats(-10, 10), max_size=4)), max_size=8))
+def test_any_ros_yaml_loads_or_is_one_scenario_error(tmp_path_factory, doc):
+    import yaml
+
+    tmp = tmp_path_factory.mktemp("ros")
+    Image.fromarray(np.array([[0, 254], [205, 254]], dtype=np.uint8)).save(tmp / "m.pgm")
+    doc.setdefault("image", "m.pgm")  # mostly the real image, so that the other keys are what is tested
+    (tmp / "m.yaml").write_text(yaml.safe_dump(doc))
+    world = {"dims": 2, "resolution": 0.5, "obstacles": [{"shape": "map", "file": str(tmp / "m.yaml")}]}
+    try:
+        scenario(tmp, world, [0.25, 0.25, 0.0], [0.75, 0.75])
+    except hpfvva.ScenarioError as exc:
+        assert "\n" not in str(exc) and "[world.obstacles.0]" in str(exc)
