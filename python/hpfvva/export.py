@@ -82,8 +82,8 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
         index = names.index(vehicle)
         flight = fleet[index]
     else:
-        if vehicle is not None and vehicle not in names and not (not names and vehicle == sc.get("name")):
-            known = ", ".join(names) if names else "none: the scenario has one unnamed vehicle"
+        if vehicle is not None and vehicle not in names:
+            known = ", ".join(names) if names else "none by name: the scenario has one [vehicle]"
             raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {known})")
         index = 0
         flight = fleet[0] if fleet else {"field": sc.get("field") or {}, "vehicle": sc.get("vehicle") or {}}
