@@ -283,6 +283,9 @@ def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, 
     who = f" ({done['vehicle']})" if done["vehicle"] else ""
     click.echo(f"{out}{who}: {done['waypoints']} waypoints from {done['route_points']} {done['source']} points "
                f"(tolerance {done['tolerance']:.4g}) -> {done['file']}")
+    if not done["checked"]:
+        click.echo("  segments not checked against obstacles: the folder has no planner grid (field.npz); the "
+                   "field is not a planner field")
 
 
 @cli.command("run")

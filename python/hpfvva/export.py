@@ -377,4 +377,4 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
         raise ExportError(f"-o {target}: cannot write: {exc.strerror or exc}",
                           bad_input=isinstance(exc, (PermissionError, NotADirectoryError, FileNotFoundError))) from None
     return {"file": target, "waypoints": len(pts), "route_points": len(route.points), "tolerance": tol,
-            "source": route.source, "vehicle": route.vehicle}
+            "source": route.source, "vehicle": route.vehicle, "checked": route.grid is not None}

@@ -40,8 +40,9 @@ def _bad_key(sc: Scenario, key: str, problem: str) -> ScenarioError:
     return ScenarioError(f"{sc.path}: --vary {key}: {problem}", sc.path, "", key)
 
 
-def _parent(sc: Scenario, key: str) -> tuple[Any, str, list[str]]:
-    """(the table holding the key's last part, that part, the parts before it) of a dotted key."""
+def _resolve(sc: Scenario, key: str) -> tuple[Any, str, str | None]:
+    """(table, attribute, entry) of a dotted key: the key sets table.attribute, or, when entry is not None, the
+    entry `entry` of the name = number table table.attribute (state, control, u_min, u_max, noise.std)."""
     parts = key.split(".")
     if not all(parts):
         raise _bad_key(sc, key, "not a dotted key such as controller.k_u")
@@ -58,51 +59,43 @@ def _parent(sc: Scenario, key: str) -> tuple[Any, str, list[str]]:
         obj, walked, parts = match[0], parts[:2], parts[2:]
     elif sc.vehicles is not None and parts[0] in ("vehicle", "field", "controller"):
         raise _bad_key(sc, key, "the scenario has [[vehicles]]: use vehicles.NAME." + key)
-    for i, part in enumerate(parts[:-1]):
-        fields = getattr(type(obj), "model_fields", {})
-        if part not in fields:
+    for i, part in enumerate(parts):
+        if part not in getattr(type(obj), "model_fields", {}):
             raise _bad_key(sc, key, f"unknown key {'.'.join(walked + [part])!r}")
+        if i == len(parts) - 1:
+            return obj, part, None
         nxt = getattr(obj, part)
+        if nxt is None and part == "controller" and sc.vehicles is None:
+            nxt = sc.controller
         if nxt is None:
-            if part == "controller" and sc.vehicles is None:
-                nxt = sc.controller
-            if nxt is None:
-                raise _bad_key(sc, key, f"the scenario has no [{'.'.join(walked + [part])}] table to vary")
-        if isinstance(nxt, dict):  # state, control, u_min, u_max, noise.std: name = number tables
+            raise _bad_key(sc, key, f"the scenario has no [{'.'.join(walked + [part])}] table to vary")
+        if isinstance(nxt, dict):  # a name = number table: the next part names its entry, and is the last
             if i != len(parts) - 2:
                 raise _bad_key(sc, key, f"{'.'.join(walked + [part])} holds numbers, not tables")
-            return (obj, part, walked), parts[-1], walked  # type: ignore[return-value]
+            return obj, part, parts[-1]
         obj = nxt
         walked.append(part)
-    last = parts[-1]
-    if last not in getattr(type(obj), "model_fields", {}):
-        raise _bad_key(sc, key, f"unknown key {'.'.join(walked + [last])!r}")
-    return obj, last, walked
+    raise AssertionError("unreachable")
 
 
 def set_key(sc: Scenario, key: str, value: Any) -> None:
     """Set a dotted key (controller.k_u, vehicle.state.phi, simulation.noise.seed, vehicles.a.controller.k_u):
     validated as the file would be; a bad key or value is a ScenarioError naming it."""
-    holder, last, _ = _parent(sc, key)
+    from pydantic import ValidationError
+
+    from .scenario.load import from_validation_error
+
+    table, attribute, entry = _resolve(sc, key)
     try:
-        if isinstance(holder, tuple):  # an entry of a name = number table
-            table, name, _ = holder
-            d = dict(getattr(table, name) or {})
-            d[last] = value
-            setattr(table, name, d)
+        if entry is None:
+            setattr(table, attribute, value)
         else:
-            setattr(holder, last, value)
+            setattr(table, attribute, {**getattr(table, attribute), entry: value})
     except ScenarioError as exc:
         raise _bad_key(sc, key, str(exc).split(": ", 1)[-1]) from None
-    except ValueError as exc:  # pydantic's ValidationError
-        from pydantic import ValidationError
-
-        if isinstance(exc, ValidationError):
-            from .scenario.load import from_validation_error
-
-            raise _bad_key(sc, key, f"{value!r}: " + str(from_validation_error(exc, sc.path)).rsplit(": ", 1)[-1]) \
-                from None
-        raise
+    except ValidationError as exc:
+        problem = str(from_validation_error(exc, sc.path)).rsplit(": ", 1)[-1]
+        raise _bad_key(sc, key, f"{value!r}: {problem}") from None
 
 
 def set_seed(sc: Scenario, seed: int) -> None:
@@ -217,8 +210,12 @@ def _progress(total: int, enabled: bool | None):
 
 
 def _run_local(blob: bytes, tasks: list, jobs: int, bar) -> list[dict]:
+    """The runs in this process (jobs 1) or in `jobs` forked worker processes, at most one run in flight per
+    worker: when a worker dies and takes the pool down, the runs in flight are exactly the ones that may have
+    killed it. Each is flown again alone in a fresh worker (a run that kills that one too is a failed row), and
+    the rest go on in a new pool."""
     import multiprocessing as mp
-    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
     rows: dict[int, dict] = {}
@@ -229,30 +226,36 @@ def _run_local(blob: bytes, tasks: list, jobs: int, bar) -> list[dict]:
         return [rows[t[0]] for t in tasks]
     # forked workers start at once and inherit the loaded module; each receives the scenario once
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
-    pending = list(tasks)
-    isolate: list = []
-    while pending:
-        with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init_worker,
-                                 initargs=(blob,)) as pool:
-            futures = {pool.submit(_local_task, t): t for t in pending}
-            pending = []
-            for fut in as_completed(futures):
-                t = futures[fut]
+
+    def pool(workers: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker, initargs=(blob,))
+
+    queue = list(reversed(tasks))
+    while queue:
+        suspects = []
+        with pool(jobs) as ex:
+            running: dict = {}
+            while queue or running:
+                while queue and len(running) < jobs:
+                    t = queue.pop()
+                    running[ex.submit(_local_task, t)] = t
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
                 try:
-                    rows[t[0]] = fut.result()
-                    bar.update(1)
+                    for fut in done:
+                        rows[running[fut][0]] = fut.result()
+                        del running[fut]
+                        bar.update(1)
                 except BrokenProcessPool:
-                    isolate.append(t)  # a worker died: which task killed it is found below, one at a time
-        for t in isolate:
-            with ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_worker,
-                                     initargs=(blob,)) as solo:
+                    suspects = list(running.values())
+                    break
+        for t in suspects:
+            with pool(1) as solo:
                 try:
                     rows[t[0]] = solo.submit(_local_task, t).result()
                 except BrokenProcessPool:
                     rows[t[0]] = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
                                   "message": "the worker process died (killed, or out of memory) during this run"}
             bar.update(1)
-        isolate = []
     return [rows[t[0]] for t in tasks]
 
 

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "boundary_problem.hpp"
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
 #include "hpfvva/planner/replanner.hpp"
@@ -57,8 +58,8 @@ double max_difference(const Case& c) {
 }  // namespace
 
 TEST(Multigrid, MatchesTheDirectSolveOnTheSameSystem) {
-  for (const Case c : {Case{2, false, false}, Case{2, true, false}, Case{2, true, true}, Case{3, false, false},
-                       Case{3, true, true}})
+  for (const Case c :
+       {Case{2, false, false}, Case{2, true, false}, Case{2, true, true}, Case{3, false, false}, Case{3, true, true}})
     EXPECT_LT(max_difference(c), 1e-9) << c.dims << " open " << c.open << " sigma " << c.conductivity;
 }
 
@@ -84,13 +85,7 @@ TEST(Multigrid, WarmStartFromTheSolutionTakesNoIteration) {
 // A solve that does not reach its tolerance is an error naming the function, never a result.
 TEST(Multigrid, AnUnconvergedSolveThrows) {
   const Grid g = Grid::from_box(2, {0, 0, 0}, {1, 1, 1}, 1.0 / 32);
-  std::vector<std::uint8_t> d(g.size(), 0);
-  std::vector<double> values(g.size(), 0.0);
-  for (std::int64_t i = 0; i < g.size(); ++i)
-    if (g.on_boundary(i)) {
-      d[i] = 1;
-      values[i] = g.node(i)[0];
-    }
+  const auto [d, values] = boundary_x(g);
   MultigridSolver solver(g, 1e-14, 1);
   solver.set_operator(d, false, {});
   MultigridReport report;
@@ -154,8 +149,8 @@ TEST(Multigrid, DirectionalIterationMatchesTheDirectOne) {
   st.grid = Grid::from_box(2, {0, 0, 0}, {10, 6, 0}, 0.1);  // the one-way band of scenarios/one-way-band.toml
   st.start = {9.0, 2.0, 0.0};
   st.goal = {1.0, 2.0, 0.0};
-  st.regions = {DirectionalRegion{std::make_shared<BoxShape>(2, Vec3{4.0, 0.0, 0.0}, Vec3{6.0, 4.0, 0.0}),
-                                  Vec3{1.0, 0.0, 0.0}}};
+  st.regions = {
+      DirectionalRegion{std::make_shared<BoxShape>(2, Vec3{4.0, 0.0, 0.0}, Vec3{6.0, 4.0, 0.0}), Vec3{1.0, 0.0, 0.0}}};
   st.compute_path = false;
   st.method = SolverMethod::direct;
   const PlanResult direct = plan(st);

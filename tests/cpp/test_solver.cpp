@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <random>
 
+#include "boundary_problem.hpp"
 #include "hpfvva/planner/planner.hpp"
 
 using namespace hpfvva;
@@ -134,13 +135,7 @@ TEST(Solver, ExtendedSolveMatchesPlainSolve) {
 
 TEST(Solver, RefactorReusesAnalysis) {
   const Grid g = Grid::from_box(2, {0, 0, 0}, {1, 1, 0}, 1.0 / 30);
-  std::vector<std::uint8_t> d(g.size(), 0);
-  std::vector<double> values(g.size(), 0.0);
-  for (std::int64_t i = 0; i < g.size(); ++i)
-    if (g.on_boundary(i)) {
-      d[i] = 1;
-      values[i] = g.node(i)[0];
-    }
+  const auto [d, values] = boundary_x(g);
   LaplacianSystem s = LaplacianSystem::assemble(g, d, false);
   CholmodFactor f(s.matrix);
   const auto b = s.rhs(values);

@@ -264,7 +264,7 @@ def _world_bounds(path: Path, world: Any, maps: list) -> None:
     lower, upper, h = world.lower, world.upper, world.resolution
     if len(lower) == d and len(upper) == d and np.all(upper > lower):
         cells = np.ceil((upper - lower) / h - 1e-9)
-        world.__dict__["upper"] = lower + cells * h
+        world.__dict__["upper"] = np.round(lower + cells * h, 9)  # not 15.100000000000003 in scenario.json
 
 
 def read_grey(path: Path, table: str, key: str, file: Path) -> np.ndarray:
