@@ -9,7 +9,6 @@ import os
 import re
 import stat
 import tomllib
-import warnings
 from pathlib import Path
 from typing import Any
 
@@ -18,6 +17,7 @@ from pydantic import ValidationError
 
 from ..errors import ScenarioError
 from . import model as M
+from .images import MAX_IMAGE_PIXELS, ImageError, read_image  # noqa: F401 - MAX_IMAGE_PIXELS: load's public name
 
 # loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
 _TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
@@ -31,7 +31,6 @@ _TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "contr
                   "origin": M.GeodeticOrigin}
 _ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
            "vehicles": "vehicles"}
-MAX_IMAGE_PIXELS = 50_000_000
 
 
 def error(path: Path, table: str, key: str | None, problem: str) -> ScenarioError:
@@ -269,33 +268,11 @@ def _world_bounds(path: Path, world: Any, maps: list) -> None:
 
 def read_grey(path: Path, table: str, key: str, file: Path) -> np.ndarray:
     """An image as grey levels / 255 in [0, 1], rows top (y = upper) to bottom; a regular file, pixel-capped."""
-    from PIL import Image, UnidentifiedImageError
-
     try:
-        st = os.stat(file)
-    except FileNotFoundError:
-        raise error(path, table, key, f"image file not found: {file}") from None
-    except OSError as exc:
-        raise error(path, table, key, f"cannot read image {file}: {exc.strerror}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise error(path, table, key, f"image {file} is not a regular file")
-    try:
-        with warnings.catch_warnings():  # PIL's own decompression-bomb warning: the cap below says it in one line
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            img = Image.open(file)
-        with img:
-            if img.width * img.height > MAX_IMAGE_PIXELS:
-                raise error(path, table, key, f"image {file} has {img.width} x {img.height} pixels, more than the "
-                                              f"{MAX_IMAGE_PIXELS:,} this tool reads")
-            grey = np.asarray(img.convert("L"), dtype=float) / 255.0
-    except ScenarioError:
-        raise
-    except Image.DecompressionBombError:
-        raise error(path, table, key, f"image {file} has more than the {MAX_IMAGE_PIXELS:,} pixels this tool "
-                                      "reads") from None
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise error(path, table, key, f"cannot read image {file}: {exc}") from None
-    if grey.ndim != 2 or grey.size == 0:
+        grey = read_image(file, lambda img: np.asarray(img.convert("L"), dtype=float) / 255.0)
+    except ImageError as exc:
+        raise error(path, table, key, str(exc)) from None
+    if grey.ndim != 2:
         raise error(path, table, key, f"image {file} has no pixels")
     return grey
 

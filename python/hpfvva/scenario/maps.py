@@ -10,7 +10,6 @@ from __future__ import annotations
 import math
 import os
 import stat
-import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -148,38 +147,22 @@ def read_ros(file: Path) -> MapData:
 
 def _read_pixels(image: Path, file: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """The image's channel average (0..255, float) and its alpha channel (None without one)."""
-    from PIL import Image, UnidentifiedImageError
+    from .images import ImageError, read_image
 
-    from .load import MAX_IMAGE_PIXELS
+    def channels(img) -> np.ndarray:
+        if img.mode in ("I;16", "I;16B", "I;16L", "I", "F"):
+            raise ImageError(f"image {image} has {img.mode} pixels; map_server reads 8-bit images")
+        if img.mode in ("1", "L"):
+            return np.asarray(img.convert("L"), dtype=float)[..., None]
+        if img.mode in ("LA", "RGBA", "PA") or (img.mode == "P" and "transparency" in img.info):
+            return np.asarray(img.convert("LA" if img.mode == "LA" else "RGBA"), dtype=float)
+        return np.asarray(img.convert("RGB"), dtype=float)
 
-    _regular(image, f"the image of map {file}:")
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", Image.DecompressionBombWarning)
-            img = Image.open(image)
-        with img:
-            if img.width * img.height > MAX_IMAGE_PIXELS:
-                raise MapError(f"map {file}: image {image} has {img.width} x {img.height} pixels, more than the "
-                               f"{MAX_IMAGE_PIXELS:,} this tool reads")
-            if img.mode in ("I;16", "I;16B", "I;16L", "I", "F"):
-                raise MapError(f"map {file}: image {image} has {img.mode} pixels; map_server reads 8-bit images")
-            has_alpha = img.mode in ("LA", "RGBA", "PA") or (img.mode == "P" and "transparency" in img.info)
-            if img.mode in ("1", "L"):
-                arr = np.asarray(img.convert("L"), dtype=float)[..., None]
-            elif has_alpha:
-                arr = np.asarray(img.convert("LA" if img.mode in ("LA",) else "RGBA"), dtype=float)
-            else:
-                arr = np.asarray(img.convert("RGB"), dtype=float)
-    except MapError:
-        raise
-    except Image.DecompressionBombError:
-        raise MapError(f"map {file}: image {image} has more than the {MAX_IMAGE_PIXELS:,} pixels this tool "
-                       "reads") from None
-    except (UnidentifiedImageError, OSError, ValueError) as exc:
-        raise MapError(f"map {file}: cannot read image {image}: {exc}") from None
-    if arr.size == 0:
-        raise MapError(f"map {file}: image {image} has no pixels")
-    if has_alpha:
+        arr = read_image(image, channels)
+    except ImageError as exc:
+        raise MapError(f"map {file}: {exc}") from None
+    if arr.shape[-1] in (2, 4):  # the last channel is alpha
         return arr[..., :-1].mean(axis=-1), arr[..., -1]
     return arr.mean(axis=-1), None
 
