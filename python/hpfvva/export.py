@@ -72,21 +72,16 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
     dims = int(world.get("dims", 3))
     fleet = sc.get("vehicles")
     names = [v["name"] for v in fleet] if fleet else []
-    plan_file, run = out / "path.csv", (out / "trajectory.csv").is_file() or any(out.glob("trajectory-*.csv"))
-    if len(names) > 1:
-        if vehicle is None:
-            raise ExportError(f"{out}: the scenario has {len(names)} vehicles ({', '.join(names)}): choose one with "
-                              "--vehicle NAME")
-        if vehicle not in names:
-            raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {', '.join(names)})")
-        index = names.index(vehicle)
-        flight = fleet[index]
-    else:
-        if vehicle is not None and vehicle not in names:
-            known = ", ".join(names) if names else "none by name: the scenario has one [vehicle]"
-            raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {known})")
-        index = 0
-        flight = fleet[0] if fleet else {"field": sc.get("field") or {}, "vehicle": sc.get("vehicle") or {}}
+    if vehicle is None and len(names) > 1:
+        raise ExportError(f"{out}: the scenario has {len(names)} vehicles ({', '.join(names)}): choose one with "
+                          "--vehicle NAME")
+    if vehicle is not None and vehicle not in names:
+        known = ", ".join(names) if names else "none by name: the scenario has one [vehicle]"
+        raise ExportError(f"{out}: --vehicle {vehicle!r}: no such vehicle (vehicles: {known})")
+    index = names.index(vehicle) if vehicle is not None else 0
+    flight = fleet[index] if fleet else {"field": sc.get("field") or {}, "vehicle": sc.get("vehicle") or {}}
+    plan_file = out / "path.csv"
+    run = (out / "trajectory.csv").is_file() or any(out.glob("trajectory-*.csv"))
     multi = len(names) > 1
     if run:
         suffix = f"-{names[index]}" if multi else ""
