@@ -19,19 +19,24 @@ class ImageError(Exception):
     """A problem with an image file, in one line (the caller names the scenario file, table and key)."""
 
 
+def regular_file(file: Path, what: str, error: type[Exception]) -> None:
+    """`error` (one line) unless `file` is a regular file that exists; `what` names it ("image", "map file")."""
+    try:
+        st = os.stat(file)
+    except FileNotFoundError:
+        raise error(f"{what} file not found: {file}" if what == "image" else f"{what} not found: {file}") from None
+    except OSError as exc:
+        raise error(f"cannot read {what} {file}: {exc.strerror}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise error(f"{what} {file} is not a regular file")
+
+
 def read_image(file: Path, convert: Callable[[Any], np.ndarray]) -> np.ndarray:
     """convert(the opened Pillow image) for a regular file of at most MAX_IMAGE_PIXELS pixels; convert may raise
     ImageError itself (a pixel format it does not take)."""
     from PIL import Image, UnidentifiedImageError
 
-    try:
-        st = os.stat(file)
-    except FileNotFoundError:
-        raise ImageError(f"image file not found: {file}") from None
-    except OSError as exc:
-        raise ImageError(f"cannot read image {file}: {exc.strerror}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise ImageError(f"image {file} is not a regular file")
+    regular_file(file, "image", ImageError)
     try:
         with warnings.catch_warnings():  # PIL's own decompression-bomb warning: the cap below says it in one line
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)

@@ -8,8 +8,6 @@ table and the key (`file`), with the map file and what is wrong with it.
 from __future__ import annotations
 
 import math
-import os
-import stat
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -47,14 +45,9 @@ class MapError(Exception):
 
 
 def _regular(file: Path, what: str) -> None:
-    try:
-        st = os.stat(file)
-    except FileNotFoundError:
-        raise MapError(f"{what} not found: {file}") from None
-    except OSError as exc:
-        raise MapError(f"cannot read {what} {file}: {exc.strerror}") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise MapError(f"{what} {file} is not a regular file")
+    from .images import regular_file
+
+    regular_file(file, what, MapError)
 
 
 def read_map(file: Path, resolution_map: float | None = None) -> MapData:
