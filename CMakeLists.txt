@@ -39,11 +39,13 @@ add_library(hpfvva_core STATIC
   cpp/src/planner/problem.cpp
   cpp/src/planner/planner.cpp
   cpp/src/planner/replanner.cpp
+  cpp/src/planner/sensing.cpp
   cpp/src/control/models.cpp
   cpp/src/control/reference.cpp
   cpp/src/control/barrier.cpp
   cpp/src/control/vva.cpp
   cpp/src/control/stepper.cpp
+  cpp/src/control/wind.cpp
   cpp/src/control/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
@@ -60,7 +62,9 @@ if(SKBUILD)
     python/bindings/bind_errors.cpp
     python/bindings/bind_geometry.cpp
     python/bindings/bind_planner.cpp
+    python/bindings/bind_sensing.cpp
     python/bindings/bind_models.cpp
+    python/bindings/bind_wind.cpp
     python/bindings/bind_control.cpp)
   target_link_libraries(_core PRIVATE hpfvva_core)
   install(TARGETS _core LIBRARY DESTINATION hpfvva)
@@ -78,6 +82,8 @@ if(HPFVVA_BUILD_TESTS)
     tests/cpp/test_octomap.cpp
     tests/cpp/test_path.cpp
     tests/cpp/test_controller.cpp
+    tests/cpp/test_wind.cpp
+    tests/cpp/test_sensing.cpp
     tests/cpp/test_sundials_kernels.cpp)
   target_link_libraries(hpfvva_tests PRIVATE hpfvva_core GTest::gtest_main)
   include(GoogleTest)

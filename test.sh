@@ -10,11 +10,13 @@ cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_
       -DHPFVVA_BUILD_TESTS=ON -DHPFVVA_SANITIZE=ON >/dev/null
 cmake --build build/sanitize
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-  ctest --test-dir build/sanitize --output-on-failure -E '^Multigrid'
+  ctest --test-dir build/sanitize --output-on-failure -j "$(nproc)" -E '^Multigrid'
 # The multigrid tests start OpenMPI, whose own allocations at MPI_Init are never freed (LeakSanitizer reports
 # them from its dlopen-ed components): the same sanitizers without the leak check.
 ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/sanitize --output-on-failure -R '^Multigrid'
-"$PY" -m pytest -q
+# pytest on every core (pytest-xdist); the tests that measure wall time after it, alone.
+"$PY" -m pytest -q -n "$(nproc)" -m "not serial"
+"$PY" -m pytest -q -m serial
 # The scenario regression: every bundled scenario against its [expect] table.
 "$(dirname "$PY")/hpfvva" batch scenarios --check --no-plots -o build/batch

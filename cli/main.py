@@ -105,6 +105,12 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **w
         _fail(f"{scenario}: solver failure: {exc}", 1)
 
 
+def _warn(summary: dict) -> None:
+    """What is not bad input but must be said (a wind as fast as the vehicle), one line each on stderr."""
+    for w in summary.get("warnings") or []:
+        click.echo(f"hpfvva: warning: {w}", err=True)
+
+
 def _check_expectations(sc, summary: dict) -> None:
     """--check: one line per [expect] entry not met, then exit 1."""
     import hpfvva
@@ -189,6 +195,11 @@ def plan_cmd(scenario: Path, out: str | None, check: bool, no_plots: bool) -> No
             lo, hi = ("(" + ", ".join(f"{v:.4g}" for v in b) + ")" for b in d["changed_box"])
             click.echo(f"  the pattern still moves: the last iteration flipped {d['changed_nodes']} region nodes "
                        f"within {lo} .. {hi}; the path is traced on the last field")
+    dr = s.get("drift")
+    if dr:
+        click.echo(f"  drift iteration: {dr['status']} after {dr['iterations']} iterations (last change "
+                   f"{dr['final_change']:.3g} in ln sigma; sigma in [{dr['sigma_min']:.3g}, {dr['sigma_max']:.3g}])")
+    _warn(s)
     if check:
         _check_expectations(sc, s)
 
@@ -307,6 +318,9 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
                f"integration {s['integrator']['wall_seconds'] * 1e3:.1f} ms ({s['integrator']['steps']} steps)  "
                f"-> {target}")
     click.echo(f"  max |u|: {controls}")
+    arrival = "never" if s["arrival_time"] is None else f"{s['arrival_time']:.4g}"
+    click.echo(f"  arrival time {arrival}, control effort {s['control_effort']:.4g}")
+    _warn(s)
     if s.get("barrier"):
         b = s["barrier"]
         click.echo(f"  barrier: K = {b['barrier_gain']:.3g}, max |Q| = {b['max_abs_Q']:.3g}, "

@@ -10,7 +10,8 @@ template <class F>
 py::array_t<double> over_points(PointArray pts, int cols, F&& f) {
   if (pts.ndim() != 2 || pts.shape(1) != 3) throw std::invalid_argument("points must be an N x 3 array");
   const auto n = pts.shape(0);
-  py::array_t<double> out = cols == 1 ? py::array_t<double>(n) : py::array_t<double>({n, static_cast<py::ssize_t>(cols)});
+  py::array_t<double> out =
+      cols == 1 ? py::array_t<double>(n) : py::array_t<double>({n, static_cast<py::ssize_t>(cols)});
   auto p = pts.unchecked<2>();
   double* o = out.mutable_data();
   {
@@ -66,7 +67,13 @@ void bind_fields(py::module_& m) {
              return std::make_shared<HarmonicReference>(f, goal, goal_radius, speed, slow, alt, kz);
            }),
            py::arg("field"), py::arg("goal"), py::arg("goal_radius"), py::arg("speed"), py::arg("slow_radius"),
-           py::arg("altitude"), py::arg("altitude_gain"));
+           py::arg("altitude"), py::arg("altitude_gain"))
+      .def(
+          "fly_airspeed", [](HarmonicReference& r, std::shared_ptr<WindField> w) { r.fly_airspeed(w); },
+          py::arg("wind"),
+          "The drift field's reference: speed is the airspeed, the ground velocity the wind triangle's.")
+      .def_property_readonly("wind",
+                             [](const HarmonicReference& r) { return std::const_pointer_cast<WindField>(r.wind_); });
   py::class_<LoiterField, ReferenceField, std::shared_ptr<LoiterField>>(m, "LoiterField")
       .def(py::init([](std::shared_ptr<ReferenceField> inner, Vector3d goal, double radius, double speed,
                        double blend_radius, bool planar) {
@@ -77,7 +84,6 @@ void bind_fields(py::module_& m) {
       .def_readonly("radius", &LoiterField::radius_);
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));
-
 }
 
 // The settings structs (defaults: the C++ constructors) and the nested results.
@@ -92,7 +98,8 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("feed_forward", &ControllerSettings::feed_forward)
       .def_readwrite("feed_forward_window", &ControllerSettings::feed_forward_window)
       .def_readwrite("frozen_local_reference", &ControllerSettings::frozen_local_reference)
-      .def_readwrite("local_reference", &ControllerSettings::local_reference);
+      .def_readwrite("local_reference", &ControllerSettings::local_reference)
+      .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation);
   py::class_<SimulationSettings>(m, "SimulationSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())
       .def_readwrite("t_end", &SimulationSettings::t_end)
@@ -106,7 +113,11 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("max_events", &SimulationSettings::max_events)
       .def_readwrite("compiled_kernels", &SimulationSettings::compiled_kernels)
       .def_readwrite("exact_jacobian", &SimulationSettings::exact_jacobian)
-      .def_readwrite("arrival_distance", &SimulationSettings::arrival_distance);
+      .def_readwrite("arrival_distance", &SimulationSettings::arrival_distance)
+      .def_property(
+          "wind", [](const SimulationSettings& s) { return std::const_pointer_cast<WindField>(s.wind); },
+          [](SimulationSettings& s, std::shared_ptr<WindField> w) { s.wind = std::move(w); },
+          "The air the vehicle flies in (None: still air).");
 
   py::enum_<SimulationEnd>(m, "SimulationEnd")
       .value("completed", SimulationEnd::completed)
@@ -130,7 +141,9 @@ void bind_settings_and_results(py::module_& m) {
   py::class_<SimulationResult>(m, "SimulationResult")
       .def_readonly("t", &SimulationResult::t)
       .def_readonly("rows", &SimulationResult::rows)
-      .def_readonly("noise", &SimulationResult::noise, "With noise: n at each row (the actuators get u + n); else 0 x 0.")
+      .def_readonly("noise", &SimulationResult::noise,
+                    "With noise: n at each row (the actuators get u + n); else 0 x 0.")
+      .def_readonly("wind", &SimulationResult::wind, "With wind: w(P, t) at each row, gusts included; else 0 x 0.")
       .def_readonly("e_lambda", &SimulationResult::e_lambda)
       .def_readonly("e_p", &SimulationResult::e_p)
       .def_readonly("distance", &SimulationResult::distance)
@@ -146,7 +159,6 @@ void bind_settings_and_results(py::module_& m) {
         return std::string("<SimulationResult ") + to_string(r.end) + ", t_final " + std::to_string(r.t_final) + ", " +
                std::to_string(r.t.size()) + " rows>";
       });
-
 }
 
 // The RAII CVODE stepper, simulate() and the right-hand side for tests and diagnostics.
@@ -199,14 +211,18 @@ void bind_integration(py::module_& m) {
   m.def(
       "vva_rate",
       [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const ControllerSettings& c,
-         const VectorXd& y, const std::vector<int>& held) { return vva_rate(*model, *field, c, y, held); },
+         const VectorXd& y, const std::vector<int>& held, std::shared_ptr<WindField> wind,
+         double t) { return vva_rate(*model, *field, c, y, held, wind.get(), t); },
       py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("y"), py::arg("held") = std::vector<int>{},
+      py::arg("wind") = nullptr, py::arg("t") = 0.0,
       "The right-hand side of (P, lambda, u) (held: per control 0 free, +-1 held at a bound).");
   m.def(
       "vva_jacobian",
       [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const ControllerSettings& c,
-         const VectorXd& y, const std::vector<int>& held) { return vva_jacobian(*model, *field, c, y, held); },
+         const VectorXd& y, const std::vector<int>& held, std::shared_ptr<WindField> wind,
+         double t) { return vva_jacobian(*model, *field, c, y, held, wind.get(), t); },
       py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("y"), py::arg("held") = std::vector<int>{},
+      py::arg("wind") = nullptr, py::arg("t") = 0.0,
       "Its exact Jacobian (the field's own derivative by central differences).");
   m.attr("BARRIER_GAIN_MARGIN") = Barrier::kChosenGainMargin;
 }

@@ -101,6 +101,21 @@ void bind_geometry(py::module_& m) {
       },
       py::arg("shapes"), py::arg("points"),
       "Smallest signed distance to the shapes at each point (+inf without shapes).");
+  m.def(
+      "mark_nodes",
+      [](const Grid& g, const std::vector<std::shared_ptr<Shape>>& shapes, double inflation) {
+        ShapeList list(shapes.begin(), shapes.end());
+        std::vector<std::uint8_t> mask;
+        {
+          py::gil_scoped_release release;
+          mask = mark_nodes(g, list, inflation);
+        }
+        py::array_t<std::uint8_t> out(static_cast<py::ssize_t>(mask.size()));
+        std::copy(mask.begin(), mask.end(), out.mutable_data());
+        return out;
+      },
+      py::arg("grid"), py::arg("shapes"), py::arg("inflation"),
+      "1 at every node within `inflation` of a shape (the planner's obstacle marking), flat in the grid's order.");
 }
 
 }  // namespace hpfvva_py

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
@@ -56,18 +57,19 @@ py::class_<S> shapes_property(py::class_<S> cls, const char* name, ShapeList S::
 
 // Enums and the settings structs (defaults: the C++ constructors).
 void bind_settings(py::module_& m) {
-  py::enum_<ProblemType>(m, "ProblemType", "Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted")
+  py::enum_<ProblemType>(m, "ProblemType", "Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted, the drift planner")
       .value("harmonic", ProblemType::harmonic)
       .value("directional", ProblemType::directional)
-      .value("weighted", ProblemType::weighted);
-  py::enum_<Formulation>(m, "Formulation")
-      .value("scaled", Formulation::scaled)
-      .value("direct", Formulation::direct);
+      .value("weighted", ProblemType::weighted)
+      .value("drift", ProblemType::drift);
+  py::enum_<Formulation>(m, "Formulation").value("scaled", Formulation::scaled).value("direct", Formulation::direct);
   py::enum_<SolverMethod>(m, "SolverMethod")
       .value("automatic", SolverMethod::automatic)
       .value("direct", SolverMethod::direct)
       .value("multigrid", SolverMethod::multigrid);
-  py::enum_<PlanStatus>(m, "PlanStatus").value("reached", PlanStatus::reached).value("not_reached", PlanStatus::not_reached);
+  py::enum_<PlanStatus>(m, "PlanStatus")
+      .value("reached", PlanStatus::reached)
+      .value("not_reached", PlanStatus::not_reached);
   py::enum_<PathStatus>(m, "PathStatus")
       .value("reached", PathStatus::reached)
       .value("stalled", PathStatus::stalled)
@@ -126,10 +128,15 @@ void bind_settings(py::module_& m) {
       .def_readwrite("sigma_backward", &PlannerSettings::sigma_backward)
       .def_readwrite("max_directional_iterations", &PlannerSettings::max_directional_iterations)
       .def_readwrite("fitness", &PlannerSettings::fitness)
-      .def_readwrite("start_radius", &PlannerSettings::start_radius);
+      .def_readwrite("start_radius", &PlannerSettings::start_radius)
+      .def_readwrite("drift", &PlannerSettings::drift)
+      .def_readwrite("drift_wind", &PlannerSettings::drift_wind)
+      .def_readwrite("drift_gain", &PlannerSettings::drift_gain)
+      .def_readwrite("drift_speed", &PlannerSettings::drift_speed)
+      .def_readwrite("max_drift_iterations", &PlannerSettings::max_drift_iterations)
+      .def_readwrite("drift_tolerance", &PlannerSettings::drift_tolerance);
   shapes_property(settings, "obstacles", &PlannerSettings::obstacles);
   shapes_property(settings, "forbidden", &PlannerSettings::forbidden);
-
 }
 
 // The solved field, sampled with one core call per array of points.
@@ -181,8 +188,9 @@ void bind_field(py::module_& m) {
               py::gil_scoped_release release;
               for (py::ssize_t i = 0; i < n; ++i) {
                 const auto s = f.sample({p(i, 0), p(i, 1), d == 3 ? p(i, 2) : 0.0});
-                o(i) = s.value > 0.0 ? std::log(s.value) + static_cast<double>(XFloat::kShift * s.exponent) * std::log(2.0)
-                                     : -std::numeric_limits<double>::infinity();
+                o(i) = s.value > 0.0
+                           ? std::log(s.value) + static_cast<double>(XFloat::kShift * s.exponent) * std::log(2.0)
+                           : -std::numeric_limits<double>::infinity();
               }
             }
             return out;
@@ -228,7 +236,6 @@ void bind_field(py::module_& m) {
         if (g.dims == 3) s += " x " + std::to_string(g.shape[2]);
         return s + (f.open_boundary() ? ", open boundary>" : ">");
       });
-
 }
 
 // The plan's results: the path of eq. (2) and the nested reports.
@@ -242,8 +249,9 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("min_boundary_clearance", &KinematicPath::min_boundary_clearance)
       .def_readonly("steps", &KinematicPath::steps)
       .def_readonly("rhs_evals", &KinematicPath::rhs_evals)
-      .def_property_readonly("points", [](const KinematicPath& p) { return points_array(p.points, 3); },
-                             "The stored points (N x 3; z is 0 on a 2-D world).");
+      .def_property_readonly(
+          "points", [](const KinematicPath& p) { return points_array(p.points, 3); },
+          "The stored points (N x 3; z is 0 on a 2-D world).");
 
   py::class_<NodeCounts>(m, "NodeCounts")
       .def_readonly("cells", &NodeCounts::cells)
@@ -261,6 +269,12 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
       .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)
       .def_readonly("ordering", &SolverReport::ordering);
+  py::class_<DriftReport>(m, "DriftReport")
+      .def_readonly("status", &DriftReport::status)
+      .def_readonly("iterations", &DriftReport::iterations)
+      .def_readonly("change", &DriftReport::change)
+      .def_readonly("sigma_min", &DriftReport::sigma_min)
+      .def_readonly("sigma_max", &DriftReport::sigma_max);
   py::class_<DirectionalReport>(m, "DirectionalReport")
       .def_readonly("status", &DirectionalReport::status)
       .def_readonly("iterations", &DirectionalReport::iterations)
@@ -293,12 +307,12 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("nodes", &PlanResult::nodes)
       .def_readonly("solver", &PlanResult::solver)
       .def_readonly("directional", &PlanResult::directional)
+      .def_readonly("drift", &PlanResult::drift)
       .def_readonly("timings", &PlanResult::timings)
       .def("__repr__", [](const PlanResult& r) {
         return std::string("<PlanResult ") + to_string(r.problem) + " " + to_string(r.status) + ", " +
                std::to_string(r.nodes.cells) + " cells, " + std::to_string(r.nodes.flat_cells) + " flat>";
       });
-
 }
 
 // The planner, the replanner and direct use of the stencil and solver.
@@ -343,6 +357,16 @@ void bind_plan_functions(py::module_& m) {
       py::arg("settings"), py::arg("plan"), py::arg("start"),
       "The kinematic path of eq. (2) on a solved plan's field from another start (unreachable at once when the "
       "start's cell is cut off from the goal).");
+  m.def(
+      "integrate_path",
+      [](std::shared_ptr<HarmonicField> field, const std::vector<std::shared_ptr<Shape>>& obstacles, const Vec3& start,
+         const Vec3& goal, double goal_radius, const PathSettings& settings) {
+        ShapeList list(obstacles.begin(), obstacles.end());
+        py::gil_scoped_release release;
+        return integrate_path(*field, list, start, goal, goal_radius, settings);
+      },
+      py::arg("field"), py::arg("obstacles"), py::arg("start"), py::arg("goal"), py::arg("goal_radius"),
+      py::arg("settings"), "The kinematic path of eq. (2) on a field (a replanned one, for instance).");
   m.def("default_margin", &default_margin, py::arg("grid"));
   py::class_<Replanner>(m, "Replanner")
       .def(py::init([](const PlannerSettings& s) {
@@ -352,16 +376,21 @@ void bind_plan_functions(py::module_& m) {
            py::arg("settings"))
       .def(
           "replan",
-          [](Replanner& r, const std::vector<Vec3>& centers, const std::vector<double>& radii) {
+          [](Replanner& r, const std::vector<Vec3>& centers, const std::vector<double>& radii,
+             std::optional<py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast>> blocked) {
             if (centers.size() != radii.size()) throw std::invalid_argument("one radius per centre");
+            std::vector<std::uint8_t> mask;
+            if (blocked) mask.assign(blocked->data(), blocked->data() + blocked->size());
             std::shared_ptr<const HarmonicField> f;
             {
               py::gil_scoped_release release;
-              f = r.replan(centers, radii);
+              f = r.replan(centers, radii, mask);
             }
             return std::const_pointer_cast<HarmonicField>(f);
           },
-          py::arg("centers"), py::arg("radii"), "The field with these spheres as obstacles (direct: a refactorization; multigrid: a warm-started solve).")
+          py::arg("centers"), py::arg("radii"), py::arg("blocked") = py::none(),
+          "The field with these spheres, and the nodes flagged in `blocked` (one per node), as obstacles (direct: "
+          "a refactorization; multigrid: a warm-started solve).")
       .def_property_readonly("replans", &Replanner::replans)
       .def_property_readonly("analyses", &Replanner::analyses)
       .def_property_readonly("last_flat_cells", &Replanner::last_flat_cells)

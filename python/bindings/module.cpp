@@ -7,7 +7,9 @@ PYBIND11_MODULE(_core, m) {
   hpfvva_py::bind_geometry(geometry);
   auto planner = m.def_submodule("planner", "Eq. (1)-(4): problems, solver, field, kinematic path (planner/)");
   hpfvva_py::bind_planner(planner);
+  hpfvva_py::bind_sensing(planner);
   auto control = m.def_submodule("control", "Eq. (5)-(18): models, reference fields, VVA, barrier, CVODE (control/)");
   hpfvva_py::bind_models(control);
+  hpfvva_py::bind_wind(control);
   hpfvva_py::bind_control(control);
 }

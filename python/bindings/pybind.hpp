@@ -12,7 +12,9 @@ namespace hpfvva_py {
 void bind_errors(py::module_& m);
 void bind_geometry(py::module_& m);
 void bind_planner(py::module_& m);
+void bind_sensing(py::module_& m);
 void bind_models(py::module_& m);
+void bind_wind(py::module_& m);
 void bind_control(py::module_& m);
 
 // N x cols float array, C order (converted before the GIL is released).

@@ -124,11 +124,11 @@ def solve(scenario: Scenario, vehicle: int = 0) -> Plan:
     spec = flight.field
     if spec.type not in PLANNER_FIELDS:
         raise error(scenario.path, flight.field_table, "type",
-                    f"`plan` needs a harmonic, directional or weighted field, got {spec.type!r}")
+                    f"`plan` needs a harmonic, drift, directional or weighted field, got {spec.type!r}")
     st = translate.planner_settings(scenario, flight)
     with translate.keyed(scenario, flight):
         result = _core.planner.plan(st)
-    reference = translate.harmonic_reference(flight, result.field, result.goal_radius)
+    reference = translate.harmonic_reference(flight, result.field, result.goal_radius, scenario)
     return Plan(scenario=scenario, flight=flight, field=Field(result.field, reference, spec, result.goal_radius),
                 result=result, path=np.asarray(result.points), arc_length=np.asarray(result.path.s),
                 shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st)
@@ -151,12 +151,12 @@ class ShippedPlan:
     def summary(self) -> dict[str, Any]:
         return self._summary
 
-    def for_flight(self, flight: Flight) -> ShippedPlan:
+    def for_flight(self, flight: Flight, scenario: Scenario | None = None) -> ShippedPlan:
         import copy
 
         out = copy.copy(self)
         out.flight = flight
-        reference = translate.harmonic_reference(flight, self.core, self.goal_radius)
+        reference = translate.harmonic_reference(flight, self.core, self.goal_radius, scenario)
         out.field = Field(self.core, reference, flight.field, self.goal_radius)
         return out
 

@@ -344,6 +344,7 @@ def run_figures(result):
             _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1],
                              "dynamic (solid) and kinematic (eq. 2) paths", stream=False)
             ax.plot(p[:, 0], p[:, 1], color="deepskyblue", lw=1.8, zorder=6, label="trajectory (dynamic)")
+            wind_arrows(ax, run)
             dev = run.summary_fields.get("field", {}).get("kinematic_deviation") if run.summary_fields else None
             if dev:
                 ax.set_title(f"{title}: deviation from the kinematic path max {dev['max']:.3g}, "
@@ -402,9 +403,51 @@ def run_figures(result):
         ax.grid(alpha=0.3)
         ax.set_title(f"{title} - velocity errors", fontsize=10)
         figs.append(("errors.png", fig))
+        if run.wind is not None:
+            figs.append(("wind.png", wind_figure(run, title)))
         for _, f in figs:
             f.tight_layout()
     return figs
+
+
+def wind_arrows(ax, run, z: float | None = None) -> None:
+    """The known wind on a top view: a coarse lattice of arrows over the axes' extent where it varies in space, one
+    arrow in the corner for a uniform mean; labelled with the largest speed."""
+    field = run.setup.simulation.wind
+    if field is None:
+        return
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    z = float(run.position[0, 2]) if z is None else z
+    top = float(field.max_known_speed())
+    if top == 0.0:
+        return
+    if field.has_spatial:
+        xs, ys = np.linspace(x0, x1, 16)[1:-1], np.linspace(y0, y1, 12)[1:-1]
+        gx, gy = np.meshgrid(xs, ys)
+        pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
+        w = np.asarray(field.knowns(np.ascontiguousarray(pts)))
+        ax.quiver(pts[:, 0], pts[:, 1], w[:, 0], w[:, 1], color="white", alpha=0.85, zorder=5, width=0.003,
+                  scale=top * 18, label=f"wind (known), max {top:.3g}")
+    else:
+        w = field.mean
+        size = 0.12 * max(x1 - x0, y1 - y0)
+        h = np.hypot(w[0], w[1])
+        if h == 0:
+            return
+        cx, cy = x0 + 0.12 * (x1 - x0), y0 + 0.12 * (y1 - y0)
+        ax.annotate("", xy=(cx + size * w[0] / h, cy + size * w[1] / h), xytext=(cx, cy), zorder=6,
+                    arrowprops={"arrowstyle": "-|>", "color": "steelblue", "lw": 2})
+        ax.text(cx, cy, f"wind {top:.3g}", fontsize=7, color="steelblue", va="top")
+
+
+def wind_figure(run, title: str):
+    """The wind the vehicle met against time (gusts included), its components and magnitude."""
+    w = run.wind
+    t = run.t
+    series = [(w[:, i], f"w_{a}", "-") for i, a in enumerate("xyz")]
+    series.append((np.linalg.norm(w, axis=1), "|w|", "k:"))
+    return _time_figure(t, series, "wind [m/s]", f"{title} - wind met (P' = G + w)")
 
 
 def _projections(run, title: str, target) -> object:
@@ -430,6 +473,7 @@ def _projections(run, title: str, target) -> object:
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(alpha=0.3)
         ax.set_title(f"{a}-{b} projection", fontsize=10)
+    wind_arrows(axes[0], run)
     axes[0].legend(fontsize=7)
     fig.suptitle(f"{title} - projections (equal scale)", fontsize=10)
     return fig
@@ -537,6 +581,79 @@ def multi_figures(result):
     return figs
 
 
+_KNOWN_COLOURS = {"unseen": (0.80, 0.80, 0.80), "unseen obstacle": (0.62, 0.62, 0.66), "free": (1.0, 1.0, 1.0),
+                  "occupied": (0.1, 0.1, 0.1)}
+
+
+def known_image(km, t: float | None = None) -> tuple[np.ndarray, list[float]]:
+    """An RGB top view of a known map (at time t: the nodes seen by then; None: at the end) and its extent. In 3-D
+    a column is occupied where any of its seen nodes is, free where all its seen nodes are free."""
+    g = km.grid
+    seen_at = np.asarray(km.seen_time)
+    state = np.asarray(km.state).copy()
+    if t is not None:
+        state[(seen_at < 0) | (seen_at > t)] = 0
+    truth = np.asarray(km.truth).astype(bool)
+    if g.dims == 3:
+        occ = (state == 2).any(axis=2)
+        seen = (state > 0).any(axis=2)
+        truth = truth.any(axis=2)
+        flat = np.where(occ, 2, np.where(seen, 1, 0))
+    else:
+        flat = state
+    rgb = np.empty((*flat.shape, 3))
+    rgb[...] = _KNOWN_COLOURS["unseen"]
+    rgb[(flat == 0) & truth] = _KNOWN_COLOURS["unseen obstacle"]
+    rgb[flat == 1] = _KNOWN_COLOURS["free"]
+    rgb[flat == 2] = _KNOWN_COLOURS["occupied"]
+    h = g.spacing
+    extent = [g.lower[0] - h / 2, g.upper[0] + h / 2, g.lower[1] - h / 2, g.upper[1] + h / 2]
+    return np.transpose(rgb, (1, 0, 2)), extent
+
+
+def known_map_figures(result):
+    """known-map.png (known-map-NAME.png per vehicle when each has its own map): what was seen (free white,
+    occupied black, unseen grey, obstacles never seen darker grey), the flown path, and kinematic paths replanned
+    at a few moments."""
+    sc = result.scenario
+    runs = result.runs
+    groups = [runs] if sc.sensing.share or not result.multi else [[r] for r in runs]
+    figs = []
+    for group in groups:
+        km = group[0].sensing.known_map
+        fig, ax = plt.subplots(figsize=(7.5, 6.5))
+        img, extent = known_image(km)
+        ax.imshow(img, origin="lower", extent=extent, interpolation="nearest", zorder=0)
+        colours = plt.cm.viridis(np.linspace(0.1, 0.9, 4))
+        for r in group:
+            rec = r.sensing
+            paths = rec.paths
+            pick = [paths[k] for k in np.unique(np.linspace(0, len(paths) - 1, min(4, len(paths))).astype(int))]
+            for (t, pts), c in zip(pick, colours, strict=False):
+                ax.plot(pts[:, 0], pts[:, 1], "--", color=c, lw=1.1, zorder=3, label=f"replanned at t = {t:.3g}")
+                ax.plot(pts[0, 0], pts[0, 1], "o", color=c, ms=4, zorder=4)
+            p = r.position
+            ax.plot(p[:, 0], p[:, 1], color="orangered", lw=1.8, zorder=5,
+                    label=f"flown{' (' + r.setup.vehicle.name + ')' if result.multi else ''}")
+            ax.plot(p[0, 0], p[0, 1], "o", color="orangered", mec="black", zorder=6)
+            tgt = _target_point(r)
+            if tgt is not None:
+                ax.plot(tgt[0], tgt[1], "*", color="gold", mec="black", ms=13, zorder=6)
+        s = group[0].sensing.summary(group[0])
+        ax.set_title(f"{sc.title}: known map at the end - {100 * s['known_fraction']:.1f}% of the grid seen, "
+                     f"{s['replans']} replans", fontsize=9)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal")
+        handles = [patches.Patch(color=_KNOWN_COLOURS[k], label=k) for k in _KNOWN_COLOURS]
+        ax.legend(handles=ax.get_legend_handles_labels()[0] + handles, fontsize=7, loc="upper right",
+                  framealpha=0.85)
+        fig.tight_layout()
+        name = "known-map.png" if len(groups) == 1 else f"known-map-{group[0].setup.vehicle.name}.png"
+        figs.append((name, fig))
+    return figs
+
+
 def animation(result, frames: int = 120):
     """A top view (x-y) of the run as a matplotlib animation: trajectories growing, vehicles as markers (with
     their radius for several vehicles). Returns (figure, animation); outputs.write_animation writes it."""
@@ -547,7 +664,12 @@ def animation(result, frames: int = 120):
     t = max((r.t for r in runs), key=len)
     idx = np.unique(np.linspace(0, len(t) - 1, min(frames, len(t))).astype(int))
     fig, ax = plt.subplots(figsize=(6.5, 5.5))
-    if sc.world is not None:
+    known = runs[0].sensing.known_map if sc.sensing is not None else None
+    backdrop = None
+    if known is not None:  # the map filling in (the first vehicle's, or the shared one)
+        img, extent = known_image(known, float(t[0]))
+        backdrop = ax.imshow(img, origin="lower", extent=extent, interpolation="nearest", zorder=0)
+    elif sc.world is not None:
         _draw_obstacles_2d(ax, sc.world)
     allp = np.vstack([r.position[:, :2] for r in runs])
     lo, hi = allp.min(axis=0), allp.max(axis=0)
@@ -587,6 +709,8 @@ def animation(result, frames: int = 120):
             if ring is not None:
                 ring.center = (p[-1, 0], p[-1, 1])
         title.set_text(f"{sc.title}: t = {t[j]:.2f}")
+        if backdrop is not None:
+            backdrop.set_data(known_image(known, float(t[j]))[0])
         return [*lines, *dots, title]
 
     return fig, FuncAnimation(fig, draw, frames=len(idx), blit=False)

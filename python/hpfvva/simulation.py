@@ -5,6 +5,7 @@ a Replanner that keeps the factorization's symbolic analysis. Results are plain 
 from __future__ import annotations
 
 import itertools
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -53,12 +54,12 @@ def setup_vehicle(sc: Scenario, flight: Flight, plan: Any = None) -> VehicleSetu
     cs = translate.controller_settings(sc, flight, m)
     p = None
     if flight.field.type in PLANNER_FIELDS:
-        p = solve(sc, flight.index) if plan is None else plan.for_flight(flight)
+        p = solve(sc, flight.index) if plan is None else plan.for_flight(flight, sc)
         reference = p.field.reference
     else:
         reference = translate.analytic_reference(flight)
     reference = translate.loiter(sc, flight, m, reference)
-    return VehicleSetup(flight, m, reference, p, lam0, u0, cs, translate.simulation_settings(sc, m))
+    return VehicleSetup(flight, m, reference, p, lam0, u0, cs, translate.simulation_settings(sc, m, flight))
 
 
 @dataclass(repr=False)
@@ -73,6 +74,7 @@ class Run:
     summary_fields: dict[str, Any] = field(default_factory=dict)
     arrival_time: float | None = None  # first time within goal_tolerance (None: never)
     at_rest_short: float | None = None  # the distance, when the vehicle ended at rest short of its target
+    sensing: Any = None  # with [sensing]: a Sensed (what the vehicle saw and how it replanned)
 
     def __repr__(self) -> str:
         return (f"Run({self.setup.vehicle.name}, {self.status}, final distance {float(self.result.distance[-1]):.4g},"
@@ -117,15 +119,32 @@ class Run:
         n = self.noise
         return self.control if n is None else self.control + n
 
+    @property
+    def wind(self) -> np.ndarray | None:
+        """With [wind]: w(P, t) at each row, gusts included (P' = G + w); None without."""
+        w = np.asarray(self.result.wind)
+        return w if w.size else None
+
+    @property
+    def control_effort(self) -> float:
+        """The integral of |u|^2 over the run, u the control the actuators receive (u + n with noise), by the
+        trapezoidal rule over the output rows."""
+        u2 = np.sum(self.applied_control ** 2, axis=1)
+        t = self.t
+        return float(np.sum(0.5 * (u2[1:] + u2[:-1]) * np.diff(t))) if len(t) > 1 else 0.0
+
     def header(self) -> list[str]:
         m = self.setup.model
         applied = [f"{c}_applied" for c in m.control_names] if self.noise is not None else []
-        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied]
+        wind = ["wind_x", "wind_y", "wind_z"] if self.wind is not None else []
+        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied, *wind]
 
     def table(self) -> np.ndarray:
         cols = [self.t, self.rows]
         if self.noise is not None:
             cols.append(self.applied_control)
+        if self.wind is not None:
+            cols.append(self.wind)
         return np.column_stack(cols)
 
     def summary(self) -> dict[str, Any]:
@@ -256,7 +275,7 @@ def run(scenario: Scenario, plans: dict[int, Any] | None = None) -> RunResult:
     obstacles = translate.obstacles(scenario)
     plans = plans or {}
     setups = [setup_vehicle(scenario, f, plans.get(f.index)) for f in scenario.flights]
-    if not scenario.multi:
+    if not scenario.multi and scenario.sensing is None:
         stepper = _stepper(scenario, setups[0], obstacles)
         stepper.advance(setups[0].simulation.t_end)
         return RunResult(scenario, [_finish(scenario, setups[0], stepper.result(), obstacles)])
@@ -281,56 +300,189 @@ def tie_break(own: np.ndarray, other: np.ndarray, own_radius: float, other_radiu
     return centre, other_radius + delta
 
 
+@dataclass(repr=False)
+class Sensed:
+    """One sensing vehicle's flight on what it saw (contract v2, "Unknown environments"): its known map (shared
+    with the others when [sensing] share), its replans and a few of the kinematic paths it replanned."""
+
+    known_map: Any  # _core.planner.KnownMap
+    shared: bool
+    replans: int = 0
+    replan_seconds: float = 0.0  # over every replan
+    method: str = "direct"  # the replans' solver
+    iterations: int = 0  # multigrid: CG iterations over every replan
+    unreachable_at: float | None = None  # when the map showed the goal cut off (unknown = "free" only)
+    unreachable_fraction: float | None = None  # the known fraction then
+    paths: list[tuple[float, np.ndarray]] = field(default_factory=list)  # (t, kinematic path from P(t))
+    last_field: Any = None  # the field of the last replan
+
+    def summary(self, run: Run) -> dict[str, Any]:
+        p = run.position
+        flown = float(np.sum(np.linalg.norm(np.diff(p[:, : self.known_map.grid.dims], axis=0), axis=1)))
+        full = run.setup.plan.result.path.length if run.setup.plan is not None else None
+        return {"replans": self.replans, "known_fraction": float(self.known_map.known_fraction),
+                "path_length": flown, "replan_seconds": self.replan_seconds / max(self.replans, 1),
+                "replan_method": self.method,
+                "replan_iterations": self.iterations / max(self.replans, 1) if self.method == "multigrid" else None,
+                "full_knowledge_path_length": full,
+                "flown_over_full_knowledge": flown / full if full else None,
+                "shared": self.shared, "unreachable_at": self.unreachable_at}
+
+
+def _sensing_setup(sc: Scenario, setups: list[VehicleSetup]) -> tuple[list[Any], list[Any], Any]:
+    """The known maps (one, shared, or one per vehicle), a Replanner per vehicle on the world without its
+    obstacles (every obstacle the vehicle knows comes from its map), and the sensor's settings."""
+    world = sc.world
+    g = translate.grid(sc)
+    margin = world.margin if world.margin is not None else _core.planner.default_margin(g)
+    truth = np.asarray(_core.geometry.mark_nodes(g, translate.obstacles(sc), margin))
+    n_maps = 1 if sc.sensing.share else len(setups)
+    maps = [_core.planner.KnownMap(g, truth) for _ in range(n_maps)]
+    replanners = []
+    for s in setups:
+        st = translate.planner_settings(sc, s.vehicle)
+        st.obstacles = []  # unknown space is free (or blocked) per [sensing] unknown; what is seen comes per node
+        if sc.solver.method == "auto":  # warm-started multigrid replans: 5x to 10x faster than refactorizations
+            st.method = _core.planner.SolverMethod.multigrid  # (bench/sensing.py, docs/sensing.md)
+        with translate.keyed(sc, s.vehicle):
+            replanners.append(_core.planner.Replanner(st))
+    sensor = _core.planner.SensorSettings()
+    sensor.range, sensor.fov = sc.sensing.range, sc.sensing.fov
+    return maps, replanners, sensor
+
+
+def _reachable(field: Any, position: np.ndarray, dims: int) -> bool:
+    """Whether a node within two cells of the position is connected to the goal (W > 0) on this field."""
+    g = field.grid
+    idx = np.round((position[:dims] - np.asarray(g.lower)[:dims]) / g.spacing).astype(int)
+    w = np.asarray(field.log_attraction())
+    sl = tuple(slice(max(0, i - 2), min(n, i + 3)) for i, n in zip(idx, w.shape, strict=True))
+    return bool(np.isfinite(w[sl]).any())
+
+
 def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> RunResult:
     dims = sc.world.dims if sc.world is not None else 3
     replanners: dict[int, Any] = {}
+    sensing = sc.sensing
+    sensed: dict[int, Sensed] = {}
     for i, s in enumerate(setups):
         if s.vehicle.avoid:
             if s.plan is None or s.vehicle.field.type != "harmonic":
                 raise error(sc.path, s.vehicle.table, "avoid", "a vehicle that avoids the others needs a harmonic "
                                                                "field (replanned around them)")
-            with translate.keyed(sc, s.vehicle):
-                replanners[i] = _core.planner.Replanner(translate.planner_settings(sc, s.vehicle))
+            if sensing is None:
+                with translate.keyed(sc, s.vehicle):
+                    replanners[i] = _core.planner.Replanner(translate.planner_settings(sc, s.vehicle))
+    if sensing is not None:
+        maps, sensing_replanners, sensor = _sensing_setup(sc, setups)
+        for i in range(len(setups)):
+            replanners[i] = sensing_replanners[i]
+            sensed[i] = Sensed(maps[0 if sensing.share else i], sensing.share)
     t_end, dt = setups[0].simulation.t_end, setups[0].simulation.output_dt
-    seg = (max(1, min(round(1.0 / (setups[i].vehicle.replan_rate * dt)) for i in replanners)) if replanners
-           else max(1, round(t_end / dt))) * dt
+    rates = [setups[i].vehicle.replan_rate for i in replanners if setups[i].vehicle.avoid]
+    if sensing is not None:
+        rates.append(sensing.rate)
+    seg = (max(1, min(round(1.0 / (rate * dt)) for rate in rates)) if rates else max(1, round(t_end / dt))) * dt
 
-    def replanned(i: int, positions: list[np.ndarray]) -> Any:
+    def replanned(i: int, positions: list[np.ndarray], t: float = 0.0) -> Any:
         """Vehicle i's field with every other vehicle, where it is now, as a sphere of its radius (grown by i's
-        own in the core), with the tie-break of passing right (docs/controller.md)."""
-        others = [j for j in range(len(setups)) if j != i]
+        own in the core), with the tie-break of passing right (docs/controller.md) when it avoids them, and with
+        what it has seen as obstacles when it senses."""
         centres, radii = [], []
-        for j in others:
-            c, r = tie_break(positions[i], positions[j], setups[i].vehicle.radius, setups[j].vehicle.radius)
-            centres.append(translate._pad3(c[:dims]))
-            radii.append(r)
-        field = replanners[i].replan(centres, radii)
-        ref = translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius)
+        if setups[i].vehicle.avoid:
+            for j in (j for j in range(len(setups)) if j != i):
+                c, r = tie_break(positions[i], positions[j], setups[i].vehicle.radius, setups[j].vehicle.radius)
+                centres.append(translate._pad3(c[:dims]))
+                radii.append(r)
+        blocked = None
+        if i in sensed:
+            blocked = sensed[i].known_map.blocked(sensing.unknown == "obstacle")
+        field = replanners[i].replan(centres, radii, blocked)
+        if i in sensed:
+            _after_sensing_replan(i, field, positions[i], t)
+        ref = translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius, sc)
         return translate.loiter(sc, setups[i].vehicle, setups[i].model, ref)
 
+    def _after_sensing_replan(i: int, field: Any, position: np.ndarray, t: float) -> None:
+        rec = sensed[i]
+        rec.replans += 1
+        rec.last_field = field
+        if rec.replans & (rec.replans - 1) == 0:  # replans 1, 2, 4, 8, ...: a kinematic path from P(t)
+            path = _core.planner.integrate_path(field, [], translate._pad3(position[:dims]),
+                                                translate._pad3(setups[i].vehicle.field.goal),
+                                                replanners[i].goal_radius, _core.planner.PathSettings())
+            rec.paths.append((t, np.asarray(path.points)[:, :dims]))
+        if sensing.unknown == "free" and rec.unreachable_at is None and not _reachable(field, position, dims):
+            rec.unreachable_at, rec.unreachable_fraction = t, float(rec.known_map.known_fraction)
+
+    def sense(i: int, position: np.ndarray, lam: np.ndarray, t: float) -> bool:
+        """Vehicle i looks along its direction of flight; whether what it saw changes what its planner blocks."""
+        heading = np.asarray(setups[i].model.global_velocity(lam))
+        _, occupied, free = sensed[i].known_map.sense(translate._pad3(position), translate._pad3(heading), sensor,
+                                                      t)
+        return occupied > 0 or (sensing.unknown == "obstacle" and free > 0)
+
     start = [s.vehicle.position for s in setups]
-    for i in replanners:  # the field each avoiding vehicle starts on already knows the others
+    if sensing is not None:
+        for i in sensed:
+            sense(i, start[i], setups[i].lam0, 0.0)
+    for i in replanners:  # the field each replanning vehicle starts on already knows the others, and its map
         setups[i].reference = replanned(i, start)
     if sc.simulation.noise is not None:  # an independent noise stream per vehicle
         for i, s in enumerate(setups):
             s.simulation.noise_seed = (s.simulation.noise_seed + 7919 * i) & (2**64 - 1)
     steppers = [_stepper(sc, s, obstacles) for s in setups]
-    next_replan = {i: 1.0 / setups[i].vehicle.replan_rate for i in replanners}
+    next_replan = {i: 1.0 / setups[i].vehicle.replan_rate for i in replanners if setups[i].vehicle.avoid}
+    next_look = 1.0 / sensing.rate if sensing is not None else math.inf
+    held = set()  # sensing vehicles whose goal proved unreachable: their runs end there
     t = 0.0
     while t < t_end - 1e-9 * t_end:
         target = min(t + seg, t_end)
-        positions = [st.state[:3] for st in steppers]
-        for i in replanners:
-            if not steppers[i].ended and t >= next_replan[i] - 1e-9:
-                steppers[i].set_field(replanned(i, positions))
-                next_replan[i] += 1.0 / setups[i].vehicle.replan_rate
-        for st in steppers:
-            st.advance(target)
+        states = [np.asarray(st.state) for st in steppers]
+        positions = [y[:3] for y in states]
+        due = {i for i in next_replan if not steppers[i].ended and t >= next_replan[i] - 1e-9}
+        for i in due:
+            next_replan[i] += 1.0 / setups[i].vehicle.replan_rate
+        if sensing is not None and t >= next_look - 1e-9:
+            next_look += 1.0 / sensing.rate
+            changed = {i for i in sensed if i not in held and not steppers[i].ended
+                       and sense(i, positions[i], states[i][3:3 + len(setups[i].lam0)], t)}
+            if sensing.share and changed:
+                changed = {i for i in sensed if i not in held and not steppers[i].ended}
+            due |= changed
+        for i in sorted(due):
+            steppers[i].set_field(replanned(i, positions, t))
+            if i in sensed and sensed[i].unreachable_at is not None:
+                held.add(i)
+        for i, st in enumerate(steppers):
+            if i not in held:
+                st.advance(target)
         t = target
+        if held and all(i in held or st.ended for i, st in enumerate(steppers)):
+            break
         if sc.simulation.stop_on_arrival and all(
                 st.min_distance <= sc.simulation.goal_tolerance for st in steppers):
             break  # every vehicle has arrived (to within this segment)
     runs = [_finish(sc, s, st.result(), obstacles) for s, st in zip(setups, steppers, strict=True)]
+    for i, rec in sensed.items():
+        run = runs[i]
+        run.sensing = rec
+        if rec.unreachable_at is not None:
+            p = run.position[-1]
+            run.status = "trapped"
+            run.message = (f"the goal is unreachable: on the map seen by t = {rec.unreachable_at:g} "
+                           f"({100 * rec.unreachable_fraction:.1f}% of the grid known) no free route leads from P = "
+                           f"({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) to it")
+        elif (sensing.unknown == "obstacle" and run.status != "converged"
+              and not _reachable(rec.last_field, run.position[-1], dims)):
+            note = (f"on the map seen ({100 * rec.known_map.known_fraction:.1f}% of the grid known), with unknown "
+                    "space an obstacle, no seen free route leads to the goal")
+            run.message = f"{run.message}; {note}" if run.message else note
+        rec.replan_seconds = replanners[i].seconds
+        rec.method, rec.iterations = replanners[i].method.name, int(replanners[i].iterations)
+        _summarise(run, obstacles)
+    if not sc.multi:
+        return RunResult(sc, runs)
     # Separation on the common output times (a vehicle whose run ended stays where it ended).
     n_rows = max(len(r.t) for r in runs)
     pos = []
@@ -344,7 +496,8 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
                   else np.zeros((n_rows, 0)))
     names = [s.vehicle.name for s in setups]
     _collisions(runs, pairs, separation, names, obstacles)
-    replanning = {names[i]: {"rate": setups[i].vehicle.replan_rate, "replans": rp.replans,
+    replanning = {names[i]: {"rate": sensing.rate if i in sensed else setups[i].vehicle.replan_rate,
+                             "replans": rp.replans,
                              "method": rp.method.name, "symbolic_analyses": rp.analyses,
                              "iterations": rp.iterations if rp.method.name == "multigrid" else None,
                              "seconds": rp.seconds, "replan_seconds": rp.seconds / max(rp.replans, 1),

@@ -99,9 +99,12 @@ def set_key(sc: Scenario, key: str, value: Any) -> None:
 
 
 def set_seed(sc: Scenario, seed: int) -> None:
-    """Every seed of the scenario (the noise generator's) to `seed`; a scenario without noise has none."""
+    """Every seed of the scenario (the control noise's, the wind turbulence's) to `seed`; a scenario with neither
+    has none."""
     if sc.simulation.noise is not None:
         sc.simulation.noise.seed = int(seed)
+    if sc.wind is not None and sc.wind.turbulence is not None:
+        sc.wind.seed = int(seed)
 
 
 def parse_values(text: str) -> list[Any]:
@@ -134,11 +137,14 @@ def _field_key(sc: Scenario, index: int) -> str:
     """What a vehicle's field depends on: the world, the solver and the planner field's keys (not the reference
     keys; the start too for eq. (4), where V = 1 at the start)."""
     f = sc.flights[index]
-    spec = f.field.model_dump(mode="json", exclude=REFERENCE_ONLY)
+    drift = f.field.type == "drift"  # planned with the known wind, at its speed
+    spec = f.field.model_dump(mode="json", exclude=REFERENCE_ONLY - {"speed"} if drift else REFERENCE_ONLY)
     parts = {"world": sc.world.model_dump(mode="json") if sc.world else None,
              "solver": sc.solver.model_dump(mode="json"), "field": spec}
     if f.field.type == "weighted":
         parts["start"] = [float(x) for x in f.position]
+    if drift:  # the gusts are not known to the planner
+        parts["wind"] = sc.wind.model_dump(mode="json", include={"mean", "file"})
     return json.dumps(parts, sort_keys=True)
 
 
@@ -152,7 +158,8 @@ _CACHE: dict[str, tuple[bytes, dict]] = {}
 def _row(res: Any, fleet: bool) -> dict[str, Any]:
     s = res.summary()
     row = {"status": s["status"], "final_distance": s["final_distance"], "t_final": s["t_final"],
-           "arrival_time": s["arrival_time"], "min_clearance": s["min_clearance"],
+           "arrival_time": s["arrival_time"], "control_effort": s["control_effort"],
+           "min_clearance": s["min_clearance"],
            "max_abs_control": max(s["max_abs_control"].values()) if s["max_abs_control"] else None,
            "message": s.get("message")}
     if fleet:
@@ -281,8 +288,8 @@ def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, s
           jobs: int | None = None, client: Any = None, progress: bool | None = None):
     """Fly `scenario` once per combination of the varied values (the cartesian product, keys in the order given)
     and seeds. Returns a pandas DataFrame, one row per run in that order: a column per varied key (its dotted
-    name), seed, status, final_distance, t_final, arrival_time, min_clearance, max_abs_control (the largest over
-    every control), wall_seconds and message (the reason, for a failed run); with several vehicles also
+    name), seed, status, final_distance, t_final, arrival_time, control_effort, min_clearance, max_abs_control (the
+    largest over every control), wall_seconds and message (the reason, for a failed run); with several vehicles also
     min_separation and <vehicle>.status, <vehicle>.final_distance.
 
     jobs: worker processes (default: every core; 1 runs in this process). client: a dask.distributed.Client,
@@ -351,16 +358,20 @@ def wilson(successes: int, n: int, confidence: float = 0.95) -> tuple[float, flo
 
 
 def summarize(df, varied: list[str]) -> dict[str, Any]:
-    """sweep.json: counts by status overall and per varied value, and the success rate (status converged) with
-    Wilson's 95% interval, overall and per varied value."""
+    """sweep.json: counts by status overall and per varied value, the success rate (status converged) and the
+    arrival rate (arrival_time not null: within goal_tolerance at some time), each with Wilson's 95% interval,
+    overall and per varied value."""
 
     def block(sub) -> dict[str, Any]:
         n = int(len(sub))
         ok = int((sub["status"] == "converged").sum())
         lo, hi = wilson(ok, n)
+        arrived = int(sub["arrival_time"].notna().sum()) if "arrival_time" in sub else 0
+        alo, ahi = wilson(arrived, n)
         fd = sub["final_distance"].dropna()
         return {"runs": n, "status": {str(k): int(v) for k, v in sub["status"].value_counts().items()},
                 "success_rate": ok / n if n else None, "success_ci95": [lo, hi],
+                "arrival_rate": arrived / n if n else None, "arrival_ci95": [alo, ahi],
                 "final_distance": {"median": float(fd.median()) if len(fd) else None,
                                    "max": float(fd.max()) if len(fd) else None}}
 
@@ -382,7 +393,8 @@ def figures(df, varied: list[str]) -> list[tuple[str, Any]]:
     import matplotlib.pyplot as plt
 
     figs = []
-    outcomes = [c for c in ("final_distance", "arrival_time", "min_clearance", "max_abs_control", "t_final")
+    outcomes = [c for c in ("final_distance", "arrival_time", "control_effort", "min_clearance", "max_abs_control",
+                            "t_final")
                 if c in df and df[c].notna().any()]
     statuses = sorted(df["status"].unique())
     colors = {s: plt.cm.tab10(i % 10) for i, s in enumerate(statuses)}

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from . import _core
-from .scenario import Flight, Scenario, World, error
+from .scenario import PLANNER_FIELDS, Flight, Scenario, World, error
 from .scenario import maps as _maps
 from .scenario.load import map_extent
 
@@ -36,6 +36,9 @@ SETTING_KEYS: dict[str, tuple[str, str | None]] = {
     "atol": ("simulation", "atol"), "local_state": ("vehicle", "state"), "control": ("vehicle", "control"),
     "u_min": ("controller", "u_min"), "u_max": ("controller", "u_max"), "model": ("vehicle", "model"),
     "method": ("solver", "method"), "tolerance": ("solver", "tolerance"),
+    "drift_gain": ("field", "drift_gain"), "intensity": ("wind", "intensity"),
+    "length_scale": ("wind", "length_scale"), "mean": ("wind", "mean"), "file": ("wind", "file"),
+    "airspeed": ("field", "speed"),
 }
 
 
@@ -63,7 +66,7 @@ def keyed(sc: Scenario, flight: Flight | None = None) -> Iterator[None]:
         if head == "params":
             where, key = "vehicle", setting
         key = key or setting
-        table = {"world": "world", "simulation": "simulation", "solver": "solver"}.get(where)
+        table = {"world": "world", "simulation": "simulation", "solver": "solver", "wind": "wind"}.get(where)
         if table is None:
             f = flight or sc.flights[0]
             table = {"vehicle": f.table, "field": f.field_table, "controller": f.controller_table}[where]
@@ -132,7 +135,7 @@ def check(sc: Scenario) -> None:
                     raise error(sc.path, f.field_table, "goal", f"lies outside the world {box}: {_fmt(goal)}")
                 if obs and geometry.signed_distances(obs, goal[None, :])[0] <= 0.0:
                     raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
-        if any(f.field.type in ("harmonic", "directional", "weighted") for f in sc.flights):
+        if any(f.field.type in PLANNER_FIELDS for f in sc.flights):
             check_grid_memory(sc, g)
     models = []
     for f in sc.flights:
@@ -141,6 +144,10 @@ def check(sc: Scenario) -> None:
         controller_settings(sc, f, m)
         models.append(m)
     check_output_memory(sc, models)
+    if sc.wind is not None:  # the core's checks of the wind (the gusts' sample count), before anything is solved
+        t_end = sc.simulation.t_end or control.SimulationSettings().t_end
+        for f in sc.flights:
+            wind_field(sc, f, t_end)
     if sc.simulation.noise is not None:
         for f in sc.flights:
             _named(sc, "simulation.noise", "std", sc.simulation.noise.std, list(model(sc, f).control_names), 0.0,
@@ -283,8 +290,13 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
         st.goal_radius = spec.goal_radius
     if world.margin is not None:
         st.margin = world.margin
-    if spec.type == "harmonic" and spec.formulation is not None:
+    if spec.type in ("harmonic", "drift") and spec.formulation is not None:
         st.formulation = planner.Formulation.__members__[spec.formulation]
+    if spec.type == "drift":
+        st.drift = True
+        st.drift_gain = spec.drift_gain
+        st.drift_speed = spec.speed
+        st.drift_wind = node_winds(sc, flight, st.grid).ravel()
     st.method = solver_method(sc)
     if sc.solver.tolerance is not None:
         st.tolerance = sc.solver.tolerance
@@ -304,12 +316,83 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
     return st
 
 
-def harmonic_reference(flight: Flight, field: Any, goal_radius: float) -> Any:
-    """The reference velocity of eq. (1), (3) or (4): speed * ramp * (-grad V / |grad V|)."""
+def harmonic_reference(flight: Flight, field: Any, goal_radius: float, sc: Scenario | None = None) -> Any:
+    """The reference velocity of eq. (1), (3) or (4): speed * ramp * (-grad V / |grad V|); a drift field's at the
+    airspeed `speed` through the known wind (the wind triangle; sc: the scenario that has the wind)."""
     spec = flight.field
     altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
-    return control.HarmonicReference(field, _pad3(spec.goal), goal_radius, spec.speed, spec.slow_radius, altitude,
-                                     spec.altitude_gain)
+    ref = control.HarmonicReference(field, _pad3(spec.goal), goal_radius, spec.speed, spec.slow_radius, altitude,
+                                    spec.altitude_gain)
+    if spec.type == "drift":
+        if sc is None:
+            raise ValueError("harmonic_reference: a drift field's reference needs the scenario (its wind)")
+        ref.fly_airspeed(known_wind(sc))
+    return ref
+
+
+# ---- the wind ----------------------------------------------------------------------------------------------
+
+
+def known_wind(sc: Scenario) -> Any:
+    """The mean and spatial wind of [wind] as a core WindField, without gusts (what the controller and the drift
+    planner know); None without [wind]."""
+    w = sc.wind
+    if w is None:
+        return None
+    with keyed(sc):
+        field = control.WindField(_pad3(w.mean) if w.mean is not None else [0.0, 0.0, 0.0])
+        if w.data is not None:
+            d = w.data
+            field.set_spatial(d.dims, _pad3(d.lower), _pad3(list(d.spacing) + [1.0] * (3 - d.dims)), *d.w)
+    return field
+
+
+def wind_field(sc: Scenario, flight: Flight, t_end: float) -> Any:
+    """The whole wind vehicle `flight` flies in: known_wind plus the Dryden gusts, seeded per vehicle (seed + 7919
+    x index, as the control noise), their time scale L / V from the vehicle's field speed."""
+    w = sc.wind
+    field = known_wind(sc)
+    if field is None or w.turbulence is None:
+        return field
+    st = control.DrydenSettings()
+    st.intensity = w.intensity
+    if w.length_scale is not None:
+        st.length_scale = w.length_scale
+    st.airspeed = abs(flight.field.speed) if flight.field.speed != 0 else 1.0
+    st.seed = ((int(w.seed) if w.seed is not None else st.seed) + 7919 * flight.index) & (2**64 - 1)
+    st.t_end = t_end
+    with keyed(sc, flight):
+        field.set_turbulence(st)
+    return field
+
+
+def node_winds(sc: Scenario, flight: Flight, g: Any) -> np.ndarray:
+    """The known wind at every node of grid g (N x 3; a 2-D world's nodes at the vehicle's altitude)."""
+    world = sc.world
+    axes = [world.lower[k] + world.resolution * np.arange(n) for k, n in enumerate(g.shape)]
+    pts = np.stack([a.ravel() for a in np.meshgrid(*axes, indexing="ij")], axis=1)
+    if world.dims == 2:
+        spec = flight.field
+        altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
+        pts = np.column_stack([pts, np.full(len(pts), altitude)])
+    return known_wind(sc).knowns(np.ascontiguousarray(pts))
+
+
+def wind_warnings(sc: Scenario) -> list[str]:
+    """Contract v2: a known wind as fast as a vehicle's field speed is not bad input, but it is said: against it
+    the vehicle cannot make way, and the goal may be unreachable upwind."""
+    wind = known_wind(sc)
+    if wind is None:
+        return []
+    top = wind.max_known_speed()
+    out = []
+    for f in sc.flights:
+        if top >= abs(f.field.speed):
+            who = f"vehicle {f.name}" if sc.multi else "the vehicle"
+            out.append(f"{sc.path}: [wind]: the known wind reaches {top:.4g}, at least {who}'s field speed "
+                       f"{abs(f.field.speed):g}: flying against it the vehicle cannot make way, and the goal may be "
+                       "unreachable upwind")
+    return out
 
 
 def analytic_reference(flight: Flight) -> Any:
@@ -331,7 +414,7 @@ def loiter(sc: Scenario, flight: Flight, m: Any, reference: Any) -> Any:
     loiters there, on a circle of params.loiter_radius (default half of goal_tolerance) at its stall speed; the
     reference is wrapped so (other fields and vehicles that can hover: unchanged)."""
     spec = flight.field
-    if m.stall_speed <= 0 or spec.type not in ("harmonic", "directional", "weighted", "attractor"):
+    if m.stall_speed <= 0 or spec.type not in (*PLANNER_FIELDS, "attractor"):
         return reference
     radius = m.loiter_radius if m.loiter_radius > 0 else 0.5 * sc.simulation.goal_tolerance
     if spec.type == "attractor":
@@ -406,6 +489,8 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
         cs.barrier_gain = c.barrier_gain
     if c.feed_forward is not None:
         cs.feed_forward = c.feed_forward
+    if c.wind_compensation is not None:
+        cs.wind_compensation = c.wind_compensation
     u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
     u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
     _, u0 = initial_state(sc, flight, m)
@@ -420,12 +505,14 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
     return cs
 
 
-def simulation_settings(sc: Scenario, m: Any) -> Any:
+def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None) -> Any:
     sim = sc.simulation
     ss = control.SimulationSettings()
     for key in ("t_end", "output_dt", "rtol", "atol"):
         if getattr(sim, key) is not None:
             setattr(ss, key, getattr(sim, key))
+    if sc.wind is not None:
+        ss.wind = wind_field(sc, flight or sc.flights[0], ss.t_end)
     ss.output_dt = min(ss.output_dt, ss.t_end)
     if sim.jacobian is not None:
         ss.exact_jacobian = sim.jacobian == "exact"

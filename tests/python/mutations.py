@@ -15,7 +15,8 @@ from hypothesis import strategies as st
 ROOT = Path(__file__).resolve().parents[2]
 # Bundled scenarios that run in well under a second: the fuzz cost is in the runs that pass validation.
 FAST = ["paper/fig25-29-spherical-target.toml", "paper/fig14-20-fixed-wing-line.toml", "weighted-detour.toml",
-        "maze-2d.toml", "paper/fig30-33-spherical-bounded.toml", "paper/fig47-48-underactuated.toml"]
+        "maze-2d.toml", "paper/fig30-33-spherical-bounded.toml", "paper/fig47-48-underactuated.toml",
+        "wind/crosswind-line.toml"]
 
 EXTREMES: list[Any] = [0, -1, 1, 0.0, -0.0, 1e-300, 5e-324, 1e308, -1e308, 2**80, -(2**63), 1e-9, 1e9, "", "x",
                        "x" * 300, True, [], [1.0], [[], [], []], {}, {"a": 1.0}, "../../../escaped", "/abs/path",

@@ -170,6 +170,7 @@ def test_output_folders_are_replaced_whole(cli, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["out"]
 
 
+@pytest.mark.serial
 def test_ctrl_c_interrupts_a_long_solve_within_a_second(tmp_path):
     # 600,000 unknowns, factored directly (multigrid would solve them within the 4 s)
     p = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05, "solver.method": "direct"})
@@ -214,6 +215,7 @@ def test_memory_check_uses_the_process_limit(tmp_path):
     assert time.perf_counter() - t0 < 30
 
 
+@pytest.mark.serial
 def test_batch_survives_children_that_die_or_overrun(cli, tmp_path, monkeypatch):
     slow = edited(tmp_path, ROOT / "scenarios" / "room-3d.toml", {"world.resolution": 0.05, "solver.method": "direct"},
                   name="slow.toml")  # the direct solve of 600,000 unknowns: well over the time limit

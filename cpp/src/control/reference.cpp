@@ -104,14 +104,35 @@ Vector3d HarmonicReference::velocity(const Vector3d& p) const {
   Vector3d out = Vector3d::Zero();
   const double d = distance(p);
   const double ramp = slow_radius_ > 0.0 ? std::min(1.0, d / slow_radius_) : 1.0;
+  bool have = false;
   if (d <= goal_radius_) {
-    if (d > 0.0)
-      for (int k = 0; k < dims; ++k) out[k] = speed * ramp * (goal_[k] - p[k]) / d;
-  } else if (field_->direction(q, dir)) {
-    for (int k = 0; k < dims; ++k) out[k] = speed * ramp * dir[k];
+    if (d > 0.0) {
+      dir = {0.0, 0.0, 0.0};
+      for (int k = 0; k < dims; ++k) dir[k] = (goal_[k] - p[k]) / d;
+      have = true;
+    }
+  } else {
+    have = field_->direction(q, dir);
+  }
+  if (have) {
+    const double v = ground_speed(p, dir);
+    for (int k = 0; k < dims; ++k) out[k] = v * ramp * dir[k];
   }
   if (dims == 2) out[2] = altitude_gain_ * (altitude_ - p[2]);
   return out;
+}
+
+double HarmonicReference::ground_speed(const Vector3d& p, const Vec3& dir) const {
+  if (!wind_) return speed;
+  const int dims = field_->grid().dims;
+  const Vector3d w = wind_->known(p);
+  double wd = 0.0, w2 = 0.0;
+  for (int k = 0; k < dims; ++k) {
+    wd += w[k] * dir[k];
+    w2 += w[k] * w[k];
+  }
+  const double disc = speed * speed - w2 + wd * wd;
+  return disc >= 0.0 ? wd + std::sqrt(disc) : std::max(wd, 0.0);
 }
 
 double HarmonicReference::distance(const Vector3d& p) const {
@@ -121,8 +142,8 @@ double HarmonicReference::distance(const Vector3d& p) const {
   return std::sqrt(s);
 }
 
-LoiterField::LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius,
-                         double loiter_speed, double blend_radius, bool planar)
+LoiterField::LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius, double loiter_speed,
+                         double blend_radius, bool planar)
     : inner_(std::move(inner)),
       goal_(goal),
       radius_(radius),

@@ -30,26 +30,25 @@ const char* to_string(SimulationEnd e) {
 namespace {
 using Clock = std::chrono::steady_clock;
 
-int cvode_rhs(double /*t*/, N_Vector yv, N_Vector ydot, void* data) {
+int cvode_rhs(double t, N_Vector yv, N_Vector ydot, void* data) {
   const auto* sys = static_cast<const VvaSystem*>(data);
   double* d = N_VGetArrayPointer(ydot);
-  sys->rhs(N_VGetArrayPointer(yv), d);
+  sys->rhs(t, N_VGetArrayPointer(yv), d);
   for (int k = 0; k < sys->dim(); ++k)
     if (!std::isfinite(d[k])) return 1;  // recoverable: CVODE retries with a smaller step
   return 0;
 }
 
-int cvode_jacobian(double /*t*/, N_Vector yv, N_Vector /*fy*/, SUNMatrix jac, void* data, N_Vector, N_Vector,
-                   N_Vector) {
+int cvode_jacobian(double t, N_Vector yv, N_Vector /*fy*/, SUNMatrix jac, void* data, N_Vector, N_Vector, N_Vector) {
   const auto* sys = static_cast<const VvaSystem*>(data);
-  sys->jacobian(N_VGetArrayPointer(yv), SUNDenseMatrix_Data(jac));
+  sys->jacobian(t, N_VGetArrayPointer(yv), SUNDenseMatrix_Data(jac));
   for (sunindextype k = 0; k < SUNDenseMatrix_LData(jac); ++k)
     if (!std::isfinite(SUNDenseMatrix_Data(jac)[k])) return 1;  // recoverable
   return 0;
 }
 
-int cvode_roots(double /*t*/, N_Vector yv, double* g, void* data) {
-  static_cast<const VvaSystem*>(data)->roots(N_VGetArrayPointer(yv), g);
+int cvode_roots(double t, N_Vector yv, double* g, void* data) {
+  static_cast<const VvaSystem*>(data)->roots(t, N_VGetArrayPointer(yv), g);
   return 0;
 }
 
@@ -110,13 +109,13 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   if (!(s.output_dt > 0.0)) throw SettingError("output_dt", "must be positive");
   if (!(s.rtol > 0.0)) throw SettingError("rtol", "must be positive");
   if (!(s.atol > 0.0)) throw SettingError("atol", "must be positive");
-  if (c.feed_forward && !(c.feed_forward_window > 0.0))
-    throw SettingError("feed_forward_window", "must be positive");
+  if (c.feed_forward && !(c.feed_forward_window > 0.0)) throw SettingError("feed_forward_window", "must be positive");
   const double n_rows = s.t_end / s.output_dt;
   if (!(n_rows < 1e9))
-    throw SettingError("output_dt", "t_end / output_dt asks for more than 1e9 output rows (" +
-                                        std::to_string(n_rows) + ")");
+    throw SettingError("output_dt",
+                       "t_end / output_dt asks for more than 1e9 output rows (" + std::to_string(n_rows) + ")");
   system_ = std::make_unique<VvaSystem>(m, *field_, &obstacles_, controller_);
+  system_->set_wind(sim_.wind.get());
   if (s.arrival_distance > 0.0) system_->set_arrival_distance(s.arrival_distance);
   const Barrier& barrier = system_->barrier();
   for (int i = 0; i < mc; ++i)
@@ -149,7 +148,7 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   res_.distance.reserve(times_.size());
   res_.arrival_distance.reserve(times_.size());
   // A control that starts on its bound with the attractor pushing outward starts held.
-  system_->barrier().start(yd + 3 + n, system_->rates(yd).q.data());
+  system_->barrier().start(yd + 3 + n, system_->rates(0.0, yd).q.data());
   record(0.0, yd);
   if (s.arrival_distance > 0.0 && res_.arrival_distance.back() <= s.arrival_distance) {
     res_.arrived = true;  // stop_on_arrival, and already there
@@ -202,14 +201,15 @@ void Stepper::set_field(std::shared_ptr<const ReferenceField> field) {
 VectorXd Stepper::state() const { return Eigen::Map<const VectorXd>(cv_->y.data(), system_->dim()); }
 
 void Stepper::record(double t, const double* y) {
-  const AttractorRates r = system_->rates(y);
+  const AttractorRates r = system_->rates(t, y);
   const int dim = system_->dim();
   rows_.insert(rows_.end(), y, y + dim);
-  rows_.insert(rows_.end(), r.pr.data(), r.pr.data() + 3);
+  rows_.insert(rows_.end(), r.ground.data(), r.ground.data() + 3);  // the ground velocity asked for
+  if (sim_.wind) wind_rows_.insert(wind_rows_.end(), r.wind.data(), r.wind.data() + 3);
   if (noisy_) noise_rows_.insert(noise_rows_.end(), system_->noise().data(), system_->noise().data() + system_->m());
   res_.t.push_back(t);
-  res_.e_p.push_back((r.pr - r.g).squaredNorm());          // eq. (27)
-  res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());  // eq. (20)
+  res_.e_p.push_back((r.ground - r.g - r.wind).squaredNorm());  // eq. (27), on the ground velocity G + w
+  res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());       // eq. (20)
   res_.distance.push_back(field_->distance(Eigen::Map<const Vector3d>(y)));
   res_.arrival_distance.push_back(field_->arrival_distance(Eigen::Map<const Vector3d>(y)));
   min_distance_ = std::min(min_distance_, res_.arrival_distance.back());
@@ -278,11 +278,11 @@ bool Stepper::step_to(double target) {
         return false;
       }
       Barrier& barrier = system_->barrier();
-      barrier.switch_at(info.data(), yd + 3 + n, [&](const double*) { return system_->rates(yd).q; });
+      barrier.switch_at(info.data(), yd + 3 + n, [&](const double*) { return system_->rates(t_, yd).q; });
       if (++res_.barrier.events > sim_.max_events) {
         res_.end = SimulationEnd::failed;
-        res_.message = "the barrier switched more than " + std::to_string(sim_.max_events) +
-                       " times (chattering) by " + where(t_, yd);
+        res_.message = "the barrier switched more than " + std::to_string(sim_.max_events) + " times (chattering) by " +
+                       where(t_, yd);
         ended_ = true;
         return false;
       }
@@ -312,6 +312,9 @@ SimulationResult Stepper::result() const {
   if (noisy_)
     out.noise = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         noise_rows_.data(), nrows, system_->m());
+  if (sim_.wind)
+    out.wind = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        wind_rows_.data(), nrows, 3);
   const Barrier& b = system_->barrier();
   if (b.active()) {
     out.barrier.gain = Barrier::chosen_gain(controller_.barrier_gain, res_.barrier.max_abs_q_bounded);

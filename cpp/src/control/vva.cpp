@@ -13,10 +13,11 @@ VvaSystem::VvaSystem(const VehicleModel& model, const ReferenceField& field, con
       field_(&field),
       obstacles_(obstacles),
       c_(controller),
-      barrier_(controller.u_min.size() ? controller.u_min
-                                       : VectorXd::Constant(model.n_control(), -std::numeric_limits<double>::infinity()),
-               controller.u_max.size() ? controller.u_max
-                                       : VectorXd::Constant(model.n_control(), std::numeric_limits<double>::infinity())),
+      barrier_(
+          controller.u_min.size() ? controller.u_min
+                                  : VectorXd::Constant(model.n_control(), -std::numeric_limits<double>::infinity()),
+          controller.u_max.size() ? controller.u_max
+                                  : VectorXd::Constant(model.n_control(), std::numeric_limits<double>::infinity())),
       n_(model.n_state()),
       m_(model.n_control()),
       n_regular_(static_cast<int>(model.regularity_names().size())),
@@ -26,7 +27,11 @@ VvaSystem::VvaSystem(const VehicleModel& model, const ReferenceField& field, con
 }
 
 // Eq. (14): u' = K_u J_u^T [K_lambda J_lambda^T (P_r_dot - G) - F]; the actuated control is u + noise.
-AttractorRates VvaSystem::rates(const double* y) const {
+Vector3d VvaSystem::compensated(const Vector3d& p) const {
+  return wind_ != nullptr && c_.wind_compensation ? wind_->known(p) : Vector3d::Zero();
+}
+
+AttractorRates VvaSystem::rates(double t, const double* y) const {
   AttractorRates r;
   const Eigen::Map<const Vector3d> p(y);
   double ua[16];
@@ -36,6 +41,12 @@ AttractorRates VvaSystem::rates(const double* y) const {
   r.g = e.g;
   r.f = e.f;
   r.pr = reference(p, r.g);
+  if (wind_ != nullptr) {
+    r.wind = wind_->at(p, t);
+    r.ground = r.pr + compensated(p);
+  } else {
+    r.ground = r.pr;
+  }
   if (c_.frozen_local_reference) {
     r.lam_r = c_.local_reference;
   } else {
@@ -47,7 +58,7 @@ AttractorRates VvaSystem::rates(const double* y) const {
 }
 
 Vector3d VvaSystem::reference(const Vector3d& p, const Vector3d& g) const {
-  Vector3d pr = field_->velocity(p);
+  Vector3d pr = field_->velocity(p) - compensated(p);  // G + w = P_r_dot: the airspeed asked for
   const double v_min = model_->stall_speed(), speed = g.norm();
   if (v_min > 0.0 && speed > 0.0) {
     const Vector3d heading = g / speed;
@@ -103,18 +114,19 @@ SmallVector VvaSystem::feed_forward(const Vector3d& p, const double* lam, const 
 }
 
 // (P, lambda, u)' = (G, F, Q + chi): eq. (5), (14) and (15).
-void VvaSystem::rhs(const double* y, double* d) const {
-  const AttractorRates r = rates(y);
-  for (int k = 0; k < 3; ++k) d[k] = r.g[k];
+void VvaSystem::rhs(double t, const double* y, double* d) const {
+  const AttractorRates r = rates(t, y);
+  for (int k = 0; k < 3; ++k) d[k] = r.g[k] + r.wind[k];
   for (int k = 0; k < n_; ++k) d[3 + k] = r.f[k];
   for (int k = 0; k < m_; ++k) d[3 + n_ + k] = barrier_.rate(k, r.q[k]);
 }
 
 // Exact (nested automatic differentiation of G and F) but for the reference's own derivatives (dP_r_dot/dP;
-// the stall floor's d/dlambda; the feed-forward term), by central differences. With e = lambda_r_dot - F and d = P_r_dot - G:
+// the stall floor's d/dlambda; the feed-forward term), by central differences. With e = lambda_r_dot - F and d =
+// P_r_dot - G:
 //   d lambda_r_dot = K_lambda [J_lambda^T dP_r_dot + (sum_r d_r G_r'' - J_lambda^T J_lambda) dlambda]
 //   dQ = K_u [(sum_k e_k F_k,u'') d(lambda, u) + J_u^T (d lambda_r_dot - F_lambda dlambda - J_u du)]
-void VvaSystem::jacobian(const double* y, double* jac) const {
+void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   const int n = n_, m = m_, dim = this->dim();
   auto at = [&](int row, int col) -> double& { return jac[static_cast<std::size_t>(col) * dim + row]; };
   std::fill(jac, jac + static_cast<std::size_t>(dim) * dim, 0.0);
@@ -134,7 +146,7 @@ void VvaSystem::jacobian(const double* y, double* jac) const {
     dpr.col(k) = (reference(a, e.g) - reference(b, e.g)) / (a[k] - b[k]);
   }
   MatrixXd dpr_dl = MatrixXd::Zero(3, n);
-  const bool floored = model_->stall_speed() > 0.0 && (pr - field_->velocity(p)).squaredNorm() > 0.0;
+  const bool floored = model_->stall_speed() > 0.0 && (pr - (field_->velocity(p) - compensated(p))).squaredNorm() > 0.0;
   // The feed-forward term's derivatives (central differences of the whole term).
   MatrixXd dff_dp = MatrixXd::Zero(n, 3), dff_dl = MatrixXd::Zero(n, n);
   if (floored || (c_.feed_forward && !c_.frozen_local_reference)) {
@@ -175,6 +187,11 @@ void VvaSystem::jacobian(const double* y, double* jac) const {
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
   for (int r = 0; r < 3; ++r)
     for (int j = 0; j < n; ++j) at(r, 3 + j) = e.jl(r, j);  // dG/dlambda
+  if (wind_ != nullptr && wind_->has_spatial()) {           // dw/dP (the gusts do not depend on P)
+    const Eigen::Matrix3d dw = wind_->known_gradient(p);
+    for (int r = 0; r < 3; ++r)
+      for (int j = 0; j < 3; ++j) at(r, j) = dw(r, j);
+  }
   for (int r = 0; r < n; ++r) {
     for (int j = 0; j < n; ++j) at(3 + r, 3 + j) = so.f_lambda(r, j);
     for (int j = 0; j < m; ++j) at(3 + r, 3 + n + j) = e.ju(r, j);
@@ -202,12 +219,12 @@ int VvaSystem::n_roots() const {
 
 // Per bounded control two slots (bounds while free; the outward push while held), then the model's
 // regularity conditions, then the clearance to the obstacles.
-void VvaSystem::roots(const double* y, double* g) const {
+void VvaSystem::roots(double t, const double* y, double* g) const {
   const double* u = y + 3 + n_;
   bool held = false;
   for (int i : barrier_.bounded()) held = held || barrier_.mode(i) != 0;
   if (held) {
-    const AttractorRates r = rates(y);
+    const AttractorRates r = rates(t, y);
     barrier_.roots(u, r.q.data(), g);
   } else {
     barrier_.roots(u, nullptr, g);
@@ -221,7 +238,7 @@ void VvaSystem::roots(const double* y, double* g) const {
 
 namespace {
 VvaSystem probe(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
-                const std::vector<int>& held) {
+                const std::vector<int>& held, const WindField* wind = nullptr) {
   const int m = model.n_control();
   if (!held.empty() && static_cast<int>(held.size()) != m)
     throw std::invalid_argument("probe: held has the wrong size");
@@ -229,6 +246,7 @@ VvaSystem probe(const VehicleModel& model, const ReferenceField& field, const Co
   free.u_min.resize(0);
   free.u_max.resize(0);
   VvaSystem s(model, field, nullptr, free);
+  s.set_wind(wind);
   if (!held.empty()) s.barrier().set_modes(held);
   return s;
 }
@@ -238,24 +256,24 @@ VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, 
                         const Vector3d& p, const VectorXd& lam, const VectorXd& u) {
   VectorXd y(3 + lam.size() + u.size());
   y << p, lam, u;
-  return probe(model, field, c, {}).rates(y.data()).q;
+  return probe(model, field, c, {}).rates(0.0, y.data()).q;
 }
 
 VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
-                  const VectorXd& y, const std::vector<int>& held) {
+                  const VectorXd& y, const std::vector<int>& held, const WindField* wind, double t) {
   if (y.size() != 3 + model.n_state() + model.n_control())
     throw std::invalid_argument("vva_rate: y has the wrong size");
   VectorXd d(y.size());
-  probe(model, field, c, held).rhs(y.data(), d.data());
+  probe(model, field, c, held, wind).rhs(t, y.data(), d.data());
   return d;
 }
 
 MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
-                      const VectorXd& y, const std::vector<int>& held) {
+                      const VectorXd& y, const std::vector<int>& held, const WindField* wind, double t) {
   if (y.size() != 3 + model.n_state() + model.n_control())
     throw std::invalid_argument("vva_jacobian: y has the wrong size");
   MatrixXd j(y.size(), y.size());
-  probe(model, field, c, held).jacobian(y.data(), j.data());
+  probe(model, field, c, held, wind).jacobian(t, y.data(), j.data());
   return j;
 }
 

@@ -5,73 +5,36 @@
 #include <limits>
 #include <stdexcept>
 
+#include "hpfvva/planner/interpolation.hpp"
+
 namespace hpfvva {
-namespace {
-// Catmull-Rom weights and their derivatives for the four nodes i0-1 .. i0+2 at offset t in [0, 1].
-void catmull_rom(double t, double w[4], double dw[4]) {
-  const double t2 = t * t, t3 = t2 * t;
-  w[0] = 0.5 * (-t3 + 2.0 * t2 - t);
-  w[1] = 0.5 * (3.0 * t3 - 5.0 * t2 + 2.0);
-  w[2] = 0.5 * (-3.0 * t3 + 4.0 * t2 + t);
-  w[3] = 0.5 * (t3 - t2);
-  dw[0] = 0.5 * (-3.0 * t2 + 4.0 * t - 1.0);
-  dw[1] = 0.5 * (9.0 * t2 - 10.0 * t);
-  dw[2] = 0.5 * (-9.0 * t2 + 8.0 * t + 1.0);
-  dw[3] = 0.5 * (3.0 * t2 - 2.0 * t);
-}
 
-// One axis of the stencil folded onto real nodes: ghost nodes beyond the grid are the linear
-// extrapolation (Dirichlet boundary) or the mirror image (zero-flux boundary) of the inner ones.
-struct AxisStencil {
-  std::int64_t idx[4];
-  double w[4], dw[4];
-  int count = 0;
-  void add(std::int64_t i, double a, double da) {
-    for (int q = 0; q < count; ++q)
-      if (idx[q] == i) {
-        w[q] += a;
-        dw[q] += da;
-        return;
-      }
-    idx[count] = i;
-    w[count] = a;
-    dw[count] = da;
-    ++count;
-  }
-};
-
-AxisStencil axis_stencil(double x, double lower, double h, std::int64_t n, bool open) {
-  AxisStencil s;
-  double u = (x - lower) / h;
-  std::int64_t i0 = static_cast<std::int64_t>(std::floor(u));
-  i0 = std::clamp<std::int64_t>(i0, 0, n - 2);
-  const double t = std::clamp(u - static_cast<double>(i0), 0.0, 1.0);
-  double w[4], dw[4];
-  catmull_rom(t, w, dw);
-  for (int q = 0; q < 4; ++q) {
-    const std::int64_t i = i0 - 1 + q;
-    const double a = w[q], da = dw[q] / h;
-    if (i < 0) {
-      if (open) {
-        s.add(1, a, da);
-      } else {
-        s.add(0, 2.0 * a, 2.0 * da);
-        s.add(1, -a, -da);
-      }
-    } else if (i >= n) {
-      if (open) {
-        s.add(n - 2, a, da);
-      } else {
-        s.add(n - 1, 2.0 * a, 2.0 * da);
-        s.add(n - 2, -a, -da);
-      }
-    } else {
-      s.add(i, a, da);
+std::vector<std::uint8_t> goal_component(const Grid& g, const std::vector<std::uint8_t>& kind) {
+  const std::int64_t n = g.size();
+  std::vector<std::uint8_t> seen(n, 0);
+  std::vector<std::int64_t> queue;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kGoal) {
+      seen[i] = 1;
+      queue.push_back(i);
     }
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const std::int64_t i = queue[q];
+    const Index3 a = g.unravel(i);
+    for (int k = 0; k < g.dims; ++k)
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        const std::int64_t c = a[k] + sgn;
+        if (c < 0 || c >= g.shape[k]) continue;
+        const std::int64_t j = i + sgn * stride[k];
+        if (!seen[j] && kind[j] == kFree) {
+          seen[j] = 1;
+          queue.push_back(j);
+        }
+      }
   }
-  return s;
+  return seen;
 }
-}  // namespace
 
 HarmonicField::HarmonicField(Grid grid, std::vector<XFloat> w, std::vector<std::uint8_t> kind, bool open_boundary)
     : grid_(std::move(grid)), w_(std::move(w)), kind_(std::move(kind)), open_(open_boundary) {
@@ -146,8 +109,8 @@ bool HarmonicField::direction(const Vec3& p, Vec3& out) const {
 }
 
 void HarmonicField::set_conductivity(std::vector<double> conductivity) {
-  if (static_cast<std::int64_t>(conductivity.size()) != grid_.size())
-    throw std::invalid_argument("HarmonicField::set_conductivity: one value per node expected");
+  if (conductivity.empty() || !conductivity_size_ok(conductivity.size(), grid_.size(), grid_.dims))
+    throw std::invalid_argument("HarmonicField::set_conductivity: one value per node (or per node and axis) expected");
   sigma_ = std::move(conductivity);
 }
 
@@ -207,8 +170,7 @@ Vec3 HarmonicField::flux(const Vec3& p, std::int64_t* exponent) const {
       const Corner& corner = corners[k][c];
       if (corner.a < 0) continue;
       const std::int64_t a = corner.a, b = a + stride[k];
-      const double sa = sigma_[a], sb = sigma_[b];
-      const double conductance = sa + sb > 0.0 ? 2.0 * sa * sb / (sa + sb) : 0.0;
+      const double conductance = edge_conductance(sigma_, grid_.size(), a, b, k);
       out[k] += corner.weight * conductance * (w_[b].relative(emax) - w_[a].relative(emax)) / h;
     }
   return out;

@@ -7,11 +7,7 @@
 namespace hpfvva {
 
 double LaplacianSystem::edge_weight(std::int64_t a, std::int64_t b, int axis) const {
-  double w = 1.0;
-  if (!conductivity.empty()) {
-    const double sa = conductivity[a], sb = conductivity[b];
-    w = (sa > 0.0 && sb > 0.0) ? 2.0 * sa * sb / (sa + sb) : 0.0;
-  }
+  double w = edge_conductance(conductivity, grid.size(), a, b, axis);
   if (open_boundary) {
     const Index3 ia = grid.unravel(a);
     for (int k = 0; k < grid.dims; ++k)
@@ -28,7 +24,7 @@ LaplacianSystem LaplacianSystem::assemble(const Grid& grid, const std::vector<st
   s.conductivity = conductivity;
   const std::int64_t n = grid.size();
   if (static_cast<std::int64_t>(dirichlet.size()) != n) throw std::invalid_argument("assemble: mask size");
-  if (!conductivity.empty() && static_cast<std::int64_t>(conductivity.size()) != n)
+  if (!conductivity_size_ok(conductivity.size(), n, grid.dims))
     throw std::invalid_argument("assemble: conductivity size");
   s.unknown_of_node.assign(n, -1);
   for (std::int64_t i = 0; i < n; ++i)

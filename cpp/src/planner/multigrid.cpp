@@ -79,9 +79,9 @@ struct MultigridSolver::Impl {
   MPI_Comm comm = MPI_COMM_SELF;
   int rank = 0, size = 1;
   int dims = 2, entries = 5;
-  std::int64_t plane = 1;             // nodes per index of the grid's first axis
-  std::int64_t first = 0, last = 0;   // this rank's slab: first-axis indices [first, last)
-  std::vector<int> counts, displs;    // per rank: nodes and offsets of its slab (the all-gather)
+  std::int64_t plane = 1;            // nodes per index of the grid's first axis
+  std::int64_t first = 0, last = 0;  // this rank's slab: first-axis indices [first, last)
+  std::vector<int> counts, displs;   // per rank: nodes and offsets of its slab (the all-gather)
   std::vector<std::uint8_t> dirichlet;
   bool open = false;
   std::vector<double> conductivity;
@@ -109,11 +109,7 @@ struct MultigridSolver::Impl {
   }
 
   double edge_weight(std::int64_t a, std::int64_t nb, int axis, const Index3& ia) const {
-    double w = 1.0;
-    if (!conductivity.empty()) {
-      const double sa = conductivity[a], sb = conductivity[nb];
-      w = (sa > 0.0 && sb > 0.0) ? 2.0 * sa * sb / (sa + sb) : 0.0;
-    }
+    double w = edge_conductance(conductivity, g.size(), a, nb, axis);
     if (open)
       for (int k = 0; k < dims; ++k)
         if (k != axis && (ia[k] == 0 || ia[k] == g.shape[k] - 1)) w *= 0.5;
@@ -198,8 +194,7 @@ struct MultigridSolver::Impl {
 MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_iterations) : impl_(new Impl) {
   if (!(tolerance > 0.0 && tolerance < 1.0))
     throw std::invalid_argument("MultigridSolver: tolerance must be in (0, 1)");
-  if (grid.size() > std::int64_t{2147483647})
-    throw std::invalid_argument("MultigridSolver: more than 2^31 nodes");
+  if (grid.size() > std::int64_t{2147483647}) throw std::invalid_argument("MultigridSolver: more than 2^31 nodes");
   ensure_mpi();
   Impl& m = *impl_;
   m.g = grid;
@@ -262,8 +257,9 @@ void MultigridSolver::set_operator(const std::vector<std::uint8_t>& dirichlet, b
   const std::int64_t n = g.size();
   if (static_cast<std::int64_t>(dirichlet.size()) != n)
     throw std::invalid_argument("MultigridSolver::set_operator: one Dirichlet flag per node expected");
-  if (!conductivity.empty() && static_cast<std::int64_t>(conductivity.size()) != n)
-    throw std::invalid_argument("MultigridSolver::set_operator: one conductivity per node expected");
+  if (!conductivity_size_ok(conductivity.size(), n, g.dims))
+    throw std::invalid_argument(
+        "MultigridSolver::set_operator: one conductivity per node (or per node and axis) expected");
   m.dirichlet = dirichlet;
   m.open = open;
   m.conductivity = conductivity;
@@ -276,8 +272,8 @@ void MultigridSolver::set_operator(const std::vector<std::uint8_t>& dirichlet, b
   m.ready = true;
 }
 
-void MultigridSolver::update_rows(const std::vector<std::uint8_t>& dirichlet, const Index3& lower,
-                                  const Index3& upper, bool setup) {
+void MultigridSolver::update_rows(const std::vector<std::uint8_t>& dirichlet, const Index3& lower, const Index3& upper,
+                                  bool setup) {
   Impl& m = *impl_;
   if (!m.ready) throw std::logic_error("MultigridSolver::update_rows: no operator set");
   if (dirichlet.size() != m.dirichlet.size())

@@ -1,7 +1,5 @@
 #include "hpfvva/planner/planner.hpp"
 
-#include "hpfvva/planner/multigrid.hpp"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +8,7 @@
 #include <sstream>
 
 #include "hpfvva/errors.hpp"
+#include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/problem.hpp"
 
 namespace hpfvva {
@@ -22,6 +21,8 @@ const char* to_string(ProblemType t) {
       return "directional";
     case ProblemType::weighted:
       return "weighted";
+    case ProblemType::drift:
+      return "drift";
   }
   return "harmonic";
 }
@@ -136,24 +137,7 @@ std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Proble
         << ") holds no free grid node; increase goal_radius or refine the resolution";
     throw SettingError("goal_radius", msg.str());
   }
-  std::vector<std::uint8_t> seen(n, 0);
-  for (auto i : queue) seen[i] = 1;
-  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
-  while (!queue.empty()) {
-    const std::int64_t i = queue.front();
-    queue.pop_front();
-    const Index3 a = g.unravel(i);
-    for (int k = 0; k < g.dims; ++k)
-      for (int sgn = -1; sgn <= 1; sgn += 2) {
-        const std::int64_t c = a[k] + sgn;
-        if (c < 0 || c >= g.shape[k]) continue;
-        const std::int64_t j = i + sgn * stride[k];
-        if (!seen[j] && kind[j] == kFree) {
-          seen[j] = 1;
-          queue.push_back(j);
-        }
-      }
-  }
+  const std::vector<std::uint8_t> seen = goal_component(g, kind);
   for (std::int64_t i = 0; i < n; ++i) {
     if (kind[i] == kFree && !seen[i]) kind[i] = kUnreached;
     res.nodes.reachable_cells += (kind[i] == kFree || kind[i] == kGoal);
@@ -179,8 +163,7 @@ std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Proble
 // in extended-exponent arithmetic, its deep remainders re-solved, then the problem's own iteration; or eq. (1)
 // as printed in double precision (`direct`).
 std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& problem,
-                                    const std::vector<std::uint8_t>& kind, std::vector<double>& cond,
-                                    PlanResult& res) {
+                                    const std::vector<std::uint8_t>& kind, std::vector<double>& cond, PlanResult& res) {
   const Grid& g = st.grid;
   const std::int64_t n = g.size();
   const auto t_assemble = Clock::now();
@@ -234,11 +217,14 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
       return out;
     };
     w = solve(cond, {});
-    problem.iterate(cond, [&](const std::vector<double>& sigma, const std::vector<XFloat>& previous) {
-      std::vector<double> initial(n);
-      for (std::int64_t i = 0; i < n; ++i) initial[i] = previous[i].to_double();
-      return solve(sigma, initial);
-    }, w, res);
+    problem.iterate(
+        cond,
+        [&](const std::vector<double>& sigma, const std::vector<XFloat>& previous) {
+          std::vector<double> initial(n);
+          for (std::int64_t i = 0; i < n; ++i) initial[i] = previous[i].to_double();
+          return solve(sigma, initial);
+        },
+        w, res);
     return w;
   }
   LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, problem.zero_flux(), cond);
@@ -255,12 +241,15 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     w = solver.solve_extended(values);
     res.solver.levels = 1;
     resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond);
-    problem.iterate(cond, [&](const std::vector<double>& sigma, const std::vector<XFloat>&) {
-      solver.refactor(sigma);
-      std::vector<XFloat> next = solver.solve_extended(values);
-      resolve_deep_regions(g, kind, problem.zero_flux(), next, res, sigma);
-      return next;
-    }, w, res);
+    problem.iterate(
+        cond,
+        [&](const std::vector<double>& sigma, const std::vector<XFloat>&) {
+          solver.refactor(sigma);
+          std::vector<XFloat> next = solver.solve_extended(values);
+          resolve_deep_regions(g, kind, problem.zero_flux(), next, res, sigma);
+          return next;
+        },
+        w, res);
   } else {
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
     const std::vector<double> v = solver.solve(values);
@@ -302,7 +291,8 @@ KinematicPath path_from(const PlannerSettings& st, const PlanResult& planned, co
   const std::unique_ptr<Problem> problem = make_problem(moved);
   const std::vector<std::uint8_t>& kind = planned.field->kind();
   bool corner_connected = false;
-  for (auto c : cell_corners(st.grid, start)) corner_connected = corner_connected || kind[c] == kFree || kind[c] == kGoal;
+  for (auto c : cell_corners(st.grid, start))
+    corner_connected = corner_connected || kind[c] == kFree || kind[c] == kGoal;
   if (!problem->start_connected(kind, corner_connected)) {
     KinematicPath out;
     out.points.push_back(start);
@@ -330,21 +320,21 @@ PlanResult plan(const PlannerSettings& st) {
   res.start_radius = problem->start_radius();
 
   const auto t_classify = Clock::now();
-  const std::vector<std::uint8_t> kind = classify_nodes(st, *problem, res);          // stage 1
-  std::vector<double> cond = problem->conductivity(kind, res);                       // stage 2
+  const std::vector<std::uint8_t> kind = classify_nodes(st, *problem, res);  // stage 1
+  std::vector<double> cond = problem->conductivity(kind, res);               // stage 2
   const double classify_seconds = seconds_since(t_classify);
-  std::vector<XFloat> w = solve_potential(st, *problem, kind, cond, res);            // stage 3
+  std::vector<XFloat> w = solve_potential(st, *problem, kind, cond, res);  // stage 3
   res.timings.assemble += classify_seconds;
   res.timings.solve = res.timings.assemble + res.timings.factor + res.timings.triangular;
 
-  problem->finish(kind, w);                                                          // stage 4
+  problem->finish(kind, w);  // stage 4
   auto field = std::make_shared<HarmonicField>(g, std::move(w), kind, problem->zero_flux());
   problem->configure(*field);
   if (!cond.empty()) field->set_conductivity(cond);  // eq. (3), (4): the direction of the discrete flux
   res.nodes.flat_cells = field->count_flat(st.flat_tolerance, st.formulation == Formulation::scaled);
   res.field = field;
 
-  trace_path(st, *problem, res);                                                     // stage 5
+  trace_path(st, *problem, res);  // stage 5
   return res;
 }
 

@@ -1,7 +1,5 @@
 #include "hpfvva/planner/problem.hpp"
 
-#include "hpfvva/planner/multigrid.hpp"
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -10,6 +8,7 @@
 #include <utility>
 
 #include "hpfvva/errors.hpp"
+#include "hpfvva/planner/multigrid.hpp"
 
 namespace hpfvva {
 namespace {
@@ -36,24 +35,31 @@ class HarmonicProblem : public Problem {
   std::vector<double> conductivity(const std::vector<std::uint8_t>&, PlanResult&) const override { return {}; }
 };
 
-// Forward (1) where -grad V . Lambda = grad W . Lambda > 0 at the node, by central differences of W
-// (one-sided at the grid's edge), in the node's own scale.
+// grad W = -grad V at node i by central differences of W (one-sided at the grid's edge), in the node's own
+// scale (a common power of two: directions are what the callers use).
+Vec3 node_gradient(const Grid& g, const std::vector<XFloat>& w, std::int64_t i) {
+  const auto stride = strides(g);
+  const Index3 a = g.unravel(i);
+  std::int64_t emax = w[i].e;
+  std::int64_t lo[3], hi[3];
+  for (int k = 0; k < g.dims; ++k) {
+    lo[k] = a[k] > 0 ? i - stride[k] : i;
+    hi[k] = a[k] + 1 < g.shape[k] ? i + stride[k] : i;
+    emax = std::max({emax, w[lo[k]].e, w[hi[k]].e});
+  }
+  Vec3 grad{0.0, 0.0, 0.0};
+  for (int k = 0; k < g.dims; ++k) grad[k] = w[hi[k]].relative(emax) - w[lo[k]].relative(emax);
+  return grad;
+}
+
+// Forward (1) where -grad V . Lambda = grad W . Lambda > 0 at the node.
 std::vector<std::uint8_t> forward_flags(const Grid& g, const std::vector<XFloat>& w,
                                         const std::vector<std::int64_t>& nodes, const std::vector<Vec3>& dirs) {
-  const auto stride = strides(g);
   std::vector<std::uint8_t> out(nodes.size());
   for (std::size_t q = 0; q < nodes.size(); ++q) {
-    const std::int64_t i = nodes[q];
-    const Index3 a = g.unravel(i);
-    std::int64_t emax = w[i].e;
-    std::int64_t lo[3], hi[3];
-    for (int k = 0; k < g.dims; ++k) {
-      lo[k] = a[k] > 0 ? i - stride[k] : i;
-      hi[k] = a[k] + 1 < g.shape[k] ? i + stride[k] : i;
-      emax = std::max({emax, w[lo[k]].e, w[hi[k]].e});
-    }
+    const Vec3 grad = node_gradient(g, w, nodes[q]);
     double dot = 0.0;
-    for (int k = 0; k < g.dims; ++k) dot += (w[hi[k]].relative(emax) - w[lo[k]].relative(emax)) * dirs[q][k];
+    for (int k = 0; k < g.dims; ++k) dot += grad[k] * dirs[q][k];
     out[q] = dot > 0.0;
   }
   return out;
@@ -153,6 +159,74 @@ class DirectionalProblem : public HarmonicProblem {
  private:
   mutable std::vector<std::int64_t> nodes_;
   mutable std::vector<Vec3> dirs_;
+};
+
+// The drift planner: eq. (1)'s boundary data, div(Sigma grad V) = 0 with Sigma = diag(sigma_1 .. sigma_dims) per
+// node, sigma_k = exp(gain w_k d_k / speed) for the flow direction d = grad W / |grad W| (W = 1 - V) at the node.
+// Each iterate is a Laplacian with positive edge weights, so the discrete maximum principle holds for whatever
+// sigma the iteration stops at: no free node is a local minimum of V, and every free node connected to the goal
+// descends to it. The iteration is relaxed (ln sigma moves half-way to its target each step).
+class DriftProblem : public HarmonicProblem {
+ public:
+  using HarmonicProblem::HarmonicProblem;
+  ProblemType type() const override { return ProblemType::drift; }
+
+  std::vector<double> conductivity(const std::vector<std::uint8_t>& kind, PlanResult& res) const override {
+    const Grid& g = st_.grid;
+    kinds_ = kind;
+    if (!(st_.drift_gain >= 0.0) || !std::isfinite(st_.drift_gain))
+      throw SettingError("drift_gain", "must not be negative");
+    if (!(st_.drift_speed > 0.0) || !std::isfinite(st_.drift_speed))
+      throw SettingError("drift_speed", "must be positive (the field's speed)");
+    if (static_cast<std::int64_t>(st_.drift_wind.size()) != 3 * g.size())
+      throw SettingError("drift_wind", "must hold the wind at every grid node (3 values per node)");
+    for (double v : st_.drift_wind)
+      if (!std::isfinite(v)) throw SettingError("drift_wind", "the wind must be finite");
+    res.drift.status = DirectionalStatus::settled;
+    if (st_.drift_gain == 0.0) return {};  // eq. (1) exactly
+    return std::vector<double>(static_cast<std::size_t>(g.dims * g.size()), 1.0);
+  }
+
+  void iterate(std::vector<double>& cond, const Resolve& resolve, std::vector<XFloat>& w,
+               PlanResult& res) const override {
+    if (cond.empty()) return;
+    const Grid& g = st_.grid;
+    const std::int64_t n = g.size();
+    const std::vector<std::uint8_t>& kind = kinds_;
+    DriftReport& rep = res.drift;
+    rep.status = DirectionalStatus::not_settled;
+    std::vector<double> target(cond.size(), 1.0);
+    for (int it = 1; it <= st_.max_drift_iterations; ++it) {
+      rep.iterations = it;
+      double change = 0.0;
+      for (std::int64_t i = 0; i < n; ++i) {
+        if (kind[i] != kFree) continue;
+        const Vec3 grad = node_gradient(g, w, i);
+        double norm = 0.0;
+        for (int k = 0; k < g.dims; ++k) norm += grad[k] * grad[k];
+        norm = std::sqrt(norm);
+        for (int k = 0; k < g.dims; ++k) {
+          const double d = norm > 0.0 ? grad[k] / norm : 0.0;
+          const double t = std::exp(st_.drift_gain * st_.drift_wind[3 * i + k] * d / st_.drift_speed);
+          target[k * n + i] = t;
+          change = std::max(change, std::abs(std::log(t) - std::log(cond[k * n + i])));
+        }
+      }
+      rep.change = change;
+      if (change <= st_.drift_tolerance) {
+        rep.status = DirectionalStatus::settled;
+        break;
+      }
+      if (it == st_.max_drift_iterations) break;
+      for (std::size_t q = 0; q < cond.size(); ++q) cond[q] = std::sqrt(cond[q] * target[q]);  // relaxed
+      w = resolve(cond, w);
+    }
+    rep.sigma_min = *std::min_element(cond.begin(), cond.end());
+    rep.sigma_max = *std::max_element(cond.begin(), cond.end());
+  }
+
+ private:
+  mutable std::vector<std::uint8_t> kinds_;  // the node kinds, from conductivity()
 };
 
 // Eq. (4): beta as the conductivity, V = 1 on the start region, zero flux on the outer boundary.
@@ -269,6 +343,9 @@ ShapeList Problem::avoided() const {
 
 std::unique_ptr<Problem> make_problem(const PlannerSettings& st) {
   const bool weighted = !st.fitness.empty();
+  if (st.drift && (weighted || !st.regions.empty()))
+    throw SettingError("drift_gain", "the drift planner takes neither directional regions nor a fitness map");
+  if (st.drift) return std::make_unique<DriftProblem>(st);
   if (weighted && !st.regions.empty())
     throw SettingError("regions", "directional regions and a fitness map cannot be combined");
   if (weighted) return std::make_unique<WeightedProblem>(st);

@@ -41,17 +41,19 @@ Replanner::Replanner(const PlannerSettings& st) : st_(st) {
 
 Replanner::~Replanner() = default;
 
-std::int64_t Replanner::last_flat_cells() const {
-  return last_ ? last_->count_flat(st_.flat_tolerance, true) : 0;
-}
+std::int64_t Replanner::last_flat_cells() const { return last_ ? last_->count_flat(st_.flat_tolerance, true) : 0; }
 
 int Replanner::analyses() const { return solver_ ? solver_->factor().analyze_count() : 0; }
 
 std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& centers,
-                                                       const std::vector<double>& radii) {
+                                                       const std::vector<double>& radii,
+                                                       const std::vector<std::uint8_t>& blocked) {
   const auto t0 = Clock::now();
   const Grid& g = st_.grid;
   const std::int64_t n = g.size();
+  if (!blocked.empty() && static_cast<std::int64_t>(blocked.size()) != n)
+    throw std::invalid_argument("Replanner::replan: one blocked flag per node expected");
+  if (centers.size() != radii.size()) throw std::invalid_argument("Replanner::replan: one radius per centre expected");
   std::vector<std::uint8_t> kind = kind_;
   // A vehicle's goal is never covered by another's sphere (the other may sit on it at the start, as in the
   // antipodal test): the nodes within the goal radius plus two cells of it stay free, so the field keeps
@@ -73,6 +75,20 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
         kind[i] = kObstacle;
       }
   }
+  if (!blocked.empty())
+    for (std::int64_t i = 0; i < n; ++i)
+      if (blocked[i] && kind_[i] == kFree) {
+        moving[i] = 1;
+        kind[i] = kObstacle;
+      }
+  // Free nodes the new obstacles cut off from the goal hold W = 0 exactly, as plan() has them (kUnreached): an
+  // iterative solve would leave its residual there, a false direction where there is none.
+  const std::vector<std::uint8_t> connected = goal_component(g, kind);
+  for (std::int64_t i = 0; i < n; ++i)
+    if (kind[i] == kFree && !connected[i]) {
+      kind[i] = kUnreached;
+      moving[i] = 1;  // Dirichlet W = 0
+    }
   std::vector<XFloat> w(n);
   for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind_[i] == kGoal ? 1.0 : 0.0);
   if (multigrid_) {
@@ -125,9 +141,14 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
     std::vector<double> b = base_rhs_;
     for (std::int64_t u = 0; u < sys.matrix.n; ++u)
       if (moving[sys.node_of_unknown[u]]) b[u] = 0.0;
-    const std::vector<XFloat> x = solver_->factor().solve_extended(b);
+    // CHOLMOD's own triangular solves in double precision: L is an M-matrix and b >= 0, so every term of the
+    // substitutions has one sign and W keeps its relative accuracy down to the underflow; what falls below
+    // plan()'s level-0 floor (1e-200; a maze of seen walls can be deep) is re-solved as plan() does.
+    const std::vector<double> x = solver_->factor().solve(b);
     for (std::int64_t u = 0; u < sys.matrix.n; ++u)
-      if (!moving[sys.node_of_unknown[u]]) w[sys.node_of_unknown[u]] = x[u];
+      if (!moving[sys.node_of_unknown[u]]) w[sys.node_of_unknown[u]] = XFloat::from_double(std::max(x[u], 0.0));
+    PlanResult scratch;
+    resolve_deep_regions(g, kind, st_.open_boundary, w, scratch, {});
   }
   auto field = std::make_shared<HarmonicField>(g, std::move(w), std::move(kind), st_.open_boundary);
   last_ = field;  // its flat cells are counted when asked for (not on every replan)

@@ -8,7 +8,7 @@ import hpfvva._core.planner
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property
     def default(self) -> float:
@@ -81,6 +81,102 @@ class VehicleModel:
     @property
     def state_names(self) -> list[str]:
         ...
+class DrydenSettings:
+    """
+    Defaults are the C++ constructor's.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def airspeed(self) -> float:
+        ...
+    @airspeed.setter
+    def airspeed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def intensity(self) -> float:
+        ...
+    @intensity.setter
+    def intensity(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def length_scale(self) -> float:
+        ...
+    @length_scale.setter
+    def length_scale(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def period(self) -> float:
+        ...
+    @period.setter
+    def period(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def seed(self) -> int:
+        ...
+    @seed.setter
+    def seed(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def t_end(self) -> float:
+        ...
+    @t_end.setter
+    def t_end(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class WindField:
+    """
+    w(P, t) = mean + spatial(P) + Dryden gust(t) (contract v2, Wind).
+    """
+    def __init__(self, mean: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"] = ...) -> None:
+        ...
+    def at(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    def gust(self, t: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    def gust_samples(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Sample k (at t = k * sample_period) in the gust axes (longitudinal, lateral, vertical).
+        """
+    def gusts(self, t: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The gust at each time (N x 3, world frame).
+        """
+    def known(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    def known_gradient(self, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        ...
+    def knowns(self, points: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        mean + spatial at N points (N x 3).
+        """
+    def max_known_speed(self) -> float:
+        ...
+    def set_spatial(self, dims: typing.SupportsInt | typing.SupportsIndex, lower: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], spacing: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], wx: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], wy: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], wz: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> None:
+        """
+        Node-centred values (arrays of `dims` axes, C order, x first), Catmull-Rom interpolated.
+        """
+    def set_turbulence(self, settings: DrydenSettings) -> None:
+        ...
+    @property
+    def gust_axes(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
+        """
+        Columns: the longitudinal, lateral and vertical gust axes in the world frame.
+        """
+    @property
+    def has_spatial(self) -> bool:
+        ...
+    @property
+    def has_turbulence(self) -> bool:
+        ...
+    @property
+    def mean(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @property
+    def sample_period(self) -> float:
+        ...
+    @property
+    def turbulence(self) -> DrydenSettings:
+        ...
 class ReferenceField:
     def __repr__(self) -> str:
         ...
@@ -121,6 +217,13 @@ class SpiralField(ReferenceField):
 class HarmonicReference(ReferenceField):
     def __init__(self, field: hpfvva._core.planner.HarmonicField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, slow_radius: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    def fly_airspeed(self, wind: WindField) -> None:
+        """
+        The drift field's reference: speed is the airspeed, the ground velocity the wind triangle's.
+        """
+    @property
+    def wind(self) -> WindField:
+        ...
 class LoiterField(ReferenceField):
     def __init__(self, inner: ReferenceField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, loiter_speed: typing.SupportsFloat | typing.SupportsIndex, blend_radius: typing.SupportsFloat | typing.SupportsIndex, planar: bool) -> None:
         ...
@@ -136,6 +239,7 @@ class ControllerSettings:
     """
     feed_forward: bool
     frozen_local_reference: bool
+    wind_compensation: bool
     def __init__(self) -> None:
         ...
     @property
@@ -247,6 +351,14 @@ class SimulationSettings:
         ...
     @t_end.setter
     def t_end(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def wind(self) -> WindField:
+        """
+        The air the vehicle flies in (None: still air).
+        """
+    @wind.setter
+    def wind(self, arg1: WindField) -> None:
         ...
 class SimulationEnd:
     """
@@ -384,6 +496,11 @@ class SimulationResult:
     @property
     def t_final(self) -> float:
         ...
+    @property
+    def wind(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        With wind: w(P, t) at each row, gusts included; else 0 x 0.
+        """
 class Stepper:
     """
     An RAII CVODE integration of the VVA system, advanced in time by the caller.
@@ -426,11 +543,11 @@ def simulate(model: VehicleModel, field: ReferenceField, obstacles: collections.
     """
     Integrate the VVA system of eq. (14)-(18) with CVODE to t_end; rows hold P, lambda, u, P_r_dot.
     """
-def vva_jacobian(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+def vva_jacobian(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = [], wind: WindField = None, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
     """
     Its exact Jacobian (the field's own derivative by central differences).
     """
-def vva_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = []) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+def vva_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, y: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], held: collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex] = [], wind: WindField = None, t: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
     """
     The right-hand side of (P, lambda, u) (held: per control 0 free, +-1 held at a bound).
     """

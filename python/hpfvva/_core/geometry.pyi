@@ -6,7 +6,7 @@ import collections.abc
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['BoxShape', 'CylinderShape', 'Grid', 'ImageShape', 'Shape', 'SphereShape', 'XFLOAT_SHIFT', 'estimate_plan_memory', 'read_octomap', 'signed_distances']
+__all__: list[str] = ['BoxShape', 'CylinderShape', 'Grid', 'ImageShape', 'Shape', 'SphereShape', 'XFLOAT_SHIFT', 'estimate_plan_memory', 'mark_nodes', 'read_octomap', 'signed_distances']
 class Grid:
     @staticmethod
     def from_box(dims: typing.SupportsInt | typing.SupportsIndex, lower: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], upper: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], spacing: typing.SupportsFloat | typing.SupportsIndex) -> Grid:
@@ -63,6 +63,10 @@ class ImageShape(Shape):
 def estimate_plan_memory(dims: typing.SupportsInt | typing.SupportsIndex, shape: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"], multigrid: bool = False) -> float:
     """
     Rough peak memory in bytes of planning on a grid of this shape (nodes per axis, 3 entries), with the direct solver or with multigrid.
+    """
+def mark_nodes(grid: Grid, shapes: collections.abc.Sequence[Shape], inflation: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.uint8]:
+    """
+    1 at every node within `inflation` of a shape (the planner's obstacle marking), flat in the grid's order.
     """
 def read_octomap(path: str, max_voxels: typing.SupportsInt | typing.SupportsIndex = 100000000) -> dict:
     """

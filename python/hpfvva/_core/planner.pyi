@@ -7,10 +7,10 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'Formulation', 'HarmonicField', 'KinematicPath', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
-    Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted
+    Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted, the drift planner
     
     Members:
     
@@ -19,9 +19,12 @@ class ProblemType:
       directional
     
       weighted
+    
+      drift
     """
     __members__: typing.ClassVar[dict[str, ProblemType]]
     directional: typing.ClassVar[ProblemType]
+    drift: typing.ClassVar[ProblemType]
     harmonic: typing.ClassVar[ProblemType]
     weighted: typing.ClassVar[ProblemType]
     @typing.overload
@@ -419,12 +422,37 @@ class PlannerSettings:
     Defaults are the C++ constructor's.
     """
     compute_path: bool
+    drift: bool
     formulation: Formulation
     grid: hpfvva._core.geometry.Grid
     method: SolverMethod
     open_boundary: bool
     path: PathSettings
     def __init__(self) -> None:
+        ...
+    @property
+    def drift_gain(self) -> float:
+        ...
+    @drift_gain.setter
+    def drift_gain(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def drift_speed(self) -> float:
+        ...
+    @drift_speed.setter
+    def drift_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def drift_tolerance(self) -> float:
+        ...
+    @drift_tolerance.setter
+    def drift_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def drift_wind(self) -> list[float]:
+        ...
+    @drift_wind.setter
+    def drift_wind(self, arg0: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> None:
         ...
     @property
     def fitness(self) -> list[float]:
@@ -467,6 +495,12 @@ class PlannerSettings:
         ...
     @max_directional_iterations.setter
     def max_directional_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_drift_iterations(self) -> int:
+        ...
+    @max_drift_iterations.setter
+    def max_drift_iterations(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
     def max_iterations(self) -> int:
@@ -623,6 +657,22 @@ class SolverReport:
     @property
     def relative_residual(self) -> float:
         ...
+class DriftReport:
+    @property
+    def change(self) -> float:
+        ...
+    @property
+    def iterations(self) -> int:
+        ...
+    @property
+    def sigma_max(self) -> float:
+        ...
+    @property
+    def sigma_min(self) -> float:
+        ...
+    @property
+    def status(self) -> DirectionalStatus:
+        ...
 class DirectionalReport:
     @property
     def backward(self) -> int:
@@ -674,6 +724,9 @@ class PlanResult:
     def directional(self) -> DirectionalReport:
         ...
     @property
+    def drift(self) -> DriftReport:
+        ...
+    @property
     def field(self) -> HarmonicField:
         ...
     @property
@@ -715,9 +768,9 @@ class PlanResult:
 class Replanner:
     def __init__(self, settings: PlannerSettings) -> None:
         ...
-    def replan(self, centers: collections.abc.Sequence[typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]], radii: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex]) -> HarmonicField:
+    def replan(self, centers: collections.abc.Sequence[typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"]], radii: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], blocked: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8] | None = None) -> HarmonicField:
         """
-        The field with these spheres as obstacles (direct: a refactorization; multigrid: a warm-started solve).
+        The field with these spheres, and the nodes flagged in `blocked` (one per node), as obstacles (direct: a refactorization; multigrid: a warm-started solve).
         """
     @property
     def analyses(self) -> int:
@@ -743,6 +796,60 @@ class Replanner:
     @property
     def seconds(self) -> float:
         ...
+class SensorSettings:
+    """
+    Defaults are the C++ constructor's.
+    """
+    def __init__(self) -> None:
+        ...
+    @property
+    def fov(self) -> float:
+        ...
+    @fov.setter
+    def fov(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def range(self) -> float:
+        ...
+    @range.setter
+    def range(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+class KnownMap:
+    """
+    What a sensing vehicle has seen of the grid's nodes.
+    """
+    def __init__(self, grid: hpfvva._core.geometry.Grid, truth: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8]) -> None:
+        ...
+    def blocked(self, unknown_is_obstacle: bool) -> numpy.typing.NDArray[numpy.uint8]:
+        """
+        The planner's extra obstacle nodes (flat, one per node).
+        """
+    def sense(self, position: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], heading: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], settings: SensorSettings, t: typing.SupportsFloat | typing.SupportsIndex) -> tuple[int, int, int]:
+        """
+        Look from position along heading at time t: (nodes that became known, of them occupied, free).
+        """
+    @property
+    def grid(self) -> hpfvva._core.geometry.Grid:
+        ...
+    @property
+    def known(self) -> int:
+        ...
+    @property
+    def known_fraction(self) -> float:
+        ...
+    @property
+    def seen_time(self) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        Per node: the time it became known (-1: never).
+        """
+    @property
+    def state(self) -> numpy.typing.NDArray[numpy.uint8]:
+        """
+        Per node: 0 unseen, 1 seen free, 2 seen occupied (the grid's shape).
+        """
+    @property
+    def truth(self) -> numpy.typing.NDArray[numpy.uint8]:
+        ...
 def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], open_boundary: bool = False) -> tuple[numpy.ndarray, numpy.ndarray, numpy.ndarray, numpy.ndarray]:
     """
     Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node ids.
@@ -753,6 +860,10 @@ def chooses_multigrid(method: SolverMethod, formulation: Formulation, dims: typi
     """
 def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
     ...
+def integrate_path(field: HarmonicField, obstacles: collections.abc.Sequence[hpfvva._core.geometry.Shape], start: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], goal: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, settings: PathSettings) -> KinematicPath:
+    """
+    The kinematic path of eq. (2) on a field (a replanned one, for instance).
+    """
 def mpi_world() -> tuple[int, int]:
     """
     (rank, size) of MPI_COMM_WORLD, starting MPI in this thread if it is not running: under mpiexec -n N the multigrid solves are split over the N ranks.

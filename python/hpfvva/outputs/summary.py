@@ -64,6 +64,9 @@ def plan_summary(p: Any) -> dict[str, Any]:
             [list(d.changed_lower)[: p.field.dims], list(d.changed_upper)[: p.field.dims]],
             "sigma_forward": p.settings.sigma_forward,
             "sigma_backward": p.settings.sigma_backward},
+        "drift": None if spec.type != "drift" else {
+            "drift_gain": spec.drift_gain, "status": r.drift.status.name, "iterations": r.drift.iterations,
+            "final_change": r.drift.change, "sigma_min": r.drift.sigma_min, "sigma_max": r.drift.sigma_max},
         "weighted": None if spec.type != "weighted" else {
             "start_radius": r.start_radius,
             "default_fitness": spec.default_fitness,
@@ -74,6 +77,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
                     "path": r.timings.path},
         "integrator": {"method": "ARKODE ERK Dormand-Prince 5(4)", "steps": r.path.steps,
                        "rhs_evals": r.path.rhs_evals, "points": int(p.path.shape[0])},
+        "warnings": wind_warnings(p.scenario),
     }
 
 
@@ -120,6 +124,32 @@ def tracking(run: Any) -> dict[str, Any]:
             "loiter_radius": float(run.setup.reference.radius) if loiter else None}
 
 
+def wind_warnings(sc: Any) -> list[str]:
+    from ..translate import wind_warnings as warnings
+
+    return warnings(sc)
+
+
+def wind_summary(run: Any) -> dict[str, Any] | None:
+    """The air the run flew in: the keys given, and what the vehicle met (from the trajectory's wind columns)."""
+    w = run.scenario.wind
+    if w is None:
+        return None
+    met = run.wind
+    field = run.setup.simulation.wind
+    speed = np.linalg.norm(met, axis=1)
+    gust = met - np.asarray(field.knowns(np.ascontiguousarray(run.position))) if field.has_turbulence else None
+    return {"mean": w.mean.tolist() if w.mean is not None else [0.0, 0.0, 0.0],
+            "file": str(w.data and w._path) if w.data is not None else None,
+            "turbulence": w.turbulence, "intensity": w.intensity,
+            "length_scale": field.turbulence.length_scale if field.has_turbulence else None,
+            "seed": int(field.turbulence.seed) if field.has_turbulence else None,
+            "sample_period": field.sample_period if field.has_turbulence else None,
+            "max_known_speed": float(field.max_known_speed()),
+            "speed_met_max": float(speed.max()), "speed_met_mean": float(speed.mean()),
+            "gust_rms": [float(x) for x in np.sqrt(np.mean(gust ** 2, axis=0))] if gust is not None else None}
+
+
 def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
     r = run.result
     setup = run.setup
@@ -132,13 +162,14 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         ps = setup.plan.summary()
         field_info.update({key: ps[key] for key in ("status", "path_length", "cells", "free_cells", "flat_cells",
                                                     "solve_seconds", "formulation", "grid", "solver",
-                                                    "directional")})
+                                                    "directional", "drift")})
         field_info["plan_status"] = field_info.pop("status")
         # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2) (distance
         # from each trajectory row to the path polyline, over the planner's dims). The path stops at the goal
         # region's rim; inside the region the field points at the goal, so the polyline continues to the goal.
         ref_path = np.vstack([setup.plan.path, spec.goal[None, :]])
-        field_info["kinematic_deviation"] = path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
+        field_info["kinematic_deviation"] = (path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
+                                             if run.sensing is None else None)  # sensing: many paths, replanned
     e_lam = np.asarray(r.e_lambda)
     e_p = np.asarray(r.e_p)
     c = setup.controller
@@ -152,11 +183,16 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
         "t_final": float(r.t_final),
         "arrival_time": run.arrival_time,
+        "control_effort": run.control_effort,
         "at_rest_short": run.at_rest_short,
         "final_position": run.position[-1].tolist(),
         "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
         "model": m.name,
-        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": bool(c.feed_forward)},
+        "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": bool(c.feed_forward),
+                       "wind_compensation": bool(c.wind_compensation) if run.scenario.wind is not None else None},
+        "wind": wind_summary(run),
+        "sensing": run.sensing.summary(run) if run.sensing is not None else None,
+        "warnings": wind_warnings(run.scenario),
         "tracking": tracking(run),
         "barrier": None,
         "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
@@ -207,9 +243,12 @@ def fleet_summary(res: Any) -> dict[str, Any]:
         "t_final": max(s["t_final"] for s in per.values()),
         "arrival_time": (max(s["arrival_time"] for s in per.values())
                          if all(s["arrival_time"] is not None for s in per.values()) else None),
+        "control_effort": sum(s["control_effort"] for s in per.values()),
+        "warnings": wind_warnings(res.scenario),
         "min_separation": min(mins.values()),
         "separation": mins,
         "replanning": res.replanning,
+        "sensing": ({n: s["sensing"] for n, s in per.items()} if res.scenario.sensing is not None else None),
         "integrator": {"steps": sum(s["integrator"]["steps"] for s in per.values()),
                        "rhs_evals": sum(s["integrator"]["rhs_evals"] for s in per.values()),
                        "wall_seconds": sum(s["integrator"]["wall_seconds"] for s in per.values())},

@@ -77,6 +77,17 @@ def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
                                np.asarray(r.arrival_distance)]))
 
 
+def known_map_arrays(run: Any) -> dict[str, np.ndarray]:
+    """known_map.npz: what the vehicle had seen at the end, per node (0 unseen, 1 free, 2 occupied), when each
+    node became known (-1: never), the world's true obstacle nodes, the grid, and the flown path (`flown`, `t`)."""
+    km = run.sensing.known_map
+    g = km.grid
+    d = g.dims
+    return {"state": np.asarray(km.state), "seen_time": np.asarray(km.seen_time), "truth": np.asarray(km.truth),
+            "lower": np.asarray(g.lower)[:d], "upper": np.asarray(g.upper)[:d], "spacing": np.array(g.spacing),
+            "flown": run.position[:, :d], "t": run.t}
+
+
 def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) -> Path:
     """The trajectories, diagnostics, separations (several vehicles), plots, animation.gif (animate) and
     summary.json."""
@@ -91,9 +102,17 @@ def write_run(res: Any, out: Path, plots: bool = True, animate: bool = False) ->
         from ..plotting import multi_figures, run_figures
 
         figs = multi_figures(res) if res.multi else run_figures(res)
+        if res.scenario.sensing is not None:
+            from ..plotting import known_map_figures
+
+            figs += known_map_figures(res)
     with output_folder(out) as tmp:
         for r in res.runs:
             _write_vehicle(r, tmp, f"-{r.setup.vehicle.name}" if res.multi else "")
+        if res.scenario.sensing is not None:  # one map when shared, else one per vehicle
+            for r in (res.runs[:1] if res.scenario.sensing.share else res.runs):
+                name = "" if not res.multi or res.scenario.sensing.share else f"-{r.setup.vehicle.name}"
+                write_npz(tmp / f"known_map{name}.npz", **known_map_arrays(r))
         if res.multi:
             header = ["t"] + [f"d_{a}_{b}" for a, b in res.pairs]
             write_csv(tmp / "separation.csv", header, np.column_stack([res.t, res.separation]))

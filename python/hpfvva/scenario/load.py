@@ -21,14 +21,16 @@ from .images import MAX_IMAGE_PIXELS, ImageError, read_image  # noqa: F401 - MAX
 
 # loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
 _TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
-           "fitness_regions", "noise", "solver", "origin"}
+           "fitness_regions", "noise", "solver", "origin", "wind",
+           "sensing"}
 _TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image, "map": M.Map,
-                "harmonic": M.HarmonicField, "directional": M.DirectionalField, "weighted": M.WeightedField,
-                "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField, "spiral": M.SpiralField}
+                "harmonic": M.HarmonicField, "drift": M.DriftField, "directional": M.DirectionalField,
+                "weighted": M.WeightedField, "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField,
+                "spiral": M.SpiralField}
 _TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "controller": M.Controller,
                   "simulation": M.Simulation, "expect": M.Expect, "noise": M.Noise, "regions": M.DirectionalRegion,
                   "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle, "solver": M.Solver,
-                  "origin": M.GeodeticOrigin}
+                  "origin": M.GeodeticOrigin, "wind": M.Wind, "sensing": M.Sensing}
 _ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
            "vehicles": "vehicles"}
 
@@ -364,6 +366,61 @@ def check(sc: M.Scenario, path: Path | None = None) -> None:
             hi = c.u_max.get(name)
             if hi is not None and not lo <= hi:
                 raise error(path, f.controller_table, f"u_min.{name}", f"exceeds u_max.{name} ({lo:g} > {hi:g})")
+    _check_wind(path, sc, base)
+    if sc.sensing is not None:
+        if world is None:
+            raise error(path, "sensing", None, "a sensing vehicle plans on the world's grid: it needs a [world] table")
+        for f in sc.flights:
+            if f.field.type != "harmonic":
+                raise error(path, f.field_table, "type", f"a vehicle flying on what it has seen needs a harmonic field "
+                                                         f"(replanned on its map), got {f.field.type!r}")
+        if sc.sensing.share and not sc.multi:
+            raise error(path, "sensing", "share", "applies to several vehicles ([[vehicles]])")
+
+
+def _check_wind(path: Path, sc: M.Scenario, base: Path) -> None:
+    """[wind]: the mean's length, the file (read once per name; its box must cover the world), the turbulence keys."""
+    from .windfile import WindFileError, read_wind
+
+    wind, world = sc.wind, sc.world
+    if wind is None:
+        for f in sc.flights:
+            if f.field.type == "drift":
+                raise error(path, f.field_table, "type", "a drift field plans with the wind: it needs a [wind] table")
+        return
+    _len(path, "wind", "mean", wind.mean, 3)
+    if wind.turbulence is None:
+        for k in ("intensity", "length_scale", "seed"):
+            if getattr(wind, k) is not None:
+                raise error(path, "wind", k, 'applies with turbulence = "dryden"')
+    elif wind.intensity is None:
+        raise error(path, "wind", "intensity", 'missing required key (turbulence = "dryden" needs the gusts\' '
+                                               'standard deviation)')
+    if wind.file is None:
+        wind._data, wind._path = None, None
+        return
+    file = _resolve(base, wind.file)
+    if wind._path != file or wind._data is None:
+        try:
+            wind._data = read_wind(file)
+        except WindFileError as exc:
+            raise error(path, "wind", "file", str(exc)) from None
+        wind._path = file
+    data = wind._data
+    if world is not None:
+        if data.dims > world.dims:
+            raise error(path, "wind", "file", f"{file} is a 3-D wind field; it needs a 3-D world")
+        d = data.dims
+        lo, hi = world.lower[:d], world.upper[:d]
+        tol = 1e-9 * np.maximum(1.0, np.abs(hi - lo))
+        if np.any(data.lower > lo + tol) or np.any(data.upper < hi - tol):
+            axis = int(np.argmax((data.lower > lo + tol) | (data.upper < hi - tol)))
+            raise error(path, "wind", "file", f"the wind box [{_fmt(data.lower)} .. {_fmt(data.upper)}] does not "
+                                              f"cover the world [{_fmt(lo)} .. {_fmt(hi)}] (axis {'xyz'[axis]})")
+
+
+def _fmt(v: np.ndarray) -> str:
+    return ", ".join(f"{x:g}" for x in v)
 
 
 def parse_scenario(raw: dict[str, Any], path: Path) -> M.Scenario:

@@ -295,6 +295,17 @@ class HarmonicField(_PlannedField):
     formulation: Literal["scaled", "direct"] | None = None  # None: the core's (scaled)
 
 
+class DriftField(_PlannedField):
+    """The drift planner (contract v2, "Wind"; docs/planner.md): eq. (1)'s boundary data with a conductance per axis
+    that grows with the alignment of the motion with the known wind, sigma_k = exp(drift_gain w_k d_k / speed).
+    drift_gain = 0 is eq. (1) exactly. `speed` is the airspeed: the ground velocity asked for is the wind
+    triangle's along the field's direction."""
+
+    type: Literal["drift"]
+    formulation: Literal["scaled"] | None = None  # eq. (1) as printed ("direct") has no drift variant
+    drift_gain: NonNegative = 2.0  # 2: the corridor attenuation scales as the travel time, to first order in |w|
+
+
 class DirectionalField(_PlannedField):
     """Eq. (3): directional constraints in regions Omega'."""
 
@@ -352,9 +363,9 @@ class SpiralField(_FieldBase):
     spacing: Positive = 1.0
 
 
-FieldSpec = Annotated[HarmonicField | DirectionalField | WeightedField | AttractorField | LineField | OrbitField
-                      | SpiralField, Field(discriminator="type")]
-PLANNER_FIELDS = ("harmonic", "directional", "weighted")
+FieldSpec = Annotated[HarmonicField | DriftField | DirectionalField | WeightedField | AttractorField | LineField
+                      | OrbitField | SpiralField, Field(discriminator="type")]
+PLANNER_FIELDS = ("harmonic", "drift", "directional", "weighted")
 
 
 # ---- vehicle, controller, simulation, expect -----------------------------------------------------------
@@ -368,6 +379,8 @@ class Controller(Table):
     barrier_gain: Positive | None = None  # K of eq. (17); None: chosen and reported
     # lambda_r_dot += J_lambda^+ (dP_r_dot/dP) G (docs/controller.md); None: the core's default (off, eq. (14))
     feed_forward: bool | None = None
+    # contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known wind; None: the core's default (true)
+    wind_compensation: bool | None = None
 
 
 class Vehicle(Table):
@@ -395,6 +408,45 @@ class Noise(Table):
     rate: Positive | None = None
 
 
+class WindData:
+    """A [wind] file as read: the node-centred lattice and the three components (arrays of `dims` axes)."""
+
+    __slots__ = ("dims", "lower", "upper", "spacing", "w")
+
+    def __init__(self, lower: np.ndarray, upper: np.ndarray, spacing: np.ndarray, w: tuple):
+        self.dims = len(lower)
+        self.lower, self.upper, self.spacing, self.w = lower, upper, spacing, w
+
+
+class Wind(Table):
+    """Contract v2, "Wind": the air every vehicle moves in, P' = G(lambda) + w(P, t)."""
+
+    mean: Vector | None = None  # world frame, 3 entries; None: zero
+    file: str | None = None  # npz: lower, upper, spacing, wx, wy, wz (node-centred)
+    turbulence: Literal["dryden"] | None = None
+    intensity: NonNegative | None = None  # the gusts' standard deviation (required with turbulence)
+    length_scale: Positive | None = None  # None: the core's (20)
+    seed: int | None = None  # None: the core's (1)
+    _path: Path | None = PrivateAttr(default=None)
+    _data: WindData | None = PrivateAttr(default=None)
+
+    @property
+    def data(self) -> WindData | None:
+        """The file's lattice and values (read by the loader), or None without a file."""
+        return self._data
+
+
+class Sensing(Table):
+    """Contract v2, "Unknown environments, local sensing": the vehicle sees the world's obstacles only within
+    `range` (line of sight on the planner's grid) and plans on what it has seen, replanned at `rate`."""
+
+    range: Positive = 2.0
+    rate: Positive = 5.0  # Hz
+    fov: Annotated[float, Field(gt=0, le=360)] = 360.0  # degrees, centred on the direction of flight
+    unknown: Literal["free", "obstacle"] = "free"
+    share: bool = False  # several vehicles: one map of what any of them has seen (hpfvva)
+
+
 class Simulation(Table):
     t_end: Positive | None = None
     output_dt: Positive | None = None
@@ -409,6 +461,7 @@ class Simulation(Table):
 class Expect(Table):
     status: str | list[str] | None = None
     final_distance_max: float | None = None
+    final_distance_min: float | None = None
     max_abs_control_max: float | None = None
     min_separation_min: float | None = None
     min_clearance_min: float | None = None
@@ -417,6 +470,8 @@ class Expect(Table):
     kinematic_deviation_max_max: float | None = None
     kinematic_deviation_mean_max: float | None = None
     kinematic_deviation_max_min: float | None = None
+    arrival_time_max: float | None = None  # the run arrives (arrival_time not null) by this time
+    control_effort_max: float | None = None
 
     def entries(self) -> dict[str, Any]:
         """The entries given, status as a list."""
@@ -474,6 +529,8 @@ class Scenario(Table):
     vehicles: Annotated[list[FleetVehicle], Field(min_length=1)] | None = None
     simulation: Simulation = Simulation()
     solver: Solver = Solver()
+    wind: Wind | None = None
+    sensing: Sensing | None = None
     expect: Expect = Expect()
     _path: Path = PrivateAttr(default=Path("scenario.toml"))
 

@@ -3,8 +3,9 @@
 #include <memory>
 #include <string>
 
-#include "hpfvva/planner/field.hpp"
 #include "hpfvva/control/models.hpp"
+#include "hpfvva/control/wind.hpp"
+#include "hpfvva/planner/field.hpp"
 
 namespace hpfvva {
 
@@ -77,10 +78,17 @@ class HarmonicReference : public ReferenceField {
                     double slow_radius, double altitude, double altitude_gain);
   Vector3d velocity(const Vector3d& p) const override;
   double distance(const Vector3d& p) const override;
-  std::string kind() const override { return "harmonic"; }
+  std::string kind() const override { return wind_ ? "drift" : "harmonic"; }
+  // The drift field's reference (contract v2, [field] type = "drift"): `speed` is the airspeed, and the ground
+  // velocity asked for along the field's direction d is the wind triangle's, d (w.d + sqrt(speed^2 - |w|^2 +
+  // (w.d)^2)) with the known wind w (over the world's axes; max(w.d, 0) where the wind is too strong to hold d).
+  void fly_airspeed(std::shared_ptr<const WindField> wind) { wind_ = std::move(wind); }
+  // The ground speed along unit direction dir at p (speed without a wind).
+  double ground_speed(const Vector3d& p, const Vec3& dir) const;
   std::shared_ptr<const HarmonicField> field_;
   Vector3d goal_;
   double goal_radius_, slow_radius_, altitude_, altitude_gain_;
+  std::shared_ptr<const WindField> wind_;
 };
 
 // A goal field for a vehicle that cannot hover (contract v2, "Outcomes"): the inner field far from the goal,

@@ -31,6 +31,8 @@ struct SimulationSettings {
   bool exact_jacobian = false;
   // stop_on_arrival: > 0 ends the run when the arrival distance (to the target point or path) falls to it.
   double arrival_distance = 0.0;
+  // The air the vehicle flies in (contract v2, "Wind"; null: still air): P' = G(lambda) + w(P, t).
+  std::shared_ptr<const WindField> wind;
   SimulationSettings() = default;
 };
 
@@ -52,10 +54,11 @@ struct BarrierReport {
 
 struct SimulationResult {
   std::vector<double> t;
-  MatrixXd rows;                      // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
-  MatrixXd noise;                     // with noise: the additive control noise n at each row (u + n is applied)
-  std::vector<double> e_lambda, e_p;  // eq. (20) and (27) at each row
-  std::vector<double> distance;       // the reference field's distance at each row (a loiter: to its circle)
+  MatrixXd rows;                         // one row per output time: P (3), lambda (n), u (m), P_r_dot (3)
+  MatrixXd noise;                        // with noise: the additive control noise n at each row (u + n is applied)
+  MatrixXd wind;                         // with wind: w(P, t) at each row, gusts included
+  std::vector<double> e_lambda, e_p;     // eq. (20) and (27) at each row
+  std::vector<double> distance;          // the reference field's distance at each row (a loiter: to its circle)
   std::vector<double> arrival_distance;  // to the target point or path at each row (arrival_time)
   SimulationEnd end = SimulationEnd::completed;
   std::string message;
@@ -108,8 +111,9 @@ class Stepper {
   std::unique_ptr<Cvode> cv_;
   std::vector<double> times_;
   std::size_t next_ = 1;
-  std::vector<double> rows_;  // row-major
+  std::vector<double> rows_;        // row-major
   std::vector<double> noise_rows_;  // row-major, with noise only
+  std::vector<double> wind_rows_;   // row-major, with wind only
   SimulationResult res_;
   IntegratorStats done_;  // counters of the integrator instances before the last reinit
   std::mt19937_64 rng_;

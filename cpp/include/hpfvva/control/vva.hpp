@@ -8,6 +8,7 @@
 #include "hpfvva/control/barrier.hpp"
 #include "hpfvva/control/models.hpp"
 #include "hpfvva/control/reference.hpp"
+#include "hpfvva/control/wind.hpp"
 #include "hpfvva/planner/geometry.hpp"
 
 namespace hpfvva {
@@ -24,13 +25,19 @@ struct ControllerSettings {
   // Test hook of proposition 1's proof: hold the local reference lambda_r_dot at this constant.
   bool frozen_local_reference = false;
   VectorXd local_reference;
+  // Contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known (mean and spatial) wind w, so the
+  // controller is asked for the airspeed P_r_dot - w; false: the paper's eq. (14), blind to the wind.
+  bool wind_compensation = true;
   ControllerSettings() = default;
 };
 
 // Everything eq. (14) computes at one state.
 struct AttractorRates {
-  Vector3d g, pr;            // G(lambda), the reference the controller receives (P_r_dot, floored at stall)
-  SmallVector f, lam_r, q;   // F(lambda, u + noise), lambda_r_dot (eq. 10), Q (eq. 14)
+  Vector3d g, pr;                      // G(lambda), the reference the controller receives (P_r_dot, less the known wind
+                                       // when compensating, floored at stall): an airspeed
+  Vector3d wind = Vector3d::Zero();    // w(P, t), gusts included: P' = G + w
+  Vector3d ground = Vector3d::Zero();  // the ground velocity asked for: pr plus the wind it was lessened by
+  SmallVector f, lam_r, q;             // F(lambda, u + noise), lambda_r_dot (eq. 10), Q (eq. 14)
 };
 
 class VvaSystem {
@@ -49,17 +56,23 @@ class VvaSystem {
   const Barrier& barrier() const { return barrier_; }
   // Additive control noise: the actuated control is u + noise.
   VectorXd& noise() { return noise_; }
+  // The air the vehicle moves in (null: still air); it must outlive the system.
+  void set_wind(const WindField* wind) { wind_ = wind; }
+  const WindField* wind() const { return wind_; }
+  // The known wind the controller compensates at P (zero without wind or without compensation).
+  Vector3d compensated(const Vector3d& p) const;
 
-  AttractorRates rates(const double* y) const;         // eq. (10), (14)
-  // The reference the controller receives at P with global velocity g: P_r_dot(P), and for a vehicle with a
-  // stall speed v_min, the part along the heading g/|g| raised to at least v_min (contract v2, "Outcomes").
+  AttractorRates rates(double t, const double* y) const;  // eq. (10), (14)
+  // The reference the controller receives at P with global velocity g: P_r_dot(P) less the compensated wind,
+  // and for a vehicle with a stall speed v_min, the part along the heading g/|g| raised to at least v_min
+  // (contract v2, "Outcomes").
   Vector3d reference(const Vector3d& p, const Vector3d& g) const;
   // The feed-forward term J_lambda^+ (dP_r_dot/dP) G (zero unless feed_forward; call only then).
   SmallVector feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
-  void rhs(const double* y, double* ydot) const;       // eq. (5), (14), (15)
-  void jacobian(const double* y, double* jac) const;   // column-major, leading dimension dim()
+  void rhs(double t, const double* y, double* ydot) const;      // eq. (5), (14), (15); P' = G + w(P, t)
+  void jacobian(double t, const double* y, double* jac) const;  // column-major, leading dimension dim()
   int n_roots() const;
-  void roots(const double* y, double* g) const;
+  void roots(double t, const double* y, double* g) const;
   // Root slots after the barrier's: the model's regularity conditions, then obstacle contact.
   int regularity_slot() const { return barrier_.n_roots(); }
   int contact_slot() const { return has_contact() ? barrier_.n_roots() + n_regular_ : -1; }
@@ -76,6 +89,7 @@ class VvaSystem {
   Barrier barrier_;
   int n_, m_, n_regular_;
   VectorXd noise_;
+  const WindField* wind_ = nullptr;
   double arrival_ = 0.0;
 };
 
@@ -84,9 +98,12 @@ VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, 
                         const Vector3d& p, const VectorXd& lam, const VectorXd& u);
 // The whole right-hand side of (P, lambda, u) and its Jacobian (held: per control 0 free, +-1 held at a
 // bound; empty: all free), for tests and diagnostics.
+// With a wind (may be null), at time t.
 VectorXd vva_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
-                  const VectorXd& y, const std::vector<int>& held = {});
+                  const VectorXd& y, const std::vector<int>& held = {}, const WindField* wind = nullptr,
+                  double t = 0.0);
 MatrixXd vva_jacobian(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
-                      const VectorXd& y, const std::vector<int>& held = {});
+                      const VectorXd& y, const std::vector<int>& held = {}, const WindField* wind = nullptr,
+                      double t = 0.0);
 
 }  // namespace hpfvva

@@ -11,6 +11,10 @@ namespace hpfvva {
 // kExcluded: fitness beta = 0 (eq. 4), out of the problem; kStart: the start region of eq. (4), V = 1.
 enum NodeKind : std::uint8_t { kFree = 0, kObstacle = 1, kGoal = 2, kUnreached = 3, kExcluded = 4, kStart = 5 };
 
+// The goal's connected component: 1 at every goal node and at every free node joined to one through free nodes
+// (breadth-first over the stencil's neighbours); 0 elsewhere.
+std::vector<std::uint8_t> goal_component(const Grid& grid, const std::vector<std::uint8_t>& kind);
+
 class HarmonicField {
  public:
   // w: W = 1 - V at every node (extended range); kind: NodeKind per node.

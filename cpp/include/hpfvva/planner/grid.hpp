@@ -46,4 +46,18 @@ struct Grid {
 // solver (the Cholesky factor dominates) or with multigrid.
 double estimate_plan_memory(int dims, const Index3& shape, bool multigrid = false);
 
+// Conductivities (eq. 3, 4 and the drift planner): one per node (isotropic), or one per node and axis, axis-major
+// (s[axis * nodes + node]). The edge (a, b) along `axis` conducts 2 s_a s_b / (s_a + s_b) (0 where either is 0).
+inline bool conductivity_size_ok(std::size_t size, std::int64_t nodes, int dims) {
+  return size == 0 || static_cast<std::int64_t>(size) == nodes ||
+         static_cast<std::int64_t>(size) == static_cast<std::int64_t>(dims) * nodes;
+}
+inline double edge_conductance(const std::vector<double>& s, std::int64_t nodes, std::int64_t a, std::int64_t b,
+                               int axis) {
+  if (s.empty()) return 1.0;
+  const std::int64_t off = static_cast<std::int64_t>(s.size()) == nodes ? 0 : axis * nodes;
+  const double sa = s[off + a], sb = s[off + b];
+  return (sa > 0.0 && sb > 0.0) ? 2.0 * sa * sb / (sa + sb) : 0.0;
+}
+
 }  // namespace hpfvva

@@ -17,7 +17,7 @@
 namespace hpfvva {
 
 // Eq. (1), (3) or (4); chosen from the settings (regions: eq. (3); a fitness map: eq. (4)).
-enum class ProblemType { harmonic, directional, weighted };
+enum class ProblemType { harmonic, directional, weighted, drift };
 // "scaled": W = 1 - V, extended range; "direct": eq. (1) as printed, V in double precision.
 enum class Formulation { scaled, direct };
 enum class PlanStatus { reached, not_reached };
@@ -53,7 +53,7 @@ struct PlannerSettings {
   SolverMethod method = SolverMethod::automatic;
   double tolerance = 1e-10;  // multigrid: relative residual of the CG iteration
   int max_iterations = 500;  // multigrid: CG iterations per solve
-  double margin = -1.0;  // obstacle inflation for node marking; < 0: half a cell diagonal
+  double margin = -1.0;      // obstacle inflation for node marking; < 0: half a cell diagonal
   double flat_tolerance = 1e-12;
   bool compute_path = true;
   PathSettings path;
@@ -68,6 +68,16 @@ struct PlannerSettings {
   std::vector<double> fitness;
   double start_radius = 0.0;  // 0: two grid cells
   ShapeList forbidden;
+  // The drift planner (contract v2, [field] type = "drift"; docs/planner.md): eq. (1)'s boundary data with a
+  // conductivity per node and axis, sigma_k = exp(drift_gain w_k d_k / drift_speed), d = -grad V / |grad V|,
+  // so that conduction is easier where the motion goes with the wind; a fixed-point iteration on sigma like
+  // eq. (3)'s. drift_wind: the known wind at every node, 3 per node (node-major). drift_gain = 0: eq. (1).
+  bool drift = false;
+  std::vector<double> drift_wind;
+  double drift_gain = 0.0;
+  double drift_speed = 1.0;
+  int max_drift_iterations = 40;
+  double drift_tolerance = 1e-3;  // settled when no ln sigma would change by more
   PlannerSettings() = default;
 };
 
@@ -78,9 +88,9 @@ struct SolverReport {
   SolverMethod method = SolverMethod::direct;  // the one used
   int iterations = 0;                          // multigrid: CG iterations over every solve (0: direct)
   double relative_residual = 0.0;              // multigrid: of the first solve
-  int ranks = 1;                   // MPI ranks the multigrid solve was split over
-  int levels = 0;                  // solves: 1 + the deep-maze levels re-solved
-  std::int64_t deep_unknowns = 0;  // unknowns of those extra solves
+  int ranks = 1;                               // MPI ranks the multigrid solve was split over
+  int levels = 0;                              // solves: 1 + the deep-maze levels re-solved
+  std::int64_t deep_unknowns = 0;              // unknowns of those extra solves
   double factor_nonzeros = 0.0;
   std::string ordering;
 };
@@ -93,6 +103,12 @@ struct DirectionalReport {
   // Where the pattern still moved in the last iteration (not settled, or a cycle): the box of the nodes whose
   // forward/backward flag changed (lower = upper = 0 when none did).
   Vec3 changed_lower{0.0, 0.0, 0.0}, changed_upper{0.0, 0.0, 0.0};
+};
+struct DriftReport {
+  DirectionalStatus status = DirectionalStatus::none;
+  int iterations = 0;
+  double change = 0.0;                      // max |ln sigma| change the last iteration asked for
+  double sigma_min = 1.0, sigma_max = 1.0;  // over the conductivities solved with
 };
 struct PlanTimings {
   double assemble = 0.0, factor = 0.0, triangular = 0.0, solve = 0.0, path = 0.0;
@@ -110,6 +126,7 @@ struct PlanResult {
   NodeCounts nodes;
   SolverReport solver;
   DirectionalReport directional;
+  DriftReport drift;
   PlanTimings timings;
 };
 

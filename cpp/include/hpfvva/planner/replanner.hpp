@@ -1,4 +1,5 @@
-// Replanning eq. (1) around moving spheres (other vehicles) on a fixed world. The unknowns are every free node
+// Replanning eq. (1) around moving spheres (other vehicles), and around the obstacles a sensing vehicle has seen,
+// on a fixed world. The unknowns are every free node
 // connected to the goal in the static world; a node inside a moving sphere (grown by the margin) becomes
 // Dirichlet W = 0.
 //   direct:    its row and column of the matrix turn into the identity, which changes values only, so each replan
@@ -21,14 +22,17 @@ class Replanner {
  public:
   explicit Replanner(const PlannerSettings& settings);  // harmonic (eq. 1) settings: grid, obstacles, goal
   ~Replanner();
-  std::shared_ptr<const HarmonicField> replan(const std::vector<Vec3>& centers, const std::vector<double>& radii);
+  // blocked (empty, or one flag per node): further nodes that are obstacles now (a sensing vehicle's seen
+  // obstacles, and unseen nodes when unknown space is an obstacle); a node the static world has free.
+  std::shared_ptr<const HarmonicField> replan(const std::vector<Vec3>& centers, const std::vector<double>& radii,
+                                              const std::vector<std::uint8_t>& blocked = {});
   int replans() const { return replans_; }
-  int analyses() const;  // symbolic analyses of the direct factor (0 with multigrid)
-  std::int64_t last_flat_cells() const;  // of the last replan's field
+  int analyses() const;                        // symbolic analyses of the direct factor (0 with multigrid)
+  std::int64_t last_flat_cells() const;        // of the last replan's field
   double seconds() const { return seconds_; }  // over every replan
   double goal_radius() const { return goal_radius_; }
   SolverMethod method() const { return method_; }
-  int iterations() const { return iterations_; }  // multigrid: CG iterations over every replan
+  int iterations() const { return iterations_; }            // multigrid: CG iterations over every replan
   const PlanResult& initial_plan() const { return base_; }  // the static world's plan (timings: a cold solve)
 
  private:
@@ -40,7 +44,7 @@ class Replanner {
   std::unique_ptr<MultigridSolver> multigrid_;
   std::vector<double> base_rhs_;
   std::vector<std::uint8_t> operator_;  // multigrid: the Dirichlet nodes of the operator as last set
-  std::vector<double> previous_;  // multigrid: the last solution (by node), the next replan's first iterate
+  std::vector<double> previous_;        // multigrid: the last solution (by node), the next replan's first iterate
   int replans_ = 0, iterations_ = 0;
   std::shared_ptr<const HarmonicField> last_;
   double seconds_ = 0.0;

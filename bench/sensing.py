@@ -1,0 +1,90 @@
+"""Replan time of a sensing vehicle (issue 16's benchmark), against a cold solve of the same grid, in one run.
+
+Two worlds, each flown for --seconds with [sensing] rate 5 Hz (unknown space free):
+- maze: MovingAI's maze-128-128-2 (scenarios/maps/) at 0.5 cells, a 257 x 257 grid;
+- city: a 64^3 box of random buildings, a 65 x 65 x 65 grid.
+Both replan by warm-started multigrid (what `auto` picks for a sensing vehicle); the cold solve is the
+full-knowledge plan of the same grid, by what `auto` picks for it.
+Printed per world: replans, mean replan seconds, the cold solve of the full-knowledge plan (the same grid) and
+their ratio, and the replan rate the mean allows against the 5 Hz asked for.
+
+    python bench/sensing.py [--seconds 20] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import hpfvva
+import numpy as np
+from hpfvva.scenario.load import parse_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def maze(seconds: float) -> hpfvva.Scenario:
+    raw = {"name": "maze-257", "world": {"dims": 2, "resolution": 0.5, "obstacles": [
+        {"shape": "map", "file": str(ROOT / "scenarios" / "maps" / "maze-128-128-2.map")}]},
+           "vehicle": {"model": "spherical", "position": [2.0, 126.0, 0.0], "state": {"v": 0.05, "theta": 1.5708}},
+           "field": {"type": "harmonic", "goal": [123.0, 3.0], "goal_radius": 0.5, "speed": 1.0},
+           "controller": {"k_u": 4.0, "k_lambda": 4.0},
+           "sensing": {"range": 3.0, "rate": 5.0},
+           "simulation": {"t_end": seconds, "output_dt": 0.05}}
+    return parse_scenario(raw, ROOT / "bench" / "maze-257.toml")
+
+
+def city(seconds: float, seed: int = 3) -> hpfvva.Scenario:
+    rng = np.random.default_rng(seed)
+    buildings = []
+    for _ in range(60):
+        x, y = rng.uniform(6, 58, 2)
+        w, d = rng.uniform(2, 6, 2)
+        h = rng.uniform(10, 50)
+        if np.hypot(x - 4, y - 4) < 8 or np.hypot(x - 60, y - 60) < 8:
+            continue  # keep start and goal clear
+        buildings.append({"shape": "box", "min": [x - w / 2, y - d / 2, 0.0], "max": [x + w / 2, y + d / 2, h]})
+    raw = {"name": "city-65", "world": {"dims": 3, "lower": [0.0, 0.0, 0.0], "upper": [64.0, 64.0, 64.0],
+                                        "resolution": 1.0, "obstacles": buildings},
+           "vehicle": {"model": "spherical", "position": [4.0, 4.0, 20.0], "state": {"v": 0.05, "theta": 1.5708}},
+           "field": {"type": "harmonic", "goal": [60.0, 60.0, 20.0], "goal_radius": 2.0, "speed": 2.0},
+           "controller": {"k_u": 4.0, "k_lambda": 4.0},
+           "sensing": {"range": 10.0, "rate": 5.0},
+           "simulation": {"t_end": seconds, "output_dt": 0.05}}
+    return parse_scenario(raw, ROOT / "bench" / "city-65.toml")
+
+
+def measure(sc: hpfvva.Scenario) -> dict:
+    t0 = time.perf_counter()
+    res = hpfvva.run(sc)
+    wall = time.perf_counter() - t0
+    s = res.summary()
+    se, f = s["sensing"], s["field"]
+    return {"world": sc.title, "grid": f["grid"]["shape"], "method": se["replan_method"],
+            "iterations": se["replan_iterations"], "cold_method": f["solver"]["method"], "status": s["status"],
+            "replans": se["replans"], "replan_seconds": se["replan_seconds"], "cold_solve_seconds": f["solve_seconds"],
+            "ratio_cold_over_replan": f["solve_seconds"] / se["replan_seconds"],
+            "rate_allowed_hz": 1.0 / se["replan_seconds"], "known_fraction": se["known_fraction"],
+            "run_seconds": wall, "flown_seconds": s["t_final"]}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seconds", type=float, default=20.0, help="flight time per world (default 20)")
+    ap.add_argument("--json", type=Path)
+    args = ap.parse_args()
+    rows = [measure(maze(args.seconds)), measure(city(args.seconds))]
+    for r in rows:
+        print(f"{r['world']}: grid {' x '.join(map(str, r['grid']))}, {r['replans']} replans in "
+              f"{r['flown_seconds']:g} s flown: mean replan {r['replan_seconds']:.4f} s ({r['method']}, "
+              f"{r['iterations']:.1f} CG iterations), cold solve {r['cold_solve_seconds']:.4f} s ({r['cold_method']}; "
+              f"x{r['ratio_cold_over_replan']:.1f}); the mean allows "
+              f"{r['rate_allowed_hz']:.0f} Hz against 5 Hz; known {100 * r['known_fraction']:.1f}%")
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+
+
+if __name__ == "__main__":
+    main()
