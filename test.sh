@@ -6,7 +6,7 @@ cd "$(dirname "$0")"
 PY=${HPFVVA_PYTHON:-.venv/bin/python}
 # The C++ unit tests under AddressSanitizer and UndefinedBehaviorSanitizer (float-cast-overflow included; any
 # report aborts the test). The optimised core is what pytest below exercises, through the module.
-cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g" \
+cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
       -DHPFVVA_BUILD_TESTS=ON -DHPFVVA_SANITIZE=ON >/dev/null
 cmake --build build/sanitize
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

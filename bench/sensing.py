@@ -25,7 +25,7 @@ from hpfvva.scenario.load import parse_scenario
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def maze(seconds: float) -> hpfvva.Scenario:
+def maze(seconds: float, raw_only: bool = False):
     raw = {"name": "maze-257", "world": {"dims": 2, "resolution": 0.5, "obstacles": [
         {"shape": "map", "file": str(ROOT / "scenarios" / "maps" / "maze-128-128-2.map")}]},
            "vehicle": {"model": "spherical", "position": [2.0, 126.0, 0.0], "state": {"v": 0.05, "theta": 1.5708}},
@@ -33,10 +33,10 @@ def maze(seconds: float) -> hpfvva.Scenario:
            "controller": {"k_u": 4.0, "k_lambda": 4.0},
            "sensing": {"range": 3.0, "rate": 5.0},
            "simulation": {"t_end": seconds, "output_dt": 0.05}}
-    return parse_scenario(raw, ROOT / "bench" / "maze-257.toml")
+    return raw if raw_only else parse_scenario(raw, ROOT / "bench" / "maze-257.toml")
 
 
-def city(seconds: float, seed: int = 3) -> hpfvva.Scenario:
+def city(seconds: float, seed: int = 3, raw_only: bool = False):
     rng = np.random.default_rng(seed)
     buildings = []
     for _ in range(60):
@@ -53,7 +53,7 @@ def city(seconds: float, seed: int = 3) -> hpfvva.Scenario:
            "controller": {"k_u": 4.0, "k_lambda": 4.0},
            "sensing": {"range": 10.0, "rate": 5.0},
            "simulation": {"t_end": seconds, "output_dt": 0.05}}
-    return parse_scenario(raw, ROOT / "bench" / "city-65.toml")
+    return raw if raw_only else parse_scenario(raw, ROOT / "bench" / "city-65.toml")
 
 
 def measure(sc: hpfvva.Scenario) -> dict:
@@ -74,7 +74,18 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="flight time per world (default 20)")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--write", type=Path, metavar="DIR",
+                    help="only write the two worlds as scenario files into DIR (for mpiexec -n N hpfvva run)")
     args = ap.parse_args()
+    if args.write:
+        import tomli_w
+
+        args.write.mkdir(parents=True, exist_ok=True)
+        for raw in (maze(args.seconds, raw_only=True), city(args.seconds, raw_only=True)):
+            path = args.write / f"{raw['name']}.toml"
+            path.write_text(tomli_w.dumps(raw))
+            print(path)
+        return
     rows = [measure(maze(args.seconds)), measure(city(args.seconds))]
     for r in rows:
         print(f"{r['world']}: grid {' x '.join(map(str, r['grid']))}, {r['replans']} replans in "
