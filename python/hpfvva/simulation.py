@@ -458,8 +458,8 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
             if i not in held:
                 st.advance(target)
         t = target
-        if held and all(i in held or st.ended for i, st in enumerate(steppers)):
-            break
+        if all(i in held or st.ended for i, st in enumerate(steppers)):
+            break  # every run has ended (t_end, stop_on_arrival, a failure) or is held: nothing left to fly
         if sc.simulation.stop_on_arrival and all(
                 st.min_distance <= sc.simulation.goal_tolerance for st in steppers):
             break  # every vehicle has arrived (to within this segment)
