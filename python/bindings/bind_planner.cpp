@@ -267,6 +267,7 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("ranks", &SolverReport::ranks)
       .def_readonly("levels", &SolverReport::levels)
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
+      .def_readonly("deep_multigrid_levels", &SolverReport::deep_multigrid_levels)
       .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)
       .def_readonly("ordering", &SolverReport::ordering);
   py::class_<DriftReport>(m, "DriftReport")

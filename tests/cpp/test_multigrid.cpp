@@ -8,6 +8,7 @@
 #include "boundary_problem.hpp"
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/problem.hpp"
 #include "hpfvva/planner/replanner.hpp"
 
 using namespace hpfvva;
@@ -140,6 +141,61 @@ TEST(Multigrid, ReplannerMatchesAFreshDirectPlan) {
   EXPECT_EQ(rp.replans(), 4);
   EXPECT_EQ(rp.last_flat_cells(), 0);
   EXPECT_LT(rp.iterations(), 4 * cold);
+}
+
+// A 3-D deep remainder too large for a quick direct factor is re-solved by multigrid on its bounding box, level
+// after level (then by the direct solve once small): the field is the direct plan's, with no flat cell. Four walls
+// across x, each with one small window in alternating corners, put most of the room far below 1e-7. With a
+// closed and an open boundary (the sub-grid's halved boundary edges), and with eq. (4)'s conductivity (the
+// sub-grid's copy of it).
+TEST(Multigrid, LargeThreeDimensionalRemainderByMultigridMatchesTheDirectPlan) {
+  enum Variant { closed, open, weighted };
+  for (Variant variant : {closed, open, weighted}) {
+    auto settings = [variant](SolverMethod method) {
+      PlannerSettings st;
+      st.grid = Grid::from_box(3, {0, 0, 0}, {5, 4, 4}, 0.125);
+      for (int wall = 1; wall <= 4; ++wall) {
+        const double x = wall, lo = wall % 2 ? 0.25 : 3.25;  // the window: [lo, lo + 0.5]^2 in (y, z)
+        const double x0 = x - 0.1, x1 = x + 0.1;
+        st.obstacles.push_back(std::make_shared<BoxShape>(3, Vec3{x0, -1.0, -1.0}, Vec3{x1, lo, 5.0}));
+        st.obstacles.push_back(std::make_shared<BoxShape>(3, Vec3{x0, lo + 0.5, -1.0}, Vec3{x1, 5.0, 5.0}));
+        st.obstacles.push_back(std::make_shared<BoxShape>(3, Vec3{x0, lo, -1.0}, Vec3{x1, lo + 0.5, lo}));
+        st.obstacles.push_back(std::make_shared<BoxShape>(3, Vec3{x0, lo, lo + 0.5}, Vec3{x1, lo + 0.5, 5.0}));
+      }
+      st.open_boundary = variant == open;
+      if (variant == weighted) {  // a fitness that varies along y and z: conductances vary on every edge
+        st.fitness.resize(st.grid.size());
+        for (std::int64_t i = 0; i < st.grid.size(); ++i) {
+          const Vec3 p = st.grid.node(i);
+          st.fitness[i] = 0.55 + 0.45 * std::sin(3.0 * p[1]) * std::cos(2.0 * p[2]);
+        }
+      }
+      st.start = {0.5, 2.0, 2.0};
+      st.goal = {4.6, 2.0, 2.0};
+      st.goal_radius = 0.25;
+      st.margin = 0.0;
+      st.method = method;
+      st.compute_path = false;
+      return st;
+    };
+    SCOPED_TRACE(variant == closed ? "closed" : variant == open ? "open" : "weighted");
+    const PlanResult mg = plan(settings(SolverMethod::multigrid));
+    const PlanResult direct = plan(settings(SolverMethod::direct));
+    ASSERT_EQ(mg.solver.method, SolverMethod::multigrid);
+    const DeepSolve how = DeepSolve::after_multigrid(mg.field->grid(), 1e-10, 500);
+    EXPECT_GT(mg.solver.deep_unknowns, how.direct_limit_for(3, mg.field->grid().size()));
+    EXPECT_GE(mg.solver.deep_multigrid_levels, 1);
+    EXPECT_GT(mg.solver.levels, 1 + mg.solver.deep_multigrid_levels);  // and the direct solve finished it
+    EXPECT_EQ(mg.nodes.flat_cells, 0);
+    EXPECT_EQ(direct.nodes.flat_cells, 0);
+    double lowest = 0.0;
+    for (double l : direct.field->log_attraction())
+      if (std::isfinite(l)) lowest = std::min(lowest, l);
+    EXPECT_LT(lowest, std::log(1e-20));  // deep: several multigrid levels' worth below the first solve's floor
+    // A level resolves its nodes down to 10^3 x its tolerance: relative errors up to 1e-3 at that floor (measured:
+    // 6e-6 closed, 2e-6 open, 9e-5 weighted; a floor on the wrong scale gave 2e-2).
+    EXPECT_LT(max_log_difference(*mg.field, *direct.field), 1e-3);
+  }
 }
 
 // Eq. (3) by multigrid: each step of the fixed-point iteration sets the operator up again and starts from the last

@@ -13,15 +13,25 @@ std::vector<std::uint8_t> goal_component(const Grid& g, const std::vector<std::u
   const std::int64_t n = g.size();
   std::vector<std::uint8_t> seen(n, 0);
   std::vector<std::int64_t> queue;
+  queue.reserve(static_cast<std::size_t>(n));
   for (std::int64_t i = 0; i < n; ++i)
     if (kind[i] == kGoal) {
       seen[i] = 1;
       queue.push_back(i);
     }
   const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  // Grid indices by 32-bit division where they fit (a replan's breadth-first search spends its time there).
+  const bool narrow = n <= std::int64_t{0xffffffff};
+  const auto s0 = static_cast<std::uint32_t>(stride[0]), s1 = static_cast<std::uint32_t>(stride[1]);
   for (std::size_t q = 0; q < queue.size(); ++q) {
     const std::int64_t i = queue[q];
-    const Index3 a = g.unravel(i);
+    Index3 a;
+    if (narrow) {
+      const auto u = static_cast<std::uint32_t>(i), a0 = u / s0, r = u - a0 * s0, a1 = r / s1;
+      a = {a0, a1, r - a1 * s1};
+    } else {
+      a = g.unravel(i);
+    }
     for (int k = 0; k < g.dims; ++k)
       for (int sgn = -1; sgn <= 1; sgn += 2) {
         const std::int64_t c = a[k] + sgn;

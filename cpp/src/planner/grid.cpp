@@ -1,10 +1,10 @@
 #include "hpfvva/planner/grid.hpp"
 
-#include "hpfvva/errors.hpp"
-
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+
+#include "hpfvva/errors.hpp"
 
 namespace hpfvva {
 
@@ -38,8 +38,8 @@ Grid Grid::from_box(int dims, const Vec3& lower, const Vec3& upper, double spaci
     const double rounded = std::round(cells);
     if (rounded < 2.0 || std::abs(cells - rounded) > 1e-6 * std::max(1.0, rounded)) {
       std::ostringstream msg;
-      msg << "must divide the extent of axis " << names[k] << " into a whole number of at least 2 cells (" << extent << " / " << spacing
-          << " = " << cells << ")";
+      msg << "must divide the extent of axis " << names[k] << " into a whole number of at least 2 cells (" << extent
+          << " / " << spacing << " = " << cells << ")";
       throw SettingError("spacing", msg.str());
     }
     g.shape[k] = static_cast<std::int64_t>(rounded) + 1;

@@ -304,19 +304,24 @@ std::vector<double> MultigridSolver::solve(const std::vector<double>& values, Mu
     const std::size_t q = static_cast<std::size_t>(i - begin);
     if (m.dirichlet[i]) {
       rhs[q] = x0[q] = values[i];
-      continue;
+    } else if (!initial.empty()) {
+      x0[q] = initial[i];
     }
-    x0[q] = initial.empty() ? 0.0 : initial[i];
+  }
+  // A free node's right-hand side: its edges to Dirichlet nodes of nonzero value (the goal, a remainder's ring),
+  // scattered from those nodes (few) rather than gathered by every node. An edge's weight is the same seen from
+  // either end (its halving on an open boundary depends on the axes across it, which both ends share).
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (!m.dirichlet[i] || values[i] == 0.0) continue;
     const Index3 ia = g.unravel(i);
-    double acc = 0.0;
     for (int k = 0; k < m.dims; ++k)
       for (int side = 0; side < 2; ++side) {
         const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
         if (!inside) continue;
         const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
-        if (m.dirichlet[nb] && values[nb] != 0.0) acc += m.edge_weight(i, nb, k, ia) * values[nb];
+        if (nb < begin || nb >= end || m.dirichlet[nb]) continue;
+        rhs[static_cast<std::size_t>(nb - begin)] += m.edge_weight(i, nb, k, ia) * values[i];
       }
-    rhs[q] = acc;
   }
   if (end > begin) {
     int lower[3], upper[3];

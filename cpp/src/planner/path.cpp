@@ -143,9 +143,9 @@ KinematicPath integrate_path(const HarmonicField& field, const ShapeList& obstac
     const int flag = ERKStepEvolve(mem.get(), target, y, &reached_s, ARK_NORMAL);
     if (flag < 0) {
       path.status = PathStatus::failed;
-      path.message =
-          "ERKStepEvolve failed with flag " + std::to_string(flag) + (errors.last.empty() ? "" : " (" + errors.last + ")") +
-          " at arc length " + std::to_string(reached_s);
+      path.message = "ERKStepEvolve failed with flag " + std::to_string(flag) +
+                     (errors.last.empty() ? "" : " (" + errors.last + ")") + " at arc length " +
+                     std::to_string(reached_s);
       break;
     }
     s = reached_s;

@@ -333,6 +333,83 @@ class WeightedProblem : public Problem {
   mutable Vec3 exit_{};
 };
 
+// The index box of the nodes flagged in `mask`, grown by one node on every side (clipped to the grid).
+struct Box {
+  Index3 lo{0, 0, 0}, hi{-1, -1, -1};
+  std::int64_t nodes() const { return (hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1); }
+};
+Box deep_box(const Grid& g, const std::vector<std::uint8_t>& mask) {
+  Box b;
+  b.lo = {g.shape[0], g.shape[1], g.shape[2]};
+  b.hi = {-1, -1, -1};
+  for (std::int64_t i0 = 0, i = 0; i0 < g.shape[0]; ++i0)
+    for (std::int64_t i1 = 0; i1 < g.shape[1]; ++i1)
+      for (std::int64_t i2 = 0; i2 < g.shape[2]; ++i2, ++i)
+        if (mask[i]) {
+          const Index3 a{i0, i1, i2};
+          for (int k = 0; k < 3; ++k) {
+            b.lo[k] = std::min(b.lo[k], a[k]);
+            b.hi[k] = std::max(b.hi[k], a[k]);
+          }
+        }
+  for (int k = 0; k < 3; ++k) {
+    b.lo[k] = std::max<std::int64_t>(0, b.lo[k] - 1);
+    b.hi[k] = std::min<std::int64_t>(g.shape[k] - 1, b.hi[k] + 1);
+  }
+  return b;
+}
+// A box of the grid as a grid of its own, with node arrays copied in and out. The box holds every neighbour of
+// its unknowns (grown by one), and a face of the box is a face of the grid wherever an unknown lies on it, so
+// the stencil on the sub-grid (an open boundary's halved edges included) is the grid's own.
+struct SubGrid {
+  Grid grid;
+  Box box;
+  SubGrid(const Grid& g, const Box& b) : box(b), full(g) {
+    grid = g;
+    grid.shape = {b.hi[0] - b.lo[0] + 1, b.hi[1] - b.lo[1] + 1, b.hi[2] - b.lo[2] + 1};
+    const Vec3 p = g.node(g.index(b.lo[0], b.lo[1], b.lo[2]));
+    for (int k = 0; k < 3; ++k) {
+      grid.lower[k] = k < g.dims ? p[k] : g.lower[k];
+      grid.upper[k] = k < g.dims ? p[k] + static_cast<double>(grid.shape[k] - 1) * g.spacing : g.upper[k];
+    }
+  }
+  template <class T>
+  std::vector<T> take(const std::vector<T>& v) const {
+    std::vector<T> out(static_cast<std::size_t>(grid.size()));
+    std::size_t q = 0;
+    for (std::int64_t i0 = box.lo[0]; i0 <= box.hi[0]; ++i0)
+      for (std::int64_t i1 = box.lo[1]; i1 <= box.hi[1]; ++i1)
+        for (std::int64_t i2 = box.lo[2]; i2 <= box.hi[2]; ++i2) out[q++] = v[full.index(i0, i1, i2)];
+    return out;
+  }
+  // Per node (isotropic) or per node and axis, axis-major.
+  std::vector<double> take_conductivity(const std::vector<double>& s) const {
+    if (s.empty()) return {};
+    const std::int64_t n = full.size();
+    const std::int64_t axes = static_cast<std::int64_t>(s.size()) / n;
+    std::vector<double> out;
+    out.reserve(static_cast<std::size_t>(axes * grid.size()));
+    for (std::int64_t a = 0; a < axes; ++a) {
+      const std::vector<double> one(s.begin() + a * n, s.begin() + (a + 1) * n);
+      const std::vector<double> part = take(one);
+      out.insert(out.end(), part.begin(), part.end());
+    }
+    return out;
+  }
+  // Sub-grid values back on the whole grid (0 outside the box).
+  std::vector<double> put(const std::vector<double>& v, std::int64_t n) const {
+    std::vector<double> out(static_cast<std::size_t>(n), 0.0);
+    std::size_t q = 0;
+    for (std::int64_t i0 = box.lo[0]; i0 <= box.hi[0]; ++i0)
+      for (std::int64_t i1 = box.lo[1]; i1 <= box.hi[1]; ++i1)
+        for (std::int64_t i2 = box.lo[2]; i2 <= box.hi[2]; ++i2) out[full.index(i0, i1, i2)] = v[q++];
+    return out;
+  }
+
+ private:
+  const Grid& full;
+};
+
 }  // namespace
 
 ShapeList Problem::avoided() const {
@@ -374,20 +451,22 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
   for (int level = 1; count > 0 && level < 4096; ++level) {
     std::vector<double> values(n, 0.0);
     std::int64_t emax = std::numeric_limits<std::int64_t>::min();
+    // The ring: resolved nodes next to a deep one (found from the deep nodes, which are usually few).
     std::vector<std::int64_t> ring;
+    std::vector<std::uint8_t> in_ring(n, 0);
     for (std::int64_t i = 0; i < n; ++i) {
-      if (deep[i] || w[i].m == 0.0) continue;
+      if (!deep[i]) continue;
       const Index3 a = g.unravel(i);
-      bool touches = false;
-      for (int k = 0; k < g.dims && !touches; ++k)
+      for (int k = 0; k < g.dims; ++k)
         for (int sgn = -1; sgn <= 1; sgn += 2) {
           const std::int64_t c = a[k] + sgn;
-          if (c >= 0 && c < g.shape[k] && deep[i + sgn * stride[k]]) touches = true;
+          if (c < 0 || c >= g.shape[k]) continue;
+          const std::int64_t j = i + sgn * stride[k];
+          if (deep[j] || in_ring[j] || w[j].m == 0.0) continue;
+          in_ring[j] = 1;
+          ring.push_back(j);
+          emax = std::max(emax, w[j].e);
         }
-      if (touches) {
-        ring.push_back(i);
-        emax = std::max(emax, w[i].e);
-      }
     }
     if (ring.empty()) return;
     for (auto i : ring) values[i] = w[i].relative(emax);
@@ -395,14 +474,19 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
     // The remainder by multigrid again while it is large (each level gains the solver's tolerance in orders
     // of magnitude); by the direct extended-range solve once it is small enough (it gains 200 orders).
-    const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit;
+    const Box box = deep_box(g, deep);
+    const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit_for(g.dims, box.nodes());
     std::vector<XFloat> x;
     if (by_multigrid) {
-      MultigridSolver sub(g, how.multigrid_tolerance, how.max_iterations);
-      sub.set_operator(dirichlet, open, conductivity);
+      // On the deep nodes' bounding box (grown by the ring): the rest of the grid is Dirichlet and holds no
+      // unknown, so a sub-grid solves the same problem for the cost of the box.
+      const SubGrid sub_grid(g, box);
+      MultigridSolver sub(sub_grid.grid, how.multigrid_tolerance, how.max_iterations);
+      sub.set_operator(sub_grid.take(dirichlet), open, sub_grid.take_conductivity(conductivity));
       MultigridReport report;
-      const std::vector<double> v = sub.solve(values, report);
+      const std::vector<double> v = sub_grid.put(sub.solve(sub_grid.take(values), report), n);
       res.solver.iterations += report.iterations;
+      ++res.solver.deep_multigrid_levels;
       x.resize(n);
       for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(deep[i] ? std::max(v[i], 0.0) : 0.0);
     } else {
@@ -411,8 +495,12 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     }
     res.solver.levels = level + 1;
     res.solver.deep_unknowns += count;
-    const double level_floor =
-        (by_multigrid ? mg_floor : direct_floor) + static_cast<double>(emax * XFloat::kShift) * ln2;
+    // A multigrid level resolves its solution down to safety x tolerance of the largest ring value (its scale);
+    // the direct solve keeps the relative accuracy of every value down to the floor of the extended range.
+    double ring_max = 0.0;
+    for (auto i : ring) ring_max = std::max(ring_max, values[i]);
+    const double level_floor = (by_multigrid ? mg_floor + std::log(ring_max) : direct_floor) +
+                               static_cast<double>(emax * XFloat::kShift) * ln2;
     std::int64_t left = 0;
     for (std::int64_t i = 0; i < n; ++i) {
       if (!deep[i]) continue;

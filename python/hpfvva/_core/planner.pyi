@@ -634,6 +634,9 @@ class NodeCounts:
         ...
 class SolverReport:
     @property
+    def deep_multigrid_levels(self) -> int:
+        ...
+    @property
     def deep_unknowns(self) -> int:
         ...
     @property

@@ -55,6 +55,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
                    "ranks": r.solver.ranks, "peak_memory_mib": peak_memory_mib(),
                    "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
+                   "deep_multigrid_levels": r.solver.deep_multigrid_levels,
                    "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == 0])},
         "directional": None if d.status.name == "none" else {
             "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,

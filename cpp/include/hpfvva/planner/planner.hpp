@@ -91,6 +91,7 @@ struct SolverReport {
   int ranks = 1;                               // MPI ranks the multigrid solve was split over
   int levels = 0;                              // solves: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;              // unknowns of those extra solves
+  int deep_multigrid_levels = 0;               // of those solves, the ones by multigrid (on their bounding box)
   double factor_nonzeros = 0.0;
   std::string ordering;
 };
