@@ -397,8 +397,9 @@ struct SubGrid {
     return out;
   }
   // Sub-grid values back on the whole grid (0 outside the box).
-  std::vector<double> put(const std::vector<double>& v, std::int64_t n) const {
-    std::vector<double> out(static_cast<std::size_t>(n), 0.0);
+  template <class T>
+  std::vector<T> put(const std::vector<T>& v, std::int64_t n) const {
+    std::vector<T> out(static_cast<std::size_t>(n), T{});
     std::size_t q = 0;
     for (std::int64_t i0 = box.lo[0]; i0 <= box.hi[0]; ++i0)
       for (std::int64_t i1 = box.lo[1]; i1 <= box.hi[1]; ++i1)
@@ -490,8 +491,12 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
       x.resize(n);
       for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(deep[i] ? std::max(v[i], 0.0) : 0.0);
     } else {
-      HarmonicSolver sub(LaplacianSystem::assemble(g, dirichlet, open, conductivity));
-      x = sub.solve_extended(values);
+      // On the box as well: the assembly, ordering and solve then cost the box, not the grid (a replan's
+      // remainders are often a few shadows).
+      const SubGrid sub_grid(g, box);
+      HarmonicSolver sub(LaplacianSystem::assemble(sub_grid.grid, sub_grid.take(dirichlet), open,
+                                                   sub_grid.take_conductivity(conductivity)));
+      x = sub_grid.put(sub.solve_extended(sub_grid.take(values)), n);
     }
     res.solver.levels = level + 1;
     res.solver.deep_unknowns += count;
