@@ -152,6 +152,51 @@ def test_a_deep_maze_too_large_for_auto_to_solve_directly_keeps_flat_cells_0(tmp
     assert s["solver"]["min_log_attraction"] < math.log(1e-300) * 4
 
 
+def _four_rooms(path, method: str):
+    """Four walls across x, each with one small window in alternating corners (the world of test_multigrid.cpp's
+    LargeThreeDimensionalRemainder... test, with the default margin): 1 - V falls to about 10^-46 in the first
+    room."""
+    walls = []
+    for wall in range(1, 5):
+        lo = 0.25 if wall % 2 else 3.25
+        x0, x1 = wall - 0.1, wall + 0.1
+        for a, b in (([x0, -1.0, -1.0], [x1, lo, 5.0]), ([x0, lo + 0.5, -1.0], [x1, 5.0, 5.0]),
+                     ([x0, lo, -1.0], [x1, lo + 0.5, lo]), ([x0, lo, lo + 0.5], [x1, lo + 0.5, 5.0])):
+            walls.append(f'[[world.obstacles]]\nshape = "box"\nmin = {a}\nmax = {b}\n')
+    path.write_text('name = "four-rooms"\ncommand = "plan"\n[world]\ndims = 3\nlower = [0.0, 0.0, 0.0]\n'
+                    'upper = [5.0, 4.0, 4.0]\nresolution = 0.125\n' + "".join(walls)
+                    + '[field]\ntype = "harmonic"\ngoal = [4.6, 2.0, 2.0]\ngoal_radius = 0.25\n'
+                    '[vehicle]\nmodel = "spherical"\nposition = [0.5, 2.0, 2.0]\n'
+                    f'[solver]\nmethod = "{method}"\n')
+    return path
+
+
+def test_a_large_3d_remainder_is_solved_by_multigrid_on_one_and_two_ranks(tmp_path, cli):
+    # The remainder (W below 10^3 x tolerance after the first solve) is too large for a quick 3-D factor: multigrid
+    # levels on its bounding box, then the direct solve. The field is the direct plan's, on one rank and on two.
+    outs = {}
+    for tag, method, ranks in (("direct", "direct", 1), ("one", "multigrid", 1), ("two", "multigrid", 2)):
+        path = _four_rooms(tmp_path / f"{tag}.toml", method)
+        args = ("plan", str(path), "-o", str(tmp_path / tag), "--no-plots")
+        r = cli(*args) if ranks == 1 else _mpiexec(ranks, *args)
+        assert r.returncode == 0, r.stderr
+        outs[tag] = (json.loads((tmp_path / tag / "summary.json").read_text()),
+                     np.load(tmp_path / tag / "field.npz")["log_attraction"])
+    (sd, fd), (s1, f1), (s2, f2) = outs["direct"], outs["one"], outs["two"]
+    assert s1["solver"]["deep_multigrid_levels"] >= 1 and s2["solver"]["deep_multigrid_levels"] >= 1
+    assert sd["solver"]["deep_multigrid_levels"] == 0
+    assert s1["solver"]["levels"] > 1 + s1["solver"]["deep_multigrid_levels"]  # the direct solve finished it
+    assert s2["solver"]["ranks"] == 2
+    assert sd["flat_cells"] == s1["flat_cells"] == s2["flat_cells"] == 0
+    assert s1["status"] == s2["status"] == sd["status"] == "reached"
+    assert sd["solver"]["min_log_attraction"] < math.log(1e-20)
+    ok = np.isfinite(fd)
+    assert np.array_equal(ok, np.isfinite(f1)) and np.array_equal(ok, np.isfinite(f2))
+    assert np.max(np.abs(f1[ok] - fd[ok])) < 1e-3  # a level's floor: 10^3 x its tolerance
+    assert np.max(np.abs(f2[ok] - f1[ok])) < 1e-5
+    assert s1["path_length"] == pytest.approx(sd["path_length"], rel=1e-4)
+
+
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(value=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10), st.text(max_size=5),
                        st.booleans()),
