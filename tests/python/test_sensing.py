@@ -216,3 +216,19 @@ def test_sensing_needs_a_world_and_a_harmonic_field(cli, tmp_path):
     path.write_text(text.replace("two-routes-wind.npz", str(SCENARIOS / "wind" / "two-routes-wind.npz")))
     with pytest.raises(hpfvva.ScenarioError, match=r"\[field\] type: .*harmonic field"):
         hpfvva.load_scenario(path)
+
+
+def test_an_open_boundary_needs_unknown_space_taken_as_obstacle(cli, tmp_path):
+    # Eq. (1) with zero flux outside and nothing seen has V = 1 nowhere: a constant field, no direction to fly
+    # (a vehicle flew noise for a million CVODE steps a simulated second before this was refused).
+    text = (SCENARIOS / "sensing" / "maze-explore.toml").read_text()
+    text = text.replace("../maps/maze-32-32-2.map", str(MAPS / "maze-32-32-2.map"))
+    text = text.replace("[world]", '[world]\nboundary = "open"', 1)
+    path = tmp_path / "s.toml"
+    path.write_text(re.sub(r'(?m)^unknown = .*$', "", text))
+    res = cli("run", str(path), "-o", str(tmp_path / "out"))
+    assert res.returncode == 2 and len(res.stderr.strip().splitlines()) == 1, res.stderr
+    assert "[sensing] unknown" in res.stderr and 'boundary = "open"' in res.stderr
+    assert not (tmp_path / "out").exists()
+    path.write_text(re.sub(r'(?m)^unknown = .*$', "", text).replace("[sensing]", '[sensing]\nunknown = "obstacle"'))
+    assert hpfvva.load_scenario(path).sensing.unknown == "obstacle"

@@ -376,6 +376,12 @@ def check(sc: M.Scenario, path: Path | None = None) -> None:
                                                          f"(replanned on its map), got {f.field.type!r}")
         if sc.sensing.share and not sc.multi:
             raise error(path, "sensing", "share", "applies to several vehicles ([[vehicles]])")
+        if world.boundary == "open" and sc.sensing.unknown == "free":
+            # Eq. (1) then has V = 1 nowhere until an obstacle is seen: a constant field, no direction to fly.
+            raise error(path, "sensing", "unknown", '"free" with [world] boundary = "open" leaves eq. (1) without '
+                                                    'V = 1 anywhere until an obstacle is seen (a constant field); use '
+                                                    'boundary = "obstacle" (V = 1 far away, as around free space) or '
+                                                    'unknown = "obstacle"')
 
 
 def _check_wind(path: Path, sc: M.Scenario, base: Path) -> None:
