@@ -78,7 +78,7 @@ struct MultigridSolver::Impl {
   int max_iterations;
   MPI_Comm comm = MPI_COMM_SELF;
   int rank = 0, size = 1;
-  int dims = 2, entries = 5;
+  int dims = 2, entries = 3;         // the centre and the (-) neighbour along each axis: symmetric storage
   std::int64_t plane = 1;            // nodes per index of the grid's first axis
   std::int64_t first = 0, last = 0;  // this rank's slab: first-axis indices [first, last)
   std::vector<int> counts, displs;   // per rank: nodes and offsets of its slab (the all-gather)
@@ -144,7 +144,7 @@ struct MultigridSolver::Impl {
             const std::int64_t i = g.index(i0, i1, i2);
             double* row = &coef[q];
             if (dirichlet[i]) {
-              row[0] = 1.0;  // an identity row
+              row[0] = 1.0;  // an identity row (its couplings, stored at its (+) neighbours, are 0 there)
               continue;
             }
             const Index3 ia{i0, i1, i2};
@@ -156,7 +156,8 @@ struct MultigridSolver::Impl {
                 const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
                 const double w = edge_weight(i, nb, k, ia);
                 diag += w;
-                if (!dirichlet[nb]) row[1 + 2 * k + side] = -w;  // a Dirichlet neighbour: the right-hand side
+                // A Dirichlet neighbour: the right-hand side. The (+) coupling is the (+) neighbour's (-) entry.
+                if (side == 0 && !dirichlet[nb]) row[1 + k] = -w;
               }
             row[0] = diag;
           }
@@ -201,7 +202,7 @@ MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_ite
   m.tolerance = tolerance;
   m.max_iterations = max_iterations;
   m.dims = grid.dims;
-  m.entries = 1 + 2 * grid.dims;
+  m.entries = 1 + grid.dims;
   m.plane = grid.shape[1] * grid.shape[2];
   const MpiWorld world = mpi_world();
   // Distributed only over a world of several ranks (mpiexec -n N); slabs of at least two planes each.
@@ -231,14 +232,17 @@ MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_ite
   check(HYPRE_StructStencilCreate(m.dims, m.entries, &m.stencil.h), "HYPRE_StructStencilCreate");
   int centre[3] = {0, 0, 0};
   check(HYPRE_StructStencilSetElement(m.stencil.h, 0, centre), "HYPRE_StructStencilSetElement");
-  // Entry 0 the centre, 1 + 2 a the (-) and 2 + 2 a the (+) neighbour along the grid's axis a.
-  for (int axis = 0; axis < m.dims; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      int off[3] = {0, 0, 0};
-      off[m.dims - 1 - axis] = side == 0 ? -1 : 1;
-      check(HYPRE_StructStencilSetElement(m.stencil.h, 1 + 2 * axis + side, off), "HYPRE_StructStencilSetElement");
-    }
+  // Entry 0 the centre, 1 + a the (-) neighbour along the grid's axis a. The operator is symmetric (identity rows
+  // with their couplings zeroed on both sides), so HYPRE stores this half only: about 10% less time a CG
+  // iteration and 25% less a set-up at 129^3 than the full 7-point stencil (a standalone HYPRE program, three
+  // alternating runs each).
+  for (int axis = 0; axis < m.dims; ++axis) {
+    int off[3] = {0, 0, 0};
+    off[m.dims - 1 - axis] = -1;
+    check(HYPRE_StructStencilSetElement(m.stencil.h, 1 + axis, off), "HYPRE_StructStencilSetElement");
+  }
   check(HYPRE_StructMatrixCreate(m.comm, m.grid.h, m.stencil.h, &m.matrix.h), "HYPRE_StructMatrixCreate");
+  check(HYPRE_StructMatrixSetSymmetric(m.matrix.h, 1), "HYPRE_StructMatrixSetSymmetric");
   check(HYPRE_StructMatrixInitialize(m.matrix.h), "HYPRE_StructMatrixInitialize");
   check(HYPRE_StructVectorCreate(m.comm, m.grid.h, &m.b.h), "HYPRE_StructVectorCreate");
   check(HYPRE_StructVectorCreate(m.comm, m.grid.h, &m.x.h), "HYPRE_StructVectorCreate");
