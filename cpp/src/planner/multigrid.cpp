@@ -233,9 +233,9 @@ MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_ite
   int centre[3] = {0, 0, 0};
   check(HYPRE_StructStencilSetElement(m.stencil.h, 0, centre), "HYPRE_StructStencilSetElement");
   // Entry 0 the centre, 1 + a the (-) neighbour along the grid's axis a. The operator is symmetric (identity rows
-  // with their couplings zeroed on both sides), so HYPRE stores this half only: about 10% less time a CG
-  // iteration and 25% less a set-up at 129^3 than the full 7-point stencil (a standalone HYPRE program, three
-  // alternating runs each).
+  // with their couplings zeroed on both sides), so HYPRE stores this half only. In a standalone HYPRE program at
+  // 129^3 that took 0.24 s a CG iteration against 0.27 s with the full 7-point stencil, and a peak of 468 MiB
+  // against 617 MiB (docs/benchmarks.md).
   for (int axis = 0; axis < m.dims; ++axis) {
     int off[3] = {0, 0, 0};
     off[m.dims - 1 - axis] = -1;
