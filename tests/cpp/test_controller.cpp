@@ -4,6 +4,7 @@
 #include <cmath>
 #include <random>
 
+#include "disk_world.hpp"
 #include "hpfvva/control/stepper.hpp"
 #include "hpfvva/errors.hpp"
 #include "hpfvva/planner/planner.hpp"
@@ -62,13 +63,7 @@ TEST(Controller, WholeRightHandSideJacobianMatchesFiniteDifferences) {
   // The Newton matrix's Jacobian (nested AutoDiff for G and F, differences only inside the field) against
   // central differences of the whole right-hand side, for every model, every kind of field, free and held
   // controls, and the frozen local reference of proposition 1.
-  PlannerSettings st;
-  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 4, 0}, 0.1);
-  st.obstacles = {std::make_shared<SphereShape>(2, Vec3{3.0, 2.05, 0}, 0.8)};
-  st.start = {0.5, 2.0, 0};
-  st.goal = {5.5, 2.0, 0};
-  st.goal_radius = 0.2;
-  const PlanResult planned = plan(st);
+  const PlanResult planned = plan_disk_world();
   ASSERT_EQ(planned.status, PlanStatus::reached);
   std::vector<std::shared_ptr<ReferenceField>> fields = {
       std::make_shared<AttractorField>(Vector3d(2, 2, 2), 1.0, 1.0),

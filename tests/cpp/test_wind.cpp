@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "disk_world.hpp"
 #include "hpfvva/control/stepper.hpp"
 #include "hpfvva/errors.hpp"
 #include "hpfvva/planner/planner.hpp"
@@ -154,13 +155,7 @@ TEST(Wind, SpatialInterpolationConvergesAtThirdOrder) {
 TEST(Wind, RightHandSideInWindAndItsJacobian) {
   // P' = G + w(P, t); with compensation the controller is asked for P_r_dot - w_known; the Jacobian (dw/dP in
   // the P block, the known wind inside the reference's own differences) against central differences.
-  PlannerSettings st;
-  st.grid = Grid::from_box(2, {0, 0, 0}, {6, 4, 0}, 0.1);
-  st.obstacles = {std::make_shared<SphereShape>(2, Vec3{3.0, 2.05, 0}, 0.8)};
-  st.start = {0.5, 2.0, 0};
-  st.goal = {5.5, 2.0, 0};
-  st.goal_radius = 0.2;
-  const PlanResult planned = plan(st);
+  const PlanResult planned = plan_disk_world();
   ASSERT_EQ(planned.status, PlanStatus::reached);
   auto wind = std::make_shared<WindField>(spatial_wind());
   DrydenSettings gusts;

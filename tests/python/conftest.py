@@ -22,6 +22,18 @@ def run_cli(*args: str, cwd: Path | None = None, env: dict | None = None) -> sub
     return subprocess.run([hpfvva_exe(), *args], capture_output=True, text=True, cwd=cwd, env=full_env, timeout=600)
 
 
+def assert_bad_input(path: Path, needles: list[str]) -> None:
+    """Loading the scenario at `path` is refused in one line that starts with the file and holds every needle."""
+    import hpfvva
+
+    with pytest.raises(hpfvva.ScenarioError) as err:
+        hpfvva.load_scenario(path)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(str(path)), msg
+    for needle in needles:
+        assert needle in msg, msg
+
+
 @pytest.fixture
 def cli():
     return run_cli

@@ -10,7 +10,7 @@ from pathlib import Path
 import hpfvva
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, assert_bad_input
 from hpfvva.scenario.load import parse_scenario
 from hpfvva.scenario.maps import read_scen
 
@@ -197,12 +197,7 @@ def test_bad_sensing_input_is_one_line(tmp_path, case):
     text = text.replace("../maps/maze-32-32-2.map", str(MAPS / "maze-32-32-2.map"))
     path = tmp_path / "s.toml"
     path.write_text(text)
-    with pytest.raises(hpfvva.ScenarioError) as err:
-        hpfvva.load_scenario(path)
-    msg = str(err.value)
-    assert "\n" not in msg and msg.startswith(str(path))
-    for n in needles:
-        assert n in msg, msg
+    assert_bad_input(path, needles)
 
 
 def test_sensing_needs_a_world_and_a_harmonic_field(cli, tmp_path):

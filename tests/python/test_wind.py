@@ -11,7 +11,7 @@ import shutil
 import hpfvva
 import numpy as np
 import pytest
-from conftest import SCENARIOS
+from conftest import SCENARIOS, assert_bad_input
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from scipy.integrate import solve_ivp
@@ -225,13 +225,7 @@ BAD = {
 @pytest.mark.parametrize("case", sorted(BAD))
 def test_bad_wind_input_is_one_line_naming_file_table_and_key(tmp_path, case):
     make, needles = BAD[case]
-    path = _wind_case(tmp_path, make(tmp_path))
-    with pytest.raises(hpfvva.ScenarioError) as err:
-        hpfvva.load_scenario(path)
-    text = str(err.value)
-    assert "\n" not in text and text.startswith(str(path))
-    for needle in needles:
-        assert needle in text, text
+    assert_bad_input(_wind_case(tmp_path, make(tmp_path)), needles)
 
 
 @pytest.mark.parametrize("case", ["box does not cover the world", "negative intensity"])
