@@ -336,7 +336,6 @@ class WeightedProblem : public Problem {
 // The index box of the nodes flagged in `mask`, grown by one node on every side (clipped to the grid).
 struct Box {
   Index3 lo{0, 0, 0}, hi{-1, -1, -1};
-  std::int64_t nodes() const { return (hi[0] - lo[0] + 1) * (hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1); }
 };
 Box deep_box(const Grid& g, const std::vector<std::uint8_t>& mask) {
   Box b;
@@ -475,28 +474,26 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     for (std::int64_t i = 0; i < n; ++i) dirichlet[i] = !deep[i];
     // The remainder by multigrid again while it is large (each level gains the solver's tolerance in orders
     // of magnitude); by the direct extended-range solve once it is small enough (it gains 200 orders).
-    const Box box = deep_box(g, deep);
-    const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit_for(g.dims, box.nodes());
+    // On the deep nodes' bounding box (grown by the ring): the rest of the grid is Dirichlet and holds no unknown,
+    // so a sub-grid solves the same problem for the cost of the box (a replan's remainders are often a few
+    // shadows).
+    const SubGrid box(g, deep_box(g, deep));
+    const bool by_multigrid = how.multigrid_tolerance > 0.0 && count > how.direct_limit_for(g.dims, box.grid.size());
+    const std::vector<std::uint8_t> box_dirichlet = box.take(dirichlet);
+    const std::vector<double> box_values = box.take(values), box_conductivity = box.take_conductivity(conductivity);
     std::vector<XFloat> x;
     if (by_multigrid) {
-      // On the deep nodes' bounding box (grown by the ring): the rest of the grid is Dirichlet and holds no
-      // unknown, so a sub-grid solves the same problem for the cost of the box.
-      const SubGrid sub_grid(g, box);
-      MultigridSolver sub(sub_grid.grid, how.multigrid_tolerance, how.max_iterations);
-      sub.set_operator(sub_grid.take(dirichlet), open, sub_grid.take_conductivity(conductivity));
+      MultigridSolver sub(box.grid, how.multigrid_tolerance, how.max_iterations);
+      sub.set_operator(box_dirichlet, open, box_conductivity);
       MultigridReport report;
-      const std::vector<double> v = sub_grid.put(sub.solve(sub_grid.take(values), report), n);
+      const std::vector<double> v = box.put(sub.solve(box_values, report), n);
       res.solver.iterations += report.iterations;
       ++res.solver.deep_multigrid_levels;
       x.resize(n);
       for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(deep[i] ? std::max(v[i], 0.0) : 0.0);
     } else {
-      // On the box as well: the assembly, ordering and solve then cost the box, not the grid (a replan's
-      // remainders are often a few shadows).
-      const SubGrid sub_grid(g, box);
-      HarmonicSolver sub(LaplacianSystem::assemble(sub_grid.grid, sub_grid.take(dirichlet), open,
-                                                   sub_grid.take_conductivity(conductivity)));
-      x = sub_grid.put(sub.solve_extended(sub_grid.take(values)), n);
+      HarmonicSolver sub(LaplacianSystem::assemble(box.grid, box_dirichlet, open, box_conductivity));
+      x = box.put(sub.solve_extended(box_values), n);
     }
     res.solver.levels = level + 1;
     res.solver.deep_unknowns += count;
