@@ -12,6 +12,9 @@ memory (ru_maxrss) is its own:
   the identical matrix (the planner's Dirichlet mask, assembled by `_core.planner.assemble_laplacian`): set-up and
   solve, not the assembly.
 - `direct`: the planner with method = "direct" (CHOLMOD), where its factor fits in memory.
+- `HYPRE alone`: `_core.planner.MultigridSolver` on the planner's Dirichlet mask (set-up and PCG to 1e-10, from
+  zero), in one process and under `mpiexec -n 2`: no classification, no extended range, no deep remainder. The
+  floor under the planner's multigrid solve on this machine.
 
 Then the replan benchmark: a 65^3 world with a static obstacle and a moving sphere, 20 replans by the Replanner
 (warm-started multigrid) against 20 cold plans of the same worlds.
@@ -125,10 +128,33 @@ def run_pyamg(dims: int, n: int, save: str) -> dict:
             "relative_residual": float(np.linalg.norm(b - a @ x) / np.linalg.norm(b)), "peak_mib": peak_mib()}
 
 
+def run_hypre(dims: int, n: int, save: str) -> dict:
+    """HYPRE alone: `_core.planner.MultigridSolver` (PFMG-preconditioned CG to 1e-10) on the planner's own Dirichlet
+    mask, from zero: its set-up and solve, without the node classification, the extended range, the deep
+    remainders or the field. The floor under the planner's multigrid solve on this machine."""
+    import numpy as np
+    from hpfvva import _core
+
+    st = settings(dims, n, "multigrid")
+    dirichlet = np.load(Path(save) / "dirichlet.npy")
+    goal = np.load(Path(save) / "goal.npy")
+    rank = _core.planner.mpi_world()[0]  # MPI's start (once a process) is not the solve's, as in plan()
+    t = time.perf_counter()
+    mg = _core.planner.MultigridSolver(st.grid, 1e-10, 500)
+    mg.set_operator(dirichlet)
+    setup = time.perf_counter() - t
+    x = mg.solve(goal.astype(float)).ravel()
+    seconds = time.perf_counter() - t
+    if rank == 0:
+        np.save(Path(save) / f"w-hypre-{mg.ranks}.npy", np.where(dirichlet == 1, goal.astype(float), np.maximum(x, 0)))
+    return {"seconds": seconds, "setup": setup, "iterations": mg.iterations, "ranks": mg.ranks,
+            "relative_residual": mg.relative_residual, "peak_mib": peak_mib(), "rank": rank}
+
+
 def child(args: list[str], timeout: float, mpi: int = 0) -> dict:
     cmd = [sys.executable, str(Path(__file__)), "--one", *args]
     env = dict(os.environ)
-    if mpi:  # each rank its share of the cores for HYPRE's OpenMP, as the CLI sets it under mpiexec
+    if mpi:  # each rank its share of the cores for its threads (OpenBLAS), as the CLI sets it under mpiexec
         cmd = ["mpiexec", "-n", str(mpi), *cmd]
         env.update(MPI_ENV)
         env.setdefault("OMP_NUM_THREADS", str(max(1, (os.cpu_count() or 1) // mpi)))
@@ -159,7 +185,8 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
     rows = []
     print(f"{'grid':>7} {'nodes':>10} | {'hpfvva s':>8} {'MiB':>6} {'its':>4} | {'mpi-2 s':>7} {'MiB':>6} | "
           f"{'pyamg s':>8} {'MiB':>6} {'its':>4} | {'direct s':>8} {'MiB':>6} | {'pyamg/hpfvva':>12} "
-          f"{'pyamg/mpi-2':>11} {'1/2 ranks':>9} | max|dW| mpi, pyamg", flush=True)
+          f"{'pyamg/mpi-2':>11} {'1/2 ranks':>9} | {'HYPRE s':>7} {'-n 2 s':>7} | max|dW| mpi, pyamg, HYPRE",
+          flush=True)
     for dims, n in grids:
         save = tempfile.mkdtemp(prefix="hpfvva-bench-")
         try:
@@ -170,7 +197,11 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
             amg = child(["pyamg", *g, save], timeout) if n ** dims <= 129 ** 3 else {"note": "not run (memory)"}
             fits = n ** dims <= (65 ** 3 if dims == 3 else 1025 ** 2)
             direct = child(["planner", *g, "direct", ""], timeout) if fits else {"note": "not run (memory)"}
+            # HYPRE alone on the same mask: the floor under the planner's solve (one process, and two ranks)
+            bare = child(["hypre", *g, save], timeout)
+            bare2 = child(["hypre", *g, save], timeout, mpi=2) if n ** dims > 65 ** 3 else {}
             d_mpi = difference(save, "w-multigrid-1.npy", "w-multigrid-2.npy")
+            d_bare = difference(save, "w-multigrid-1.npy", "w-hypre-1.npy")
             d_amg = difference(save, "w-multigrid-1.npy", "w-pyamg.npy")
         finally:
             shutil.rmtree(save, ignore_errors=True)
@@ -184,13 +215,16 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
               f"{fmt(amg.get('seconds')):>8} {fmt(amg.get('peak_mib'), '.0f'):>6} {amg.get('iterations', '-'):>4} | "
               f"{fmt(direct.get('seconds')):>8} {fmt(direct.get('peak_mib'), '.0f'):>6} | {fmt(ratio, '.1f'):>12} "
               f"{fmt(ratio2, '.1f'):>11} "
-              f"{fmt(speed2, '.2f'):>9} | {fmt(d_mpi, '.2g')}, {fmt(d_amg, '.2g')}", flush=True)
-        for name, r in (("hpfvva", ours), ("mpiexec -n 2", mpi2), ("pyamg", amg), ("direct", direct)):
+              f"{fmt(speed2, '.2f'):>9} | {fmt(bare.get('seconds')):>7} {fmt(bare2.get('seconds')):>7} | "
+              f"{fmt(d_mpi, '.2g')}, {fmt(d_amg, '.2g')}, {fmt(d_bare, '.2g')}", flush=True)
+        for name, r in (("hpfvva", ours), ("mpiexec -n 2", mpi2), ("pyamg", amg), ("direct", direct),
+                        ("HYPRE alone", bare), ("HYPRE alone, -n 2", bare2)):
             if r.get("note"):
                 print(f"{'':>7} {name}: {r['note']}", flush=True)
         rows.append({"grid": label, "hpfvva": ours, "mpi2": mpi2, "pyamg": amg, "direct": direct,
                      "pyamg_over_hpfvva": ratio, "pyamg_over_mpi2": ratio2, "one_over_two_ranks": speed2,
-                     "max_dw_mpi": d_mpi, "max_dw_pyamg": d_amg})
+                     "hypre_alone": bare, "hypre_alone_mpi2": bare2, "max_dw_mpi": d_mpi, "max_dw_pyamg": d_amg,
+                     "max_dw_hypre_alone": d_bare})
     return rows
 
 
@@ -275,6 +309,10 @@ def main() -> None:
             out = run_planner(int(rest[0]), int(rest[1]), rest[2], rest[3] or None)
             if out["rank"] == 0:
                 print(json.dumps(out))
+        elif kind == "hypre":
+            out = run_hypre(int(rest[0]), int(rest[1]), rest[2])
+            if out["rank"] == 0:
+                print(json.dumps(out))
         elif kind == "pyamg":
             print(json.dumps(run_pyamg(int(rest[0]), int(rest[1]), rest[2])))
         else:
@@ -302,7 +340,7 @@ def main() -> None:
     if args.json:
         Path(args.json).write_text(json.dumps({"scale": rows, "replans": rep}, indent=2))
     print(f"\nmachine: {os.cpu_count()} cores; seconds: the planner's timings.solve (hpfvva, direct), set-up + "
-          "solve (pyamg); MiB: each child's peak resident memory.")
+          "solve (pyamg, HYPRE alone); MiB: each child's peak resident memory.")
 
 
 if __name__ == "__main__":

@@ -5,24 +5,32 @@ Two worlds, each flown for --seconds with [sensing] rate 5 Hz (unknown space fre
 - city: a 64^3 box of random buildings, a 65 x 65 x 65 grid.
 Both replan by warm-started multigrid (what `auto` picks for a sensing vehicle); the cold solve is the
 full-knowledge plan of the same grid, by what `auto` picks for it.
-Printed per world: replans, mean replan seconds, the cold solve of the full-knowledge plan (the same grid) and
-their ratio, and the replan rate the mean allows against the 5 Hz asked for.
+Each world is flown by the command line, `hpfvva run` in one process and `mpiexec -n 2 hpfvva run` (the replans'
+multigrid solves split over two ranks), one after the other. Printed per world and ranks: replans, mean replan
+seconds, the cold solve of the full-knowledge plan (the same grid) and their ratio, and the replan rate the mean
+allows against the 5 Hz asked for.
 
-    python bench/sensing.py [--seconds 20] [--json out.json]
+    python bench/sensing.py [--seconds 20] [--ranks 1,2] [--json out.json]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-import hpfvva
 import numpy as np
+import tomli_w
 from hpfvva.scenario.load import parse_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
+MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1"}
 
 
 def maze(seconds: float, raw_only: bool = False):
@@ -56,13 +64,26 @@ def city(seconds: float, seed: int = 3, raw_only: bool = False):
     return raw if raw_only else parse_scenario(raw, ROOT / "bench" / "city-65.toml")
 
 
-def measure(sc: hpfvva.Scenario) -> dict:
+def measure(raw: dict, ranks: int, work: Path) -> dict:
+    """One flight of the world by the command line, `hpfvva run` (ranks 1) or `mpiexec -n RANKS hpfvva run`,
+    its figures from summary.json."""
+    scenario, out = work / f"{raw['name']}.toml", work / f"{raw['name']}-{ranks}"
+    scenario.write_text(tomli_w.dumps(raw))
+    exe = Path(sys.executable).with_name("hpfvva")
+    cmd = [str(exe) if exe.exists() else "hpfvva", "run", str(scenario), "-o", str(out), "--no-plots"]
+    env = dict(os.environ)
+    if ranks > 1:
+        cmd = ["mpiexec", "-n", str(ranks), *cmd]
+        env.update(MPI_ENV)
     t0 = time.perf_counter()
-    res = hpfvva.run(sc)
+    done = subprocess.run(cmd, capture_output=True, text=True, env=env)
     wall = time.perf_counter() - t0
-    s = res.summary()
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(cmd)}: exit {done.returncode}: {done.stderr.strip()[-300:]}")
+    s = json.loads((out / "summary.json").read_text())
     se, f = s["sensing"], s["field"]
-    return {"world": sc.title, "grid": f["grid"]["shape"], "method": se["replan_method"],
+    return {"world": raw["name"], "ranks": se["replan_ranks"], "grid": f["grid"]["shape"],
+            "method": se["replan_method"],
             "iterations": se["replan_iterations"], "cold_method": f["solver"]["method"], "status": s["status"],
             "replans": se["replans"], "replan_seconds": se["replan_seconds"], "cold_solve_seconds": f["solve_seconds"],
             "ratio_cold_over_replan": f["solve_seconds"] / se["replan_seconds"],
@@ -74,25 +95,30 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seconds", type=float, default=20.0, help="flight time per world (default 20)")
     ap.add_argument("--json", type=Path)
+    ap.add_argument("--ranks", default="1,2",
+                    help="fly each world with these numbers of MPI ranks (1: hpfvva run; N: mpiexec -n N hpfvva run)")
     ap.add_argument("--write", type=Path, metavar="DIR",
                     help="only write the two worlds as scenario files into DIR (for mpiexec -n N hpfvva run)")
     args = ap.parse_args()
     if args.write:
-        import tomli_w
-
         args.write.mkdir(parents=True, exist_ok=True)
         for raw in (maze(args.seconds, raw_only=True), city(args.seconds, raw_only=True)):
             path = args.write / f"{raw['name']}.toml"
             path.write_text(tomli_w.dumps(raw))
             print(path)
         return
-    rows = [measure(maze(args.seconds)), measure(city(args.seconds))]
+    ranks = [int(r) for r in args.ranks.split(",")]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="hpfvva-sensing-") as work:
+        for raw in (maze(args.seconds, raw_only=True), city(args.seconds, raw_only=True)):
+            rows += [measure(raw, r, Path(work)) for r in ranks]  # one world's runs one after the other
     for r in rows:
-        print(f"{r['world']}: grid {' x '.join(map(str, r['grid']))}, {r['replans']} replans in "
+        print(f"{r['world']}, {r['ranks']} rank{'s' if r['ranks'] > 1 else ''}: grid "
+              f"{' x '.join(map(str, r['grid']))}, {r['replans']} replans in "
               f"{r['flown_seconds']:g} s flown: mean replan {r['replan_seconds']:.4f} s ({r['method']}, "
               f"{r['iterations']:.1f} CG iterations), cold solve {r['cold_solve_seconds']:.4f} s ({r['cold_method']}; "
               f"x{r['ratio_cold_over_replan']:.1f}); the mean allows "
-              f"{r['rate_allowed_hz']:.0f} Hz against 5 Hz; known {100 * r['known_fraction']:.1f}%")
+              f"{r['rate_allowed_hz']:.1f} Hz against 5 Hz; known {100 * r['known_fraction']:.1f}%")
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
 

@@ -51,8 +51,9 @@ def _mpi_size() -> int:
 
 
 def _share_cores() -> None:
-    """Under mpiexec: the ranks on one node share its cores, so each rank's OpenMP (HYPRE's kernels) gets its
-    share, unless the user set OMP_NUM_THREADS. Before the core is loaded (libgomp reads it then)."""
+    """Under mpiexec: the ranks on one node share its cores, so each rank's threads (OMP_NUM_THREADS: OpenBLAS and
+    libgomp read it; Debian's HYPRE has no OpenMP) get its share, unless the user set OMP_NUM_THREADS. Before the
+    core is loaded (they read it then)."""
     size = _mpi_size()
     if size > 1:
         local = os.environ.get("OMPI_COMM_WORLD_LOCAL_SIZE") or os.environ.get("MPI_LOCALNRANKS") or str(size)

@@ -394,6 +394,7 @@ void bind_plan_functions(py::module_& m) {
           "a refactorization; multigrid: a warm-started solve).")
       .def_property_readonly("replans", &Replanner::replans)
       .def_property_readonly("analyses", &Replanner::analyses)
+      .def_property_readonly("ranks", &Replanner::ranks, "MPI ranks the replans are split over (mpiexec -n N)")
       .def_property_readonly("last_flat_cells", &Replanner::last_flat_cells)
       .def_property_readonly("seconds", &Replanner::seconds)
       .def_property_readonly("goal_radius", &Replanner::goal_radius)
@@ -451,11 +452,68 @@ void bind_plan_functions(py::module_& m) {
       "solution.");
 }
 
+namespace {
+// The multigrid solver alone: HYPRE's PFMG-preconditioned CG on the planner's stencil, without the node
+// classification, the extended range or the deep remainders of plan() (for benchmarks, and checks against
+// other solvers on the same matrix). It keeps its grid, to shape what it returns.
+struct BoundMultigrid {
+  Grid grid;
+  std::unique_ptr<MultigridSolver> solver;
+  MultigridReport report;
+};
+
+void bind_multigrid(py::module_& m) {
+  py::class_<BoundMultigrid>(m, "MultigridSolver",
+                             "HYPRE's PFMG-preconditioned CG on the planner's stencil over one grid (planner/"
+                             "multigrid.hpp); under mpiexec -n N its calls are collective over the N ranks.")
+      .def(py::init([](const Grid& g, double tolerance, int max_iterations) {
+             auto b = std::make_unique<BoundMultigrid>();
+             b->grid = g;
+             py::gil_scoped_release release;
+             b->solver = std::make_unique<MultigridSolver>(g, tolerance, max_iterations);
+             return b;
+           }),
+           py::arg("grid"), py::arg("tolerance") = 1e-10, py::arg("max_iterations") = 500)
+      .def(
+          "set_operator",
+          [](BoundMultigrid& b, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> dirichlet,
+             bool open) {
+            std::vector<std::uint8_t> mask = flat_mask(b.grid, dirichlet);
+            py::gil_scoped_release release;
+            b.solver->set_operator(mask, open, {});
+          },
+          py::arg("dirichlet"), py::arg("open_boundary") = false,
+          "The Laplacian with identity rows at the nodes flagged in `dirichlet` (one per node), and its multigrid "
+          "set-up.")
+      .def(
+          "solve",
+          [](BoundMultigrid& b, py::array_t<double, py::array::c_style | py::array::forcecast> values) {
+            if (values.size() != b.grid.size()) throw std::invalid_argument("values must have one entry per grid node");
+            std::vector<double> v(values.data(), values.data() + values.size()), x;
+            {
+              py::gil_scoped_release release;
+              x = b.solver->solve(v, b.report);
+            }
+            return as_grid_array(b.grid, x);
+          },
+          py::arg("values"),
+          "The solution with the Dirichlet nodes at `values` (one per node), from zero; RuntimeError when CG does "
+          "not reach the tolerance.")
+      .def_property_readonly(
+          "iterations", [](const BoundMultigrid& b) { return b.report.iterations; }, "CG iterations of the last solve")
+      .def_property_readonly(
+          "relative_residual", [](const BoundMultigrid& b) { return b.report.relative_residual; },
+          "||b - A x|| / ||b|| at the end of the last solve")
+      .def_property_readonly("ranks", [](const BoundMultigrid& b) { return b.solver->ranks(); });
+}
+}  // namespace
+
 void bind_planner(py::module_& m) {
   bind_settings(m);
   bind_field(m);
   bind_plan_result(m);
   bind_plan_functions(m);
+  bind_multigrid(m);
 }
 
 }  // namespace hpfvva_py

@@ -311,6 +311,7 @@ class Sensed:
     replan_seconds: float = 0.0  # over every replan
     method: str = "direct"  # the replans' solver
     iterations: int = 0  # multigrid: CG iterations over every replan
+    ranks: int = 1  # MPI ranks the replans were split over
     unreachable_at: float | None = None  # when the map showed the goal cut off (unknown = "free" only)
     unreachable_fraction: float | None = None  # the known fraction then
     paths: list[tuple[float, np.ndarray]] = field(default_factory=list)  # (t, kinematic path from P(t))
@@ -324,6 +325,7 @@ class Sensed:
                 "path_length": flown, "replan_seconds": self.replan_seconds / max(self.replans, 1),
                 "replan_method": self.method,
                 "replan_iterations": self.iterations / max(self.replans, 1) if self.method == "multigrid" else None,
+                "replan_ranks": self.ranks,
                 "full_knowledge_path_length": full,
                 "flown_over_full_knowledge": flown / full if full else None,
                 "shared": self.shared, "unreachable_at": self.unreachable_at}
@@ -480,6 +482,7 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
             run.message = f"{run.message}; {note}" if run.message else note
         rec.replan_seconds = replanners[i].seconds
         rec.method, rec.iterations = replanners[i].method.name, int(replanners[i].iterations)
+        rec.ranks = int(replanners[i].ranks)
         _summarise(run, obstacles)
     if not sc.multi:
         return RunResult(sc, runs)
@@ -500,6 +503,7 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
                              "replans": rp.replans,
                              "method": rp.method.name, "symbolic_analyses": rp.analyses,
                              "iterations": rp.iterations if rp.method.name == "multigrid" else None,
+                             "ranks": rp.ranks,
                              "seconds": rp.seconds, "replan_seconds": rp.seconds / max(rp.replans, 1),
                              "cold_solve_seconds": rp.initial_plan.timings.solve,
                              "last_flat_cells": rp.last_flat_cells} for i, rp in replanners.items()}

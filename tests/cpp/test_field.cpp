@@ -1,6 +1,7 @@
 // The interpolated reference field: exactness on quadratics, continuity of the gradient across cells.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 #include "hpfvva/planner/field.hpp"
@@ -97,4 +98,53 @@ TEST(Field, OpenBoundaryHasZeroNormalDerivative) {
     EXPECT_NEAR(f.sample({0.0, y, 0}).gradient[0], 0.0, 1e-12);
     EXPECT_NEAR(f.sample({1.0, y, 0}).gradient[0], 0.0, 1e-12);
   }
+}
+
+namespace {
+// The goal component by the textbook breadth-first search over the stencil's neighbours, node by node.
+std::vector<std::uint8_t> component_by_search(const Grid& g, const std::vector<std::uint8_t>& kind) {
+  std::vector<std::uint8_t> seen(g.size(), 0);
+  std::vector<std::int64_t> queue;
+  for (std::int64_t i = 0; i < g.size(); ++i)
+    if (kind[i] == kGoal) seen[i] = 1, queue.push_back(i);
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    const Index3 a = g.unravel(queue[q]);
+    for (int k = 0; k < g.dims; ++k)
+      for (int sgn = -1; sgn <= 1; sgn += 2) {
+        Index3 b = a;
+        b[k] += sgn;
+        if (b[k] < 0 || b[k] >= g.shape[k]) continue;
+        const std::int64_t j = g.index(b[0], b[1], b[2]);
+        if (!seen[j] && kind[j] == kFree) seen[j] = 1, queue.push_back(j);
+      }
+  }
+  return seen;
+}
+}  // namespace
+
+// The span fill of goal_component against the search on random worlds: obstacle densities around the
+// percolation threshold (many small components, long thin ones), several goal nodes, every other node kind.
+TEST(Field, GoalComponentMatchesBreadthFirstSearchOnRandomWorlds) {
+  std::uint64_t state = 12345;
+  auto uniform = [&] {
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1p-53;
+  };
+  int components_checked = 0;
+  for (int dims = 2; dims <= 3; ++dims)
+    for (double density : {0.2, 0.4, 0.55, 0.7})
+      for (int trial = 0; trial < 6; ++trial) {
+        const Grid g =
+            dims == 2 ? Grid::from_box(2, {0, 0, 0}, {40, 23, 0}, 1.0) : Grid::from_box(3, {0, 0, 0}, {13, 9, 17}, 1.0);
+        std::vector<std::uint8_t> kind(g.size());
+        for (auto& k : kind) {
+          const double u = uniform();
+          k = u < density ? kObstacle : u < density + 0.02 ? kExcluded : u < density + 0.03 ? kUnreached : kFree;
+        }
+        for (int goals = 0; goals < 3; ++goals) kind[static_cast<std::size_t>(uniform() * g.size())] = kGoal;
+        const auto expected = component_by_search(g, kind);
+        EXPECT_EQ(goal_component(g, kind), expected) << dims << "-D, density " << density << ", trial " << trial;
+        components_checked += std::count(expected.begin(), expected.end(), 1) > 3;
+      }
+  EXPECT_GT(components_checked, 20);  // the worlds are not trivially a goal node alone
 }

@@ -128,10 +128,67 @@ def test_mpiexec_runs_the_replanning_flight_on_two_ranks(tmp_path, cli):
     r1, r2 = s1["replanning"]["a"], s2["replanning"]["a"]
     assert r1["method"] == r2["method"] == "multigrid" and r1["replans"] == r2["replans"] > 20
     assert r2["replan_seconds"] > 0 and r2["cold_solve_seconds"] > 0 and r2["symbolic_analyses"] == 0
+    assert r1["ranks"] == 1 and r2["ranks"] == 2
     assert s2["status"] == s1["status"] == "converged"
     assert s1["solver"]["ranks"] == 1 and s2["solver"]["ranks"] == 2 and s2["solver"]["method"] == "multigrid"
     assert s2["solver"]["iterations"] > 0 and s2["solver"]["peak_memory_mib"] > 0
     assert s2["min_separation"] == pytest.approx(s1["min_separation"], abs=1e-3)
+
+
+SMALL_CITY = """name = "small-city"
+[world]
+dims = 3
+lower = [0.0, 0.0, 0.0]
+upper = [16.0, 16.0, 8.0]
+resolution = 0.5
+[[world.obstacles]]
+shape = "box"
+min = [4.0, 3.0, 0.0]
+max = [7.0, 9.0, 6.0]
+[[world.obstacles]]
+shape = "box"
+min = [9.0, 8.0, 0.0]
+max = [12.0, 13.0, 7.0]
+[field]
+type = "harmonic"
+goal = [14.0, 14.0, 3.0]
+goal_radius = 1.0
+speed = 1.5
+[vehicle]
+model = "spherical"
+position = [2.0, 2.0, 3.0]
+state = { v = 0.05, theta = 0.7853981633974483 }
+[controller]
+k_u = 4.0
+k_lambda = 4.0
+[sensing]
+range = 3.0
+rate = 5.0
+[simulation]
+t_end = 8.0
+output_dt = 0.05
+"""
+
+
+def test_mpiexec_flies_the_sensing_run_on_two_ranks(tmp_path, cli):
+    # A sensing vehicle's replans are collective multigrid solves on the map it has seen: every rank senses and
+    # flies the same run, and the outputs are one rank's (docs/sensing.md: two ranks are how 5 Hz is met on the
+    # 65^3 city of bench/sensing.py on two cores).
+    path = tmp_path / "small-city.toml"
+    path.write_text(SMALL_CITY)
+    one = cli("run", str(path), "-o", str(tmp_path / "one"), "--no-plots")
+    two = _mpiexec(2, "run", str(path), "-o", str(tmp_path / "two"), "--no-plots")
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    e1, e2 = s1["sensing"], s2["sensing"]
+    assert e1["replan_method"] == e2["replan_method"] == "multigrid"
+    assert e2["replans"] == e1["replans"] > 5 and e2["known_fraction"] == e1["known_fraction"] > 0.01
+    assert e2["replan_seconds"] > 0 and e2["replan_ranks"] == 2 and e1["replan_ranks"] == 1
+    assert s2["status"] == s1["status"]
+    assert e2["path_length"] == pytest.approx(e1["path_length"], rel=1e-6)
+    k1, k2 = (np.load(tmp_path / d / "known_map.npz") for d in ("one", "two"))
+    assert all(np.array_equal(k1[name], k2[name]) for name in ("state", "seen_time", "truth"))  # the same map
+    assert np.max(np.abs(k1["flown"] - k2["flown"])) < 1e-5  # the same flight, to the solver's tolerance
 
 
 def test_batch_under_mpiexec_is_refused_in_one_line(tmp_path, cli):
@@ -220,3 +277,35 @@ def test_any_solver_table_is_accepted_or_refused_naming_its_key(tmp_path_factory
         return
     assert good_method and good_tolerance
     assert sc.solver.method == method and sc.solver.tolerance == value
+
+
+@pytest.mark.parametrize("dims", [2, 3])
+def test_the_bound_multigrid_solver_reproduces_a_harmonic_quadratic(dims):
+    # The discrete Laplacian is exact on quadratics, so with a harmonic quadratic's values on the boundary the
+    # discrete solution is that quadratic at every node: a closed form the solver cannot influence.
+    from hpfvva import _core
+
+    upper = [1.0, 0.75, 0.5 if dims == 3 else 0.0]
+    g = _core.geometry.Grid.from_box(dims, [0.0, 0.0, 0.0], upper, 1.0 / 32)
+    axes = np.meshgrid(*[np.asarray(g.lower)[k] + g.spacing * np.arange(n) for k, n in enumerate(g.shape[:dims])],
+                       indexing="ij")
+    x, y = axes[0], axes[1]
+    z = axes[2] if dims == 3 else 0.0 * x
+    u = 1.0 + x * x - y * y + 0.5 * x * y - 0.3 * z + (z * z - x * x - 0.7 * y * z if dims == 3 else 0.0)
+    boundary = np.zeros(u.shape, bool)
+    for k in range(dims):
+        index = [slice(None)] * dims
+        for end in (0, -1):
+            index[k] = end
+            boundary[tuple(index)] = True
+    mg = _core.planner.MultigridSolver(g, 1e-12, 200)
+    mg.set_operator(boundary.astype(np.uint8))
+    w = mg.solve(np.where(boundary, u, 0.0)).reshape(u.shape)
+    assert 0 < mg.iterations < 40 and mg.relative_residual <= 1e-12 and mg.ranks == 1
+    assert np.max(np.abs(w - u)) < 1e-9
+    with pytest.raises(ValueError, match="one entry per grid node"):
+        mg.solve(np.zeros(7))
+    stingy = _core.planner.MultigridSolver(g, 1e-12, 1)
+    stingy.set_operator(boundary.astype(np.uint8))
+    with pytest.raises(RuntimeError, match="did not reach the relative residual"):
+        stingy.solve(np.where(boundary, u, 0.0))

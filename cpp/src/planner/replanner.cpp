@@ -43,6 +43,8 @@ Replanner::~Replanner() = default;
 
 std::int64_t Replanner::last_flat_cells() const { return last_ ? last_->count_flat(st_.flat_tolerance, true) : 0; }
 
+int Replanner::ranks() const { return multigrid_ ? multigrid_->ranks() : 1; }
+
 int Replanner::analyses() const { return solver_ ? solver_->factor().analyze_count() : 0; }
 
 std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& centers,
@@ -114,11 +116,11 @@ std::shared_ptr<const HarmonicField> Replanner::replan(const std::vector<Vec3>& 
     multigrid_->update_rows(dirichlet, lo, hi, true);
     operator_ = std::move(dirichlet);
     MultigridReport report;
-    const std::vector<double> v = multigrid_->solve(values, report, previous_);
+    std::vector<double> v = multigrid_->solve(values, report, previous_);
     iterations_ += report.iterations;
     for (std::int64_t i = 0; i < n; ++i)
       if (kind[i] == kFree) w[i] = XFloat::from_double(std::max(v[i], 0.0));
-    previous_ = v;
+    previous_ = std::move(v);
     PlanResult scratch;
     const DeepSolve how = DeepSolve::after_multigrid(g, st_.tolerance, st_.max_iterations);
     resolve_deep_regions(g, kind, st_.open_boundary, w, scratch, {}, how);

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'MultigridSolver', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted, the drift planner
@@ -794,11 +794,43 @@ class Replanner:
     def method(self) -> SolverMethod:
         ...
     @property
+    def ranks(self) -> int:
+        """
+        MPI ranks the replans are split over (mpiexec -n N)
+        """
+    @property
     def replans(self) -> int:
         ...
     @property
     def seconds(self) -> float:
         ...
+class MultigridSolver:
+    """
+    HYPRE's PFMG-preconditioned CG on the planner's stencil over one grid (planner/multigrid.hpp); under mpiexec -n N its calls are collective over the N ranks.
+    """
+    def __init__(self, grid: hpfvva._core.geometry.Grid, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, max_iterations: typing.SupportsInt | typing.SupportsIndex = 500) -> None:
+        ...
+    def set_operator(self, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], open_boundary: bool = False) -> None:
+        """
+        The Laplacian with identity rows at the nodes flagged in `dirichlet` (one per node), and its multigrid set-up.
+        """
+    def solve(self, values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        The solution with the Dirichlet nodes at `values` (one per node), from zero; RuntimeError when CG does not reach the tolerance.
+        """
+    @property
+    def iterations(self) -> int:
+        """
+        CG iterations of the last solve
+        """
+    @property
+    def ranks(self) -> int:
+        ...
+    @property
+    def relative_residual(self) -> float:
+        """
+        ||b - A x|| / ||b|| at the end of the last solve
+        """
 class SensorSettings:
     """
     Defaults are the C++ constructor's.

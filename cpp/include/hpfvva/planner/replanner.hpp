@@ -28,6 +28,7 @@ class Replanner {
                                               const std::vector<std::uint8_t>& blocked = {});
   int replans() const { return replans_; }
   int analyses() const;                        // symbolic analyses of the direct factor (0 with multigrid)
+  int ranks() const;                           // MPI ranks the replans are split over (1: direct, one process)
   std::int64_t last_flat_cells() const;        // of the last replan's field
   double seconds() const { return seconds_; }  // over every replan
   double goal_radius() const { return goal_radius_; }
