@@ -7,6 +7,7 @@ import math
 import hpfvva
 import numpy as np
 import pytest
+from conftest import assert_bad_input
 from PIL import Image
 
 
@@ -141,6 +142,36 @@ position = [1.0, 1.0, 0.0]
     assert p.status == "not_reached"
     assert "not connected" in p.summary()["message"]
     assert p.path.shape[0] == 1
+
+
+def test_an_open_world_without_obstacles_is_refused_in_one_line(tmp_path, cli):
+    # Eq. (1) sets V = 1 on the obstacles only: an open world without any would plan a constant field (before
+    # this check the path integrator took 203,735 steps on it and reported 1,668 flat cells of 1,681).
+    text = """name = "open-empty"
+[world]
+dims = 2
+lower = [0.0, 0.0]
+upper = [10.0, 10.0]
+resolution = 0.25
+boundary = "open"
+[field]
+type = "harmonic"
+goal = [8.0, 8.0]
+[vehicle]
+model = "spherical"
+position = [1.0, 1.0, 0.0]
+"""
+    (tmp_path / "open.toml").write_text(text)
+    assert_bad_input(tmp_path / "open.toml", ["[world] boundary", "no obstacles", "constant field"])
+    r = cli("plan", str(tmp_path / "open.toml"), "-o", str(tmp_path / "out"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+    # With an obstacle, or with the closed boundary (V = 1 on the walls), the same world plans.
+    (tmp_path / "walled.toml").write_text(text.replace('boundary = "open"', 'boundary = "obstacle"'))
+    assert hpfvva.plan(hpfvva.load_scenario(tmp_path / "walled.toml")).status == "reached"
+    # A post off the diagonal: on it the start would sit on the saddle's line behind the post (by symmetry).
+    (tmp_path / "post.toml").write_text(text + '[[world.obstacles]]\nshape = "sphere"\ncenter = [6.0, 3.0]\n'
+                                               'radius = 1.0\n')
+    assert hpfvva.plan(hpfvva.load_scenario(tmp_path / "post.toml")).status == "reached"
 
 
 def test_one_way_corridor_is_taken_with_its_direction_and_refused_against_it(scenarios_dir):

@@ -382,6 +382,15 @@ def check(sc: M.Scenario, path: Path | None = None) -> None:
                                                     'V = 1 anywhere until an obstacle is seen (a constant field); use '
                                                     'boundary = "obstacle" (V = 1 far away, as around free space) or '
                                                     'unknown = "obstacle"')
+    elif world is not None and world.boundary == "open" and not world.obstacles:
+        # The same without sensing: eq. (1), (3) and the drift field set V = 1 on the obstacles only, so an open
+        # world without any has a constant V and no direction anywhere (a vehicle that avoids the others has
+        # them as its obstacles; eq. (4) has V = 1 on its start region).
+        for f in sc.flights:
+            if f.field.type in ("harmonic", "directional", "drift") and not f.avoid:
+                raise error(path, "world", "boundary", f'"open" with no obstacles leaves the {f.field.type} field '
+                                                       'without V = 1 anywhere (a constant field, no direction to '
+                                                       'fly); add obstacles or use boundary = "obstacle"')
 
 
 def _check_wind(path: Path, sc: M.Scenario, base: Path) -> None:
