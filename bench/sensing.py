@@ -26,14 +26,12 @@ from pathlib import Path
 
 import numpy as np
 import tomli_w
-from hpfvva.scenario.load import parse_scenario
+from multigrid_scale import MPI_ENV  # bench/ is on the path when a script of it runs
 
 ROOT = Path(__file__).resolve().parents[1]
-MPI_ENV = {"OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
-           "OMPI_MCA_rmaps_base_oversubscribe": "1"}
 
 
-def maze(seconds: float, raw_only: bool = False):
+def maze(seconds: float) -> dict:
     raw = {"name": "maze-257", "world": {"dims": 2, "resolution": 0.5, "obstacles": [
         {"shape": "map", "file": str(ROOT / "scenarios" / "maps" / "maze-128-128-2.map")}]},
            "vehicle": {"model": "spherical", "position": [2.0, 126.0, 0.0], "state": {"v": 0.05, "theta": 1.5708}},
@@ -41,10 +39,10 @@ def maze(seconds: float, raw_only: bool = False):
            "controller": {"k_u": 4.0, "k_lambda": 4.0},
            "sensing": {"range": 3.0, "rate": 5.0},
            "simulation": {"t_end": seconds, "output_dt": 0.05}}
-    return raw if raw_only else parse_scenario(raw, ROOT / "bench" / "maze-257.toml")
+    return raw
 
 
-def city(seconds: float, seed: int = 3, raw_only: bool = False):
+def city(seconds: float, seed: int = 3) -> dict:
     rng = np.random.default_rng(seed)
     buildings = []
     for _ in range(60):
@@ -61,7 +59,7 @@ def city(seconds: float, seed: int = 3, raw_only: bool = False):
            "controller": {"k_u": 4.0, "k_lambda": 4.0},
            "sensing": {"range": 10.0, "rate": 5.0},
            "simulation": {"t_end": seconds, "output_dt": 0.05}}
-    return raw if raw_only else parse_scenario(raw, ROOT / "bench" / "city-65.toml")
+    return raw
 
 
 def measure(raw: dict, ranks: int, work: Path) -> dict:
@@ -102,7 +100,7 @@ def main() -> None:
     args = ap.parse_args()
     if args.write:
         args.write.mkdir(parents=True, exist_ok=True)
-        for raw in (maze(args.seconds, raw_only=True), city(args.seconds, raw_only=True)):
+        for raw in (maze(args.seconds), city(args.seconds)):
             path = args.write / f"{raw['name']}.toml"
             path.write_text(tomli_w.dumps(raw))
             print(path)
@@ -110,7 +108,7 @@ def main() -> None:
     ranks = [int(r) for r in args.ranks.split(",")]
     rows = []
     with tempfile.TemporaryDirectory(prefix="hpfvva-sensing-") as work:
-        for raw in (maze(args.seconds, raw_only=True), city(args.seconds, raw_only=True)):
+        for raw in (maze(args.seconds), city(args.seconds)):
             rows += [measure(raw, r, Path(work)) for r in ranks]  # one world's runs one after the other
     for r in rows:
         print(f"{r['world']}, {r['ranks']} rank{'s' if r['ranks'] > 1 else ''}: grid "

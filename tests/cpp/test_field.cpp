@@ -148,3 +148,16 @@ TEST(Field, GoalComponentMatchesBreadthFirstSearchOnRandomWorlds) {
       }
   EXPECT_GT(components_checked, 20);  // the worlds are not trivially a goal node alone
 }
+
+// XFloat::less_than (the deep search's floor test) orders values as their logarithms do, across exponents and
+// with zero below everything.
+TEST(Field, ExtendedRealsCompareAsTheirLogarithms) {
+  std::vector<XFloat> v{XFloat{}, XFloat::from_double(1e-300), XFloat::from_double(3e-78), XFloat::from_double(1e-7),
+                        XFloat::from_double(0.5), XFloat::from_double(1.0), XFloat::from_double(7e80)};
+  for (double s : {1e-200, 1e-250}) v.push_back(XFloat::from_double(1e-100).scaled(s));  // below double's range
+  for (const auto& a : v)
+    for (const auto& b : v) {
+      const bool by_log = a.m == 0.0 ? b.m != 0.0 : b.m != 0.0 && a.log() < b.log();
+      EXPECT_EQ(a.less_than(b), by_log) << a.m << "*2^(256*" << a.e << ") < " << b.m << "*2^(256*" << b.e << ")";
+    }
+}

@@ -16,7 +16,8 @@ std::vector<std::uint8_t> goal_component(const Grid& g, const std::vector<std::u
   // breadth-first search's set. Each seed fills its whole run of passable nodes along the last axis (stride 1,
   // the grid's fastest in 2-D and 3-D), then seeds the first node of every passable stretch of the neighbouring
   // runs beside it: a node is visited a constant number of times and never divided into its indices (a replan's
-  // search spends its time here; 2.4 times faster than the node-by-node search on the city of bench/sensing.py).
+  // search spends its time here: on a replay of the city's replans of bench/sensing.py, its share of the samples
+  // fell from 2.8% to 1.4% against the node-by-node search).
   const int run_axis = g.dims - 1;
   const std::int64_t len = g.shape[run_axis];
   const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};

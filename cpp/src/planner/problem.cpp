@@ -443,11 +443,9 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
   const auto stride = strides(g);
   std::vector<std::uint8_t> deep(n, 0);
   std::int64_t count = 0;
-  // W < e^log_floor compared as (exponent, mantissa) pairs (both normalised, positive): no logarithm per node.
-  const XFloat floor_value = XFloat::from_double(std::exp(log_floor));
+  const XFloat floor_value = XFloat::from_double(std::exp(log_floor));  // W below it: no logarithm per node
   for (std::int64_t i = 0; i < n; ++i)
-    if (kind[i] == kFree &&
-        (w[i].m == 0.0 || w[i].e < floor_value.e || (w[i].e == floor_value.e && w[i].m < floor_value.m))) {
+    if (kind[i] == kFree && (w[i].m == 0.0 || w[i].less_than(floor_value))) {
       deep[i] = 1;
       ++count;
     }

@@ -71,6 +71,11 @@ struct XFloat {
   double to_double() const {
     return m == 0.0 ? 0.0 : std::ldexp(m, static_cast<int>(std::clamp<std::int64_t>(e, -8, 8) * kShift));
   }
+  // this < b, both non-negative and normalised (the exponents order them first): no logarithm needed.
+  bool less_than(const XFloat& b) const {
+    if (m == 0.0 || b.m == 0.0) return m == 0.0 && b.m != 0.0;
+    return e < b.e || (e == b.e && m < b.m);
+  }
   double log() const { return std::log(std::abs(m)) + static_cast<double>(kShift * e) * std::log(2.0); }
 };
 
