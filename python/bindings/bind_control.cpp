@@ -99,7 +99,8 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("feed_forward_window", &ControllerSettings::feed_forward_window)
       .def_readwrite("frozen_local_reference", &ControllerSettings::frozen_local_reference)
       .def_readwrite("local_reference", &ControllerSettings::local_reference)
-      .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation);
+      .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation)
+      .def_readwrite("turn_speed", &ControllerSettings::turn_speed);
   py::class_<SimulationSettings>(m, "SimulationSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())
       .def_readwrite("t_end", &SimulationSettings::t_end)

@@ -491,6 +491,8 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
         cs.feed_forward = c.feed_forward
     if c.wind_compensation is not None:
         cs.wind_compensation = c.wind_compensation
+    if c.turn_speed is not None:
+        cs.turn_speed = c.turn_speed
     u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
     u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
     _, u0 = initial_state(sc, flight, m)

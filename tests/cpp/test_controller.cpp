@@ -274,3 +274,88 @@ TEST(Controller, SingularSetEndsTheRunWithWhere) {
   lam[0] = 0.0;
   EXPECT_THROW(simulate(*fw, line, {}, {0, 0, 0}, lam, u, c, s), std::invalid_argument);
 }
+
+TEST(Controller, TurnSpeedJacobianMatchesFiniteDifferences) {
+  // [controller] turn_speed: eq. (10)'s angle columns at the lifted speed sqrt(v^2 + turn_speed^2). The
+  // Newton matrix against central differences of the whole right-hand side, near rest, through it (spherical:
+  // v = 0 and backwards) and at speed, for every model and field.
+  const PlanResult planned = plan_disk_world();
+  ASSERT_EQ(planned.status, PlanStatus::reached);
+  std::vector<std::shared_ptr<ReferenceField>> fields = {
+      std::make_shared<AttractorField>(Vector3d(2, 2, 2), 1.0, 1.0),
+      std::make_shared<OrbitField>(1.0, 2.0, 1.5, 1.0, 1.2, false, M_PI / 3, 1.0, 0.5),
+      std::make_shared<HarmonicReference>(planned.field, Vector3d(5.5, 2, 0), 0.2, 1.0, 0.5, 1.0, 1.0)};
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ang(-1.2, 1.2), ctl(-2.0, 2.0), pos(0.6, 2.4);
+  int checked = 0;
+  for (const auto& model : all_models()) {
+    const bool rests = model->name() == "spherical";  // eq. (6) divides by v: the fixed wings stay above 0
+    const int n = model->n_state(), m = model->n_control(), dim = 3 + n + m;
+    for (const auto& field : fields) {
+      for (double v : {0.0, -0.2, 0.05, 0.3, 2.0}) {
+        if (!rests && v <= 0.0) continue;
+        ControllerSettings c;
+        c.k_u = 3.0;
+        c.k_lambda = 1.5;
+        c.turn_speed = 0.4;
+        VectorXd y(dim);
+        y << pos(rng) * 2.0, pos(rng), pos(rng), v, ang(rng), ang(rng), VectorXd::Zero(m);
+        for (int i = 0; i < m; ++i) y[3 + n + i] = ctl(rng);
+        if (std::hypot(y[0] - 3.0, y[1] - 2.05) < 1.1) y[1] = 0.63;
+        const MatrixXd jac = vva_jacobian(*model, *field, c, y);
+        for (int j = 0; j < dim; ++j) {
+          const double h = 1e-6 * std::max(1.0, std::abs(y[j]));
+          VectorXd a = y, b = y;
+          a[j] += h;
+          b[j] -= h;
+          const VectorXd fd = (vva_rate(*model, *field, c, a) - vva_rate(*model, *field, c, b)) / (2 * h);
+          EXPECT_LT((fd - jac.col(j)).norm(), 2e-6 * (1.0 + fd.norm()))
+              << model->name() << " " << field->kind() << " v " << v << " column " << j;
+          ++checked;
+        }
+      }
+    }
+  }
+  EXPECT_GT(checked, 300);
+}
+
+TEST(Controller, TurnSpeedLeavesTheRestOfNotesItem4) {
+  // NOTES.md item 4: spherical model, v = 0 with the heading across the reference. With eq. (10) as printed
+  // the whole right-hand side vanishes there (J_lambda's angle columns are proportional to v): the vehicle
+  // never leaves. With turn_speed the heading turns towards the reference at once, and the run arrives.
+  const auto sph = make_model("spherical", {});
+  AttractorField attractor(Vector3d(2, 2, 2), 1.0, 1.0);
+  VectorXd y = VectorXd::Zero(3 + 3 + 6);
+  y[4] = M_PI / 2;  // theta: horizontal
+  y[5] = M_PI / 2;  // phi: heading +y
+  y[0] = 0.0;
+  y[1] = 2.0;
+  y[2] = 2.0;  // the target is along +x of P: across the heading
+  ControllerSettings paper;
+  paper.k_u = paper.k_lambda = 1.0;
+  EXPECT_LT(vva_rate(*sph, attractor, paper, y).norm(), 1e-15);
+  ControllerSettings turning = paper;
+  turning.turn_speed = 1.0;
+  // With u = 0 (F = 0), Q = K_u B^T lambda_r: lambda_r = (B B^T)^-1 B Q. It asks for no speed yet (the reference is
+  // across the heading) and turns phi towards the target (phi decreasing to 0), at K_lambda turn_speed |P_r_dot|.
+  const MatrixXd b = sph->actuation_jacobian(y.segment(3, 3), y.segment(6, 6));
+  const VectorXd q = attractor_rate(*sph, attractor, turning, y.head(3), y.segment(3, 3), y.segment(6, 6));
+  const VectorXd lam_r = (b * b.transpose()).ldlt().solve(b * q);
+  EXPECT_NEAR(lam_r[0], 0.0, 1e-12);
+  EXPECT_NEAR(lam_r[1], 0.0, 1e-12);
+  EXPECT_NEAR(lam_r[2], -1.0, 1e-12);
+  EXPECT_LT(attractor_rate(*sph, attractor, paper, y.head(3), y.segment(3, 3), y.segment(6, 6)).norm(), 1e-15);
+
+  SimulationSettings s;
+  s.t_end = 60.0;
+  s.output_dt = 0.1;
+  VectorXd lam(3), u = VectorXd::Zero(6);
+  lam << 0.0, M_PI / 2, M_PI / 2;
+  const Vector3d p0(0, 0, 0);  // the test_run.py case: from the origin to (2, 2, 2), heading +y
+  const auto stalls = simulate(*sph, attractor, {}, p0, lam, u, paper, s);
+  const auto arrives = simulate(*sph, attractor, {}, p0, lam, u, turning, s);
+  ASSERT_EQ(stalls.end, SimulationEnd::completed) << stalls.message;
+  ASSERT_EQ(arrives.end, SimulationEnd::completed) << arrives.message;
+  EXPECT_NEAR(stalls.distance.back(), 0.40, 0.03);  // as NOTES.md item 4 measured
+  EXPECT_LT(arrives.distance.back(), 0.03);         // measured 0.0229 (docs/controller.md)
+}

@@ -77,6 +77,12 @@ CASES = {
     "unknown top-level table": (dict(raw=BASE.format(goal="[3.5, 1.5]", position="[0.5, 1.5, 1.0]", world_extra="",
                                                      obstacle_extra="", field_extra="", vehicle_extra="")
                                      + "\n[simulaton]\nt_end = 3.0\n"), ["simulaton", "simulation"]),
+    "negative turn speed": (dict(raw=BASE.format(goal="[3.5, 1.5]", position="[0.5, 1.5, 1.0]", world_extra="",
+                                                 obstacle_extra="", field_extra="", vehicle_extra="")
+                                 + "\n[controller]\nturn_speed = -0.5\n"), ["[controller]", "turn_speed", "0"]),
+    "infinite turn speed": (dict(raw=BASE.format(goal="[3.5, 1.5]", position="[0.5, 1.5, 1.0]", world_extra="",
+                                                 obstacle_extra="", field_extra="", vehicle_extra="")
+                                 + "\n[controller]\nturn_speed = inf\n"), ["[controller]", "turn_speed", "finite"]),
 }
 
 

@@ -220,6 +220,13 @@ output_dt = 0.1
     assert s["status"] == "stalled"
     assert s["final_distance"] == pytest.approx(0.40, abs=0.03)
     assert "stopped" in s["message"]
+    # [controller] turn_speed: the heading turns at rest (eq. (10)'s angle columns at a lifted speed), and the same
+    # start arrives; the key is reported back, and a negative one is refused in one line.
+    sc.controller.turn_speed = 1.0
+    s = hpfvva.run(sc).summary()
+    assert s["status"] == "converged"
+    assert s["final_distance"] < 0.03
+    assert s["controller"]["turn_speed"] == 1.0
 
 
 def test_same_seed_same_file(cli, tmp_path):

@@ -50,7 +50,8 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
   if (c_.frozen_local_reference) {
     r.lam_r = c_.local_reference;
   } else {
-    r.lam_r.noalias() = c_.k_lambda * e.jl.transpose() * (r.pr - r.g);  // lambda_r_dot = K_lambda J_lambda^T P_e (10)
+    // lambda_r_dot = K_lambda J_lambda^T P_e (10)
+    r.lam_r.noalias() = c_.k_lambda * force_jacobian(y + 3, ua, e).transpose() * (r.pr - r.g);
     if (c_.feed_forward) r.lam_r += feed_forward(p, y + 3, e);
   }
   r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
@@ -85,6 +86,21 @@ Vector3d VvaSystem::reference(const Vector3d& p, const Vector3d& g) const {
     }
   }
   return pr;
+}
+
+VvaSystem::ForceJacobian VvaSystem::force_jacobian(const double* lam, const double* u, const ModelEvaluation& e,
+                                                   double* lifted) const {
+  if (!turns_from_rest()) return e.jl;
+  const int s = model_->speed_index();
+  double lt[16];
+  std::copy(lam, lam + n_, lt);
+  lt[s] = std::hypot(lam[s], c_.turn_speed);  // smooth, >= turn_speed, within turn_speed^2 / 2|v| of |v|
+  ModelEvaluation at;
+  model_->evaluate(lt, u, at);
+  ForceJacobian j = at.jl;
+  j.col(s) = e.jl.col(s);  // the speed's own column is the model's
+  if (lifted != nullptr) std::copy(lt, lt + n_, lifted);
+  return j;
 }
 
 // J_lambda^+ (dP_r_dot/dt along G): the rate of lambda that keeps G turning with the reference along the motion.
@@ -179,12 +195,25 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
       }
     }
   }
+  double lifted[16];
+  const ForceJacobian jf = force_jacobian(y + 3, ua, e, lifted);  // e.jl unless turning from rest
   VectorXd lam_r =
-      c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * e.jl.transpose() * dvec);
+      c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * jf.transpose() * dvec);
   if (c_.feed_forward && !c_.frozen_local_reference) lam_r += feed_forward(p, y + 3, e);
   const VectorXd err = lam_r - e.f;
   SecondOrderTerms so;
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
+  if (turns_from_rest() && !c_.frozen_local_reference) {
+    // d/dlambda_k (d . dG/dlambda_j at the lifted state): the Hessian there, its speed column times
+    // d(lifted speed)/dv = v / lifted; the speed's own row (dG/dv at lambda) is the model's.
+    const int s = model_->speed_index();
+    SecondOrderTerms at;
+    model_->second_order(lifted, ua, dvec.data(), err.data(), at);
+    MatrixXd hg = at.h_g;
+    hg.col(s) *= y[3 + s] / lifted[s];
+    hg.row(s) = so.h_g.row(s);
+    so.h_g = hg;
+  }
   for (int r = 0; r < 3; ++r)
     for (int j = 0; j < n; ++j) at(r, 3 + j) = e.jl(r, j);  // dG/dlambda
   if (wind_ != nullptr && wind_->has_spatial()) {           // dw/dP (the gusts do not depend on P)
@@ -198,8 +227,8 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   }
   MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
   if (!c_.frozen_local_reference) {
-    dlr_dp = c_.k_lambda * e.jl.transpose() * dpr + dff_dp;
-    dlr_dl = c_.k_lambda * (so.h_g - e.jl.transpose() * e.jl + e.jl.transpose() * dpr_dl) + dff_dl;
+    dlr_dp = c_.k_lambda * jf.transpose() * dpr + dff_dp;
+    dlr_dl = c_.k_lambda * (so.h_g - jf.transpose() * e.jl + jf.transpose() * dpr_dl) + dff_dl;
   }
   const MatrixXd ju = e.ju;
   const MatrixXd dq_dp = c_.k_u * ju.transpose() * dlr_dp;

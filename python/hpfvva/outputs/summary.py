@@ -190,6 +190,7 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
         "model": m.name,
         "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": bool(c.feed_forward),
+                       "turn_speed": float(c.turn_speed),
                        "wind_compensation": bool(c.wind_compensation) if run.scenario.wind is not None else None},
         "wind": wind_summary(run),
         "sensing": run.sensing.summary(run) if run.sensing is not None else None,

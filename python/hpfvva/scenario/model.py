@@ -381,6 +381,9 @@ class Controller(Table):
     feed_forward: bool | None = None
     # contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known wind; None: the core's default (true)
     wind_compensation: bool | None = None
+    # eq. (10)'s angle columns at the speed sqrt(v^2 + turn_speed^2), so the heading turns at rest
+    # (docs/controller.md, "Turning from rest"); None: the core's default (0, eq. (10) as printed)
+    turn_speed: NonNegative | None = None
 
 
 class Vehicle(Table):

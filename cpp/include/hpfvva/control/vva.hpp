@@ -28,6 +28,10 @@ struct ControllerSettings {
   // Contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known (mean and spatial) wind w, so the
   // controller is asked for the airspeed P_r_dot - w; false: the paper's eq. (14), blind to the wind.
   bool wind_compensation = true;
+  // Turning from rest (docs/controller.md): > 0 takes eq. (10)'s J_lambda columns other than the radial speed's
+  // at the speed sqrt(v^2 + turn_speed^2), so that the heading still turns towards the reference at v = 0, where
+  // the paper's J_lambda loses rank (NOTES.md item 4); 0: the paper's eq. (10).
+  double turn_speed = 0.0;
   ControllerSettings() = default;
 };
 
@@ -67,6 +71,12 @@ class VvaSystem {
   // and for a vehicle with a stall speed v_min, the part along the heading g/|g| raised to at least v_min
   // (contract v2, "Outcomes").
   Vector3d reference(const Vector3d& p, const Vector3d& g) const;
+  // The J_lambda eq. (10) uses at lambda (e: the model evaluated there): e.jl itself, or with turn_speed > 0 its
+  // columns other than the speed's taken at the floored speed (then lifted holds that state).
+  using ForceJacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16>;
+  ForceJacobian force_jacobian(const double* lam, const double* u, const ModelEvaluation& e,
+                               double* lifted = nullptr) const;
+  bool turns_from_rest() const { return c_.turn_speed > 0.0 && model_->speed_index() >= 0; }
   // The feed-forward term J_lambda^+ (dP_r_dot/dP) G (zero unless feed_forward; call only then).
   SmallVector feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
   void rhs(double t, const double* y, double* ydot) const;      // eq. (5), (14), (15); P' = G + w(P, t)
