@@ -621,7 +621,7 @@ def known_map_figures(result):
     figs = []
     for group in groups:
         km = group[0].sensing.known_map
-        fig, ax = plt.subplots(figsize=(7.5, 6.5))
+        fig, ax = plt.subplots(figsize=(9.5, 6.5))
         img, extent = known_image(km)
         ax.imshow(img, origin="lower", extent=extent, interpolation="nearest", zorder=0)
         colours = plt.cm.viridis(np.linspace(0.1, 0.9, 4))
@@ -645,9 +645,10 @@ def known_map_figures(result):
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
         ax.set_aspect("equal")
-        handles = [patches.Patch(color=_KNOWN_COLOURS[k], label=k) for k in _KNOWN_COLOURS]
-        ax.legend(handles=ax.get_legend_handles_labels()[0] + handles, fontsize=7, loc="upper right",
-                  framealpha=0.85)
+        handles = [patches.Patch(facecolor=_KNOWN_COLOURS[k], edgecolor="0.4", lw=0.5, label=k) for k in _KNOWN_COLOURS]
+        # beside the map, not on it: a map is full to its corners, where starts and goals often are
+        ax.legend(handles=ax.get_legend_handles_labels()[0] + handles, fontsize=7, loc="upper left",
+                  bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
         fig.tight_layout()
         name = "known-map.png" if len(groups) == 1 else f"known-map-{group[0].setup.vehicle.name}.png"
         figs.append((name, fig))
