@@ -254,6 +254,23 @@ def test_a_large_3d_remainder_is_solved_by_multigrid_on_one_and_two_ranks(tmp_pa
     assert s1["path_length"] == pytest.approx(sd["path_length"], rel=1e-4)
 
 
+def test_an_iterated_field_reports_the_level_counts_of_its_last_solve(tmp_path, cli):
+    # The drift field iterates eq. (1) with a conductivity; every iterate of the four-rooms world has a deep
+    # remainder. The summary's level counts describe the final field's solve (deep_multigrid_levels a part of
+    # levels, as for a single solve), while the CG iterations add up over the iterates.
+    path = _four_rooms(tmp_path / "drift.toml", "multigrid")
+    path.write_text(path.read_text().replace('type = "harmonic"', 'type = "drift"\ndrift_gain = 1.0')
+                    + "[wind]\nmean = [0.0, 0.3, 0.0]\n")
+    r = cli("plan", str(path), "-o", str(tmp_path / "out"), "--no-plots")
+    assert r.returncode == 0, r.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["drift"]["iterations"] >= 3 and s["status"] == "reached" and s["flat_cells"] == 0
+    solver = s["solver"]
+    assert 1 <= solver["deep_multigrid_levels"] <= solver["levels"] - 1
+    assert solver["iterations"] > s["drift"]["iterations"] * 10  # every iterate's CG iterations, added up
+
+
+
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(value=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10), st.text(max_size=5),
                        st.booleans()),

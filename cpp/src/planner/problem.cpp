@@ -437,6 +437,11 @@ std::unique_ptr<Problem> make_problem(const PlannerSettings& st) {
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
                           PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how) {
   const std::int64_t n = g.size();
+  // The level counts describe this solve: when plan() iterates (eq. 3, drift) the final field's, each iterate's
+  // replacing the last one's, so that deep_multigrid_levels is always a part of levels. CG iterations add up.
+  res.solver.levels = 1;
+  res.solver.deep_unknowns = 0;
+  res.solver.deep_multigrid_levels = 0;
   const double direct_floor = std::log(1e-200), ln2 = std::log(2.0);
   const double mg_floor = how.multigrid_tolerance > 0.0 ? std::log(how.safety * how.multigrid_tolerance) : 0.0;
   const double log_floor = how.multigrid_tolerance > 0.0 ? mg_floor : direct_floor;
