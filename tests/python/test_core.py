@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from hpfvva import _core
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 geometry, planner, control = _core.geometry, _core.planner, _core.control
 
@@ -142,3 +144,27 @@ def test_polyline_distances_match_numpy(dims):
     ours = planner.polyline_distances(pts, path)
     np.testing.assert_allclose(ours, _numpy_polyline_distances(pts, path), rtol=1e-12, atol=1e-12)
     assert np.all(planner.polyline_distances(path, path) < 1e-12)  # the path's own points lie on it
+
+
+@settings(max_examples=200, deadline=None)
+@given(v=st.floats(-3.0, 3.0), theta=st.floats(0.1, 3.04), phi=st.floats(-3.1, 3.1), turn=st.floats(0.0, 2.0),
+       k_u=st.floats(0.1, 5.0), k_lambda=st.floats(0.1, 5.0),
+       ref=st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
+       u=st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6))
+def test_turn_speed_lifts_the_angle_columns_of_eq10(v, theta, phi, turn, k_u, k_lambda, ref, u):
+    # [controller] turn_speed against eq. (10) written out by hand for the spherical model (G = v h(theta, phi)):
+    # lambda_r_dot = K_lambda [h, s dh/dtheta, s dh/dphi]^T (P_r_dot - G), s = sqrt(v^2 + turn_speed^2), and
+    # Q = K_u B^T (lambda_r_dot - B u) (eq. 14). turn_speed = 0 is eq. (10) as printed (s = v).
+    model = control.make_model("spherical", {}, np.zeros((0, 0)))
+    c = control.ControllerSettings()
+    c.k_u, c.k_lambda, c.turn_speed = k_u, k_lambda, turn
+    lam, u = np.array([v, theta, phi]), np.array(u)
+    h = np.array([np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta), np.cos(theta)])
+    dh_theta = np.array([np.cos(phi) * np.cos(theta), np.sin(phi) * np.cos(theta), -np.sin(theta)])
+    dh_phi = np.array([-np.sin(phi) * np.sin(theta), np.cos(phi) * np.sin(theta), 0.0])
+    s = np.hypot(v, turn) if turn > 0 else v
+    lam_r = k_lambda * np.column_stack([h, s * dh_theta, s * dh_phi]).T @ (np.array(ref) - v * h)
+    b = model.actuation_jacobian(lam, u)
+    expected = k_u * b.T @ (lam_r - b @ u)
+    q = control.attractor_rate(model, control.UniformField(np.array(ref)), c, np.zeros(3), lam, u)
+    assert np.allclose(q, expected, rtol=1e-12, atol=1e-12)
