@@ -72,7 +72,7 @@ class VvaSystem {
   // (contract v2, "Outcomes").
   Vector3d reference(const Vector3d& p, const Vector3d& g) const;
   // The J_lambda eq. (10) uses at lambda (e: the model evaluated there): e.jl itself, or with turn_speed > 0 its
-  // columns other than the speed's taken at the floored speed (then lifted holds that state).
+  // columns other than the speed's taken at the lifted speed sqrt(v^2 + turn_speed^2) (lifted: that state).
   using ForceJacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16>;
   ForceJacobian force_jacobian(const double* lam, const double* u, const ModelEvaluation& e,
                                double* lifted = nullptr) const;
