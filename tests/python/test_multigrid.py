@@ -270,7 +270,6 @@ def test_an_iterated_field_reports_the_level_counts_of_its_last_solve(tmp_path, 
     assert solver["iterations"] > s["drift"]["iterations"] * 10  # every iterate's CG iterations, added up
 
 
-
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(value=st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10, 10), st.text(max_size=5),
                        st.booleans()),

@@ -211,8 +211,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
       std::vector<XFloat> out(n);
       for (std::int64_t i = 0; i < n; ++i)
         out[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : (dirichlet[i] ? 0.0 : std::max(v[i], 0.0)));
-      res.solver.levels = std::max(res.solver.levels, 1);
-      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how);
+      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how);  // sets the level counts
       res.timings.triangular += seconds_since(t_solve);
       return out;
     };
@@ -239,7 +238,6 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
   if (st.formulation == Formulation::scaled) {
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
     w = solver.solve_extended(values);
-    res.solver.levels = 1;
     resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond);
     problem.iterate(
         cond,
@@ -255,6 +253,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     const std::vector<double> v = solver.solve(values);
     for (std::int64_t i = 0; i < n; ++i)
       w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
+    res.solver.levels = 1;  // eq. (1) as printed: one solve, no deep levels
   }
   res.timings.triangular = seconds_since(t_solve);
   return w;
