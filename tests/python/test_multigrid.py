@@ -172,8 +172,8 @@ output_dt = 0.05
 
 def test_mpiexec_flies_the_sensing_run_on_two_ranks(tmp_path, cli):
     # A sensing vehicle's replans are collective multigrid solves on the map it has seen: every rank senses and
-    # flies the same run, and the outputs are one rank's (docs/sensing.md: two ranks are how 5 Hz is met on the
-    # 65^3 city of bench/sensing.py on two cores).
+    # flies the same run, and the outputs are one rank's (docs/sensing.md: two ranks took the 65^3 city of
+    # bench/sensing.py from 0.305 - 0.330 s a replan to 0.183 - 0.225 s on a 2-core Xeon).
     path = tmp_path / "small-city.toml"
     path.write_text(SMALL_CITY)
     one = cli("run", str(path), "-o", str(tmp_path / "one"), "--no-plots")
