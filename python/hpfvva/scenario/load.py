@@ -108,8 +108,8 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
     if kind == "less_than":
         return key, f"must be less than {ctx.get('lt'):g}, got {value:g}"
     if kind == "less_than_equal":
-        lo = "(0" if key in ("threshold",) else "[0"
-        return key, f"must lie in {lo}, {ctx.get('le')}], got {value:g}"
+        lo = "(0" if key in ("threshold", "fov") else "[0"  # the keys whose lower bound is open (gt=0)
+        return key, f"must lie in {lo}, {ctx.get('le'):g}], got {value:g}"
     if kind == "literal_error":
         choices = _choices(str(ctx.get("expected", "")))
         if "'" in str(ctx.get("expected", "")) and not isinstance(value, str):
