@@ -33,7 +33,7 @@ def main() -> None:
 
     t0 = time.perf_counter()
     hpfvva.translate.check(sc)
-    shipped = planning.ShippedPlan(planning.solve(sc, 0))
+    shipped = planning.ShippedPlan(planning.solve(hpfvva.translate.prepare(sc), 0))
     t_plan = time.perf_counter() - t0
     t0 = time.perf_counter()
     one = hpfvva.load_scenario(sc.path)

@@ -33,7 +33,7 @@ def _interruptible(work, out_of):
         while t.is_alive():
             t.join(0.1)
     except KeyboardInterrupt:
-        from hpfvva.outputs.folder import cancel
+        from hpfvva.outputs import cancel
 
         cancel(out_of())
         click.echo("hpfvva: interrupted; no output was written", err=True)
@@ -66,9 +66,9 @@ def _mpi_rank() -> int:
     the same command; the multigrid solves are split over them). Otherwise 0, and MPI is left alone."""
     if _mpi_size() <= 1:
         return 0
-    from hpfvva import _core
+    import hpfvva
 
-    rank, _ = _core.planner.mpi_world()
+    rank, _ = hpfvva.mpi_world()
     if rank != 0:  # only rank 0 writes and speaks
         devnull = open(os.devnull, "w")  # noqa: SIM115 - for the life of the process
         sys.stdout = sys.stderr = devnull
@@ -80,7 +80,7 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **w
     line, a solver failure or a refused output exits 1 with one line. Under mpiexec only rank 0 writes."""
     import hpfvva
     from hpfvva.errors import OutputError
-    from hpfvva.outputs.folder import check_target
+    from hpfvva.outputs import check_target
 
     where: dict = {}
     rank = _mpi_rank()
@@ -221,7 +221,7 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
     """Fly SCENARIO over every combination of the varied keys and seeds: sweep.csv, sweep.json, plots."""
     import hpfvva
     from hpfvva.errors import OutputError
-    from hpfvva.outputs.folder import check_target
+    from hpfvva.outputs import check_target
     from hpfvva.sweeps import parse_values, sweep, write_sweep
 
     values: dict = {}
@@ -358,7 +358,7 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
 
     from hpfvva import batch
     from hpfvva.errors import OutputError
-    from hpfvva.outputs.folder import check_target
+    from hpfvva.outputs import check_target
 
     if _mpi_size() > 1:
         _fail("batch does not run under mpiexec (every rank would run every scenario): run the batch without "
@@ -434,9 +434,9 @@ def report_cmd(out: Path) -> None:
 @cli.command("models")
 def models_cmd() -> None:
     """List every vehicle model with its states, controls and parameters."""
-    from hpfvva import _core
+    import hpfvva
 
-    for d in _core.control.list_models():
+    for d in hpfvva.models():
         click.echo(f"{d.name}: {d.description}")
         click.echo(f"  states (lambda): {', '.join(d.states)}")
         click.echo(f"  controls (u):    {', '.join(d.controls)}")

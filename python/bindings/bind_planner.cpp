@@ -110,12 +110,14 @@ void bind_settings(py::module_& m) {
 
   py::class_<PlannerSettings> settings(m, "PlannerSettings", "Defaults are the C++ constructor's.");
   settings.def(py::init<>())
+      .def("__copy__", [](const PlannerSettings& s) { return PlannerSettings(s); })
       .def_readwrite("grid", &PlannerSettings::grid)
       .def_readwrite("open_boundary", &PlannerSettings::open_boundary)
       .def_readwrite("start", &PlannerSettings::start)
       .def_readwrite("goal", &PlannerSettings::goal)
       .def_readwrite("goal_radius", &PlannerSettings::goal_radius)
       .def_readwrite("method", &PlannerSettings::method)
+      .def_readwrite("sensed", &PlannerSettings::sensed)
       .def_readwrite("tolerance", &PlannerSettings::tolerance)
       .def_readwrite("max_iterations", &PlannerSettings::max_iterations)
       .def_readwrite("formulation", &PlannerSettings::formulation)
@@ -402,7 +404,9 @@ void bind_plan_functions(py::module_& m) {
       .def_property_readonly("iterations", &Replanner::iterations)
       .def_property_readonly("initial_plan", &Replanner::initial_plan, py::return_value_policy::copy);
   m.def("chooses_multigrid", &chooses_multigrid, py::arg("method"), py::arg("formulation"), py::arg("dims"),
-        py::arg("unknowns"), "Whether plan() solves a problem of this many unknowns by multigrid.");
+        py::arg("unknowns"), py::arg("sensed") = false,
+        "Whether plan() solves a problem of this many unknowns by multigrid (sensed: replanned on what a sensor "
+        "sees).");
   m.attr("MULTIGRID_UNKNOWNS_3D") = kMultigridUnknowns3d;
   m.attr("MULTIGRID_UNKNOWNS_2D") = kMultigridUnknowns2d;
   m.def(

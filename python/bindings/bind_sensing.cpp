@@ -20,6 +20,10 @@ py::array_t<T> grid_array(const Grid& g, const std::vector<T>& v) {
 
 // Local sensing (planner/sensing.hpp): the sensor's settings and the vehicle's known map.
 void bind_sensing(py::module_& m) {
+  py::enum_<KnownState>(m, "KnownState", "What a known map holds of a node (KnownMap.state).")
+      .value("unseen", kUnseen)
+      .value("seen_free", kSeenFree)
+      .value("seen_occupied", kSeenOccupied);
   py::class_<SensorSettings>(m, "SensorSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())
       .def_readwrite("range", &SensorSettings::range)

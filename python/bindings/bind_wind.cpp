@@ -38,6 +38,14 @@ void bind_wind(py::module_& m) {
           py::arg("dims"), py::arg("lower"), py::arg("spacing"), py::arg("wx"), py::arg("wy"), py::arg("wz"),
           "Node-centred values (arrays of `dims` axes, C order, x first), Catmull-Rom interpolated.")
       .def("set_turbulence", &WindField::set_turbulence, py::arg("settings"))
+      .def(
+          "with_turbulence",
+          [](const WindField& w, const DrydenSettings& s) {
+            auto out = std::make_shared<WindField>(w);
+            out->set_turbulence(s);
+            return out;
+          },
+          py::arg("settings"), "A copy of this wind (its mean and spatial part shared as values) with Dryden gusts.")
       .def_property_readonly("mean", &WindField::mean)
       .def_property_readonly("has_spatial", &WindField::has_spatial)
       .def_property_readonly("has_turbulence", &WindField::has_turbulence)

@@ -10,14 +10,17 @@ The pipeline, one module a stage: scenario (the typed description) -> translate 
     >>> p.field.sample([[0.5, 0.5]])["reference_velocity"]
 """
 
+from dataclasses import dataclass
 from importlib.metadata import PackageNotFoundError, version
 
 from . import translate
 from .errors import ScenarioError
 from .expect import check_expectations
 from .planning import Field, Plan, plan
+from .plants import ModelPlant, Plant, SampledController, SampledPlant
 from .scenario import Scenario, json_schema, parse_scenario, read_scenario
-from .simulation import Run, RunResult, run
+from .simulation import FlightLoop, Run, RunResult, run
+from .translate import Prepared, prepare
 from .sweeps import sweep
 
 try:
@@ -39,6 +42,41 @@ def scenario_schema() -> dict:
     return json_schema(translate.defaults())
 
 
+@dataclass(frozen=True)
+class ModelParameter:
+    name: str
+    default: float
+    meaning: str
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """A built-in vehicle model of the core (eq. 5): its local states, controls and parameters."""
+
+    name: str
+    description: str
+    states: tuple[str, ...]
+    controls: tuple[str, ...]
+    params: tuple[ModelParameter, ...]
+
+
+def models() -> list[ModelInfo]:
+    """Every built-in vehicle model (what `[vehicle] model` names)."""
+    from . import _core
+
+    return [ModelInfo(d.name, d.description, tuple(d.states), tuple(d.controls),
+                      tuple(ModelParameter(p.name, float(p.default), p.meaning) for p in d.params))
+            for d in _core.control.list_models()]
+
+
+def mpi_world() -> tuple[int, int]:
+    """Start MPI (under mpiexec) in this thread and return (rank, size): the multigrid solves are split over the
+    ranks; every rank runs the same command."""
+    from . import _core
+
+    return tuple(_core.planner.mpi_world())
+
+
 def quickstart_scenario():
     """Path of the bundled quick-start scenario (what `hpfvva run` flies without arguments)."""
     from pathlib import Path
@@ -47,6 +85,8 @@ def quickstart_scenario():
 
 
 __all__ = [
-    "Field", "Plan", "Run", "RunResult", "Scenario", "ScenarioError", "check_expectations", "load_scenario",
-    "parse_scenario", "plan", "quickstart_scenario", "run", "scenario_schema", "sweep",
+    "Field", "FlightLoop", "ModelInfo", "ModelParameter", "ModelPlant", "Plan", "Plant", "Prepared", "Run",
+    "RunResult", "SampledController", "SampledPlant", "Scenario", "ScenarioError", "check_expectations",
+    "load_scenario", "models", "mpi_world", "parse_scenario", "plan", "prepare", "quickstart_scenario", "run",
+    "scenario_schema", "sweep",
 ]

@@ -9,8 +9,16 @@ from typing import Any
 
 import numpy as np
 
+import enum
+
 from . import _core, translate
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
+from .translate import Prepared
+
+# The core's node kinds (planner/grid.hpp) by name, for code that reads Field.kind.
+NodeKind = enum.IntEnum("NodeKind", {k: int(v) for k, v in _core.planner.NodeKind.__members__.items()})
+# What a sensing vehicle's known map holds of a node (planner/sensing.hpp), by name.
+KnownState = enum.IntEnum("KnownState", {k: int(v) for k, v in _core.planner.KnownState.__members__.items()})
 
 
 class Field:
@@ -40,7 +48,7 @@ class Field:
     @property
     def obstacle(self) -> np.ndarray:
         """Nodes marked as obstacle (the outer boundary included when it is an obstacle)."""
-        return self.kind == int(_core.planner.NodeKind.obstacle)
+        return self.kind == NodeKind.obstacle
 
     def node_coordinates(self) -> list[np.ndarray]:
         return [self.lower[k] + self.spacing * np.arange(n) for k, n in enumerate(self.kind.shape)]
@@ -89,6 +97,7 @@ class Plan:
     shapes: list
     forbidden: list = field(default_factory=list)
     settings: Any = None  # the _core.planner.PlannerSettings solved
+    warnings: list[str] = field(default_factory=list)  # what the translation stage had to say (a strong wind)
 
     def __repr__(self) -> str:
         r = self.result
@@ -114,24 +123,25 @@ class Plan:
 def plan(scenario: Scenario, vehicle: int = 0) -> Plan:
     """Solve the scenario's planner field (eq. 1, 3 or 4) and trace the kinematic path (eq. 2) from the vehicle.
     The scenario is checked against the core first (it may have changed since it was loaded)."""
-    translate.check(scenario)
-    return solve(scenario, vehicle)
+    return solve(translate.prepare(scenario), vehicle)
 
 
-def solve(scenario: Scenario, vehicle: int = 0) -> Plan:
-    """plan() of a scenario already checked (translate.check)."""
-    flight = scenario.flights[vehicle]
+def solve(prepared: Prepared, vehicle: int = 0) -> Plan:
+    """plan() of a prepared scenario (translate.prepare): the core's planner on the vehicle's settings."""
+    scenario = prepared.scenario
+    pv = prepared.vehicles[vehicle]
+    flight = pv.flight
     spec = flight.field
     if spec.type not in PLANNER_FIELDS:
         raise error(scenario.path, flight.field_table, "type",
                     f"`plan` needs a harmonic, drift, directional or weighted field, got {spec.type!r}")
-    st = translate.planner_settings(scenario, flight)
+    st = pv.planner
     with translate.keyed(scenario, flight):
         result = _core.planner.plan(st)
-    reference = translate.harmonic_reference(flight, result.field, result.goal_radius, scenario)
+    reference = translate.harmonic_reference(flight, result.field, result.goal_radius, prepared.known_wind)
     return Plan(scenario=scenario, flight=flight, field=Field(result.field, reference, spec, result.goal_radius),
                 result=result, path=np.asarray(result.points), arc_length=np.asarray(result.path.s),
-                shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st)
+                shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st, warnings=prepared.warnings)
 
 
 class ShippedPlan:
@@ -151,14 +161,14 @@ class ShippedPlan:
     def summary(self) -> dict[str, Any]:
         return self._summary
 
-    def for_flight(self, flight: Flight, scenario: Scenario | None = None) -> ShippedPlan:
+    def for_flight(self, flight: Flight, known_wind: Any = None) -> ShippedPlan:
         import copy
 
         out = copy.copy(self)
         out.flight = flight
-        reference = translate.harmonic_reference(flight, self.core, self.goal_radius, scenario)
+        reference = translate.harmonic_reference(flight, self.core, self.goal_radius, known_wind)
         out.field = Field(self.core, reference, flight.field, self.goal_radius)
         return out
 
 
-__all__ = ["Field", "Plan", "ShippedPlan", "plan"]
+__all__ = ["Field", "KnownState", "NodeKind", "Plan", "ShippedPlan", "plan", "solve"]

@@ -13,6 +13,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib import patches  # noqa: E402
 
+from .planning import KnownState, NodeKind  # noqa: E402
 from .scenario.load import map_extent  # noqa: E402
 
 # Axis units. The paper's examples are in SI (g = 9.81 m/s^2, M = 1 kg): lengths in m, time in s.
@@ -86,12 +87,12 @@ def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, 
                      z: float | None = None, stream: bool = True) -> None:
     world = plan.scenario.world
     log10w = field_slice / math.log(10.0)
-    masked = np.ma.masked_invalid(np.where(kind_slice == 1, np.nan, log10w))
+    masked = np.ma.masked_invalid(np.where(kind_slice == NodeKind.obstacle, np.nan, log10w))
     extent = (xs[0], xs[-1], ys[0], ys[-1])
     im = ax.imshow(masked.T, origin="lower", extent=extent, cmap="viridis", aspect="equal", interpolation="nearest")
     # the obstacle nodes as the planner marked them (inflated by the margin): every kind of shape, maps included
     blocked = np.zeros(kind_slice.shape + (4,))
-    blocked[kind_slice == 1] = (0.55, 0.55, 0.55, 0.9)
+    blocked[kind_slice == NodeKind.obstacle] = (0.55, 0.55, 0.55, 0.9)
     ax.imshow(np.transpose(blocked, (1, 0, 2)), origin="lower", extent=extent, aspect="equal",
               interpolation="nearest", zorder=1)
     cb = plt.colorbar(im, ax=ax, fraction=0.046, pad=0.04)
@@ -207,7 +208,7 @@ def obstacle_surface(plan, max_points: int = 20000) -> np.ndarray:
     keeping one node in s^3 blocks. The planner's own view of the world: every shape kind, maps included."""
     f = plan.field
     kind = f.kind
-    obstacle = kind == 1
+    obstacle = kind == NodeKind.obstacle
     if plan.settings.open_boundary is False:
         inner = np.zeros_like(obstacle)
         inner[1:-1, 1:-1, 1:-1] = True
@@ -353,7 +354,7 @@ def run_figures(result):
             fig.tight_layout()
             figs.append(("trajectory_xy.png", fig))
 
-        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in lam]), axis=1)
+        speed = run.speed
         figs.append(("position.png", _time_figure(t, [(p[:, i], name, "-") for i, name in enumerate("xyz")],
                                                   "position [m]", f"{title} - x, y, z")))
         ref_speed = np.linalg.norm(run.reference_velocity, axis=1)
@@ -426,7 +427,7 @@ def wind_arrows(ax, run, z: float | None = None) -> None:
         xs, ys = np.linspace(x0, x1, 16)[1:-1], np.linspace(y0, y1, 12)[1:-1]
         gx, gy = np.meshgrid(xs, ys)
         pts = np.column_stack([gx.ravel(), gy.ravel(), np.full(gx.size, z)])
-        w = np.asarray(field.knowns(np.ascontiguousarray(pts)))
+        w = run.known_wind(pts)
         ax.quiver(pts[:, 0], pts[:, 1], w[:, 0], w[:, 1], color="white", alpha=0.85, zorder=5, width=0.003,
                   scale=top * 18, label=f"wind (known), max {top:.3g}")
     else:
@@ -571,7 +572,7 @@ def multi_figures(result):
     series = []
     for r in result.runs:
         m = r.setup.model
-        speed = np.linalg.norm(np.array([m.global_velocity(row) for row in r.local_state]), axis=1)
+        speed = r.speed
         series.append((r.local_state[:, 0], f"{r.setup.vehicle.name}: {m.state_names[0]} (signed)", "-"))
         series.append((speed, f"{r.setup.vehicle.name}: |P'|", ":"))
     fig = _time_figure([r.t for r in result.runs for _ in range(2)], series, "speed [m/s]",
@@ -592,20 +593,20 @@ def known_image(km, t: float | None = None) -> tuple[np.ndarray, list[float]]:
     seen_at = np.asarray(km.seen_time)
     state = np.asarray(km.state).copy()
     if t is not None:
-        state[(seen_at < 0) | (seen_at > t)] = 0
+        state[(seen_at < 0) | (seen_at > t)] = KnownState.unseen
     truth = np.asarray(km.truth).astype(bool)
     if g.dims == 3:
-        occ = (state == 2).any(axis=2)
-        seen = (state > 0).any(axis=2)
+        occ = (state == KnownState.seen_occupied).any(axis=2)
+        seen = (state != KnownState.unseen).any(axis=2)
         truth = truth.any(axis=2)
-        flat = np.where(occ, 2, np.where(seen, 1, 0))
+        flat = np.where(occ, KnownState.seen_occupied, np.where(seen, KnownState.seen_free, KnownState.unseen))
     else:
         flat = state
     rgb = np.empty((*flat.shape, 3))
     rgb[...] = _KNOWN_COLOURS["unseen"]
-    rgb[(flat == 0) & truth] = _KNOWN_COLOURS["unseen obstacle"]
-    rgb[flat == 1] = _KNOWN_COLOURS["free"]
-    rgb[flat == 2] = _KNOWN_COLOURS["occupied"]
+    rgb[(flat == KnownState.unseen) & truth] = _KNOWN_COLOURS["unseen obstacle"]
+    rgb[flat == KnownState.seen_free] = _KNOWN_COLOURS["free"]
+    rgb[flat == KnownState.seen_occupied] = _KNOWN_COLOURS["occupied"]
     h = g.spacing
     extent = [g.lower[0] - h / 2, g.upper[0] + h / 2, g.lower[1] - h / 2, g.upper[1] + h / 2]
     return np.transpose(rgb, (1, 0, 2)), extent
@@ -639,7 +640,7 @@ def known_map_figures(result):
             tgt = _target_point(r)
             if tgt is not None:
                 ax.plot(tgt[0], tgt[1], "*", color="gold", mec="black", ms=13, zorder=6)
-        s = group[0].sensing.summary(group[0])
+        s = group[0].sensing.summary()
         ax.set_title(f"{sc.title}: known map at the end - {100 * s['known_fraction']:.1f}% of the grid seen, "
                      f"{s['replans']} replans", fontsize=9)
         ax.set_xlabel("x [m]")

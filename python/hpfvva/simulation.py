@@ -1,6 +1,8 @@
-"""run(): fly a scenario. Each vehicle is a core Stepper (CVODE on eq. (5), (14)-(18)); several vehicles are
-advanced together from one loop, an avoiding vehicle's field replanned around the others at its replan_rate by
-a Replanner that keeps the factorization's symbolic analysis. Results are plain data; outputs writes them."""
+"""run(): fly a scenario. The translation stage (translate.prepare) has turned the scenario into the core's
+settings once; the flight loop (FlightLoop) flies every vehicle from them: each vehicle's motion comes from its
+plant (plants.py; today the controller's own model, integrated with the controller's state by CVODE), an avoiding
+or sensing vehicle's field is replanned at its rate by a Replanner that keeps the factorization's symbolic
+analysis. Results are plain data; outputs writes them."""
 
 from __future__ import annotations
 
@@ -15,7 +17,9 @@ import numpy as np
 
 from . import _core, translate
 from .planning import Plan, solve
+from .plants import ModelPlant, Plant
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
+from .translate import Prepared, PreparedVehicle
 
 STATUSES = ("converged", "stalled", "trapped", "collided", "timeout", "failed")
 _STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")  # worst first
@@ -23,58 +27,88 @@ _STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converg
 
 @dataclass(repr=False)
 class VehicleSetup:
-    """Everything one vehicle's run needs, every input checked."""
+    """One vehicle as flown: its prepared settings (translate.PreparedVehicle), its plan (planner fields) and the
+    reference field it flies (the plan's, or the analytic one, wrapped for loitering)."""
 
-    vehicle: Flight
-    model: Any  # _core.control.VehicleModel
+    prepared: PreparedVehicle
     reference: Any  # _core.control.ReferenceField
     plan: Plan | None
-    lam0: np.ndarray
-    u0: np.ndarray
-    controller: Any  # _core.control.ControllerSettings
-    simulation: Any  # _core.control.SimulationSettings
+
+    @property
+    def vehicle(self) -> Flight:
+        return self.prepared.flight
+
+    @property
+    def model(self) -> Any:
+        return self.prepared.model
+
+    @property
+    def lam0(self) -> np.ndarray:
+        return self.prepared.lam0
+
+    @property
+    def u0(self) -> np.ndarray:
+        return self.prepared.u0
+
+    @property
+    def controller(self) -> Any:
+        return self.prepared.controller
+
+    @property
+    def simulation(self) -> Any:
+        return self.prepared.simulation
 
     @property
     def u_min(self) -> np.ndarray:
-        return np.asarray(self.controller.u_min)
+        return self.prepared.u_min
 
     @property
     def u_max(self) -> np.ndarray:
-        return np.asarray(self.controller.u_max)
+        return self.prepared.u_max
 
     def __repr__(self) -> str:
         return f"VehicleSetup({self.vehicle.name}, {self.model.name}, {self.reference.kind})"
 
 
-def setup_vehicle(sc: Scenario, flight: Flight, plan: Any = None) -> VehicleSetup:
-    """The vehicle's model, initial state, controller and reference; on a planner field the plan is solved here
-    unless `plan` is given (a Plan, or a planning.ShippedPlan solved once for a whole sweep)."""
-    m = translate.model(sc, flight)
-    lam0, u0 = translate.initial_state(sc, flight, m)
-    cs = translate.controller_settings(sc, flight, m)
+def _setup(prepared: Prepared, pv: PreparedVehicle, plan: Any = None) -> VehicleSetup:
+    """A vehicle's reference: on a planner field the plan is solved here unless `plan` is given (a Plan, or a
+    planning.ShippedPlan solved once for a whole sweep)."""
+    flight = pv.flight
     p = None
     if flight.field.type in PLANNER_FIELDS:
-        p = solve(sc, flight.index) if plan is None else plan.for_flight(flight, sc)
+        p = solve(prepared, flight.index) if plan is None else plan.for_flight(flight, prepared.known_wind)
         reference = p.field.reference
     else:
-        reference = translate.analytic_reference(flight)
-    reference = translate.loiter(sc, flight, m, reference)
-    return VehicleSetup(flight, m, reference, p, lam0, u0, cs, translate.simulation_settings(sc, m, flight))
+        reference = pv.analytic
+    reference = translate.loiter(prepared.scenario, flight, pv.model, reference)
+    return VehicleSetup(pv, reference, p)
+
+
+def setup_vehicle(sc: Scenario, flight: Flight, plan: Any = None) -> VehicleSetup:
+    """One vehicle's setup from the scenario (translated here): for benchmarks and notebooks that fly one
+    vehicle by hand."""
+    prepared = translate.prepare(sc)
+    return _setup(prepared, prepared.vehicles[flight.index], plan)
 
 
 @dataclass(repr=False)
 class Run:
-    """One vehicle's run: the rows of trajectory.csv (t, P, lambda, u, P_r_dot), its status and summary."""
+    """One vehicle's run: the rows of trajectory.csv (t, P, lambda, u, P_r_dot), its status and summary.
+    Everything the outputs read is here as plain data (the core's values taken when the run ended)."""
 
     scenario: Scenario
     setup: VehicleSetup
-    result: Any  # _core.control.SimulationResult
+    result: Any  # _core.control.SimulationResult (or a plant's result of the same fields)
     status: str
     message: str | None
     summary_fields: dict[str, Any] = field(default_factory=dict)
     arrival_time: float | None = None  # first time within goal_tolerance (None: never)
     at_rest_short: float | None = None  # the distance, when the vehicle ended at rest short of its target
     sensing: Any = None  # with [sensing]: a Sensed (what the vehicle saw and how it replanned)
+    velocity: np.ndarray | None = None  # G(lambda) at each row (N x 3)
+    known_wind_met: np.ndarray | None = None  # with gusts: the known part of the wind at each row (N x 3)
+    kinematic_deviation: dict[str, float] | None = None  # Proposition 3: distance to the eq. (2) path
+    warnings: list[str] = field(default_factory=list)
 
     def __repr__(self) -> str:
         return (f"Run({self.setup.vehicle.name}, {self.status}, final distance {float(self.result.distance[-1]):.4g},"
@@ -108,6 +142,11 @@ class Run:
         return self.rows[:, -3:]
 
     @property
+    def speed(self) -> np.ndarray:
+        """|G(lambda)| at each row."""
+        return np.linalg.norm(self.velocity, axis=1)
+
+    @property
     def noise(self) -> np.ndarray | None:
         """With control noise: n at each row (the actuators receive u + n); None without."""
         n = np.asarray(self.result.noise)
@@ -124,6 +163,10 @@ class Run:
         """With [wind]: w(P, t) at each row, gusts included (P' = G + w); None without."""
         w = np.asarray(self.result.wind)
         return w if w.size else None
+
+    def known_wind(self, points: np.ndarray) -> np.ndarray:
+        """The known wind (mean and spatial, no gusts) at N x 3 points."""
+        return np.asarray(self.setup.simulation.wind.knowns(np.ascontiguousarray(points, dtype=float)))
 
     @property
     def control_effort(self) -> float:
@@ -151,9 +194,9 @@ class Run:
         return self.summary_fields
 
 
-def classify(run_t: np.ndarray, result: Any, reference: Any, model: Any, local_state_end: np.ndarray,
-             position: np.ndarray, goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
-    """The contract's status, decided from the run."""
+def classify(run_t: np.ndarray, result: Any, reference: Any, speed_end: float, position: np.ndarray,
+             goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
+    """The contract's status, decided from the run (speed_end: |G(lambda)| at its last row)."""
     end = result.end.name
     if end in ("failed", "collided"):
         return end, result.message
@@ -161,7 +204,7 @@ def classify(run_t: np.ndarray, result: Any, reference: Any, model: Any, local_s
     d = float(result.distance[-1])
     if d <= goal_tolerance or result.arrived:  # arrived: stopped at goal_tolerance (stop_on_arrival)
         return "converged", None
-    speed = float(np.linalg.norm(model.global_velocity(local_state_end)))
+    speed = speed_end
     p_end = position[-1]
     where = f"at t = {t[-1]:g}, P = ({p_end[0]:.4g}, {p_end[1]:.4g}, {p_end[2]:.4g}), {d:.4g} from the reference"
     if speed < 0.01 * reference.speed:
@@ -197,14 +240,37 @@ def at_rest_short(run: Run) -> float | None:
     ref = np.linalg.norm(run.reference_velocity[window], axis=1)
     if not window.any() or not np.all(ref > 0):
         return None
-    speed = np.linalg.norm(np.array([run.setup.model.global_velocity(lam) for lam in run.local_state[window]]),
-                           axis=1)
-    return float(run.result.distance[-1]) if np.all(speed < 0.01 * ref) else None
+    return float(run.result.distance[-1]) if np.all(run.speed[window] < 0.01 * ref) else None
 
 
-def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> Run:
-    run = Run(sc, setup, result, "", None)
-    run.status, run.message = classify(run.t, result, setup.reference, setup.model, run.local_state[-1],
+def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
+    """Max and mean distance from each point to the polyline `path` (None for a one-point path), in the core."""
+    if len(path) < 2:
+        return None
+    d = _core.planner.polyline_distances(np.ascontiguousarray(points, dtype=float),
+                                         np.ascontiguousarray(path, dtype=float))
+    return {"max": float(d.max()), "mean": float(d.mean())}
+
+
+# ---- the ends of runs --------------------------------------------------------------------------------------
+
+
+def _finish(prepared: Prepared, setup: VehicleSetup, result: Any) -> Run:
+    """A vehicle's run once it has ended: the core's values taken as plain data, its status and arrival."""
+    sc = prepared.scenario
+    run = Run(sc, setup, result, "", None, warnings=prepared.warnings)
+    m = setup.model
+    run.velocity = np.array([m.global_velocity(lam) for lam in run.local_state]).reshape(-1, 3)
+    wind = setup.simulation.wind
+    if wind is not None and wind.has_turbulence:
+        run.known_wind_met = run.known_wind(run.position)
+    if setup.plan is not None:
+        # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2) (distance from
+        # each trajectory row to the path polyline, over the planner's dims). The path stops at the goal region's
+        # rim; inside the region the field points at the goal, so the polyline continues to the goal.
+        ref_path = np.vstack([setup.plan.path, setup.vehicle.field.goal[None, :]])
+        run.kinematic_deviation = path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
+    run.status, run.message = classify(run.t, result, setup.reference, float(np.linalg.norm(run.velocity[-1])),
                                        run.position, sc.simulation.goal_tolerance, setup.simulation.t_end)
     run.arrival_time = arrival_time(run.t, np.asarray(result.arrival_distance), sc.simulation.goal_tolerance)
     run.at_rest_short = at_rest_short(run)
@@ -212,20 +278,14 @@ def _finish(sc: Scenario, setup: VehicleSetup, result: Any, obstacles: list) -> 
         note = (f"at rest {run.at_rest_short:.4g} short of the target (speed below 1% of the reference over the "
                 "last 10% of the run)")
         run.message = f"{run.message}; {note}" if run.message else note
-    _summarise(run, obstacles)
+    _summarise(run, prepared.obstacles)
     return run
 
 
 def _summarise(run: Run, obstacles: list) -> None:
     from .outputs import run_summary
 
-    run.summary_fields = run_summary(run, obstacles)
-
-
-def _stepper(sc: Scenario, s: VehicleSetup, obstacles: list) -> Any:
-    with translate.keyed(sc, s.vehicle):
-        return _core.control.Stepper(s.model, s.reference, obstacles, s.vehicle.position, s.lam0, s.u0,
-                                     s.controller, s.simulation)
+    run.summary_fields = run_summary(run, bool(obstacles))
 
 
 @dataclass(repr=False)
@@ -237,6 +297,7 @@ class RunResult:
     separation: np.ndarray | None = None  # rows x pairs, on the common output times
     pairs: list[tuple[str, str]] = field(default_factory=list)
     replanning: dict[str, Any] = field(default_factory=dict)
+    warnings: list[str] = field(default_factory=list)
 
     def __repr__(self) -> str:
         s = self.summary()
@@ -268,19 +329,16 @@ class RunResult:
 
 
 def run(scenario: Scenario, plans: dict[int, Any] | None = None) -> RunResult:
-    """Fly the scenario: plan where the field is a planner field, then integrate eq. (14)-(18) with CVODE.
-    The scenario is checked against the core first (it may have changed since it was loaded). `plans` maps a
-    vehicle's index to a plan already solved for it (hpfvva.sweep solves a shared field once)."""
-    translate.check(scenario)
-    obstacles = translate.obstacles(scenario)
+    """Fly the scenario: translate it (translate.prepare, which checks it against the core: it may have changed
+    since it was loaded), plan where the field is a planner field, then fly every vehicle (FlightLoop). `plans`
+    maps a vehicle's index to a plan already solved for it (hpfvva.sweep solves a shared field once)."""
+    prepared = translate.prepare(scenario)
     plans = plans or {}
-    setups = [setup_vehicle(scenario, f, plans.get(f.index)) for f in scenario.flights]
-    if not scenario.multi and scenario.sensing is None:
-        stepper = _stepper(scenario, setups[0], obstacles)
-        stepper.advance(setups[0].simulation.t_end)
-        return RunResult(scenario, [_finish(scenario, setups[0], stepper.result(), obstacles)])
-    return _fly_together(scenario, setups, obstacles)
+    setups = [_setup(prepared, pv, plans.get(pv.flight.index)) for pv in prepared.vehicles]
+    return FlightLoop(prepared, setups).fly()
 
+
+# ---- encounters: avoiding the other vehicles --------------------------------------------------------------
 
 TIE_BREAK = 0.3  # the sphere's shift to the avoider's left, as a fraction of the radii sum
 
@@ -300,6 +358,48 @@ def tie_break(own: np.ndarray, other: np.ndarray, own_radius: float, other_radiu
     return centre, other_radius + delta
 
 
+class Encounters:
+    """The vehicles that avoid the others: each replans its field around them, where they are now, at its own
+    replan_rate (the other vehicles as spheres of their radii, with the tie-break of passing right)."""
+
+    def __init__(self, setups: list[VehicleSetup], dims: int):
+        self.setups = setups
+        self.dims = dims
+        self.avoiding = [i for i, s in enumerate(setups) if s.vehicle.avoid]
+        self.next_replan = {i: 1.0 / setups[i].vehicle.replan_rate for i in self.avoiding}
+
+    def check(self, sc: Scenario) -> None:
+        for i in self.avoiding:
+            s = self.setups[i]
+            if s.plan is None or s.vehicle.field.type != "harmonic":
+                raise error(sc.path, s.vehicle.table, "avoid", "a vehicle that avoids the others needs a harmonic "
+                                                               "field (replanned around them)")
+
+    def rates(self) -> list[float]:
+        return [self.setups[i].vehicle.replan_rate for i in self.avoiding]
+
+    def due(self, t: float, ended: list[bool]) -> set[int]:
+        """The avoiding vehicles whose replan falls due at t (their next one scheduled)."""
+        due = {i for i in self.next_replan if not ended[i] and t >= self.next_replan[i] - 1e-9}
+        for i in due:
+            self.next_replan[i] += 1.0 / self.setups[i].vehicle.replan_rate
+        return due
+
+    def spheres(self, i: int, positions: list[np.ndarray]) -> tuple[list[list[float]], list[float]]:
+        """What vehicle i plans around: every other vehicle as a (tie-broken) sphere; none when i does not avoid."""
+        centres, radii = [], []
+        if self.setups[i].vehicle.avoid:
+            for j in (j for j in range(len(self.setups)) if j != i):
+                c, r = tie_break(positions[i], positions[j], self.setups[i].vehicle.radius,
+                                 self.setups[j].vehicle.radius)
+                centres.append(translate._pad3(c[: self.dims]))
+                radii.append(r)
+        return centres, radii
+
+
+# ---- sensing: flying on what has been seen ----------------------------------------------------------------
+
+
 @dataclass(repr=False)
 class Sensed:
     """One sensing vehicle's flight on what it saw (contract v2, "Unknown environments"): its known map (shared
@@ -316,11 +416,11 @@ class Sensed:
     unreachable_fraction: float | None = None  # the known fraction then
     paths: list[tuple[float, np.ndarray]] = field(default_factory=list)  # (t, kinematic path from P(t))
     last_field: Any = None  # the field of the last replan
+    flown_length: float | None = None  # the path flown (set when the run ends)
+    full_knowledge_length: float | None = None  # the eq. (2) path on the true world
 
-    def summary(self, run: Run) -> dict[str, Any]:
-        p = run.position
-        flown = float(np.sum(np.linalg.norm(np.diff(p[:, : self.known_map.grid.dims], axis=0), axis=1)))
-        full = run.setup.plan.result.path.length if run.setup.plan is not None else None
+    def summary(self) -> dict[str, Any]:
+        flown, full = self.flown_length, self.full_knowledge_length
         return {"replans": self.replans, "known_fraction": float(self.known_map.known_fraction),
                 "path_length": flown, "replan_seconds": self.replan_seconds / max(self.replans, 1),
                 "replan_method": self.method,
@@ -329,28 +429,6 @@ class Sensed:
                 "full_knowledge_path_length": full,
                 "flown_over_full_knowledge": flown / full if full else None,
                 "shared": self.shared, "unreachable_at": self.unreachable_at}
-
-
-def _sensing_setup(sc: Scenario, setups: list[VehicleSetup]) -> tuple[list[Any], list[Any], Any]:
-    """The known maps (one, shared, or one per vehicle), a Replanner per vehicle on the world without its
-    obstacles (every obstacle the vehicle knows comes from its map), and the sensor's settings."""
-    world = sc.world
-    g = translate.grid(sc)
-    margin = world.margin if world.margin is not None else _core.planner.default_margin(g)
-    truth = np.asarray(_core.geometry.mark_nodes(g, translate.obstacles(sc), margin))
-    n_maps = 1 if sc.sensing.share else len(setups)
-    maps = [_core.planner.KnownMap(g, truth) for _ in range(n_maps)]
-    replanners = []
-    for s in setups:
-        st = translate.planner_settings(sc, s.vehicle)
-        st.obstacles = []  # unknown space is free (or blocked) per [sensing] unknown; what is seen comes per node
-        if sc.solver.method == "auto":  # warm-started multigrid replans: 5x to 10x faster than refactorizations
-            st.method = _core.planner.SolverMethod.multigrid  # (bench/sensing.py, docs/sensing.md)
-        with translate.keyed(sc, s.vehicle):
-            replanners.append(_core.planner.Replanner(st))
-    sensor = _core.planner.SensorSettings()
-    sensor.range, sensor.fov = sc.sensing.range, sc.sensing.fov
-    return maps, replanners, sensor
 
 
 def _reachable(field: Any, position: np.ndarray, dims: int) -> bool:
@@ -362,112 +440,71 @@ def _reachable(field: Any, position: np.ndarray, dims: int) -> bool:
     return bool(np.isfinite(w[sl]).any())
 
 
-def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> RunResult:
-    dims = sc.world.dims if sc.world is not None else 3
-    replanners: dict[int, Any] = {}
-    sensing = sc.sensing
-    sensed: dict[int, Sensed] = {}
-    for i, s in enumerate(setups):
-        if s.vehicle.avoid:
-            if s.plan is None or s.vehicle.field.type != "harmonic":
-                raise error(sc.path, s.vehicle.table, "avoid", "a vehicle that avoids the others needs a harmonic "
-                                                               "field (replanned around them)")
-            if sensing is None:
-                with translate.keyed(sc, s.vehicle):
-                    replanners[i] = _core.planner.Replanner(translate.planner_settings(sc, s.vehicle))
-    if sensing is not None:
-        maps, sensing_replanners, sensor = _sensing_setup(sc, setups)
-        for i in range(len(setups)):
-            replanners[i] = sensing_replanners[i]
-            sensed[i] = Sensed(maps[0 if sensing.share else i], sensing.share)
-    t_end, dt = setups[0].simulation.t_end, setups[0].simulation.output_dt
-    rates = [setups[i].vehicle.replan_rate for i in replanners if setups[i].vehicle.avoid]
-    if sensing is not None:
-        rates.append(sensing.rate)
-    seg = (max(1, min(round(1.0 / (rate * dt)) for rate in rates)) if rates else max(1, round(t_end / dt))) * dt
+class SensingReplans:
+    """[sensing]: every vehicle knows no obstacle at the start, looks along its direction of flight at the sensing
+    rate, and replans on what it has seen (the known maps: one, shared, or one per vehicle)."""
 
-    def replanned(i: int, positions: list[np.ndarray], t: float = 0.0) -> Any:
-        """Vehicle i's field with every other vehicle, where it is now, as a sphere of its radius (grown by i's
-        own in the core), with the tie-break of passing right (docs/controller.md) when it avoids them, and with
-        what it has seen as obstacles when it senses."""
-        centres, radii = [], []
-        if setups[i].vehicle.avoid:
-            for j in (j for j in range(len(setups)) if j != i):
-                c, r = tie_break(positions[i], positions[j], setups[i].vehicle.radius, setups[j].vehicle.radius)
-                centres.append(translate._pad3(c[:dims]))
-                radii.append(r)
-        blocked = None
-        if i in sensed:
-            blocked = sensed[i].known_map.blocked(sensing.unknown == "obstacle")
-        field = replanners[i].replan(centres, radii, blocked)
-        if i in sensed:
-            _after_sensing_replan(i, field, positions[i], t)
-        ref = translate.harmonic_reference(setups[i].vehicle, field, replanners[i].goal_radius, sc)
-        return translate.loiter(sc, setups[i].vehicle, setups[i].model, ref)
+    def __init__(self, prepared: Prepared, setups: list[VehicleSetup], dims: int):
+        sc = prepared.scenario
+        self.spec = sc.sensing
+        self.sensor = prepared.sensor
+        self.setups = setups
+        self.dims = dims
+        g = prepared.grid
+        margin = sc.world.margin if sc.world.margin is not None else _core.planner.default_margin(g)
+        truth = np.asarray(_core.geometry.mark_nodes(g, prepared.obstacles, margin))
+        n_maps = 1 if self.spec.share else len(setups)
+        maps = [_core.planner.KnownMap(g, truth) for _ in range(n_maps)]
+        self.sensed = {i: Sensed(maps[0 if self.spec.share else i], self.spec.share) for i in range(len(setups))}
+        self.next_look = 1.0 / self.spec.rate
+        self.held: set[int] = set()  # vehicles whose goal proved unreachable: their runs end there
 
-    def _after_sensing_replan(i: int, field: Any, position: np.ndarray, t: float) -> None:
-        rec = sensed[i]
+    @property
+    def blocks_unknown(self) -> bool:
+        return self.spec.unknown == "obstacle"
+
+    def look(self, i: int, position: np.ndarray, lam: np.ndarray, t: float) -> bool:
+        """Vehicle i looks along its direction of flight; whether what it saw changes what its planner blocks."""
+        heading = np.asarray(self.setups[i].model.global_velocity(lam))
+        _, occupied, free = self.sensed[i].known_map.sense(translate._pad3(position), translate._pad3(heading),
+                                                           self.sensor, t)
+        return occupied > 0 or (self.blocks_unknown and free > 0)
+
+    def due(self, t: float, positions: list[np.ndarray], states: list[np.ndarray], ended: list[bool]) -> set[int]:
+        """At the sensing rate: every flying vehicle looks; the ones whose planner's obstacles changed (all of them
+        when the map is shared)."""
+        if t < self.next_look - 1e-9:
+            return set()
+        self.next_look += 1.0 / self.spec.rate
+        flying = [i for i in self.sensed if i not in self.held and not ended[i]]
+        changed = {i for i in flying
+                   if self.look(i, positions[i], states[i][3:3 + len(self.setups[i].lam0)], t)}
+        return set(flying) if self.spec.share and changed else changed
+
+    def blocked(self, i: int) -> Any:
+        return self.sensed[i].known_map.blocked(self.blocks_unknown)
+
+    def after_replan(self, i: int, field: Any, position: np.ndarray, goal_radius: float, t: float) -> None:
+        rec = self.sensed[i]
         rec.replans += 1
         rec.last_field = field
+        dims = self.dims
         if rec.replans & (rec.replans - 1) == 0:  # replans 1, 2, 4, 8, ...: a kinematic path from P(t)
             path = _core.planner.integrate_path(field, [], translate._pad3(position[:dims]),
-                                                translate._pad3(setups[i].vehicle.field.goal),
-                                                replanners[i].goal_radius, _core.planner.PathSettings())
+                                                translate._pad3(self.setups[i].vehicle.field.goal), goal_radius,
+                                                _core.planner.PathSettings())
             rec.paths.append((t, np.asarray(path.points)[:, :dims]))
-        if sensing.unknown == "free" and rec.unreachable_at is None and not _reachable(field, position, dims):
+        if self.spec.unknown == "free" and rec.unreachable_at is None and not _reachable(field, position, dims):
             rec.unreachable_at, rec.unreachable_fraction = t, float(rec.known_map.known_fraction)
 
-    def sense(i: int, position: np.ndarray, lam: np.ndarray, t: float) -> bool:
-        """Vehicle i looks along its direction of flight; whether what it saw changes what its planner blocks."""
-        heading = np.asarray(setups[i].model.global_velocity(lam))
-        _, occupied, free = sensed[i].known_map.sense(translate._pad3(position), translate._pad3(heading), sensor,
-                                                      t)
-        return occupied > 0 or (sensing.unknown == "obstacle" and free > 0)
+    def hold_if_unreachable(self, i: int) -> None:
+        """After a replan in flight: a vehicle whose goal proved unreachable is held where it is."""
+        if self.sensed[i].unreachable_at is not None:
+            self.held.add(i)
 
-    start = [s.vehicle.position for s in setups]
-    if sensing is not None:
-        for i in sensed:
-            sense(i, start[i], setups[i].lam0, 0.0)
-    for i in replanners:  # the field each replanning vehicle starts on already knows the others, and its map
-        setups[i].reference = replanned(i, start)
-    if sc.simulation.noise is not None:  # an independent noise stream per vehicle
-        for i, s in enumerate(setups):
-            s.simulation.noise_seed = (s.simulation.noise_seed + 7919 * i) & (2**64 - 1)
-    steppers = [_stepper(sc, s, obstacles) for s in setups]
-    next_replan = {i: 1.0 / setups[i].vehicle.replan_rate for i in replanners if setups[i].vehicle.avoid}
-    next_look = 1.0 / sensing.rate if sensing is not None else math.inf
-    held = set()  # sensing vehicles whose goal proved unreachable: their runs end there
-    t = 0.0
-    while t < t_end - 1e-9 * t_end:
-        target = min(t + seg, t_end)
-        states = [np.asarray(st.state) for st in steppers]
-        positions = [y[:3] for y in states]
-        due = {i for i in next_replan if not steppers[i].ended and t >= next_replan[i] - 1e-9}
-        for i in due:
-            next_replan[i] += 1.0 / setups[i].vehicle.replan_rate
-        if sensing is not None and t >= next_look - 1e-9:
-            next_look += 1.0 / sensing.rate
-            changed = {i for i in sensed if i not in held and not steppers[i].ended
-                       and sense(i, positions[i], states[i][3:3 + len(setups[i].lam0)], t)}
-            if sensing.share and changed:
-                changed = {i for i in sensed if i not in held and not steppers[i].ended}
-            due |= changed
-        for i in sorted(due):
-            steppers[i].set_field(replanned(i, positions, t))
-            if i in sensed and sensed[i].unreachable_at is not None:
-                held.add(i)
-        for i, st in enumerate(steppers):
-            if i not in held:
-                st.advance(target)
-        t = target
-        if all(i in held or st.ended for i, st in enumerate(steppers)):
-            break  # every run has ended (t_end, stop_on_arrival, a failure) or is held: nothing left to fly
-        if sc.simulation.stop_on_arrival and all(
-                st.min_distance <= sc.simulation.goal_tolerance for st in steppers):
-            break  # every vehicle has arrived (to within this segment)
-    runs = [_finish(sc, s, st.result(), obstacles) for s, st in zip(setups, steppers, strict=True)]
-    for i, rec in sensed.items():
-        run = runs[i]
+    def finish(self, i: int, run: Run, replanner: Any) -> None:
+        """The run's status and message from what the vehicle knew, and its replans' record."""
+        rec = self.sensed[i]
         run.sensing = rec
         if rec.unreachable_at is not None:
             p = run.position[-1]
@@ -475,18 +512,163 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
             run.message = (f"the goal is unreachable: on the map seen by t = {rec.unreachable_at:g} "
                            f"({100 * rec.unreachable_fraction:.1f}% of the grid known) no free route leads from P = "
                            f"({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g}) to it")
-        elif (sensing.unknown == "obstacle" and run.status != "converged"
-              and not _reachable(rec.last_field, run.position[-1], dims)):
+        elif (self.blocks_unknown and run.status != "converged"
+              and not _reachable(rec.last_field, run.position[-1], self.dims)):
             note = (f"on the map seen ({100 * rec.known_map.known_fraction:.1f}% of the grid known), with unknown "
                     "space an obstacle, no seen free route leads to the goal")
             run.message = f"{run.message}; {note}" if run.message else note
-        rec.replan_seconds = replanners[i].seconds
-        rec.method, rec.iterations = replanners[i].method.name, int(replanners[i].iterations)
-        rec.ranks = int(replanners[i].ranks)
-        _summarise(run, obstacles)
-    if not sc.multi:
-        return RunResult(sc, runs)
-    # Separation on the common output times (a vehicle whose run ended stays where it ended).
+        rec.replan_seconds = replanner.seconds
+        rec.method, rec.iterations = replanner.method.name, int(replanner.iterations)
+        rec.ranks = int(replanner.ranks)
+        p = run.position
+        rec.flown_length = float(np.sum(np.linalg.norm(np.diff(p[:, : rec.known_map.grid.dims], axis=0), axis=1)))
+        rec.full_knowledge_length = run.setup.plan.result.path.length if run.setup.plan is not None else None
+        run.kinematic_deviation = None  # many paths, replanned: no single eq. (2) path to compare with
+
+
+# ---- the clock ----------------------------------------------------------------------------------------------
+
+
+class Clock:
+    """The loop's time: segments of the output step, as short as the fastest replan or sensing rate asks (one
+    segment to t_end when nothing happens between)."""
+
+    def __init__(self, t_end: float, output_dt: float, rates: list[float], whole: bool):
+        self.t, self.t_end = 0.0, t_end
+        if whole:
+            self.segment = t_end
+        else:
+            steps = max(1, min(round(1.0 / (rate * output_dt)) for rate in rates)) if rates else \
+                max(1, round(t_end / output_dt))
+            self.segment = steps * output_dt
+
+    @property
+    def running(self) -> bool:
+        return self.t < self.t_end - 1e-9 * self.t_end
+
+    def next_target(self) -> float:
+        return min(self.t + self.segment, self.t_end)
+
+
+# ---- the flight loop ------------------------------------------------------------------------------------------
+
+
+class FlightLoop:
+    """Flies a prepared scenario: the vehicles (a plant each, plants.Plant), the clock, encounters and avoidance,
+    sensing replans, then collisions and the ends of the runs. A vehicle's plant is all the loop sees of its
+    motion: a plant stepped from outside at a fixed rate fits as well as the controller's own model."""
+
+    def __init__(self, prepared: Prepared, setups: list[VehicleSetup], plant_factory: Any = None):
+        self.prepared = prepared
+        sc = prepared.scenario
+        self.scenario = sc
+        self.setups = setups
+        self.dims = sc.world.dims if sc.world is not None else 3
+        self.encounters = Encounters(setups, self.dims)
+        self.encounters.check(sc)
+        self.sensing = SensingReplans(prepared, setups, self.dims) if sc.sensing is not None else None
+        # A Replanner per vehicle whose field moves: the avoiding ones, and every vehicle when sensing.
+        replanned = range(len(setups)) if self.sensing is not None else self.encounters.avoiding
+        self.replanners: dict[int, Any] = {}
+        for i in replanned:
+            pv = setups[i].prepared
+            with translate.keyed(sc, pv.flight):
+                self.replanners[i] = _core.planner.Replanner(translate.replanner_settings(prepared, pv))
+        rates = self.encounters.rates() + ([sc.sensing.rate] if self.sensing is not None else [])
+        first = setups[0].simulation
+        self.clock = Clock(first.t_end, first.output_dt, rates, whole=not sc.multi and self.sensing is None)
+        self.plant_factory = plant_factory or ModelPlant
+        self.plants: list[Plant] = []
+
+    # The field vehicle i flies after a replan: every other vehicle where it is now when it avoids them, and what
+    # it has seen as obstacles when it senses.
+    def replanned(self, i: int, positions: list[np.ndarray], t: float = 0.0) -> Any:
+        centres, radii = self.encounters.spheres(i, positions)
+        blocked = self.sensing.blocked(i) if self.sensing is not None else None
+        rp = self.replanners[i]
+        field = rp.replan(centres, radii, blocked)
+        if self.sensing is not None:
+            self.sensing.after_replan(i, field, positions[i], rp.goal_radius, t)
+        s = self.setups[i]
+        ref = translate.harmonic_reference(s.vehicle, field, rp.goal_radius, self.prepared.known_wind)
+        return translate.loiter(self.scenario, s.vehicle, s.model, ref)
+
+    def start(self) -> None:
+        """Each vehicle's first field already knows the others and its first look; then its plant."""
+        start = [s.vehicle.position for s in self.setups]
+        if self.sensing is not None:
+            for i in self.sensing.sensed:
+                self.sensing.look(i, start[i], self.setups[i].lam0, 0.0)
+        for i in self.replanners:
+            self.setups[i].reference = self.replanned(i, start)
+        with_obstacles = self.prepared.obstacles
+        for s in self.setups:
+            with translate.keyed(self.scenario, s.vehicle):
+                self.plants.append(self.plant_factory(s, with_obstacles))
+
+    def step(self) -> bool:
+        """One segment of the clock: replans that fall due, then every plant advanced; False when nothing is left
+        to fly."""
+        sc, plants = self.scenario, self.plants
+        t = self.clock.t
+        target = self.clock.next_target()
+        states = [p.state for p in plants]
+        positions = [y[:3] for y in states]
+        ended = [p.ended for p in plants]
+        due = self.encounters.due(t, ended)
+        if self.sensing is not None:
+            due |= self.sensing.due(t, positions, states, ended)
+        for i in sorted(due):
+            plants[i].set_reference(self.replanned(i, positions, t))
+            if self.sensing is not None and i in self.sensing.sensed:
+                self.sensing.hold_if_unreachable(i)
+        held = self.sensing.held if self.sensing is not None else set()
+        for i, p in enumerate(plants):
+            if i not in held:
+                p.advance(target)
+        self.clock.t = target
+        if all(i in held or p.ended for i, p in enumerate(plants)):
+            return False  # every run has ended (t_end, stop_on_arrival, a failure) or is held: nothing left to fly
+        if sc.simulation.stop_on_arrival and all(
+                p.min_distance <= sc.simulation.goal_tolerance for p in plants):
+            return False  # every vehicle has arrived (to within this segment)
+        return True
+
+    def fly(self) -> RunResult:
+        self.start()
+        while self.clock.running and self.step():
+            pass
+        return self.finish()
+
+    def finish(self) -> RunResult:
+        """The ends of the runs: each run's status, the sensing records, then (several vehicles) separations,
+        collisions and the replanning record."""
+        sc, setups = self.scenario, self.setups
+        runs = [_finish(self.prepared, s, p.result()) for s, p in zip(setups, self.plants, strict=True)]
+        if self.sensing is not None:
+            for i in self.sensing.sensed:
+                self.sensing.finish(i, runs[i], self.replanners[i])
+                _summarise(runs[i], self.prepared.obstacles)
+        if not sc.multi:
+            return RunResult(sc, runs, warnings=self.prepared.warnings)
+        separation, pairs = separations(runs, self.dims)
+        names = [s.vehicle.name for s in setups]
+        collisions(runs, pairs, separation, names, self.prepared.obstacles)
+        sensing_rate = sc.sensing.rate if self.sensing is not None else None
+        replanning = {names[i]: {"rate": sensing_rate if sensing_rate is not None else setups[i].vehicle.replan_rate,
+                                 "replans": rp.replans,
+                                 "method": rp.method.name, "symbolic_analyses": rp.analyses,
+                                 "iterations": rp.iterations if rp.method.name == "multigrid" else None,
+                                 "ranks": rp.ranks,
+                                 "seconds": rp.seconds, "replan_seconds": rp.seconds / max(rp.replans, 1),
+                                 "cold_solve_seconds": rp.initial_plan.timings.solve,
+                                 "last_flat_cells": rp.last_flat_cells} for i, rp in self.replanners.items()}
+        return RunResult(sc, runs, separation, [(names[a], names[b]) for a, b in pairs], replanning,
+                         self.prepared.warnings)
+
+
+def separations(runs: list[Run], dims: int) -> tuple[np.ndarray, list[tuple[int, int]]]:
+    """Every pair's separation on the common output times (a vehicle whose run ended stays where it ended)."""
     n_rows = max(len(r.t) for r in runs)
     pos = []
     for r in runs:
@@ -497,21 +679,11 @@ def _fly_together(sc: Scenario, setups: list[VehicleSetup], obstacles: list) -> 
     pairs = list(itertools.combinations(range(len(runs)), 2))
     separation = (np.column_stack([np.linalg.norm(pos[a] - pos[b], axis=1) for a, b in pairs]) if pairs
                   else np.zeros((n_rows, 0)))
-    names = [s.vehicle.name for s in setups]
-    _collisions(runs, pairs, separation, names, obstacles)
-    replanning = {names[i]: {"rate": sensing.rate if i in sensed else setups[i].vehicle.replan_rate,
-                             "replans": rp.replans,
-                             "method": rp.method.name, "symbolic_analyses": rp.analyses,
-                             "iterations": rp.iterations if rp.method.name == "multigrid" else None,
-                             "ranks": rp.ranks,
-                             "seconds": rp.seconds, "replan_seconds": rp.seconds / max(rp.replans, 1),
-                             "cold_solve_seconds": rp.initial_plan.timings.solve,
-                             "last_flat_cells": rp.last_flat_cells} for i, rp in replanners.items()}
-    return RunResult(sc, runs, separation, [(names[a], names[b]) for a, b in pairs], replanning)
+    return separation, pairs
 
 
-def _collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.ndarray, names: list[str],
-                obstacles: list) -> None:
+def collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.ndarray, names: list[str],
+               obstacles: list) -> None:
     """Contract v2: two vehicles closer than the sum of their radii have collided; their status says so."""
     t = max((r.t for r in runs), key=len)
     for k, (a, b) in enumerate(pairs):
@@ -530,4 +702,7 @@ def _collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.nd
             _summarise(r, obstacles)
 
 
-__all__ = ["STATUSES", "Run", "RunResult", "VehicleSetup", "classify", "run", "setup_vehicle"]
+__all__ = ["STATUSES", "Clock", "Encounters", "FlightLoop", "Run", "RunResult", "SensingReplans", "VehicleSetup",
+           "classify", "run", "setup_vehicle"]
+
+_ = math  # math: kept for the modules that import it from here

@@ -321,7 +321,8 @@ def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, s
         if planned:
             fkey = json.dumps([_field_key(trial, i) for i in planned])
             if fkey not in plans:
-                plans[fkey] = {i: planning.ShippedPlan(planning.solve(trial, i)) for i in planned}
+                prepared = translate.prepare(trial)
+                plans[fkey] = {i: planning.ShippedPlan(planning.solve(prepared, i)) for i in planned}
         for seed in seed_iter:
             tasks.append((len(tasks), values, seed, fkey, token))
     blob = pickle.dumps((pickle.dumps(base), plans))

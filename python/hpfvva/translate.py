@@ -8,10 +8,12 @@ the setting they concern (`_core.SettingError.setting`); SETTING_KEYS maps each 
 from __future__ import annotations
 
 import contextlib
+import copy
 import difflib
 import math
 import os
 from collections.abc import Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -45,13 +47,16 @@ SETTING_KEYS: dict[str, tuple[str, str | None]] = {
 def defaults() -> dict[str, dict[str, Any]]:
     """The defaults the core's settings structs hold, by scenario table (for docs and the JSON Schema)."""
     c, s, p = control.ControllerSettings(), control.SimulationSettings(), planner.PlannerSettings()
+    sensor = planner.SensorSettings()
     return {"Controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
             "Simulation": {"t_end": s.t_end, "output_dt": s.output_dt, "rtol": s.rtol, "atol": s.atol,
                            "jacobian": "exact" if s.exact_jacobian else "difference"},
             "Noise": {"rate": s.noise_rate, "seed": s.noise_seed},
             "World": {"boundary": "open" if p.open_boundary else "obstacle"},
             "HarmonicField": {"formulation": p.formulation.name},
-            "DirectionalField": {"sigma_forward": p.sigma_forward, "sigma_backward": p.sigma_backward}}
+            "DirectionalField": {"sigma_forward": p.sigma_forward, "sigma_backward": p.sigma_backward},
+            "DriftField": {"drift_gain": p.drift_gain},
+            "Sensing": {"range": sensor.range, "fov": sensor.fov}}
 
 
 @contextlib.contextmanager
@@ -113,45 +118,119 @@ def _fmt(v: np.ndarray) -> str:
     return "[" + ", ".join(f"{x:g}" for x in v) + "]"
 
 
+SEED_STRIDE = 7919  # vehicle i's control noise and gusts: seed + SEED_STRIDE x i (independent streams)
+
+
+def _seed(seed: int, index: int) -> int:
+    return (int(seed) + SEED_STRIDE * index) & (2**64 - 1)
+
+
+@dataclass(repr=False)
+class PreparedVehicle:
+    """One vehicle's settings for the core, every input checked: its model, initial state, controller, simulation
+    (its own wind and noise streams), and either the planner's settings (planner fields) or the analytic
+    reference field."""
+
+    flight: Flight
+    model: Any  # _core.control.VehicleModel
+    lam0: np.ndarray
+    u0: np.ndarray
+    controller: Any  # _core.control.ControllerSettings
+    simulation: Any  # _core.control.SimulationSettings (its wind: the known wind, with this vehicle's gusts)
+    planner: Any = None  # _core.planner.PlannerSettings, for a planner field
+    analytic: Any = None  # _core.control.ReferenceField, for an attractor, line, orbit or spiral field
+
+    @property
+    def name(self) -> str:
+        return self.flight.name
+
+    @property
+    def u_min(self) -> np.ndarray:
+        return np.asarray(self.controller.u_min)
+
+    @property
+    def u_max(self) -> np.ndarray:
+        return np.asarray(self.controller.u_max)
+
+    def __repr__(self) -> str:
+        return f"PreparedVehicle({self.flight.name}, {self.model.name}, {self.flight.field.type})"
+
+
+@dataclass(repr=False)
+class Prepared:
+    """A scenario translated once into everything the core needs (the translation stage's one product): planning,
+    simulation and outputs read this and the results, never the scenario's raw values again."""
+
+    scenario: Scenario
+    vehicles: list[PreparedVehicle]
+    obstacles: list  # core shapes of [world] obstacles
+    grid: Any = None  # _core.geometry.Grid of [world]
+    known_wind: Any = None  # the one known wind (mean and spatial, no gusts), or None
+    sensor: Any = None  # _core.planner.SensorSettings with [sensing]
+    warnings: list[str] = field(default_factory=list)
+
+    def __repr__(self) -> str:
+        return f"Prepared({self.scenario.title!r}, {len(self.vehicles)} vehicle(s))"
+
+
 def check(sc: Scenario) -> None:
     """The checks that need the core: the grid, starts and goals inside the world and outside every obstacle,
     the models and their names, the memory a plan would take."""
+    prepare(sc, planners=False)
+
+
+def _check_world(sc: Scenario) -> tuple[Any, list]:
     world = sc.world
-    if world is not None:
-        check_grid_size(sc)
-        g = grid(sc)
-        obs = shapes(world)
-        box = f"{_fmt(world.lower)} .. {_fmt(world.upper)}"
-        d = world.dims
-        for f in sc.flights:
-            pos = f.position[:d]
-            if np.any(pos < world.lower) or np.any(pos > world.upper):
-                raise error(sc.path, f.table, "position", f"lies outside the world {box}: {_fmt(f.position)}")
-            if obs and geometry.signed_distances(obs, pos[None, :])[0] <= 0.0:
-                raise error(sc.path, f.table, "position", f"lies inside an obstacle: {_fmt(f.position)}")
-            goal = getattr(f.field, "goal", None)
-            if goal is not None:
-                if np.any(goal < world.lower) or np.any(goal > world.upper):
-                    raise error(sc.path, f.field_table, "goal", f"lies outside the world {box}: {_fmt(goal)}")
-                if obs and geometry.signed_distances(obs, goal[None, :])[0] <= 0.0:
-                    raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
-        if any(f.field.type in PLANNER_FIELDS for f in sc.flights):
-            check_grid_memory(sc, g)
-    models = []
+    check_grid_size(sc)
+    g = grid(sc)
+    obs = shapes(world)
+    box = f"{_fmt(world.lower)} .. {_fmt(world.upper)}"
+    d = world.dims
     for f in sc.flights:
-        m = model(sc, f)
-        initial_state(sc, f, m)
-        controller_settings(sc, f, m)
-        models.append(m)
+        pos = f.position[:d]
+        if np.any(pos < world.lower) or np.any(pos > world.upper):
+            raise error(sc.path, f.table, "position", f"lies outside the world {box}: {_fmt(f.position)}")
+        if obs and geometry.signed_distances(obs, pos[None, :])[0] <= 0.0:
+            raise error(sc.path, f.table, "position", f"lies inside an obstacle: {_fmt(f.position)}")
+        goal = getattr(f.field, "goal", None)
+        if goal is not None:
+            if np.any(goal < world.lower) or np.any(goal > world.upper):
+                raise error(sc.path, f.field_table, "goal", f"lies outside the world {box}: {_fmt(goal)}")
+            if obs and geometry.signed_distances(obs, goal[None, :])[0] <= 0.0:
+                raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
+    if any(f.field.type in PLANNER_FIELDS for f in sc.flights):
+        check_grid_memory(sc, g)
+    return g, obs
+
+
+def prepare(sc: Scenario, planners: bool = True) -> Prepared:
+    """The translation stage: the scenario checked against the core and turned into its settings, once. The known
+    wind is built once; each vehicle's gusts and noise are seeded from it (seed + SEED_STRIDE x index).
+    planners=False: the checks only (the planner's per-node arrays are not built)."""
+    g, obs = _check_world(sc) if sc.world is not None else (None, [])
+    models = [model(sc, f) for f in sc.flights]
+    starts = [initial_state(sc, f, m) for f, m in zip(sc.flights, models, strict=True)]
+    controllers = [controller_settings(sc, f, m) for f, m in zip(sc.flights, models, strict=True)]
     check_output_memory(sc, models)
-    if sc.wind is not None:  # the core's checks of the wind (the gusts' sample count), before anything is solved
-        t_end = sc.simulation.t_end or control.SimulationSettings().t_end
-        for f in sc.flights:
-            wind_field(sc, f, t_end)
-    if sc.simulation.noise is not None:
-        for f in sc.flights:
-            _named(sc, "simulation.noise", "std", sc.simulation.noise.std, list(model(sc, f).control_names), 0.0,
-                   "control")
+    known = known_wind(sc)
+    vehicles = []
+    for f, m, (lam0, u0), cs in zip(sc.flights, models, starts, controllers, strict=True):
+        ss = simulation_settings(sc, m, f, known)
+        pv = PreparedVehicle(f, m, lam0, u0, cs, ss)
+        if f.field.type in PLANNER_FIELDS:
+            if planners:
+                pv.planner = planner_settings(sc, f, g, known)
+        else:
+            pv.analytic = analytic_reference(f)
+        vehicles.append(pv)
+    sensor = None
+    if sc.sensing is not None:
+        sensor = planner.SensorSettings()
+        if sc.sensing.range is not None:
+            sensor.range = sc.sensing.range
+        if sc.sensing.fov is not None:
+            sensor.fov = sc.sensing.fov
+    return Prepared(sc, vehicles, obs, g, known, sensor, wind_warnings(sc, known))
 
 
 def _meminfo(field: str, path: str = "/proc/meminfo") -> float | None:
@@ -230,7 +309,8 @@ def check_grid_memory(sc: Scenario, g: Any) -> float:
     # The solver plan() will use, for at most every node an unknown (a problem with fewer unknowns is small
     # enough for the direct estimate not to matter).
     multigrid = planner.chooses_multigrid(solver_method(sc), planner.Formulation.direct if printed
-                                          else planner.Formulation.scaled, g.dims, math.prod(shape))
+                                          else planner.Formulation.scaled, g.dims, math.prod(shape),
+                                          sc.sensing is not None)
     need = geometry.estimate_plan_memory(g.dims, shape, multigrid)
     _too_much(sc, "world", "resolution", f"a grid of {' x '.join(str(n) for n in g.shape)} nodes", need)
     return need
@@ -276,11 +356,12 @@ def fitness(world: World, spec: Any, g: Any) -> tuple[np.ndarray, list]:
     return beta, forbidden
 
 
-def planner_settings(sc: Scenario, flight: Flight) -> Any:
-    """The planner's settings for one vehicle of the scenario (its field must be a planner field)."""
+def planner_settings(sc: Scenario, flight: Flight, g: Any = None, known: Any = None) -> Any:
+    """The planner's settings for one vehicle of the scenario (its field must be a planner field); g: the world's
+    grid, known: the known wind (a drift field's), when already built."""
     spec, world = flight.field, sc.world
     st = planner.PlannerSettings()
-    st.grid = grid(sc)
+    st.grid = g if g is not None else grid(sc)
     if world.boundary is not None:
         st.open_boundary = world.boundary == "open"
     st.obstacles = shapes(world)
@@ -294,9 +375,10 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
         st.formulation = planner.Formulation.__members__[spec.formulation]
     if spec.type == "drift":
         st.drift = True
-        st.drift_gain = spec.drift_gain
+        if spec.drift_gain is not None:
+            st.drift_gain = spec.drift_gain
         st.drift_speed = spec.speed
-        st.drift_wind = node_winds(sc, flight, st.grid).ravel()
+        st.drift_wind = node_winds(sc, flight, st.grid, known).ravel()
     st.method = solver_method(sc)
     if sc.solver.tolerance is not None:
         st.tolerance = sc.solver.tolerance
@@ -316,17 +398,29 @@ def planner_settings(sc: Scenario, flight: Flight) -> Any:
     return st
 
 
-def harmonic_reference(flight: Flight, field: Any, goal_radius: float, sc: Scenario | None = None) -> Any:
+def replanner_settings(prepared: Prepared, pv: PreparedVehicle) -> Any:
+    """The settings of the Replanner that flies vehicle pv's field: its planner settings, and with [sensing] the
+    world without its obstacles (every obstacle the vehicle knows comes from its map) replanned on what it sees
+    (the core then chooses the solver for sensed replans)."""
+    st = pv.planner
+    if prepared.scenario.sensing is not None:
+        st = copy.copy(st)
+        st.obstacles = []  # unknown space is free (or blocked) per [sensing] unknown; what is seen comes per node
+        st.sensed = True
+    return st
+
+
+def harmonic_reference(flight: Flight, field: Any, goal_radius: float, known: Any = None) -> Any:
     """The reference velocity of eq. (1), (3) or (4): speed * ramp * (-grad V / |grad V|); a drift field's at the
-    airspeed `speed` through the known wind (the wind triangle; sc: the scenario that has the wind)."""
+    airspeed `speed` through the known wind (the wind triangle; known: the prepared known wind)."""
     spec = flight.field
     altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
     ref = control.HarmonicReference(field, _pad3(spec.goal), goal_radius, spec.speed, spec.slow_radius, altitude,
                                     spec.altitude_gain)
     if spec.type == "drift":
-        if sc is None:
-            raise ValueError("harmonic_reference: a drift field's reference needs the scenario (its wind)")
-        ref.fly_airspeed(known_wind(sc))
+        if known is None:
+            raise ValueError("harmonic_reference: a drift field's reference needs the known wind")
+        ref.fly_airspeed(known)
     return ref
 
 
@@ -347,26 +441,26 @@ def known_wind(sc: Scenario) -> Any:
     return field
 
 
-def wind_field(sc: Scenario, flight: Flight, t_end: float) -> Any:
-    """The whole wind vehicle `flight` flies in: known_wind plus the Dryden gusts, seeded per vehicle (seed + 7919
-    x index, as the control noise), their time scale L / V from the vehicle's field speed."""
+def wind_field(sc: Scenario, flight: Flight, t_end: float, known: Any = None) -> Any:
+    """The whole wind vehicle `flight` flies in: the known wind (known_wind, built once by prepare) plus the Dryden
+    gusts, seeded per vehicle (seed + SEED_STRIDE x index, as the control noise), their time scale L / V from the
+    vehicle's field speed."""
     w = sc.wind
-    field = known_wind(sc)
-    if field is None or w.turbulence is None:
-        return field
+    known = known if known is not None else known_wind(sc)
+    if known is None or w.turbulence is None:
+        return known
     st = control.DrydenSettings()
     st.intensity = w.intensity
     if w.length_scale is not None:
         st.length_scale = w.length_scale
     st.airspeed = abs(flight.field.speed) if flight.field.speed != 0 else 1.0
-    st.seed = ((int(w.seed) if w.seed is not None else st.seed) + 7919 * flight.index) & (2**64 - 1)
+    st.seed = _seed(int(w.seed) if w.seed is not None else st.seed, flight.index)
     st.t_end = t_end
     with keyed(sc, flight):
-        field.set_turbulence(st)
-    return field
+        return known.with_turbulence(st)
 
 
-def node_winds(sc: Scenario, flight: Flight, g: Any) -> np.ndarray:
+def node_winds(sc: Scenario, flight: Flight, g: Any, known: Any = None) -> np.ndarray:
     """The known wind at every node of grid g (N x 3; a 2-D world's nodes at the vehicle's altitude)."""
     world = sc.world
     axes = [world.lower[k] + world.resolution * np.arange(n) for k, n in enumerate(g.shape)]
@@ -375,13 +469,13 @@ def node_winds(sc: Scenario, flight: Flight, g: Any) -> np.ndarray:
         spec = flight.field
         altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
         pts = np.column_stack([pts, np.full(len(pts), altitude)])
-    return known_wind(sc).knowns(np.ascontiguousarray(pts))
+    known = known if known is not None else known_wind(sc)
+    return known.knowns(np.ascontiguousarray(pts))
 
 
-def wind_warnings(sc: Scenario) -> list[str]:
+def wind_warnings(sc: Scenario, wind: Any) -> list[str]:
     """Contract v2: a known wind as fast as a vehicle's field speed is not bad input, but it is said: against it
-    the vehicle cannot make way, and the goal may be unreachable upwind."""
-    wind = known_wind(sc)
+    the vehicle cannot make way, and the goal may be unreachable upwind (wind: the known wind, or None)."""
     if wind is None:
         return []
     top = wind.max_known_speed()
@@ -507,14 +601,14 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
     return cs
 
 
-def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None) -> Any:
+def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None, known: Any = None) -> Any:
     sim = sc.simulation
     ss = control.SimulationSettings()
     for key in ("t_end", "output_dt", "rtol", "atol"):
         if getattr(sim, key) is not None:
             setattr(ss, key, getattr(sim, key))
     if sc.wind is not None:
-        ss.wind = wind_field(sc, flight or sc.flights[0], ss.t_end)
+        ss.wind = wind_field(sc, flight or sc.flights[0], ss.t_end, known)
     ss.output_dt = min(ss.output_dt, ss.t_end)
     if sim.jacobian is not None:
         ss.exact_jacobian = sim.jacobian == "exact"
@@ -524,6 +618,7 @@ def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None) -> A
         ss.noise_std = _named(sc, "simulation.noise", "std", sim.noise.std, list(m.control_names), 0.0, "control")
         if sim.noise.seed is not None:
             ss.noise_seed = int(sim.noise.seed) & (2**64 - 1)
+        ss.noise_seed = _seed(ss.noise_seed, flight.index if flight is not None else 0)  # a stream per vehicle
         if sim.noise.rate is not None:
             ss.noise_rate = sim.noise.rate
     return ss

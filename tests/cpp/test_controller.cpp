@@ -158,7 +158,7 @@ TEST(Controller, LoiterDistancesAreToTheCircleAndToTheGoal) {
 }
 
 TEST(Models, PrintedJacobianErratumIsNotReproduced) {
-  // NOTES.md item 1: eq. (55) prints J_lambda(2,2) = -v sin(gamma) cos(psi); the derivative of
+  // docs/paper.md, pitfall 1: eq. (55) prints J_lambda(2,2) = -v sin(gamma) cos(psi); the derivative of
   // v cos(gamma) sin(psi) in gamma is -v sin(gamma) sin(psi).
   const auto fw = make_model("fixed_wing", {});
   VectorXd lam(3);
@@ -319,8 +319,8 @@ TEST(Controller, TurnSpeedJacobianMatchesFiniteDifferences) {
   EXPECT_GT(checked, 300);
 }
 
-TEST(Controller, TurnSpeedLeavesTheRestOfNotesItem4) {
-  // NOTES.md item 4: spherical model, v = 0 with the heading across the reference. With eq. (10) as printed
+TEST(Controller, TurnSpeedLeavesTheRestOfPitfall4) {
+  // docs/paper.md, pitfall 4: spherical model, v = 0 with the heading across the reference. With eq. (10) as printed
   // the whole right-hand side vanishes there (J_lambda's angle columns are proportional to v): the vehicle
   // never leaves. With turn_speed the heading turns towards the reference at once, and the run arrives.
   const auto sph = make_model("spherical", {});
@@ -356,6 +356,6 @@ TEST(Controller, TurnSpeedLeavesTheRestOfNotesItem4) {
   const auto arrives = simulate(*sph, attractor, {}, p0, lam, u, turning, s);
   ASSERT_EQ(stalls.end, SimulationEnd::completed) << stalls.message;
   ASSERT_EQ(arrives.end, SimulationEnd::completed) << arrives.message;
-  EXPECT_NEAR(stalls.distance.back(), 0.40, 0.03);  // as NOTES.md item 4 measured
+  EXPECT_NEAR(stalls.distance.back(), 0.40, 0.03);  // as docs/paper.md, pitfall 4 measured
   EXPECT_LT(arrives.distance.back(), 0.03);         // measured 0.0229 (docs/controller.md)
 }

@@ -11,14 +11,30 @@ from pathlib import Path
 import numpy as np
 from click.testing import CliRunner
 from hpfvva.cli.main import cli
-from hypothesis import HealthCheck, given, settings
+import pytest
+from hypothesis import HealthCheck, given, seed, settings
 from mutations import mutated_scenarios, write
 
 
-@settings(max_examples=250, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
-@given(case=mutated_scenarios())
-def test_every_mutation_keeps_the_exit_status_contract(tmp_path_factory, case):
+# 250 examples in SHARDS tests of their own, each with its own fixed seed (repeatable, and spread over the
+# cores by pytest-xdist; one test of 250 examples would run on one core).
+SHARDS = 10
+EXAMPLES = 250
+
+
+@pytest.mark.parametrize("shard", range(SHARDS))
+def test_every_mutation_keeps_the_exit_status_contract(tmp_path_factory, shard):
+    @seed(20261221 + shard)
+    @settings(max_examples=EXAMPLES // SHARDS, deadline=None, database=None,
+              suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+    @given(case=mutated_scenarios())
+    def check(case):
+        _check(tmp_path_factory, case)
+
+    check()
+
+
+def _check(tmp_path_factory, case):
     base, doc = case
     work = tmp_path_factory.mktemp("fuzz")
     path = write(doc, work, base)

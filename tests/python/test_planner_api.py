@@ -12,7 +12,7 @@ from PIL import Image
 
 
 def maze_scenario(tmp_path, n_walls: int, cells: int, formulation: str = "scaled"):
-    """A zig-zag maze on the unit square (the NOTES.md item 7 construction), as a scenario file."""
+    """A zig-zag maze on the unit square (the docs/paper.md, pitfall 7 construction), as a scenario file."""
     h = 1.0 / cells
     lines = [f'name = "maze{n_walls}"', "[world]", "dims = 2", "lower = [0.0, 0.0]", "upper = [1.0, 1.0]",
              f"resolution = {h!r}"]
@@ -43,7 +43,7 @@ def test_maze_has_no_flat_cells_and_reaches(tmp_path, walls, cells):
 
 def test_printed_formulation_goes_flat_on_the_maze(tmp_path):
     # Eq. (1) as printed (V = 1 on walls, 0 at the goal, in double): most of the maze has no direction,
-    # which flat_cells must report (NOTES.md item 7), and the path cannot arrive.
+    # which flat_cells must report (docs/paper.md, pitfall 7), and the path cannot arrive.
     p = hpfvva.plan(maze_scenario(tmp_path, 4, 128, "direct"))
     s = p.summary()
     assert s["flat_cells"] > 0.4 * s["reachable_cells"]
@@ -186,7 +186,7 @@ def test_one_way_corridor_is_taken_with_its_direction_and_refused_against_it(sce
     assert 1.0 < y_at_wall(fwd.path) < 2.0  # through the one-way corridor
     assert y_at_wall(back.path) > 4.5  # around through the wide gap
     d_f, d_b = fwd.summary()["directional"], back.summary()["directional"]
-    # With the trip, the iteration ends in the 2-cycle on a few nodes that NOTES.md item 9 measured; it is
+    # With the trip, the iteration ends in the 2-cycle on a few nodes that docs/paper.md, pitfall 9 measured; it is
     # detected and reported, not iterated forever.
     assert d_f["status"] == "cycle" and d_f["cycle_period"] == 2 and d_f["changed_nodes"] <= 4
     # Against the trip, most of the corridor's nodes end up at sigma_backward; with it, few do.

@@ -198,7 +198,7 @@ def test_quickstart_copy_is_identical(scenarios_dir):
 
 
 def test_stall_on_the_singular_set_is_reported(tmp_path):
-    # NOTES.md item 4: v(0) = 0 with the heading perpendicular to the reference parks the vehicle on v = 0.
+    # docs/paper.md, pitfall 4: v(0) = 0 with the heading perpendicular to the reference parks the vehicle on v = 0.
     sc = hpfvva.load_scenario(write(tmp_path, """
 [field]
 type = "attractor"

@@ -238,7 +238,7 @@ class FixedWingAero : public AutoDiffModel<FixedWingAero> {
   double mass_, g_, cd_, cl_, rho_;
 };
 
-// Eq. (56) corrected (NOTES.md items 2-3): x' = v cos(phi) sin(theta), y' = v sin(phi) sin(theta),
+// Eq. (56) corrected (docs/paper.md, pitfalls 2-3): x' = v cos(phi) sin(theta), y' = v sin(phi) sin(theta),
 // z' = v cos(theta); lambda = (v, theta, phi), lambda' = B u with B any 3 x m matrix.
 class Spherical : public AutoDiffModel<Spherical> {
  public:

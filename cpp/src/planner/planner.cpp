@@ -54,10 +54,11 @@ const char* to_string(SolverMethod m) {
   return "?";
 }
 
-bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns) {
+bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns, bool sensed) {
   if (formulation != Formulation::scaled) return false;  // eq. (1) as printed: always the direct solve
   const std::int64_t threshold = dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
-  return method == SolverMethod::multigrid || (method == SolverMethod::automatic && unknowns > threshold);
+  return method == SolverMethod::multigrid ||
+         (method == SolverMethod::automatic && (sensed || unknowns > threshold));
 }
 
 namespace {
@@ -181,7 +182,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     res.timings.assemble = seconds_since(t_assemble);
     return w;
   }
-  const bool multigrid = chooses_multigrid(st.method, st.formulation, g.dims, unknowns);
+  const bool multigrid = chooses_multigrid(st.method, st.formulation, g.dims, unknowns, st.sensed);
   std::vector<double> values(n);
   if (multigrid) {
     if (!(st.tolerance > 0.0 && st.tolerance < 1e-3))

@@ -157,6 +157,10 @@ class WindField:
         """
     def set_turbulence(self, settings: DrydenSettings) -> None:
         ...
+    def with_turbulence(self, settings: DrydenSettings) -> WindField:
+        """
+        A copy of this wind (its mean and spatial part shared as values) with Dryden gusts.
+        """
     @property
     def gust_axes(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 3]"]:
         """

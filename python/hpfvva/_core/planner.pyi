@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'MultigridSolver', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'KnownState', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'MultigridSolver', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted, the drift planner
@@ -428,6 +428,9 @@ class PlannerSettings:
     method: SolverMethod
     open_boundary: bool
     path: PathSettings
+    sensed: bool
+    def __copy__(self) -> PlannerSettings:
+        ...
     def __init__(self) -> None:
         ...
     @property
@@ -831,6 +834,62 @@ class MultigridSolver:
         """
         ||b - A x|| / ||b|| at the end of the last solve
         """
+class KnownState:
+    """
+    What a known map holds of a node (KnownMap.state).
+    
+    Members:
+    
+      unseen
+    
+      seen_free
+    
+      seen_occupied
+    """
+    __members__: typing.ClassVar[dict[str, KnownState]]
+    seen_free: typing.ClassVar[KnownState]
+    seen_occupied: typing.ClassVar[KnownState]
+    unseen: typing.ClassVar[KnownState]
+    @typing.overload
+    def __eq__(self, other: KnownState) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        ...
+    @typing.overload
+    def __eq__(self, other: typing.Any) -> bool:
+        ...
+    def __getstate__(self) -> int:
+        ...
+    def __hash__(self) -> int:
+        ...
+    def __index__(self) -> int:
+        ...
+    def __init__(self, value: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __int__(self) -> int:
+        ...
+    @typing.overload
+    def __ne__(self, other: KnownState) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.SupportsInt | typing.SupportsIndex) -> bool:
+        ...
+    @typing.overload
+    def __ne__(self, other: typing.Any) -> bool:
+        ...
+    def __repr__(self) -> str:
+        ...
+    def __setstate__(self, state: typing.SupportsInt | typing.SupportsIndex) -> None:
+        ...
+    def __str__(self) -> str:
+        ...
+    @property
+    def name(self) -> str:
+        ...
+    @property
+    def value(self) -> int:
+        ...
 class SensorSettings:
     """
     Defaults are the C++ constructor's.
@@ -889,9 +948,9 @@ def assemble_laplacian(grid: hpfvva._core.geometry.Grid, dirichlet: typing.Annot
     """
     Upper triangle (CSC: colptr, rowind, values) of the stencil matrix over the non-Dirichlet nodes, and their node ids.
     """
-def chooses_multigrid(method: SolverMethod, formulation: Formulation, dims: typing.SupportsInt | typing.SupportsIndex, unknowns: typing.SupportsInt | typing.SupportsIndex) -> bool:
+def chooses_multigrid(method: SolverMethod, formulation: Formulation, dims: typing.SupportsInt | typing.SupportsIndex, unknowns: typing.SupportsInt | typing.SupportsIndex, sensed: bool = False) -> bool:
     """
-    Whether plan() solves a problem of this many unknowns by multigrid.
+    Whether plan() solves a problem of this many unknowns by multigrid (sensed: replanned on what a sensor sees).
     """
 def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
     ...

@@ -1,10 +1,13 @@
-"""summary.json of a plan and of a run (contract v1): plain dicts from the results' plain data."""
+"""summary.json of a plan and of a run (contract v1): plain dicts from the results' plain data. Nothing here
+calls the core or the translation stage: what they computed is in the results (simulation.Run, planning.Plan)."""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
+
+from ..planning import NodeKind
 
 
 def _min_finite(a: np.ndarray) -> float | None:
@@ -56,7 +59,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
                    "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
                    "deep_multigrid_levels": r.solver.deep_multigrid_levels,
-                   "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == 0])},
+                   "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == NodeKind.free])},
         "directional": None if d.status.name == "none" else {
             "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,
             "backward_nodes": d.backward, "changed_nodes": d.changed, "cycle_period": d.period or None,
@@ -66,38 +69,26 @@ def plan_summary(p: Any) -> dict[str, Any]:
             "sigma_forward": p.settings.sigma_forward,
             "sigma_backward": p.settings.sigma_backward},
         "drift": None if spec.type != "drift" else {
-            "drift_gain": spec.drift_gain, "status": r.drift.status.name, "iterations": r.drift.iterations,
+            "drift_gain": p.settings.drift_gain, "status": r.drift.status.name, "iterations": r.drift.iterations,
             "final_change": r.drift.change, "sigma_min": r.drift.sigma_min, "sigma_max": r.drift.sigma_max},
         "weighted": None if spec.type != "weighted" else {
             "start_radius": r.start_radius,
             "default_fitness": spec.default_fitness,
-            "excluded_cells": int(np.sum(p.field.kind == 4)),
+            "excluded_cells": int(np.sum(p.field.kind == NodeKind.excluded)),
             "fitness_image": spec.fitness_image is not None,
             "fitness_regions": len(spec.fitness_regions)},
         "timings": {"assemble": r.timings.assemble, "factor": r.timings.factor, "triangular": r.timings.triangular,
                     "path": r.timings.path},
         "integrator": {"method": "ARKODE ERK Dormand-Prince 5(4)", "steps": r.path.steps,
                        "rhs_evals": r.path.rhs_evals, "points": int(p.path.shape[0])},
-        "warnings": wind_warnings(p.scenario),
+        "warnings": list(p.warnings),
     }
-
-
-def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
-    """Max and mean distance from each point to the polyline `path` (None for a one-point path), in the core."""
-    if len(path) < 2:
-        return None
-    from .. import _core
-
-    d = _core.planner.polyline_distances(np.ascontiguousarray(points, dtype=float),
-                                         np.ascontiguousarray(path, dtype=float))
-    return {"max": float(d.max()), "mean": float(d.mean())}
 
 
 def heading_lag(run: Any) -> np.ndarray:
     """Per row, the angle in degrees between the vehicle's velocity G(lambda) and the reference it receives
     (NaN where either vanishes)."""
-    m = run.setup.model
-    g = np.array([m.global_velocity(lam) for lam in run.local_state])
+    g = run.velocity
     pr = run.reference_velocity
     norm = np.linalg.norm(g, axis=1) * np.linalg.norm(pr, axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -125,12 +116,6 @@ def tracking(run: Any) -> dict[str, Any]:
             "loiter_radius": float(run.setup.reference.radius) if loiter else None}
 
 
-def wind_warnings(sc: Any) -> list[str]:
-    from ..translate import wind_warnings as warnings
-
-    return warnings(sc)
-
-
 def wind_summary(run: Any) -> dict[str, Any] | None:
     """The air the run flew in: the keys given, and what the vehicle met (from the trajectory's wind columns)."""
     w = run.scenario.wind
@@ -139,7 +124,7 @@ def wind_summary(run: Any) -> dict[str, Any] | None:
     met = run.wind
     field = run.setup.simulation.wind
     speed = np.linalg.norm(met, axis=1)
-    gust = met - np.asarray(field.knowns(np.ascontiguousarray(run.position))) if field.has_turbulence else None
+    gust = met - run.known_wind_met if field.has_turbulence else None
     return {"mean": w.mean.tolist() if w.mean is not None else [0.0, 0.0, 0.0],
             "file": str(w.data and w._path) if w.data is not None else None,
             "turbulence": w.turbulence, "intensity": w.intensity,
@@ -151,7 +136,7 @@ def wind_summary(run: Any) -> dict[str, Any] | None:
             "gust_rms": [float(x) for x in np.sqrt(np.mean(gust ** 2, axis=0))] if gust is not None else None}
 
 
-def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
+def run_summary(run: Any, has_obstacles: bool) -> dict[str, Any]:
     r = run.result
     setup = run.setup
     m = setup.model
@@ -165,12 +150,7 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
                                                     "solve_seconds", "formulation", "grid", "solver",
                                                     "directional", "drift")})
         field_info["plan_status"] = field_info.pop("status")
-        # Proposition 3: how far the dynamic trajectory strays from the kinematic path of eq. (2) (distance
-        # from each trajectory row to the path polyline, over the planner's dims). The path stops at the goal
-        # region's rim; inside the region the field points at the goal, so the polyline continues to the goal.
-        ref_path = np.vstack([setup.plan.path, spec.goal[None, :]])
-        field_info["kinematic_deviation"] = (path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
-                                             if run.sensing is None else None)  # sensing: many paths, replanned
+        field_info["kinematic_deviation"] = run.kinematic_deviation  # Proposition 3 (None when sensing)
     e_lam = np.asarray(r.e_lambda)
     e_p = np.asarray(r.e_p)
     c = setup.controller
@@ -180,21 +160,21 @@ def run_summary(run: Any, obstacles: list) -> dict[str, Any]:
         "status": run.status,
         "message": run.message,
         "final_distance": float(r.distance[-1]),
-        "min_clearance": float(r.min_clearance) if obstacles else None,
+        "min_clearance": float(r.min_clearance) if has_obstacles else None,
         "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
         "t_final": float(r.t_final),
         "arrival_time": run.arrival_time,
         "control_effort": run.control_effort,
         "at_rest_short": run.at_rest_short,
         "final_position": run.position[-1].tolist(),
-        "final_speed": float(np.linalg.norm(m.global_velocity(run.local_state[-1]))),
+        "final_speed": float(np.linalg.norm(run.velocity[-1])),
         "model": m.name,
         "controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": bool(c.feed_forward),
                        "turn_speed": float(c.turn_speed),
                        "wind_compensation": bool(c.wind_compensation) if run.scenario.wind is not None else None},
         "wind": wind_summary(run),
-        "sensing": run.sensing.summary(run) if run.sensing is not None else None,
-        "warnings": wind_warnings(run.scenario),
+        "sensing": run.sensing.summary() if run.sensing is not None else None,
+        "warnings": list(run.warnings),
         "tracking": tracking(run),
         "barrier": None,
         "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
@@ -246,7 +226,7 @@ def fleet_summary(res: Any) -> dict[str, Any]:
         "arrival_time": (max(s["arrival_time"] for s in per.values())
                          if all(s["arrival_time"] is not None for s in per.values()) else None),
         "control_effort": sum(s["control_effort"] for s in per.values()),
-        "warnings": wind_warnings(res.scenario),
+        "warnings": list(res.warnings),
         "min_separation": min(mins.values()),
         "separation": mins,
         "replanning": res.replanning,

@@ -303,7 +303,7 @@ class DriftField(_PlannedField):
 
     type: Literal["drift"]
     formulation: Literal["scaled"] | None = None  # eq. (1) as printed ("direct") has no drift variant
-    drift_gain: NonNegative = 2.0  # 2: the corridor attenuation scales as the travel time, to first order in |w|
+    drift_gain: NonNegative | None = None  # None: the core's (2)
 
 
 class DirectionalField(_PlannedField):
@@ -443,9 +443,9 @@ class Sensing(Table):
     """Contract v2, "Unknown environments, local sensing": the vehicle sees the world's obstacles only within
     `range` (line of sight on the planner's grid) and plans on what it has seen, replanned at `rate`."""
 
-    range: Positive = 2.0
+    range: Positive | None = None  # None: the core's SensorSettings (2)
     rate: Positive = 5.0  # Hz
-    fov: Annotated[float, Field(gt=0, le=360)] = 360.0  # degrees, centred on the direction of flight
+    fov: Annotated[float, Field(gt=0, le=360)] | None = None  # degrees, centred on the flight direction; None: 360
     unknown: Literal["free", "obstacle"] = "free"
     share: bool = False  # several vehicles: one map of what any of them has seen (hpfvva)
 

@@ -30,7 +30,7 @@ struct ControllerSettings {
   bool wind_compensation = true;
   // Turning from rest (docs/controller.md): > 0 takes eq. (10)'s J_lambda columns other than the radial speed's
   // at the speed sqrt(v^2 + turn_speed^2), so that the heading still turns towards the reference at v = 0, where
-  // the paper's J_lambda loses rank (NOTES.md item 4); 0: the paper's eq. (10).
+  // the paper's J_lambda loses rank (docs/paper.md, pitfall 4); 0: the paper's eq. (10).
   double turn_speed = 0.0;
   ControllerSettings() = default;
 };

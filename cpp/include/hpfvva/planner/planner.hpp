@@ -22,12 +22,15 @@ enum class ProblemType { harmonic, directional, weighted, drift };
 enum class Formulation { scaled, direct };
 enum class PlanStatus { reached, not_reached };
 // The linear solver of the boundary-value problem: `automatic` picks multigrid for 3-D problems of more
-// than kMultigridUnknowns3d unknowns (2-D: kMultigridUnknowns2d), the direct sparse Cholesky otherwise. The
+// than kMultigridUnknowns3d unknowns (2-D: kMultigridUnknowns2d), and for every field replanned on what a
+// sensor sees (warm-started multigrid replans are 5 to 10 times cheaper than refactorizations there, since
+// each look changes many rows: bench/sensing.py, docs/sensing.md), the direct sparse Cholesky otherwise. The
 // eq. (1) formulation as printed (Formulation::direct, V in double precision) always solves directly.
 enum class SolverMethod { automatic, direct, multigrid };
 constexpr std::int64_t kMultigridUnknowns3d = 150000, kMultigridUnknowns2d = 250000;
 // Whether plan() solves a problem of this many unknowns by multigrid (the one place that decides it).
-bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns);
+bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns,
+                       bool sensed = false);
 // The fixed-point iteration of eq. (3): `none` without directional regions.
 enum class DirectionalStatus { none, settled, cycle, not_settled };
 const char* to_string(ProblemType t);
@@ -51,6 +54,7 @@ struct PlannerSettings {
   double goal_radius = 0.0;  // 0: two grid cells
   Formulation formulation = Formulation::scaled;
   SolverMethod method = SolverMethod::automatic;
+  bool sensed = false;  // the field is replanned on what a sensor sees (chooses_multigrid)
   double tolerance = 1e-10;  // multigrid: relative residual of the CG iteration
   int max_iterations = 500;  // multigrid: CG iterations per solve
   double margin = -1.0;      // obstacle inflation for node marking; < 0: half a cell diagonal
@@ -71,10 +75,10 @@ struct PlannerSettings {
   // The drift planner (contract v2, [field] type = "drift"; docs/planner.md): eq. (1)'s boundary data with a
   // conductivity per node and axis, sigma_k = exp(drift_gain w_k d_k / drift_speed), d = -grad V / |grad V|,
   // so that conduction is easier where the motion goes with the wind; a fixed-point iteration on sigma like
-  // eq. (3)'s. drift_wind: the known wind at every node, 3 per node (node-major). drift_gain = 0: eq. (1).
+  // eq. (3)'s. drift_wind: the known wind at every node, 3 per node (node-major). drift_gain = 0: eq. (1)'s field.
   bool drift = false;
   std::vector<double> drift_wind;
-  double drift_gain = 0.0;
+  double drift_gain = 2.0;  // 2: the corridor attenuation scales as the travel time, to first order in |w|
   double drift_speed = 1.0;
   int max_drift_iterations = 40;
   double drift_tolerance = 1e-3;  // settled when no ln sigma would change by more

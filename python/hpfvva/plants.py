@@ -1,0 +1,249 @@
+"""The seam between controller and plant: where a vehicle's motion comes from.
+
+The flight loop (simulation.FlightLoop) sees a vehicle only through a Plant: its state (P, lambda, u), whether
+its run has ended, how close it came to its target, a new reference field from now on, an advance to a time,
+and its result. Two kinds fit:
+
+- ModelPlant: the controller's own model (eq. 5), integrated together with the controller's state (eq. 13-18)
+  by CVODE in the core's Stepper. This is every run's plant today, continuous in time.
+- SampledPlant: a plant stepped from outside at a fixed rate (a flight simulator written by others). Every
+  1/rate seconds the controller (SampledController) reads the plant's measured state and sends a command; the
+  controller's u is integrated between commands as eq. (13) says and held at its bounds by the barrier
+  (eq. 15-18: a held bound is released when eq. (14)'s Q points back into the box); the plant steps itself.
+  Anything with `measure() -> (P, lambda)` and `step(u, dt)` is such a plant (ExternalPlant).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from . import _core
+
+
+class Plant(Protocol):
+    """What the flight loop needs of a vehicle's motion."""
+
+    @property
+    def state(self) -> np.ndarray:  # (P, lambda, u), 3 + n + m entries
+        ...
+
+    @property
+    def ended(self) -> bool: ...
+
+    @property
+    def min_distance(self) -> float: ...
+
+    def set_reference(self, reference: Any) -> None: ...
+
+    def advance(self, t: float) -> None: ...
+
+    def result(self) -> Any: ...
+
+
+class ModelPlant:
+    """The controller's own model as the plant: the core's CVODE Stepper on eq. (5) with (14)-(18)."""
+
+    def __init__(self, setup: Any, obstacles: list):
+        s = setup
+        self.stepper = _core.control.Stepper(s.model, s.reference, obstacles, s.vehicle.position, s.lam0, s.u0,
+                                             s.controller, s.simulation)
+
+    @property
+    def state(self) -> np.ndarray:
+        return np.asarray(self.stepper.state)
+
+    @property
+    def ended(self) -> bool:
+        return self.stepper.ended
+
+    @property
+    def min_distance(self) -> float:
+        return self.stepper.min_distance
+
+    def set_reference(self, reference: Any) -> None:
+        self.stepper.set_field(reference)
+
+    def advance(self, t: float) -> None:
+        self.stepper.advance(t)
+
+    def result(self) -> Any:
+        return self.stepper.result()
+
+
+class ExternalPlant(Protocol):
+    """A plant stepped from outside: a simulator that holds its own state."""
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:  # (P, lambda) as the plant reports them
+        ...
+
+    def step(self, command: np.ndarray, dt: float) -> None: ...
+
+
+class SampledController:
+    """Eq. (14) as a discrete-time controller: step(t, P, lambda, dt) -> the command u for the next dt. u is held
+    inside; between commands it follows eq. (13), u' = K_u Q (the core's vva_rate at the measured state), by
+    forward Euler over the command period, and the barrier holds a control at a bound it reaches until Q points
+    back into the box (anti-windup)."""
+
+    def __init__(self, model: Any, reference: Any, settings: Any, u0: np.ndarray, wind: Any = None):
+        self.model, self.reference, self.settings, self.wind = model, reference, settings, wind
+        self.u = np.array(u0, dtype=float)
+        self.u_min, self.u_max = np.asarray(settings.u_min, dtype=float), np.asarray(settings.u_max, dtype=float)
+        self.held = np.zeros(len(self.u), dtype=int)  # 0 free, +1 held at u_max, -1 at u_min
+        self.switches = 0
+        self.bounded = np.isfinite(self.u_min) | np.isfinite(self.u_max)
+        self.max_abs_q_bounded = 0.0  # the largest |Q| of a bounded control met (Q = u' / K_u)
+
+    def step(self, t: float, position: np.ndarray, lam: np.ndarray, dt: float) -> np.ndarray:
+        y = np.concatenate([position, lam, self.u])
+        free = np.zeros(len(self.u), dtype=int).tolist()
+        rate = np.asarray(_core.control.vva_rate(self.model, self.reference, self.settings, y, free, self.wind,
+                                                 t))[-len(self.u):]
+        if self.bounded.any():
+            self.max_abs_q_bounded = max(self.max_abs_q_bounded,
+                                         float(np.max(np.abs(rate[self.bounded]))) / self.settings.k_u)
+        # Release a held bound whose Q points into the box; hold a free one that reaches its bound.
+        for k in range(len(self.u)):
+            if (self.held[k] > 0 and rate[k] < 0) or (self.held[k] < 0 and rate[k] > 0):
+                self.held[k] = 0
+                self.switches += 1
+        step = np.where(self.held == 0, rate * dt, 0.0)
+        u = self.u + step
+        for k in range(len(u)):
+            if u[k] >= self.u_max[k] and self.held[k] == 0:
+                u[k], self.held[k] = self.u_max[k], 1
+                self.switches += 1
+            elif u[k] <= self.u_min[k] and self.held[k] == 0:
+                u[k], self.held[k] = self.u_min[k], -1
+                self.switches += 1
+        self.u = u
+        return self.u.copy()
+
+
+@dataclass
+class SampledEnd:
+    name: str
+
+
+@dataclass
+class SampledStats:
+    steps: int = 0
+    rhs_evals: int = 0
+    jac_evals: int = 0
+    jac_rhs_evals: int = 0
+    error_test_fails: int = 0
+    nonlinear_iterations: int = 0
+    reinits: int = 0
+    wall_seconds: float = 0.0
+
+
+@dataclass
+class SampledBarrier:
+    """The sampled barrier's record. Eq. (45)'s gain condition is for the continuous barrier of eq. (17); a sampled
+    hold has no gain K, so none is claimed (gain 0, condition_held False)."""
+
+    events: int = 0
+    max_abs_q: float = 0.0
+    max_abs_q_bounded: float = 0.0
+    gain: float = 0.0
+    condition_held: bool = False
+
+
+@dataclass
+class SampledResult:
+    """A sampled plant's run, in the fields of the core's SimulationResult that the outputs read."""
+
+    t: np.ndarray
+    rows: np.ndarray
+    distance: np.ndarray
+    arrival_distance: np.ndarray
+    e_lambda: np.ndarray
+    e_p: np.ndarray
+    end: SampledEnd
+    message: str
+    t_final: float
+    arrived: bool
+    min_clearance: float
+    integrator: SampledStats = field(default_factory=SampledStats)
+    barrier: Any = None
+    noise: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    wind: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+
+
+class SampledPlant:
+    """An external plant stepped at `rate` Hz by a SampledController; rows are recorded at output_dt (the
+    command times that fall on it)."""
+
+    def __init__(self, plant: ExternalPlant, controller: SampledController, rate: float, t_end: float,
+                 output_dt: float, reference: Any, model: Any):
+        self.plant, self.controller, self.rate = plant, controller, float(rate)
+        self.t_end, self.output_dt = t_end, output_dt
+        self.reference, self.model = reference, model
+        self.t = 0.0
+        self._ended = False
+        self._rows: list[np.ndarray] = []
+        self._t: list[float] = []
+        self._min = np.inf
+        self._record()
+
+    def _record(self) -> None:
+        p, lam = self.plant.measure()
+        self._t.append(self.t)
+        ref = np.asarray(self.reference.velocity(np.asarray(p, dtype=float)))
+        self._rows.append(np.concatenate([p, lam, self.controller.u, ref]))
+        self._min = min(self._min, float(self.reference.distance(np.asarray(p, dtype=float))))
+
+    @property
+    def state(self) -> np.ndarray:
+        p, lam = self.plant.measure()
+        return np.concatenate([p, lam, self.controller.u])
+
+    @property
+    def ended(self) -> bool:
+        return self._ended
+
+    @property
+    def min_distance(self) -> float:
+        return self._min
+
+    def set_reference(self, reference: Any) -> None:
+        self.reference = reference
+        self.controller.reference = reference
+
+    def advance(self, t: float) -> None:
+        t = min(t, self.t_end)
+        dt = 1.0 / self.rate
+        per_row = max(1, round(self.output_dt * self.rate))
+        while self.t < t - 1e-12 * max(1.0, t):
+            h = min(dt, t - self.t)
+            p, lam = self.plant.measure()
+            u = self.controller.step(self.t, np.asarray(p), np.asarray(lam), h)
+            self.plant.step(u, h)
+            self.t += h
+            self._n = getattr(self, "_n", 0) + 1
+            if self._n % per_row == 0 or self.t >= self.t_end - 1e-12:
+                self._record()
+        if self.t >= self.t_end - 1e-12:
+            self._ended = True
+
+    def result(self) -> SampledResult:
+        rows = np.array(self._rows)
+        t = np.array(self._t)
+        dist = np.array([float(self.reference.distance(r[:3])) for r in rows])
+        arrival = np.array([float(self.reference.arrival_distance(r[:3])) for r in rows])
+        n = len(self.model.state_names)
+        lam = rows[:, 3:3 + n]
+        g = np.array([self.model.global_velocity(x) for x in lam])
+        e_lam = 0.5 * np.sum((g - rows[:, -3:]) ** 2, axis=1)
+        return SampledResult(t=t, rows=rows, distance=dist, arrival_distance=arrival, e_lambda=e_lam,
+                             e_p=np.zeros(len(t)), end=SampledEnd("t_end"), message="", t_final=float(t[-1]),
+                             arrived=False, min_clearance=np.inf,
+                             integrator=SampledStats(steps=getattr(self, "_n", 0)),
+                             barrier=SampledBarrier(events=self.controller.switches,
+                                                    max_abs_q_bounded=self.controller.max_abs_q_bounded))
+
+
+__all__ = ["ExternalPlant", "ModelPlant", "Plant", "SampledController", "SampledPlant", "SampledResult"]
