@@ -20,8 +20,8 @@ from .planning import Field, Plan, plan
 from .plants import ModelPlant, Plant, SampledController, SampledPlant
 from .scenario import Scenario, json_schema, parse_scenario, read_scenario
 from .simulation import FlightLoop, Run, RunResult, run
-from .translate import Prepared, prepare
 from .sweeps import sweep
+from .translate import Prepared, prepare
 
 try:
     __version__ = version("hpfvva")

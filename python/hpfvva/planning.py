@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+import enum
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-
-import enum
 
 from . import _core, translate
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error

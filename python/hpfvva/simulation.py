@@ -7,7 +7,6 @@ analysis. Results are plain data; outputs writes them."""
 from __future__ import annotations
 
 import itertools
-import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -704,5 +703,3 @@ def collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.nda
 
 __all__ = ["STATUSES", "Clock", "Encounters", "FlightLoop", "Run", "RunResult", "SensingReplans", "VehicleSetup",
            "classify", "run", "setup_vehicle"]
-
-_ = math  # math: kept for the modules that import it from here

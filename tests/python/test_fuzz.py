@@ -9,12 +9,11 @@ import os
 from pathlib import Path
 
 import numpy as np
+import pytest
 from click.testing import CliRunner
 from hpfvva.cli.main import cli
-import pytest
 from hypothesis import HealthCheck, given, seed, settings
 from mutations import mutated_scenarios, write
-
 
 # 250 examples in SHARDS tests of their own, each with its own fixed seed (repeatable, and spread over the
 # cores by pytest-xdist; one test of 250 examples would run on one core).

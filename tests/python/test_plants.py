@@ -4,14 +4,13 @@ own model integrated by CVODE) as the command rate grows, at first order (a zero
 
 from __future__ import annotations
 
+import hpfvva
 import numpy as np
 import pytest
 from conftest import SCENARIOS
-from scipy.integrate import solve_ivp
-
-import hpfvva
 from hpfvva import simulation, translate
 from hpfvva.plants import SampledController, SampledPlant
+from scipy.integrate import solve_ivp
 
 
 class ScipyPlant:
