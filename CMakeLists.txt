@@ -37,6 +37,7 @@ add_library(hpfvva_core STATIC
   cpp/src/planner/field.cpp
   cpp/src/planner/path.cpp
   cpp/src/planner/problem.cpp
+  cpp/src/planner/potential.cpp
   cpp/src/planner/planner.cpp
   cpp/src/planner/replanner.cpp
   cpp/src/planner/sensing.cpp
@@ -46,7 +47,7 @@ add_library(hpfvva_core STATIC
   cpp/src/control/vva.cpp
   cpp/src/control/stepper.cpp
   cpp/src/control/wind.cpp
-  cpp/src/control/sundials_kernels.cpp)
+  cpp/src/numerics/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)
 target_link_libraries(hpfvva_core PUBLIC
   Eigen3::Eigen CHOLMOD::CHOLMOD HYPRE::HYPRE MPI::MPI_C MPI::MPI_CXX octomap octomath

@@ -1,7 +1,7 @@
 #include "hpfvva/planner/geometry.hpp"
 #include "hpfvva/planner/grid.hpp"
 #include "hpfvva/planner/octomap_io.hpp"
-#include "hpfvva/planner/xfloat.hpp"
+#include "hpfvva/numerics/xfloat.hpp"
 #include "pybind.hpp"
 
 namespace hpfvva_py {

@@ -8,6 +8,7 @@
 #include "boundary_problem.hpp"
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/potential.hpp"
 #include "hpfvva/planner/problem.hpp"
 #include "hpfvva/planner/replanner.hpp"
 

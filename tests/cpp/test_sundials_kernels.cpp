@@ -8,7 +8,7 @@
 #include <random>
 #include <vector>
 
-#include "hpfvva/sundials.hpp"
+#include "hpfvva/numerics/sundials.hpp"
 
 using namespace hpfvva;
 

@@ -11,7 +11,7 @@
 #include <sstream>
 
 #include "hpfvva/errors.hpp"
-#include "hpfvva/sundials.hpp"
+#include "hpfvva/numerics/sundials.hpp"
 
 namespace hpfvva {
 

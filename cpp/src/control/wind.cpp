@@ -6,7 +6,7 @@
 #include <string>
 
 #include "hpfvva/errors.hpp"
-#include "hpfvva/planner/interpolation.hpp"
+#include "hpfvva/numerics/interpolation.hpp"
 
 namespace hpfvva {
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <stdexcept>
 
-#include "hpfvva/planner/interpolation.hpp"
+#include "hpfvva/numerics/interpolation.hpp"
 
 namespace hpfvva {
 

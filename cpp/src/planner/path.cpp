@@ -7,7 +7,7 @@
 #include <limits>
 #include <sstream>
 
-#include "hpfvva/sundials.hpp"
+#include "hpfvva/numerics/sundials.hpp"
 
 namespace hpfvva {
 

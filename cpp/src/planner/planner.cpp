@@ -8,7 +8,7 @@
 #include <sstream>
 
 #include "hpfvva/errors.hpp"
-#include "hpfvva/planner/multigrid.hpp"
+#include "hpfvva/planner/potential.hpp"
 #include "hpfvva/planner/problem.hpp"
 
 namespace hpfvva {
@@ -85,25 +85,6 @@ std::vector<std::int64_t> cell_corners(const Grid& g, const Vec3& p) {
   return out;
 }
 
-const char* ordering_name(int o) {
-  switch (o) {
-    case CHOLMOD_NATURAL:
-      return "natural";
-    case CHOLMOD_AMD:
-      return "amd";
-    case CHOLMOD_METIS:
-      return "metis";
-    case CHOLMOD_NESDIS:
-      return "nesdis";
-    case CHOLMOD_COLAMD:
-      return "colamd";
-    case CHOLMOD_GIVEN:
-      return "grid nested dissection";
-    default:
-      return "other";
-  }
-}
-
 void check_endpoints(const PlannerSettings& st) {
   const Grid& g = st.grid;
   if (!g.contains(st.goal)) throw SettingError("goal", "goal lies outside the world");
@@ -158,106 +139,6 @@ std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Proble
     throw SettingError("start", msg.str());
   }
   return kind;
-}
-
-// Stage 3, solve: W = 1 - V with W = 1 on the goal and 0 on the other Dirichlet nodes (eq. (1) rewritten),
-// in extended-exponent arithmetic, its deep remainders re-solved, then the problem's own iteration; or eq. (1)
-// as printed in double precision (`direct`).
-std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& problem,
-                                    const std::vector<std::uint8_t>& kind, std::vector<double>& cond, PlanResult& res) {
-  const Grid& g = st.grid;
-  const std::int64_t n = g.size();
-  const auto t_assemble = Clock::now();
-  std::vector<std::uint8_t> dirichlet(n);
-  std::int64_t unknowns = 0;
-  for (std::int64_t i = 0; i < n; ++i) {
-    dirichlet[i] = kind[i] != kFree;
-    unknowns += !dirichlet[i];
-  }
-  res.nodes.unknowns = unknowns;
-
-  std::vector<XFloat> w(n);
-  if (unknowns == 0) {
-    for (std::int64_t i = 0; i < n; ++i) w[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : 0.0);
-    res.timings.assemble = seconds_since(t_assemble);
-    return w;
-  }
-  const bool multigrid = chooses_multigrid(st.method, st.formulation, g.dims, unknowns, st.sensed);
-  std::vector<double> values(n);
-  if (multigrid) {
-    if (!(st.tolerance > 0.0 && st.tolerance < 1e-3))
-      throw SettingError("tolerance", "must lie in (0, 1e-3) (a relative residual)");
-    res.solver.method = SolverMethod::multigrid;
-    // MPI's start (once a process, ~0.3 s) is not the solve's: outside its timings.
-    const auto t_mpi = Clock::now();
-    ensure_mpi();
-    const double mpi_seconds = seconds_since(t_mpi);
-    MultigridSolver solver(g, st.tolerance, st.max_iterations);
-    res.solver.ranks = solver.ranks();
-    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
-    const DeepSolve how = DeepSolve::after_multigrid(g, st.tolerance, st.max_iterations);
-    bool first = true;
-    // One multigrid solve (from `initial`), its deep remainders re-solved: eq. (1) rewritten for W = 1 - V.
-    auto solve = [&](const std::vector<double>& sigma, const std::vector<double>& initial) {
-      const auto t_setup = Clock::now();
-      if (first) res.timings.assemble = seconds_since(t_assemble) - mpi_seconds;
-      solver.set_operator(dirichlet, problem.zero_flux(), sigma);
-      res.timings.factor += seconds_since(t_setup);
-      const auto t_solve = Clock::now();
-      MultigridReport report;
-      const std::vector<double> v = solver.solve(values, report, initial);
-      res.solver.iterations += report.iterations;
-      if (first) res.solver.relative_residual = report.relative_residual;
-      first = false;
-      std::vector<XFloat> out(n);
-      for (std::int64_t i = 0; i < n; ++i)
-        out[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : (dirichlet[i] ? 0.0 : std::max(v[i], 0.0)));
-      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how);  // sets the level counts
-      res.timings.triangular += seconds_since(t_solve);
-      return out;
-    };
-    w = solve(cond, {});
-    problem.iterate(
-        cond,
-        [&](const std::vector<double>& sigma, const std::vector<XFloat>& previous) {
-          std::vector<double> initial(n);
-          for (std::int64_t i = 0; i < n; ++i) initial[i] = previous[i].to_double();
-          return solve(sigma, initial);
-        },
-        w, res);
-    return w;
-  }
-  LaplacianSystem system = LaplacianSystem::assemble(g, dirichlet, problem.zero_flux(), cond);
-  res.timings.assemble = seconds_since(t_assemble);
-  res.solver.method = SolverMethod::direct;
-  const auto t_factor = Clock::now();
-  HarmonicSolver solver(std::move(system));
-  res.timings.factor = seconds_since(t_factor);
-  res.solver.factor_nonzeros = solver.factor().factor_nonzeros();
-  res.solver.ordering = ordering_name(solver.factor().ordering());
-  const auto t_solve = Clock::now();
-  if (st.formulation == Formulation::scaled) {
-    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
-    w = solver.solve_extended(values);
-    resolve_deep_regions(g, kind, problem.zero_flux(), w, res, cond);
-    problem.iterate(
-        cond,
-        [&](const std::vector<double>& sigma, const std::vector<XFloat>&) {
-          solver.refactor(sigma);
-          std::vector<XFloat> next = solver.solve_extended(values);
-          resolve_deep_regions(g, kind, problem.zero_flux(), next, res, sigma);
-          return next;
-        },
-        w, res);
-  } else {
-    for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 0.0 : 1.0;
-    const std::vector<double> v = solver.solve(values);
-    for (std::int64_t i = 0; i < n; ++i)
-      w[i] = XFloat::from_double(kind[i] == kFree || kind[i] == kGoal ? 1.0 - v[i] : 0.0);
-    res.solver.levels = 1;  // eq. (1) as printed: one solve, no deep levels
-  }
-  res.timings.triangular = seconds_since(t_solve);
-  return w;
 }
 
 // Stage 5, the kinematic path of eq. (2) from the start (or the report that there is none).
@@ -323,7 +204,7 @@ PlanResult plan(const PlannerSettings& st) {
   const std::vector<std::uint8_t> kind = classify_nodes(st, *problem, res);  // stage 1
   std::vector<double> cond = problem->conductivity(kind, res);               // stage 2
   const double classify_seconds = seconds_since(t_classify);
-  std::vector<XFloat> w = solve_potential(st, *problem, kind, cond, res);  // stage 3
+  std::vector<XFloat> w = solve_potential(st, *problem, kind, cond, res);  // stage 3 (potential.cpp)
   res.timings.assemble += classify_seconds;
   res.timings.solve = res.timings.assemble + res.timings.factor + res.timings.triangular;
 

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <vector>
 
-#include "hpfvva/planner/xfloat.hpp"
+#include "hpfvva/numerics/xfloat.hpp"
 
 namespace hpfvva {
 

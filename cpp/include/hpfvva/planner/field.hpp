@@ -4,7 +4,7 @@
 #include <vector>
 
 #include "hpfvva/planner/grid.hpp"
-#include "hpfvva/planner/xfloat.hpp"
+#include "hpfvva/numerics/xfloat.hpp"
 
 namespace hpfvva {
 

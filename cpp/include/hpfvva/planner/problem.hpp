@@ -56,41 +56,4 @@ class Problem {
 
 std::unique_ptr<Problem> make_problem(const PlannerSettings& settings);
 
-// How deep remainders are solved: after a direct solve (multigrid_tolerance 0), by the direct extended-range
-// solve, below 1e-200; after a multigrid solve, below safety x tolerance, by multigrid (on the remainder's
-// bounding box) while more than direct_limit_for() unknowns remain and by the direct solve after that.
-struct DeepSolve {
-  double multigrid_tolerance = 0.0;
-  double safety = 1e3;
-  std::int64_t direct_limit = 200000;
-  int max_iterations = 500;
-  bool cost_model_3d = false;  // 3-D: direct_limit_for() weighs the direct factor against multigrid levels
-  // After a multigrid solve on this grid. 2-D: the direct solve takes every remainder whose factor fits (up to
-  // 2,000,000 unknowns, ~2 GB), since it gains 200 orders of magnitude a level against multigrid's ~7 (a deep
-  // 2-D maze would need hundreds of multigrid levels), and a 2-D factor costs little more than its size. 3-D:
-  // a nested-dissection factor costs ~ unknowns^2, a multigrid level ~ the box's nodes: see direct_limit_for().
-  static DeepSolve after_multigrid(const Grid& grid, double tolerance, int max_iterations) {
-    DeepSolve how;
-    how.multigrid_tolerance = tolerance;
-    how.max_iterations = max_iterations;
-    how.direct_limit = grid.dims == 2 ? 2000000 : 200000;
-    how.cost_model_3d = grid.dims == 3;
-    return how;
-  }
-  // The largest remainder the direct solve takes, for a remainder whose bounding box has box_nodes nodes. 3-D:
-  // where the factor's cost, c_d count^2, matches four multigrid levels on the box, 4 c_m box_nodes; measured on
-  // the 65^3 city of bench/sensing.py, c_d = 7.8e-10 s (64,000 unknowns: 3.2 s) and c_m = 1.8e-6 s a node
-  // (a set-up and 13 CG iterations), so count = sqrt(9,200 box_nodes): 50,000 unknowns on a 65^3 box.
-  std::int64_t direct_limit_for(int dims, std::int64_t box_nodes) const {
-    if (dims != 3 || !cost_model_3d) return direct_limit;
-    const double balance = std::sqrt(1e4 * static_cast<double>(box_nodes));
-    return std::min<std::int64_t>(direct_limit, static_cast<std::int64_t>(balance));
-  }
-};
-
-// Deep mazes: nodes whose W the solve could not resolve (below the floor of `how`, or 0) solved again as their
-// own Dirichlet problems, rescaled, until every connected free node is resolved.
-void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how = {});
-
 }  // namespace hpfvva

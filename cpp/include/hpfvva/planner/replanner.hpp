@@ -16,7 +16,7 @@
 
 namespace hpfvva {
 
-class MultigridSolver;
+class PotentialResolver;
 
 class Replanner {
  public:
@@ -33,7 +33,7 @@ class Replanner {
   double seconds() const { return seconds_; }  // over every replan
   double goal_radius() const { return goal_radius_; }
   SolverMethod method() const { return method_; }
-  int iterations() const { return iterations_; }            // multigrid: CG iterations over every replan
+  int iterations() const;                                   // multigrid: CG iterations over every replan
   const PlanResult& initial_plan() const { return base_; }  // the static world's plan (timings: a cold solve)
 
  private:
@@ -41,12 +41,8 @@ class Replanner {
   PlanResult base_;
   std::vector<std::uint8_t> kind_;
   SolverMethod method_ = SolverMethod::direct;
-  std::unique_ptr<HarmonicSolver> solver_;
-  std::unique_ptr<MultigridSolver> multigrid_;
-  std::vector<double> base_rhs_;
-  std::vector<std::uint8_t> operator_;  // multigrid: the Dirichlet nodes of the operator as last set
-  std::vector<double> previous_;        // multigrid: the last solution (by node), the next replan's first iterate
-  int replans_ = 0, iterations_ = 0;
+  std::unique_ptr<PotentialResolver> potential_;  // the solves (potential.hpp), on the static world's operator
+  int replans_ = 0;
   std::shared_ptr<const HarmonicField> last_;
   double seconds_ = 0.0;
   double margin_ = 0.0;

@@ -14,7 +14,7 @@
 #include <new>
 #include <stdexcept>
 
-#include "hpfvva/sundials.hpp"
+#include "hpfvva/numerics/sundials.hpp"
 
 namespace hpfvva {
 namespace {
