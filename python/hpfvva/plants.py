@@ -187,6 +187,7 @@ class SampledPlant:
         self._rows: list[np.ndarray] = []
         self._t: list[float] = []
         self._min = np.inf
+        self._steps = 0  # commands sent
         self._record()
 
     def _record(self) -> None:
@@ -223,8 +224,8 @@ class SampledPlant:
             u = self.controller.step(self.t, np.asarray(p), np.asarray(lam), h)
             self.plant.step(u, h)
             self.t += h
-            self._n = getattr(self, "_n", 0) + 1
-            if self._n % per_row == 0 or self.t >= self.t_end - 1e-12:
+            self._steps += 1
+            if self._steps % per_row == 0 or self.t >= self.t_end - 1e-12:
                 self._record()
         if self.t >= self.t_end - 1e-12:
             self._ended = True
@@ -241,7 +242,7 @@ class SampledPlant:
         return SampledResult(t=t, rows=rows, distance=dist, arrival_distance=arrival, e_lambda=e_lam,
                              e_p=np.zeros(len(t)), end=SampledEnd("t_end"), message="", t_final=float(t[-1]),
                              arrived=False, min_clearance=np.inf,
-                             integrator=SampledStats(steps=getattr(self, "_n", 0)),
+                             integrator=SampledStats(steps=self._steps),
                              barrier=SampledBarrier(events=self.controller.switches,
                                                     max_abs_q_bounded=self.controller.max_abs_q_bounded))
 
