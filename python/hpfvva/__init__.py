@@ -18,6 +18,7 @@ from .errors import ScenarioError
 from .expect import check_expectations
 from .planning import Field, Plan, plan
 from .plants import ModelPlant, Plant, SampledController, SampledPlant
+from .results import PlanResult, SimulationResult
 from .scenario import Scenario, json_schema, parse_scenario, read_scenario
 from .simulation import FlightLoop, Run, RunResult, run
 from .sweeps import sweep
@@ -85,8 +86,9 @@ def quickstart_scenario():
 
 
 __all__ = [
-    "Field", "FlightLoop", "ModelInfo", "ModelParameter", "ModelPlant", "Plan", "Plant", "Prepared", "Run",
-    "RunResult", "SampledController", "SampledPlant", "Scenario", "ScenarioError", "check_expectations",
+    "Field", "FlightLoop", "ModelInfo", "ModelParameter", "ModelPlant", "Plan", "PlanResult", "Plant", "Prepared",
+    "Run", "RunResult", "SampledController", "SampledPlant", "Scenario", "ScenarioError", "SimulationResult",
+    "check_expectations",
     "load_scenario", "models", "mpi_world", "parse_scenario", "plan", "prepare", "quickstart_scenario", "run",
     "scenario_schema", "sweep",
 ]

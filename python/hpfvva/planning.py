@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 
 from . import _core, translate
+from .results import PlanResult, typed
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 from .translate import Prepared
 
@@ -90,7 +91,7 @@ class Plan:
     scenario: Scenario
     flight: Flight
     field: Field
-    result: Any  # _core.planner.PlanResult
+    result: PlanResult  # typed: the core's report, taken when the plan was solved
     path: np.ndarray  # N x dims
     arc_length: np.ndarray
     shapes: list
@@ -100,12 +101,12 @@ class Plan:
 
     def __repr__(self) -> str:
         r = self.result
-        return (f"Plan({self.scenario.title!r}, {r.problem.name}, {r.status.name}, path length {r.path.length:.4g}, "
+        return (f"Plan({self.scenario.title!r}, {r.problem}, {r.status}, path length {r.path.length:.4g}, "
                 f"{r.nodes.cells} cells, {r.nodes.flat_cells} flat)")
 
     @property
     def status(self) -> str:
-        return self.result.status.name
+        return self.result.status
 
     def summary(self) -> dict[str, Any]:
         from .outputs import plan_summary
@@ -139,7 +140,7 @@ def solve(prepared: Prepared, vehicle: int = 0) -> Plan:
         result = _core.planner.plan(st)
     reference = translate.harmonic_reference(flight, result.field, result.goal_radius, prepared.known_wind)
     return Plan(scenario=scenario, flight=flight, field=Field(result.field, reference, spec, result.goal_radius),
-                result=result, path=np.asarray(result.points), arc_length=np.asarray(result.path.s),
+                result=typed(PlanResult, result), path=np.asarray(result.points), arc_length=np.asarray(result.path.s),
                 shapes=list(st.obstacles), forbidden=list(st.forbidden), settings=st, warnings=prepared.warnings)
 
 

@@ -15,12 +15,12 @@ and its result. Two kinds fit:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
 from . import _core
+from .results import Barrier, IntegratorStats, SimulationResult, _array
 
 
 class Plant(Protocol):
@@ -123,56 +123,6 @@ class SampledController:
         return self.u.copy()
 
 
-@dataclass
-class SampledEnd:
-    name: str
-
-
-@dataclass
-class SampledStats:
-    steps: int = 0
-    rhs_evals: int = 0
-    jac_evals: int = 0
-    jac_rhs_evals: int = 0
-    error_test_fails: int = 0
-    nonlinear_iterations: int = 0
-    reinits: int = 0
-    wall_seconds: float = 0.0
-
-
-@dataclass
-class SampledBarrier:
-    """The sampled barrier's record. Eq. (45)'s gain condition is for the continuous barrier of eq. (17); a sampled
-    hold has no gain K, so none is claimed (gain 0, condition_held False)."""
-
-    events: int = 0
-    max_abs_q: float = 0.0
-    max_abs_q_bounded: float = 0.0
-    gain: float = 0.0
-    condition_held: bool = False
-
-
-@dataclass
-class SampledResult:
-    """A sampled plant's run, in the fields of the core's SimulationResult that the outputs read."""
-
-    t: np.ndarray
-    rows: np.ndarray
-    distance: np.ndarray
-    arrival_distance: np.ndarray
-    e_lambda: np.ndarray
-    e_p: np.ndarray
-    end: SampledEnd
-    message: str
-    t_final: float
-    arrived: bool
-    min_clearance: float
-    integrator: SampledStats = field(default_factory=SampledStats)
-    barrier: Any = None
-    noise: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
-    wind: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
-
-
 class SampledPlant:
     """An external plant stepped at `rate` Hz by a SampledController; rows are recorded at output_dt (the
     command times that fall on it)."""
@@ -230,7 +180,7 @@ class SampledPlant:
         if self.t >= self.t_end - 1e-12:
             self._ended = True
 
-    def result(self) -> SampledResult:
+    def result(self) -> SimulationResult:
         rows = np.array(self._rows)
         t = np.array(self._t)
         dist = np.array([float(self.reference.distance(r[:3])) for r in rows])
@@ -239,12 +189,18 @@ class SampledPlant:
         lam = rows[:, 3:3 + n]
         g = np.array([self.model.global_velocity(x) for x in lam])
         e_lam = 0.5 * np.sum((g - rows[:, -3:]) ** 2, axis=1)
-        return SampledResult(t=t, rows=rows, distance=dist, arrival_distance=arrival, e_lambda=e_lam,
-                             e_p=np.zeros(len(t)), end=SampledEnd("t_end"), message="", t_final=float(t[-1]),
-                             arrived=False, min_clearance=np.inf,
-                             integrator=SampledStats(steps=self._steps),
-                             barrier=SampledBarrier(events=self.controller.switches,
-                                                    max_abs_q_bounded=self.controller.max_abs_q_bounded))
+        return SimulationResult(t=_array(t), rows=_array(rows), distance=_array(dist), arrival_distance=_array(arrival),
+                                e_lambda=_array(e_lam), e_p=_array(np.zeros(len(t))), noise=_array(np.zeros((0, 0))),
+                                wind=_array(np.zeros((0, 0))), end="completed", message="", t_final=float(t[-1]),
+                                arrived=False, min_clearance=float("inf"),
+                                integrator=IntegratorStats(steps=self._steps, rhs_evals=0, jac_evals=0,
+                                                           jac_rhs_evals=0, nonlinear_iterations=0,
+                                                           error_test_fails=0, reinits=0, wall_seconds=0.0),
+                                # Eq. (45)'s gain condition is for the continuous barrier of eq. (17); a sampled
+                                # hold has no gain K, so none is claimed (gain 0, condition_held False).
+                                barrier=Barrier(gain=0.0, max_abs_q=0.0,
+                                                max_abs_q_bounded=float(self.controller.max_abs_q_bounded),
+                                                events=int(self.controller.switches), condition_held=False))
 
 
-__all__ = ["ExternalPlant", "ModelPlant", "Plant", "SampledController", "SampledPlant", "SampledResult"]
+__all__ = ["ExternalPlant", "ModelPlant", "Plant", "SampledController", "SampledPlant"]

@@ -231,7 +231,7 @@ def plan_figure(plan):
     f = plan.field
     coords = f.node_coordinates()
     r = plan.result
-    head = (f"{plan.scenario.title}: {r.status.name} - path length {r.path.length:.3g}, "
+    head = (f"{plan.scenario.title}: {r.status} - path length {r.path.length:.3g}, "
             f"flat cells {r.nodes.flat_cells}, "
             f"solve {r.timings.solve:.2g} s")
     if f.dims == 2:

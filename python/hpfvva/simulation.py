@@ -17,6 +17,7 @@ import numpy as np
 from . import _core, translate
 from .planning import Plan, solve
 from .plants import ModelPlant, Plant
+from .results import SimulationResult, typed
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 from .translate import Prepared, PreparedVehicle
 
@@ -97,7 +98,7 @@ class Run:
 
     scenario: Scenario
     setup: VehicleSetup
-    result: Any  # _core.control.SimulationResult (or a plant's result of the same fields)
+    result: SimulationResult  # typed: the core's (or a plant's) values, taken when the run ended
     status: str
     message: str | None
     summary_fields: dict[str, Any] = field(default_factory=dict)
@@ -196,7 +197,7 @@ class Run:
 def classify(run_t: np.ndarray, result: Any, reference: Any, speed_end: float, position: np.ndarray,
              goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
     """The contract's status, decided from the run (speed_end: |G(lambda)| at its last row)."""
-    end = result.end.name
+    end = result.end
     if end in ("failed", "collided"):
         return end, result.message
     t = run_t
@@ -257,6 +258,7 @@ def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | N
 def _finish(prepared: Prepared, setup: VehicleSetup, result: Any) -> Run:
     """A vehicle's run once it has ended: the core's values taken as plain data, its status and arrival."""
     sc = prepared.scenario
+    result = typed(SimulationResult, result)
     run = Run(sc, setup, result, "", None, warnings=prepared.warnings)
     m = setup.model
     run.velocity = np.array([m.global_velocity(lam) for lam in run.local_state]).reshape(-1, 3)

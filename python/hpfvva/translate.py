@@ -23,39 +23,51 @@ from . import _core
 from .scenario import PLANNER_FIELDS, Flight, Scenario, World, error
 from .scenario import maps as _maps
 from .scenario.load import map_extent
+from .scenario.model import REGISTRY, extra
 
 _maps.octomap_reader = _core.geometry.read_octomap  # OctoMap files, read by the core's liboctomap (a file reader)
 
 geometry, planner, control = _core.geometry, _core.planner, _core.control
 
-# core setting -> (which table of the flight, scenario key); None: the key as the setting names it
-SETTING_KEYS: dict[str, tuple[str, str | None]] = {
-    "goal": ("field", "goal"), "start": ("vehicle", "position"), "goal_radius": ("field", "goal_radius"),
-    "start_radius": ("field", "start_radius"), "sigma_forward": ("field", "sigma_forward"),
-    "sigma_backward": ("field", "sigma_backward"), "fitness": ("field", "fitness"), "regions": ("field", "regions"),
-    "spacing": ("world", "resolution"), "upper": ("world", "upper"), "dims": ("world", "dims"),
-    "t_end": ("simulation", "t_end"), "output_dt": ("simulation", "output_dt"), "rtol": ("simulation", "rtol"),
-    "atol": ("simulation", "atol"), "local_state": ("vehicle", "state"), "control": ("vehicle", "control"),
-    "u_min": ("controller", "u_min"), "u_max": ("controller", "u_max"), "model": ("vehicle", "model"),
-    "method": ("solver", "method"), "tolerance": ("solver", "tolerance"),
-    "drift_gain": ("field", "drift_gain"), "intensity": ("wind", "intensity"),
-    "length_scale": ("wind", "length_scale"), "mean": ("wind", "mean"), "file": ("wind", "file"),
-    "airspeed": ("field", "speed"),
-}
+_SETTING_TABLES = ("world", "vehicle", "field", "controller", "simulation", "solver", "wind")
+
+
+def _setting_keys() -> dict[str, tuple[str, str]]:
+    """core setting -> (which table of the flight, scenario key), read from the models: a key sets the core
+    setting of its own name, or the one its metadata names (`x-core`); a named one wins over a plain name."""
+    named: dict[str, tuple[str, str]] = {}
+    plain: dict[str, tuple[str, str]] = {}
+    for cls, top in REGISTRY.owner.items():
+        own = cls is REGISTRY.tables.get(top) or top == "field" and "type" in cls.model_fields  # not a sub-table's
+        if top not in _SETTING_TABLES or not own:
+            continue
+        for name in cls.model_fields:
+            core = extra(cls, name).get("x-core")
+            if core:
+                named.setdefault(core, (top, name))
+            else:
+                plain.setdefault(name, (top, name))
+    return {**plain, **named}
+
+
+SETTING_KEYS: dict[str, tuple[str, str]] = _setting_keys()
 
 
 def defaults() -> dict[str, dict[str, Any]]:
     """The defaults the core's settings structs hold, by scenario table (for docs and the JSON Schema)."""
     c, s, p = control.ControllerSettings(), control.SimulationSettings(), planner.PlannerSettings()
-    sensor = planner.SensorSettings()
-    return {"Controller": {"k_u": c.k_u, "k_lambda": c.k_lambda},
+    sensor, gusts = planner.SensorSettings(), control.DrydenSettings()
+    return {"Controller": {"k_u": c.k_u, "k_lambda": c.k_lambda, "feed_forward": c.feed_forward,
+                           "wind_compensation": c.wind_compensation, "turn_speed": c.turn_speed},
+            "Wind": {"length_scale": gusts.length_scale, "seed": gusts.seed},
+            "Solver": {"tolerance": p.tolerance},
             "Simulation": {"t_end": s.t_end, "output_dt": s.output_dt, "rtol": s.rtol, "atol": s.atol,
                            "jacobian": "exact" if s.exact_jacobian else "difference"},
             "Noise": {"rate": s.noise_rate, "seed": s.noise_seed},
             "World": {"boundary": "open" if p.open_boundary else "obstacle"},
             "HarmonicField": {"formulation": p.formulation.name},
             "DirectionalField": {"sigma_forward": p.sigma_forward, "sigma_backward": p.sigma_backward},
-            "DriftField": {"drift_gain": p.drift_gain},
+            "DriftField": {"drift_gain": p.drift_gain, "formulation": p.formulation.name},
             "Sensing": {"range": sensor.range, "fov": sensor.fov}}
 
 

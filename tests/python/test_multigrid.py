@@ -55,7 +55,7 @@ def test_auto_keeps_the_direct_solver_for_small_problems():
 
 @pytest.mark.parametrize(("table", "message"), [
     ('[solver]\nmethod = "amg"\n', "[solver] method"),
-    ('[solver]\nmethod = "multigrid"\ntolerance = 0.5\n', "[solver] tolerance: must be less than 0.001, got 0.5"),
+    ('[solver]\nmethod = "multigrid"\ntolerance = 0.5\n', "[solver] tolerance: must lie in (0, 0.001), got 0.5"),
 ])
 def test_bad_solver_input_is_one_line(tmp_path, cli, table, message):
     src = (SCENARIOS / "maze-2d.toml").read_text()

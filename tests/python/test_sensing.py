@@ -181,7 +181,7 @@ def test_fleet_shares_what_it_sees(tmp_path):
 
 BAD = {
     "fov": ("fov = 400.0", ["[sensing]", "fov", "(0, 360]"]),
-    "fov zero": ("fov = 0.0", ["[sensing]", "fov", "positive"]),
+    "fov zero": ("fov = 0.0", ["[sensing]", "fov", "(0, 360] degrees, got 0"]),
     "range": ("range = 0.0", ["[sensing]", "range", "positive"]),
     "unknown": ('unknown = "maybe"', ["[sensing]", "unknown", "free"]),
     "share alone": ("share = true", ["[sensing]", "share", "several vehicles"]),

@@ -32,9 +32,9 @@ def plan_summary(p: Any) -> dict[str, Any]:
     nk = r.nodes
     return {
         "name": p.scenario.title,
-        "status": r.status.name,
+        "status": r.status,
         "message": r.message or None,
-        "path_status": r.path.status.name,
+        "path_status": r.path.status,
         "path_length": r.path.length,
         "final_distance": float(np.linalg.norm(final - spec.goal)),
         "min_clearance": r.path.min_clearance if has_obstacles else None,
@@ -51,25 +51,25 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "start": p.path[0].tolist(),
         "goal": spec.goal.tolist(),
         "goal_radius": r.goal_radius,
-        "solver": {"method": r.solver.method.name,
-                   "iterations": r.solver.iterations if r.solver.method.name == "multigrid" else None,
-                   "relative_residual": r.solver.relative_residual if r.solver.method.name == "multigrid" else None,
-                   "tolerance": p.settings.tolerance if r.solver.method.name == "multigrid" else None,
+        "solver": {"method": r.solver.method,
+                   "iterations": r.solver.iterations if r.solver.method == "multigrid" else None,
+                   "relative_residual": r.solver.relative_residual if r.solver.method == "multigrid" else None,
+                   "tolerance": p.settings.tolerance if r.solver.method == "multigrid" else None,
                    "ranks": r.solver.ranks, "peak_memory_mib": peak_memory_mib(),
                    "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
                    "deep_multigrid_levels": r.solver.deep_multigrid_levels,
                    "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == NodeKind.free])},
-        "directional": None if d.status.name == "none" else {
-            "status": d.status.name, "iterations": d.iterations, "region_nodes": d.nodes,
+        "directional": None if d.status == "none" else {
+            "status": d.status, "iterations": d.iterations, "region_nodes": d.nodes,
             "backward_nodes": d.backward, "changed_nodes": d.changed, "cycle_period": d.period or None,
             "final_change": d.change,
-            "changed_box": None if d.status.name == "settled" or not d.changed else
+            "changed_box": None if d.status == "settled" or not d.changed else
             [list(d.changed_lower)[: p.field.dims], list(d.changed_upper)[: p.field.dims]],
             "sigma_forward": p.settings.sigma_forward,
             "sigma_backward": p.settings.sigma_backward},
         "drift": None if spec.type != "drift" else {
-            "drift_gain": p.settings.drift_gain, "status": r.drift.status.name, "iterations": r.drift.iterations,
+            "drift_gain": p.settings.drift_gain, "status": r.drift.status, "iterations": r.drift.iterations,
             "final_change": r.drift.change, "sigma_min": r.drift.sigma_min, "sigma_max": r.drift.sigma_max},
         "weighted": None if spec.type != "weighted" else {
             "start_radius": r.start_radius,

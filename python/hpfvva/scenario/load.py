@@ -19,20 +19,8 @@ from ..errors import ScenarioError
 from . import model as M
 from .images import MAX_IMAGE_PIXELS, ImageError, read_image  # noqa: F401 - MAX_IMAGE_PIXELS: load's public name
 
-# loc elements that name sub-tables (the rest of a loc is the key, e.g. state.v)
-_TABLES = {"world", "vehicle", "field", "controller", "simulation", "expect", "vehicles", "obstacles", "regions",
-           "fitness_regions", "noise", "solver", "origin", "wind",
-           "sensing"}
-_TAG_CLASSES = {"box": M.Box, "sphere": M.Sphere, "cylinder": M.Cylinder, "image": M.Image, "map": M.Map,
-                "harmonic": M.HarmonicField, "drift": M.DriftField, "directional": M.DirectionalField,
-                "weighted": M.WeightedField, "attractor": M.AttractorField, "line": M.LineField, "orbit": M.OrbitField,
-                "spiral": M.SpiralField}
-_TABLE_CLASSES = {"": M.Scenario, "world": M.World, "vehicle": M.Vehicle, "controller": M.Controller,
-                  "simulation": M.Simulation, "expect": M.Expect, "noise": M.Noise, "regions": M.DirectionalRegion,
-                  "fitness_regions": M.FitnessRegion, "vehicles": M.FleetVehicle, "solver": M.Solver,
-                  "origin": M.GeodeticOrigin, "wind": M.Wind, "sensing": M.Sensing}
-_ARRAYS = {"obstacles": "world.obstacles", "regions": "field.regions", "fitness_regions": "field.fitness_regions",
-           "vehicles": "vehicles"}
+# the registry of tables, tags and arrays of tables, read from the models
+_REG = M.REGISTRY
 
 
 def error(path: Path, table: str, key: str | None, problem: str) -> ScenarioError:
@@ -55,11 +43,11 @@ def _split(loc: tuple) -> tuple[list, str | None, type | None]:
         el = loc[i]
         if isinstance(el, int):
             parts.append(el)
-        elif el in _TAG_CLASSES and parts and (isinstance(parts[-1], int) or parts[-1] == "field"):
-            cls = _TAG_CLASSES[el]
-        elif el in _TABLES and cls is not None and el in getattr(cls, "model_fields", {}) and i < len(loc) - 1:
+        elif el in _REG.tags and parts and (isinstance(parts[-1], int) or parts[-1] == "field"):
+            cls = _REG.tags[el]
+        elif el in _REG.tables and cls is not None and el in getattr(cls, "model_fields", {}) and i < len(loc) - 1:
             parts.append(el)
-            cls = _TABLE_CLASSES.get(el)
+            cls = _REG.tables[el]
         else:
             break
         i += 1
@@ -98,18 +86,8 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
         return key, f"must be true or false, got {got}"
     if kind == "finite_number":
         return key, f"must be a finite number, got {value}"
-    if kind == "greater_than":
-        return key, f"must be positive, got {value:g}" if ctx.get("gt") == 0 else f"must exceed {ctx.get('gt')}"
-    if key in ("lat", "lon") and kind in ("greater_than_equal", "less_than_equal"):
-        bound = 90 if key == "lat" else 180
-        return key, f"must lie in [-{bound}, {bound}] degrees, got {value:g}"
-    if kind == "greater_than_equal":
-        return key, f"must not be negative, got {value:g}"
-    if kind == "less_than":
-        return key, f"must be less than {ctx.get('lt'):g}, got {value:g}"
-    if kind == "less_than_equal":
-        lo = "(0" if key in ("threshold", "fov") else "[0"  # the keys whose lower bound is open (gt=0)
-        return key, f"must lie in {lo}, {ctx.get('le'):g}], got {value:g}"
+    if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):
+        return key, _bound_message(cls, str(key), value, ctx)
     if kind == "literal_error":
         choices = _choices(str(ctx.get("expected", "")))
         if "'" in str(ctx.get("expected", "")) and not isinstance(value, str):
@@ -130,12 +108,32 @@ def _message(err: dict, cls: type | None, key: str | None) -> tuple[str | None, 
     if kind in ("model_type", "dict_type", "model_attributes_type"):
         return key, f"must be a table, got {got}"
     if kind in ("list_type", "too_short"):
-        array = _ARRAYS.get(str(key).rsplit(".", 1)[-1])
+        array = _REG.arrays.get(str(key).rsplit(".", 1)[-1])
         if array:
             return key, f"must be a non-empty array of tables ([[{array}]])" if kind == "too_short" else \
                 f"must be an array of tables ([[{array}]])"
         return key, f"must be a list, got {got}"
     return key, err.get("msg", "invalid value")
+
+
+def _bound_message(cls: type | None, key: str, value: Any, ctx: dict) -> str:
+    """A number outside its bounds, in words: the bounds declared on the key (its model's metadata)."""
+    b = M.bounds(cls, key.split(".")[0]) if cls is not None and key.split(".")[0] in cls.model_fields else {}
+    b = b or {k: ctx[k] for k in ("gt", "ge", "lt", "le") if k in ctx}
+    unit = M.extra(cls, key.split(".")[0]).get("x-unit") if b and cls is not None and key.split(".")[0] in \
+        cls.model_fields else None
+    unit = f" {unit}" if unit else ""
+    lo, hi = b.get("gt", b.get("ge")), b.get("lt", b.get("le"))
+    got = f"got {value:g}" if isinstance(value, (int, float)) else f"got {_describe(value)}"
+    if lo is not None and hi is not None:
+        return (f"must lie in {'(' if 'gt' in b else '['}{lo:g}, {hi:g}{')' if 'lt' in b else ']'}{unit}, {got}")
+    if "gt" in b:
+        return f"must be positive, {got}" if b["gt"] == 0 else f"must exceed {b['gt']:g}{unit}, {got}"
+    if "ge" in b:
+        return f"must not be negative, {got}" if b["ge"] == 0 else f"must be at least {b['ge']:g}{unit}, {got}"
+    if "lt" in b:
+        return f"must be less than {b['lt']:g}{unit}, {got}"
+    return f"must be at most {b['le']:g}{unit}, {got}"
 
 
 def from_validation_error(exc: ValidationError, path: Path) -> ScenarioError:
@@ -148,7 +146,7 @@ def from_validation_error(exc: ValidationError, path: Path) -> ScenarioError:
     if key and "." in key and err["type"] in ("union_tag_invalid", "union_tag_not_found"):
         head, _, key = key.rpartition(".")  # the tag of the table named before it, e.g. [field] type
         table = ".".join(filter(None, [table, head]))
-    if key and "." in key and err["type"] in ("model_type", "dict_type") and key.split(".")[0] in _TABLES:
+    if key and "." in key and err["type"] in ("model_type", "dict_type") and key.split(".")[0] in _REG.tables:
         table = ".".join(filter(None, [table, *key.split(".")[:-1]]))
         key = key.split(".")[-1]
     return error(path, table, key, problem)
@@ -164,15 +162,13 @@ def _len(path: Path, table: str, key: str, v: np.ndarray | None, n: int) -> None
 
 def _shape_checks(path: Path, table: str, ob: Any, dims: int) -> None:
     shape = ob.shape
-    required = {"box": ("min", "max"), "sphere": ("center", "radius"),
-                "cylinder": ("center", "radius", "z_min", "z_max")}.get(shape, ())
-    allowed = set(required) | {"shape", "direction", "value"}
+    cls = _REG.tags[shape]  # the obstacle class of the shape (a region takes a box's, sphere's or cylinder's keys)
+    required = tuple(k for k, info in cls.model_fields.items() if info.is_required() and k != "shape")
+    allowed = set(cls.model_fields) | {"direction", "value"}
     for k in required:
         if getattr(ob, k, None) is None:
             raise error(path, table, k, "missing required key")
-    extra = {"image": {"threshold", "file", "z_min", "z_max"},
-             "map": {"file", "unknown", "z_min", "z_max", "resolution_map"}}.get(shape, set())
-    for k in ob.model_fields_set - allowed - extra:
+    for k in ob.model_fields_set - allowed:
         raise error(path, table, k, f"unknown key for shape {shape!r} (keys: {', '.join(sorted(required))})")
     if shape == "cylinder" and dims != 3:
         raise error(path, table, "shape", "a cylinder needs a 3-D world (use a sphere, a disk, in 2-D)")

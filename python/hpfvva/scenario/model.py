@@ -8,7 +8,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args, get_origin
 
 import numpy as np
 from pydantic import (
@@ -21,7 +21,8 @@ from pydantic import (
     WithJsonSchema,
     model_validator,
 )
-from pydantic_core import PydanticCustomError
+from pydantic.fields import FieldInfo
+from pydantic_core import PydanticCustomError, PydanticUndefined
 
 
 def _describe(value: Any) -> str:
@@ -70,6 +71,50 @@ Names = dict[str, float]  # inline tables of name = number (state, control, u_mi
 # Scenario and vehicle names name output folders and files: a safe file name, never a path.
 SAFE_NAME = r"^[A-Za-z0-9_][A-Za-z0-9._-]{0,63}$"
 FileName = Annotated[str, Field(pattern=SAFE_NAME)]
+
+
+def key(meaning: str, default: Any = PydanticUndefined, *, type: str | None = None, shown: str | None = None,
+        hpfvva: bool = False, core: str | None = None, unit: str | None = None, **kw: Any) -> Any:
+    """A scenario key's metadata, the one place it is written: `meaning` (docs/scenario.md and the JSON Schema's
+    description), `type` and `shown` (the type and default docs/scenario.md prints, where the schema's own would
+    not say it: vector lengths, defaults computed from other keys), `hpfvva` (an addition to the contract), `core`
+    (the name of the core setting it sets, where it differs: errors the core raises on it name this key), `unit`
+    (printed after a bound in messages)."""
+    extra = {name: value for name, value in (("x-type", type), ("x-default", shown), ("x-hpfvva", hpfvva or None),
+                                            ("x-core", core), ("x-unit", unit)) if value is not None}
+    return Field(default, description=meaning, json_schema_extra=extra or None, **kw)
+
+
+def extra(cls: type[BaseModel], name: str) -> dict[str, Any]:
+    """The x- metadata of a key (see `key`)."""
+    info = cls.model_fields[name].json_schema_extra
+    return dict(info) if isinstance(info, dict) else {}
+
+
+def bounds(cls: type[BaseModel], name: str) -> dict[str, float]:
+    """The numeric bounds (gt, ge, lt, le) declared on a key, through Optional, Annotated, list and dict."""
+    out: dict[str, float] = {}
+
+    def take(items: Any) -> None:
+        for m in items:
+            for b in ("gt", "ge", "lt", "le"):
+                if getattr(m, b, None) is not None and not isinstance(m, FieldInfo):
+                    out[b] = getattr(m, b)
+            if isinstance(m, FieldInfo):
+                take(m.metadata)
+
+    def walk(a: Any) -> None:
+        if get_origin(a) is Annotated:
+            take(get_args(a)[1:])
+        for x in get_args(a):
+            if not isinstance(x, (str, int, float, FieldInfo)):
+                walk(x)
+
+    info = cls.model_fields.get(name)
+    if info is not None:
+        take(info.metadata)
+        walk(info.annotation)
+    return out
 
 
 # The checks that span tables (load.check), run after every assignment inside a loaded scenario.
@@ -144,37 +189,41 @@ def _short(v: Any) -> str:
 
 
 class Box(Table):
-    shape: Literal["box"]
-    min: Vector
-    max: Vector
+    """axis-aligned box"""
+
+    shape: Literal["box"] = key("the shape")
+    min: Vector = key("the lower corner", type="dims numbers")
+    max: Vector = key("the upper corner; `max > min` on every axis", type="dims numbers")
 
 
 class Sphere(Table):
-    """A sphere (a disk when dims = 2)."""
+    """a ball, a disk when `dims = 2`"""
 
-    shape: Literal["sphere"]
-    center: Vector
-    radius: Positive
+    shape: Literal["sphere"] = key("the shape")
+    center: Vector = key("the centre", type="dims numbers")
+    radius: Positive = key("the radius")
 
 
 class Cylinder(Table):
-    """A vertical cylinder (3-D worlds)."""
+    """vertical cylinder (3-D worlds only)"""
 
-    shape: Literal["cylinder"]
-    center: Vector
-    radius: Positive
-    z_min: float
-    z_max: float
+    shape: Literal["cylinder"] = key("the shape")
+    center: Vector = key("the axis", type="[x, y]")
+    radius: Positive = key("the radius")
+    z_min: float = key("the bottom")
+    z_max: float = key("the top; `z_max > z_min`")
 
 
 class Image(Table):
-    """An occupancy image: pixels darker than threshold are obstacles; it spans the world's x-y box."""
+    """an occupancy map: a pixel whose grey level / 255 is below `threshold` is an obstacle; the image spans the
+    world's x-y box, row 0 at y = `upper`; each dark pixel is a closed square; in 3-D it is extruded between
+    `z_min` and `z_max`"""
 
-    shape: Literal["image"]
-    file: str
-    threshold: Annotated[float, Field(gt=0, le=1)] = 0.5
-    z_min: float | None = None
-    z_max: float | None = None
+    shape: Literal["image"] = key("the shape")
+    file: str = key("the image (PNG, PGM, ...)", type="file name")
+    threshold: Annotated[float, Field(gt=0, le=1)] = key("grey level / 255 below which a pixel is an obstacle", 0.5)
+    z_min: float | None = key("3-D worlds: the bottom", None, shown="the world's")
+    z_max: float | None = key("3-D worlds: the top", None, shown="the world's")
     _path: Path | None = PrivateAttr(default=None)
     _grey: np.ndarray | None = PrivateAttr(default=None)
     _occupied: np.ndarray | None = PrivateAttr(default=None)
@@ -190,15 +239,16 @@ class Image(Table):
 
 
 class Map(Table):
-    """An occupancy map made by another tool, placed by its own resolution and origin: a ROS map_server YAML, a
-    MovingAI .map or an OctoMap .bt (3-D). Cells the map marks unknown are obstacles unless unknown = "free"."""
+    """a map made by another tool, placed by its own resolution and origin: a ROS map_server `.yaml`, a MovingAI
+    `.map`, an OctoMap `.bt` (3-D); a grid node is an obstacle when any occupied (by default, or unknown) map cell
+    overlaps its cell ([maps.md](maps.md))"""
 
-    shape: Literal["map"]
-    file: str
-    unknown: Literal["obstacle", "free"] = "obstacle"
-    z_min: float | None = None
-    z_max: float | None = None
-    resolution_map: Positive | None = None  # MovingAI: the length of one map cell (default 1)
+    shape: Literal["map"] = key("the shape")
+    file: str = key("the map", type="file name")
+    unknown: Literal["obstacle", "free"] = key("what the map's unknown cells are", "obstacle")
+    z_min: float | None = key("a 2-D map in a 3-D world: the bottom", None, shown="the world's")
+    z_max: float | None = key("a 2-D map in a 3-D world: the top", None, shown="the world's")
+    resolution_map: Positive | None = key("MovingAI: the length of one map cell", None, shown="1")
     _path: Path | None = PrivateAttr(default=None)
     _data: Any = PrivateAttr(default=None)  # scenario.maps.MapData, read by the loader
     _key: Any = PrivateAttr(default=None)  # (file, resolution_map) it was read with
@@ -227,44 +277,58 @@ Shape = Annotated[Box | Sphere | Cylinder, Field(discriminator="shape")]
 class _Region(Table):
     """A region given as an obstacle shape: the keys of its shape are checked when the file is loaded."""
 
-    shape: Literal["box", "sphere", "cylinder"]
-    min: Vector | None = None
-    max: Vector | None = None
-    center: Vector | None = None
-    radius: Positive | None = None
-    z_min: float | None = None
-    z_max: float | None = None
+    shape: Literal["box", "sphere", "cylinder"] = key("`box`, `sphere` or `cylinder`, with that obstacle's keys")
+    min: Vector | None = key("box: the lower corner", None, type="dims numbers", shown="required (box)")
+    max: Vector | None = key("box: the upper corner", None, type="dims numbers", shown="required (box)")
+    center: Vector | None = key("sphere, cylinder: the centre (a cylinder's: [x, y])", None, type="dims numbers",
+                                shown="required (sphere, cylinder)")
+    radius: Positive | None = key("sphere, cylinder: the radius", None, shown="required (sphere, cylinder)")
+    z_min: float | None = key("cylinder: the bottom", None, shown="required (cylinder)")
+    z_max: float | None = key("cylinder: the top", None, shown="required (cylinder)")
 
 
 class DirectionalRegion(_Region):
     """A region Omega' of eq. (3) where motion along `direction` (Lambda) is preferred."""
 
-    direction: Vector
+    direction: Vector = key("Lambda, the preferred direction; not zero", type="dims numbers")
 
 
 class FitnessRegion(_Region):
     """A region of eq. (4) with fitness beta = value."""
 
-    value: Fraction
+    value: Fraction = key("beta inside the region; later regions win")
 
 
 class GeodeticOrigin(Table):
     """The geodetic position (WGS-84) of the world point (0, 0, 0); x east, y north, z up."""
 
-    lat: Annotated[float, Field(ge=-90, le=90)]
-    lon: Annotated[float, Field(ge=-180, le=180)]
-    alt: float = 0.0
+    lat: Annotated[float, Field(ge=-90, le=90)] = key("latitude", unit="degrees")
+    lon: Annotated[float, Field(ge=-180, le=180)] = key("longitude", unit="degrees")
+    alt: float = key("altitude (metres)", 0.0)
 
 
 class World(Table):
-    dims: Literal[2, 3]
-    lower: Vector | None = None  # None: the extent of the map obstacles (required without one)
-    upper: Vector | None = None
-    resolution: Positive
-    boundary: Literal["obstacle", "open"] | None = None  # None: the core's (obstacle)
-    margin: NonNegative | None = None
-    obstacles: list[Obstacle] = []
-    origin: GeodeticOrigin | None = None  # the geodetic position of the world point (0, 0, 0), for exports
+    dims: Literal[2, 3] = key("the world's dimension")
+    lower: Vector | None = key("the world box's lower corner", None, type="dims numbers",
+                               shown="required; with a `map` obstacle, the maps' extent")
+    upper: Vector | None = key("the world box's upper corner; `upper > lower` on every axis", None,
+                               type="dims numbers", shown="required; with a `map` obstacle, the maps' extent")
+    resolution: Positive = key(
+        "grid spacing h, the same on every axis; it must divide each extent into a whole number (at least 2) of "
+        "cells, so that the nodes `lower + i h` end exactly on `upper`. With a `map` obstacle it need not: `upper` "
+        "is rounded outward to whole cells from `lower`", core="spacing")
+    boundary: Literal["obstacle", "open"] | None = key(
+        'outer boundary at V = 1 (Dirichlet) or zero flux; `"open"` needs obstacles for a harmonic, directional or '
+        "drift field (without any, V = 1 nowhere and the field is constant: bad input), unless the vehicle avoids "
+        'others (they are its obstacles) or senses with `unknown = "obstacle"`', None)
+    margin: NonNegative | None = key(
+        "a node is an obstacle node when it lies closer than this to an obstacle; the default makes every cell whose "
+        "corners are all free disjoint from the obstacles as given", None, shown="`h * sqrt(dims) / 2`", hpfvva=True)
+    obstacles: list[Obstacle] = key("the obstacles (below)", [], type="array of tables", shown="none")
+    origin: GeodeticOrigin | None = key(
+        "the WGS-84 position of the world point (0, 0, 0), x east, y north, z up (`alt` in metres, default 0): for "
+        "`hpfvva export` ([export.md](export.md)); lat in [-90, 90], lon in [-180, 180]", None,
+        type="`{ lat, lon, alt }`")
     _auto: set = PrivateAttr(default_factory=set)  # lower, upper: filled in from the maps by the loader
 
     def __setattr__(self, name: str, value: Any) -> None:
@@ -277,22 +341,30 @@ class World(Table):
 
 
 class _FieldBase(Table):
-    speed: float = 1.0
-    altitude: float | None = None  # 2-D worlds (and orbit, spiral): the altitude held
-    altitude_gain: float = 1.0
+    speed: float = key("v_r, the commanded speed of the reference field", 1.0, type="number", core="airspeed")
+    altitude: float | None = key("2-D worlds (and orbit, spiral): the altitude held", None,
+                                 shown="the start altitude")
+    altitude_gain: float = key("on a 2-D world, the z part of the reference velocity is "
+                               "`altitude_gain * (altitude - z)`", 1.0)
 
 
 class _PlannedField(_FieldBase):
-    goal: Vector
-    goal_radius: Positive | None = None
-    slow_radius: NonNegative = 1.0
+    goal: Vector = key("the goal; must lie inside the world and outside every obstacle", type="dims numbers")
+    goal_radius: Positive | None = key("the goal region: nodes within this distance hold V = 0; the path stops on "
+                                       "entering it", None, shown="2 h")
+    slow_radius: NonNegative = key("speed ramp `min(1, d / slow_radius)` on the distance d to the goal (0: no ramp)",
+                                   1.0)
 
 
 class HarmonicField(_PlannedField):
     """Eq. (1): V = 1 on obstacles (and the outer boundary), V = 0 at the goal."""
 
-    type: Literal["harmonic"]
-    formulation: Literal["scaled", "direct"] | None = None  # None: the core's (scaled)
+    type: Literal["harmonic"] = key(
+        "`harmonic`, `drift` (wind-aware, [wind.md](wind.md#drift-aware-planning-field-type--drift)), `directional` "
+        "(eq. 3), `weighted` (eq. 4), `attractor`, `line`, `orbit`, `spiral`", type="string")
+    formulation: Literal["scaled", "direct"] | None = key(
+        "`scaled`: solve for 1 - V in extended-exponent arithmetic (robust on mazes); `direct`: eq. (1) as printed in "
+        "double precision, for comparison — it goes flat on mazes ([planner.md](planner.md))", None, hpfvva=True)
 
 
 class DriftField(_PlannedField):
@@ -301,28 +373,34 @@ class DriftField(_PlannedField):
     drift_gain = 0 is eq. (1) exactly. `speed` is the airspeed: the ground velocity asked for is the wind
     triangle's along the field's direction."""
 
-    type: Literal["drift"]
-    formulation: Literal["scaled"] | None = None  # eq. (1) as printed ("direct") has no drift variant
-    drift_gain: NonNegative | None = None  # None: the core's (2)
+    type: Literal["drift"] = key("`drift`")
+    formulation: Literal["scaled"] | None = key('only `"scaled"` (eq. (1) as printed has no drift variant)', None,
+                                                hpfvva=True)
+    drift_gain: NonNegative | None = key("the conductance's growth with the known wind along the motion; 0 is eq. (1) "
+                                         "exactly", None)
 
 
 class DirectionalField(_PlannedField):
     """Eq. (3): directional constraints in regions Omega'."""
 
-    type: Literal["directional"]
-    sigma_forward: Positive | None = None
-    sigma_backward: Positive | None = None
-    regions: Annotated[list[DirectionalRegion], Field(min_length=1)]
+    type: Literal["directional"] = key("`directional`")
+    sigma_forward: Positive | None = key("sigma_f, the conductivity where -grad V . Lambda > 0", None)
+    sigma_backward: Positive | None = key("sigma_b, elsewhere in the regions", None)
+    regions: Annotated[list[DirectionalRegion], Field(min_length=1)] = key(
+        "each a `box`, `sphere` or `cylinder` (the obstacle keys) with `direction` (world dims numbers, not zero)",
+        type="array of tables `[[field.regions]]`")
 
 
 class WeightedField(_PlannedField):
     """Eq. (4), the G-harmonic planner: div(beta grad V) = 0, V = 1 at the start, 0 at the goal."""
 
-    type: Literal["weighted"]
-    start_radius: Positive | None = None
-    fitness: str | None = None
-    default_fitness: Fraction = 1.0
-    fitness_regions: list[FitnessRegion] = []
+    type: Literal["weighted"] = key("`weighted`")
+    start_radius: Positive | None = key("the start region around the vehicle's position, V = 1", None, shown="2 h")
+    fitness: str | None = key("image: beta = grey level / 255 (bright = fit), spanning the world's x-y box, row 0 at "
+                              "y = upper", None, type="file name")
+    default_fitness: Fraction = key("beta where neither the image nor a region sets it", 1.0)
+    fitness_regions: list[FitnessRegion] = key("`box`, `sphere` or `cylinder` with `value` in [0, 1]; later ones win",
+                                               [], type="array of tables `[[field.fitness_regions]]`")
     _fitness_image: np.ndarray | None = PrivateAttr(default=None)
     _fitness_path: Path | None = PrivateAttr(default=None)
 
@@ -333,34 +411,36 @@ class WeightedField(_PlannedField):
 
 
 class AttractorField(_FieldBase):
-    type: Literal["attractor"]
-    target: Vector
-    slow_radius: NonNegative = 1.0
+    type: Literal["attractor"] = key("`attractor`")
+    target: Vector = key("the point attracted to", type="3 numbers")
+    slow_radius: NonNegative = key("speed ramp `min(1, d / slow_radius)` on the distance d to the target", 1.0)
 
 
 class LineField(_FieldBase):
-    type: Literal["line"]
-    point: Vector
-    direction: Vector
-    approach_angle: float = math.pi / 3
-    gain: NonNegative = 1.0
+    type: Literal["line"] = key("`line`")
+    point: Vector = key("a point of the line", type="3 numbers")
+    direction: Vector = key("the line's direction of travel; not zero", type="3 numbers")
+    approach_angle: float = key("the largest angle (radians) at which the field turns towards the line",
+                                math.pi / 3, shown="pi/3")
+    gain: NonNegative = key("how fast the approach angle grows with the distance to the line", 1.0)
 
 
 class OrbitField(_FieldBase):
-    type: Literal["orbit"]
-    center: Vector
-    radius: Positive
-    altitude: float
-    clockwise: bool = False
-    approach_angle: float = math.pi / 3
-    gain: NonNegative = 1.0
+    type: Literal["orbit"] = key("`orbit`", hpfvva=True)
+    center: Vector = key("the circle's centre", type="[x, y]")
+    radius: Positive = key("the circle's radius")
+    altitude: float = key("the altitude held")
+    clockwise: bool = key("the direction of the orbit seen from above", False)
+    approach_angle: float = key("the largest angle (radians) at which the field turns towards the circle",
+                                math.pi / 3, shown="pi/3")
+    gain: NonNegative = key("how fast the approach angle grows with the distance to the circle", 1.0)
 
 
 class SpiralField(_FieldBase):
-    type: Literal["spiral"]
-    center: Vector
-    altitude: float
-    spacing: Positive = 1.0
+    type: Literal["spiral"] = key("`spiral`")
+    center: Vector = key("the spiral's centre", type="[x, y]")
+    altitude: float = key("the altitude held")
+    spacing: Positive = key("the distance between the spiral's turns", 1.0)
 
 
 FieldSpec = Annotated[HarmonicField | DriftField | DirectionalField | WeightedField | AttractorField | LineField
@@ -372,43 +452,58 @@ PLANNER_FIELDS = ("harmonic", "drift", "directional", "weighted")
 
 
 class Controller(Table):
-    k_u: Positive | None = None  # K_u of eq. (14)
-    k_lambda: Positive | None = None  # K_lambda of eq. (14)
-    u_min: Names = {}
-    u_max: Names = {}
-    barrier_gain: Positive | None = None  # K of eq. (17); None: chosen and reported
-    # lambda_r_dot += J_lambda^+ (dP_r_dot/dP) G (docs/controller.md); None: the core's default (off, eq. (14))
-    feed_forward: bool | None = None
-    # contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known wind; None: the core's default (true)
-    wind_compensation: bool | None = None
-    # eq. (10)'s angle columns at the speed sqrt(v^2 + turn_speed^2), so the heading turns at rest
-    # (docs/controller.md, "Turning from rest"); None: the core's default (0, eq. (10) as printed)
-    turn_speed: NonNegative | None = None
+    k_u: Positive | None = key("K_u of eq. (14)", None)
+    k_lambda: Positive | None = key("K_lambda of eq. (14)", None)
+    u_min: Names = key("the box of eq. (16), enforced by the barrier; `u_min <= u_max`", {},
+                       type="table of control = number", shown="unbounded")
+    u_max: Names = key("the box of eq. (16)", {}, type="table of control = number", shown="unbounded")
+    barrier_gain: Positive | None = key("K of eq. (17), checked against eq. (45) and reported", None, shown="chosen")
+    feed_forward: bool | None = key(
+        "add J_lambda^+ dP_r_dot/dt to eq. (10), removing the steady lag on curved fields; needed for a tight loiter "
+        "([controller.md](controller.md#feed-forward-of-the-reference-controller-feed_forward))", None)
+    wind_compensation: bool | None = key(
+        "with `[wind]`: eq. (14) enforces G + w = P_r_dot with the known (mean and spatial) wind; `false`: the "
+        "paper's eq. (14), blind to the wind ([wind.md](wind.md#compensation-controller-wind_compensation))", None)
+    turn_speed: NonNegative | None = key(
+        "eq. (10)'s J_lambda columns other than the speed's taken at the speed sqrt(v^2 + turn_speed^2), so the "
+        "heading turns towards the reference at rest; 0: eq. (10) as printed "
+        "([controller.md](controller.md#turning-from-rest-controller-turn_speed))", None)
 
 
 class Vehicle(Table):
-    model: str
-    position: Vector
-    state: Names = {}
-    control: Names = {}
-    params: dict[str, Param] = {}
+    model: str = key("`fixed_wing`, `fixed_wing_aero` or `spherical` (`hpfvva models`); an unknown one is bad input "
+                     "that lists the known ones")
+    position: Vector = key("initial P; for planning, the start (its first `dims` entries); must lie inside the world "
+                           "and outside every obstacle", type="3 numbers", core="start")
+    state: Names = key("initial lambda by the model's state names (an unknown name is bad input); fixed-wing models "
+                       "need v > 0 and |gamma| < pi/2", {}, type="table of name = number", shown="missing names are 0",
+                       core="local_state")
+    control: Names = key("initial u by control name; must lie within the bounds", {},
+                         type="table of name = number", shown="missing names are 0")
+    params: dict[str, Param] = key(
+        "model parameters by name; `actuation` (spherical) is a 3 x m matrix, a list of 3 rows; the fixed-wing "
+        "models' `v_min` (stall speed, default 0.3; 0: none) and `loiter_radius` (default half of `goal_tolerance`) "
+        "([controller.md](controller.md#vehicles-that-cannot-hover-stall-speed-and-loiter))", {}, type="table",
+        shown="the model's defaults")
 
 
 class FleetVehicle(Vehicle):
     """One of [[vehicles]]: a vehicle with its own field and controller."""
 
-    name: FileName
-    radius: Positive = 0.5
-    avoid: bool = False
-    replan_rate: Positive = 5.0
-    field: FieldSpec
-    controller: Controller = Controller()
+    name: FileName = key("required, unique; it names `trajectory-<name>.csv`", type="safe file name")
+    radius: Positive = key("its size as an obstacle for the others", 0.5)
+    avoid: bool = key("true needs a harmonic field, replanned around the others", False)
+    replan_rate: Positive = key("Hz: how often an avoiding vehicle's field is replanned", 5.0)
+    field: FieldSpec = key("its field, the `[field]` keys", type="table `[vehicles.field]`")
+    controller: Controller = key("its controller, the `[controller]` keys", Controller(),
+                                 type="table `[vehicles.controller]`", shown="the core's")
 
 
 class Noise(Table):
-    std: dict[str, NonNegative]
-    seed: int | None = None
-    rate: Positive | None = None
+    std: dict[str, NonNegative] = key("sigma by control name", type="table of control = number >= 0")
+    seed: int | None = key("the noise's seed (a fleet's vehicle i: seed + 7919 i); `hpfvva sweep --seeds` sets it",
+                           None)
+    rate: Positive | None = key("Hz: each draw is held for 1/rate", None)
 
 
 class WindData:
@@ -424,12 +519,16 @@ class WindData:
 class Wind(Table):
     """Contract v2, "Wind": the air every vehicle moves in, P' = G(lambda) + w(P, t)."""
 
-    mean: Vector | None = None  # world frame, 3 entries; None: zero
-    file: str | None = None  # npz: lower, upper, spacing, wx, wy, wz (node-centred)
-    turbulence: Literal["dryden"] | None = None
-    intensity: NonNegative | None = None  # the gusts' standard deviation (required with turbulence)
-    length_scale: Positive | None = None  # None: the core's (20)
-    seed: int | None = None  # None: the core's (1)
+    mean: Vector | None = key("a constant wind, world frame", None, type="3 numbers", shown="`[0, 0, 0]`")
+    file: str | None = key(
+        "`.npz` with `lower`, `upper` (2 or 3 entries), `spacing` (a number or one per axis), `wx`, `wy`, `wz` "
+        "(node-centred, x first); Catmull-Rom interpolated; with a `[world]` its box must cover the world", None,
+        type="file name")
+    turbulence: Literal["dryden"] | None = key("MIL-F-8785C Dryden gusts on top, unknown to the controller", None)
+    intensity: NonNegative | None = key("sigma of every gust component", None, shown="required with `turbulence`")
+    length_scale: Positive | None = key("L of the Dryden forms (time scale L / speed)", None)
+    seed: int | None = key("the gusts' seed (a fleet's vehicle i: seed + 7919 i); `hpfvva sweep --seeds` sets it",
+                           None)
     _path: Path | None = PrivateAttr(default=None)
     _data: WindData | None = PrivateAttr(default=None)
 
@@ -443,38 +542,52 @@ class Sensing(Table):
     """Contract v2, "Unknown environments, local sensing": the vehicle sees the world's obstacles only within
     `range` (line of sight on the planner's grid) and plans on what it has seen, replanned at `rate`."""
 
-    range: Positive | None = None  # None: the core's SensorSettings (2)
-    rate: Positive = 5.0  # Hz
-    fov: Annotated[float, Field(gt=0, le=360)] | None = None  # degrees, centred on the flight direction; None: 360
-    unknown: Literal["free", "obstacle"] = "free"
-    share: bool = False  # several vehicles: one map of what any of them has seen (hpfvva)
+    range: Positive | None = key("the vehicle sees obstacles within this distance (line of sight on the planner's "
+                                 "grid)", None)
+    rate: Positive = key("Hz: how often what it has seen updates its map and its field", 5.0)
+    fov: Annotated[float, Field(gt=0, le=360)] | None = key("degrees, centred on the direction of flight", None,
+                                                            unit="degrees")
+    unknown: Literal["free", "obstacle"] = key(
+        'how the planner treats space not yet seen; `[world] boundary = "open"` needs `"obstacle"` (with `"free"`, '
+        "eq. (1) has V = 1 nowhere until something is seen: bad input, [sensing.md](sensing.md))", "free")
+    share: bool = key("several vehicles: one map of what any of them has seen", False, hpfvva=True)
 
 
 class Simulation(Table):
-    t_end: Positive | None = None
-    output_dt: Positive | None = None
-    rtol: Positive | None = None
-    atol: Positive | None = None
-    goal_tolerance: Positive = 0.05
-    noise: Noise | None = None
-    jacobian: Literal["difference", "exact"] | None = None  # None: the core's (difference quotients)
-    stop_on_arrival: bool = False  # end the run at arrival_time (several vehicles: when every one has arrived)
+    t_end: Positive | None = key("the run's end time", None)
+    output_dt: Positive | None = key("spacing of the rows of trajectory.csv", None)
+    rtol: Positive | None = key("CVODE's relative tolerance", None)
+    atol: Positive | None = key("CVODE's absolute tolerance", None)
+    goal_tolerance: Positive = key("`converged` when the final distance is at most this; `arrival_time` is the first "
+                                   "time within it", 0.05)
+    noise: Noise | None = key("additive Gaussian control noise, held for 1/rate (`[simulation.noise]`, below)", None,
+                              type="`{ std = { control = sigma, ... }, seed, rate }`")
+    jacobian: Literal["difference", "exact"] | None = key(
+        "the Jacobian in CVODE's Newton matrix: its difference quotients, or the exact Jacobian of the whole "
+        "right-hand side ([controller.md](controller.md#integration))", None, hpfvva=True)
+    stop_on_arrival: bool = key("end the run at `arrival_time` (several vehicles: when every one has arrived) "
+                                "([controller.md](controller.md#outputs))", False)
 
 
 class Expect(Table):
-    status: str | list[str] | None = None
-    final_distance_max: float | None = None
-    final_distance_min: float | None = None
-    max_abs_control_max: float | None = None
-    min_separation_min: float | None = None
-    min_clearance_min: float | None = None
-    flat_cells_max: float | None = None
-    path_length_max: float | None = None
-    kinematic_deviation_max_max: float | None = None
-    kinematic_deviation_mean_max: float | None = None
-    kinematic_deviation_max_min: float | None = None
-    arrival_time_max: float | None = None  # the run arrives (arrival_time not null) by this time
-    control_effort_max: float | None = None
+    """Checked by `--check` (exit 1 on a miss, one line per entry)."""
+
+    status: str | list[str] | None = key("the status equals it (a string, or a list of accepted strings)", None)
+    final_distance_max: float | None = key("`final_distance <= value`", None)
+    final_distance_min: float | None = key("`final_distance >= value`", None, hpfvva=True)
+    max_abs_control_max: float | None = key("the largest |u| over every control and row is `<= value`", None)
+    min_separation_min: float | None = key("several vehicles: the smallest distance between two vehicles is at least "
+                                           "this", None)
+    min_clearance_min: float | None = key("`min_clearance >= value`", None, hpfvva=True)
+    flat_cells_max: float | None = key("planner figure (`hpfvva plan`): `flat_cells <= value`", None, hpfvva=True)
+    path_length_max: float | None = key("planner figure (`hpfvva plan`): `path_length <= value`", None, hpfvva=True)
+    kinematic_deviation_max_max: float | None = key(
+        "`field.kinematic_deviation.max <= value` (the largest distance of the trajectory from the kinematic path, "
+        "proposition 3)", None, hpfvva=True)
+    kinematic_deviation_mean_max: float | None = key("`field.kinematic_deviation.mean <= value`", None, hpfvva=True)
+    kinematic_deviation_max_min: float | None = key("`field.kinematic_deviation.max >= value`", None, hpfvva=True)
+    arrival_time_max: float | None = key("the run arrived (`arrival_time` not null) by this time", None, hpfvva=True)
+    control_effort_max: float | None = key("`control_effort <= value`", None, hpfvva=True)
 
     def entries(self) -> dict[str, Any]:
         """The entries given, status as a list."""
@@ -482,6 +595,51 @@ class Expect(Table):
         if isinstance(out.get("status"), str):
             out["status"] = [out["status"]]
         return out
+
+
+def _table_classes(annotation: Any) -> list[type[Table]]:
+    """The Table classes an annotation holds, through Optional, Annotated, list and unions."""
+    if isinstance(annotation, type) and issubclass(annotation, Table):
+        return [annotation]
+    return [c for a in get_args(annotation) for c in _table_classes(a)]
+
+
+class Registry:
+    """The tables of the scenario format, read from the models (the one place they are declared): the keys that
+    hold sub-tables, the class of each (None for a tagged union), the class of each tag value, and where each array
+    of tables is written in TOML."""
+
+    def __init__(self, root: type[Table]):
+        self.tables: dict[str, type[Table] | None] = {}
+        self.tags: dict[str, type[Table]] = {}
+        self.arrays: dict[str, str] = {}
+        self.owner: dict[type[Table], str] = {}  # the top-level key a class is the table of (world, field, ...)
+        seen: set[type] = set()
+
+        def visit(cls: type[Table], path: str, top: str | None) -> None:
+            if cls in seen:
+                return
+            seen.add(cls)
+            for name, info in cls.model_fields.items():
+                classes = _table_classes(info.annotation)
+                if not classes:
+                    continue
+                one = classes[0] if len(classes) == 1 else None
+                if self.tables.setdefault(name, one) is not one:
+                    raise TypeError(f"scenario key {name!r} holds different tables in different places")
+                if len(classes) > 1:
+                    for c in classes:
+                        tag = next(f for f in ("shape", "type") if f in c.model_fields)
+                        for value in get_args(c.model_fields[tag].annotation):
+                            self.tags[value] = c
+                where = f"{path}.{name}" if path else name
+                if get_origin(info.annotation) is list or "list[" in repr(info.annotation):
+                    self.arrays.setdefault(name, where)
+                for c in classes:
+                    self.owner.setdefault(c, top or name)
+                    visit(c, where, top or name)
+
+        visit(root, "", None)
 
 
 class Flight:
@@ -516,25 +674,38 @@ class Flight:
 class Solver(Table):
     """Contract v2: the linear solver of the planner's boundary-value problem."""
 
-    method: Literal["auto", "direct", "multigrid"] = "auto"
-    tolerance: Annotated[float, Field(gt=0, lt=1e-3)] | None = None  # multigrid's relative residual
+    method: Literal["auto", "direct", "multigrid"] = key(
+        "the planner's linear solver: CHOLMOD, or HYPRE PFMG-preconditioned CG (eq. (1), (3) and (4), and the replans "
+        "of avoiding vehicles; split over the ranks under `mpiexec -n N`); `auto` picks multigrid for 3-D problems "
+        "above 150,000 unknowns (2-D: 250,000) ([planner.md](planner.md#the-linear-solver-direct-or-multigrid-solver))",
+        "auto")
+    tolerance: Annotated[float, Field(gt=0, lt=1e-3)] | None = key("multigrid: the relative residual of the CG "
+                                                                   "iteration", None)
 
 
 class Scenario(Table):
     """A whole scenario file. `path` (not a key) is the file it was read from."""
 
-    name: FileName | None = None
-    command: Literal["run", "plan"] = "run"
-    world: World | None = None
-    vehicle: Vehicle | None = None
-    field: FieldSpec | None = None
-    controller: Controller | None = None
-    vehicles: Annotated[list[FleetVehicle], Field(min_length=1)] | None = None
-    simulation: Simulation = Simulation()
-    solver: Solver = Solver()
-    wind: Wind | None = None
-    sensing: Sensing | None = None
-    expect: Expect = Expect()
+    name: FileName | None = key(
+        "names the output folder `results/<name>/`; letters, digits, `.`, `_`, `-`, 1 to 64 characters, not starting "
+        "with `.` or `-` (a path is bad input)", None, type="safe file name",
+        shown="the file's stem (other characters than letters, digits, `.`, `_`, `-` made `_`)")
+    command: Literal["run", "plan"] = key("what `hpfvva batch` does with the file", "run", hpfvva=True)
+    world: World | None = key("the world and its obstacles", None, type="table", shown="required by planned fields")
+    vehicle: Vehicle | None = key("the vehicle (one vehicle)", None, type="table",
+                                  shown="required without `[[vehicles]]`")
+    field: FieldSpec | None = key("its reference field", None, type="table", shown="required without `[[vehicles]]`")
+    controller: Controller | None = key("its controller", None, type="table", shown="the core's")
+    vehicles: Annotated[list[FleetVehicle], Field(min_length=1)] | None = key(
+        "several vehicles, each with its field and controller, instead of `[vehicle]`, `[field]`, `[controller]`",
+        None, type="array of tables", shown="none")
+    simulation: Simulation = key("the run's times, tolerances and noise", Simulation(), type="table",
+                                 shown="the core's")
+    solver: Solver = key("the planner's linear solver", Solver(), type="table", shown="`auto`")
+    wind: Wind | None = key("the air the vehicles fly in", None, type="table", shown="still air")
+    sensing: Sensing | None = key("local sensing: the vehicles plan on what they have seen", None, type="table",
+                                  shown="the whole map known")
+    expect: Expect = key("what `--check` checks", Expect(), type="table", shown="nothing")
     _path: Path = PrivateAttr(default=Path("scenario.toml"))
 
     @model_validator(mode="after")
@@ -573,3 +744,6 @@ class Scenario(Table):
         return f"Scenario({self.title!r}, {world}, {n} vehicle{'s' if n != 1 else ''}, field {'/'.join(kinds)})"
 
     __str__ = __repr__
+
+
+REGISTRY = Registry(Scenario)
