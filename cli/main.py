@@ -324,8 +324,10 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
     _warn(s)
     if s.get("barrier"):
         b = s["barrier"]
-        click.echo(f"  barrier: K = {b['barrier_gain']:.3g}, max |Q| = {b['max_abs_Q']:.3g}, "
-                   f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}")
+        how = "given" if not b["barrier_gain_chosen"] else "chosen after the run"
+        click.echo(f"  barrier: K = {b['barrier_gain']:.3g} ({how}), largest |Q| met in this run {b['max_abs_Q']:.3g}, "
+                   f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}; {b['switches']} holds and "
+                   f"releases, held inward {b['held_inward_seconds']:.3g} s")
     if s.get("min_separation") is not None:
         def replans(v: dict) -> str:
             how = (f"multigrid, {v['iterations'] / max(v['replans'], 1):.1f} CG iterations each"

@@ -1,5 +1,6 @@
 """Each figure group of the paper's section VI flown with the gains and initial state the paper prints, beside
-the bundled scenario (which docs/paper.md explains). Prints one Markdown table row per group.
+the bundled scenario (which docs/paper.md explains). Prints one Markdown table row per group. The printed runs use
+eq. (10) and (14) as printed: no feed-forward, turn_speed 0.
 
     python tools/printed_gains.py
 """
@@ -65,6 +66,7 @@ def main() -> None:
                 flight.controller.k_u, flight.controller.k_lambda = ku, kl
             if flight.controller.feed_forward is not None:
                 flight.controller.feed_forward = False
+            flight.controller.turn_speed = 0.0  # eq. (10) as printed (the default lifts a vehicle that can rest)
             if state is not None:
                 flight.vehicle.state = dict(state)
         f0 = base.flights[0]

@@ -112,9 +112,13 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("noise_rate", &SimulationSettings::noise_rate)
       .def_readwrite("max_steps", &SimulationSettings::max_steps)
       .def_readwrite("max_events", &SimulationSettings::max_events)
+      .def_readwrite("max_step", &SimulationSettings::max_step)
       .def_readwrite("compiled_kernels", &SimulationSettings::compiled_kernels)
       .def_readwrite("exact_jacobian", &SimulationSettings::exact_jacobian)
       .def_readwrite("arrival_distance", &SimulationSettings::arrival_distance)
+      .def_readwrite("world_lower", &SimulationSettings::world_lower)
+      .def_readwrite("world_upper", &SimulationSettings::world_upper)
+      .def_readwrite("max_speed", &SimulationSettings::max_speed)
       .def_property(
           "wind", [](const SimulationSettings& s) { return std::const_pointer_cast<WindField>(s.wind); },
           [](SimulationSettings& s, std::shared_ptr<WindField> w) { s.wind = std::move(w); },
@@ -123,7 +127,9 @@ void bind_settings_and_results(py::module_& m) {
   py::enum_<SimulationEnd>(m, "SimulationEnd")
       .value("completed", SimulationEnd::completed)
       .value("failed", SimulationEnd::failed)
-      .value("collided", SimulationEnd::collided);
+      .value("collided", SimulationEnd::collided)
+      .value("left_world", SimulationEnd::left_world)
+      .value("diverged", SimulationEnd::diverged);
   py::class_<IntegratorStats>(m, "IntegratorStats")
       .def_readonly("steps", &IntegratorStats::steps)
       .def_readonly("rhs_evals", &IntegratorStats::rhs_evals)
@@ -138,13 +144,18 @@ void bind_settings_and_results(py::module_& m) {
       .def_readonly("max_abs_q", &BarrierReport::max_abs_q)
       .def_readonly("max_abs_q_bounded", &BarrierReport::max_abs_q_bounded)
       .def_readonly("gain", &BarrierReport::gain)
-      .def_readonly("condition_held", &BarrierReport::condition_held);
+      .def_readonly("condition_held", &BarrierReport::condition_held)
+      .def_readonly("switches", &BarrierReport::switches)
+      .def_readonly("held_inward_seconds", &BarrierReport::held_inward_seconds)
+      .def_readonly("gain_given", &BarrierReport::gain_given);
   py::class_<SimulationResult>(m, "SimulationResult")
       .def_readonly("t", &SimulationResult::t)
       .def_readonly("rows", &SimulationResult::rows)
       .def_readonly("noise", &SimulationResult::noise,
                     "With noise: n at each row (the actuators get u + n); else 0 x 0.")
       .def_readonly("wind", &SimulationResult::wind, "With wind: w(P, t) at each row, gusts included; else 0 x 0.")
+      .def_readonly("reference", &SimulationResult::reference,
+                    "The field's P_r_dot(P) at each row (before wind compensation and the stall floor).")
       .def_readonly("e_lambda", &SimulationResult::e_lambda)
       .def_readonly("e_p", &SimulationResult::e_p)
       .def_readonly("distance", &SimulationResult::distance)
@@ -156,6 +167,7 @@ void bind_settings_and_results(py::module_& m) {
       .def_readonly("integrator", &SimulationResult::integrator)
       .def_readonly("barrier", &SimulationResult::barrier)
       .def_readonly("min_clearance", &SimulationResult::min_clearance)
+      .def_readonly("collided_obstacle", &SimulationResult::collided_obstacle)
       .def("__repr__", [](const SimulationResult& r) {
         return std::string("<SimulationResult ") + to_string(r.end) + ", t_final " + std::to_string(r.t_final) + ", " +
                std::to_string(r.t.size()) + " rows>";
@@ -187,7 +199,13 @@ void bind_integration(py::module_& m) {
       .def_property_readonly("time", &Stepper::time)
       .def_property_readonly("min_distance", &Stepper::min_distance)
       .def_property_readonly("ended", &Stepper::ended)
+      .def_property_readonly("end", &Stepper::end, "How the run ended (completed while it is still going).")
       .def_property_readonly("state", &Stepper::state)
+      .def("end_at", &Stepper::end_at, py::arg("t"), py::arg("end"), py::arg("message"),
+           "End the run at t (rows after it dropped) with this end and message; whether it was still going.")
+      .def_property_readonly("n_rows", &Stepper::n_rows)
+      .def("positions_from", &Stepper::positions_from, py::arg("start"), "Positions (N x 3) of rows from `start` on.")
+      .def("times_from", &Stepper::times_from, py::arg("start"))
       .def("result", &Stepper::result);
 
   m.def(
@@ -202,6 +220,12 @@ void bind_integration(py::module_& m) {
       py::arg("model"), py::arg("field"), py::arg("obstacles"), py::arg("position"), py::arg("local_state"),
       py::arg("control"), py::arg("controller"), py::arg("simulation"),
       "Integrate the VVA system of eq. (14)-(18) with CVODE to t_end; rows hold P, lambda, u, P_r_dot.");
+  m.def(
+      "default_turn_speed",
+      [](std::shared_ptr<VehicleModel> model, double k_lambda) { return default_turn_speed(*model, k_lambda); },
+      py::arg("model"), py::arg("k_lambda"),
+      "The turn_speed a scenario gets when it gives none: 1.5 / K_lambda for a model that can rest, else 0.");
+  m.attr("REST_TURN_GAIN") = kRestTurnGain;
   m.def(
       "attractor_rate",
       [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const ControllerSettings& c,

@@ -30,6 +30,8 @@ void bind_models(py::module_& m) {
       .def("regularity", &VehicleModel::regularity, py::arg("local_state"))
       .def_property_readonly("regularity_names", &VehicleModel::regularity_names)
       .def_property_readonly("stall_speed", &VehicleModel::stall_speed, "params.v_min (0: the vehicle can hover)")
+      .def_property_readonly("speed_index", &VehicleModel::speed_index,
+                             "The index of the signed speed state v in lambda (-1: the model has none)")
       .def_property_readonly("loiter_radius", &VehicleModel::loiter_radius,
                              "params.loiter_radius (0: half of goal_tolerance)")
       .def_property_readonly("regularity_states", &VehicleModel::regularity_states,

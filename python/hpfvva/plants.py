@@ -42,6 +42,19 @@ class Plant(Protocol):
 
     def result(self) -> Any: ...
 
+    # What the loop needs to end a run at a collision found on the output rows (contract v3: held there).
+    @property
+    def end(self) -> str: ...  # "completed" while the run is going
+
+    @property
+    def n_rows(self) -> int: ...
+
+    def positions_from(self, start: int) -> np.ndarray: ...  # N x 3
+
+    def times_from(self, start: int) -> np.ndarray: ...
+
+    def end_at(self, t: float, end: str, message: str) -> bool: ...
+
 
 class ModelPlant:
     """The controller's own model as the plant: the core's CVODE Stepper on eq. (5) with (14)-(18)."""
@@ -72,6 +85,23 @@ class ModelPlant:
     def result(self) -> Any:
         return self.stepper.result()
 
+    @property
+    def end(self) -> str:
+        return self.stepper.end.name
+
+    @property
+    def n_rows(self) -> int:
+        return self.stepper.n_rows
+
+    def positions_from(self, start: int) -> np.ndarray:
+        return np.asarray(self.stepper.positions_from(start))
+
+    def times_from(self, start: int) -> np.ndarray:
+        return np.asarray(self.stepper.times_from(start))
+
+    def end_at(self, t: float, end: str, message: str) -> bool:
+        return self.stepper.end_at(t, getattr(_core.control.SimulationEnd, end), message)
+
 
 class ExternalPlant(Protocol):
     """A plant stepped from outside: a simulator that holds its own state."""
@@ -96,6 +126,7 @@ class SampledController:
         self.switches = 0
         self.bounded = np.isfinite(self.u_min) | np.isfinite(self.u_max)
         self.max_abs_q_bounded = 0.0  # the largest |Q| of a bounded control met (Q = u' / K_u)
+        self.held_inward_seconds = 0.0  # command periods with a control held while its Q points inward
 
     def step(self, t: float, position: np.ndarray, lam: np.ndarray, dt: float) -> np.ndarray:
         y = np.concatenate([position, lam, self.u])
@@ -119,6 +150,8 @@ class SampledController:
             elif u[k] <= self.u_min[k] and self.held[k] == 0:
                 u[k], self.held[k] = self.u_min[k], -1
                 self.switches += 1
+        if np.any(self.held * rate < 0):  # never, when the release above is right: measured, not assumed
+            self.held_inward_seconds += dt
         self.u = u
         return self.u.copy()
 
@@ -128,8 +161,12 @@ class SampledPlant:
     command times that fall on it)."""
 
     def __init__(self, plant: ExternalPlant, controller: SampledController, rate: float, t_end: float,
-                 output_dt: float, reference: Any, model: Any):
+                 output_dt: float, reference: Any, model: Any, limits: Any = None):
+        """limits: SimulationSettings whose world_lower, world_upper and max_speed end the run left_world or
+        diverged, tested on the plant's measured position and speed (contract v3)."""
         self.plant, self.controller, self.rate = plant, controller, float(rate)
+        self.limits = limits
+        self._end, self._message = "completed", ""
         self.t_end, self.output_dt = t_end, output_dt
         self.reference, self.model = reference, model
         self.t = 0.0
@@ -149,8 +186,51 @@ class SampledPlant:
 
     @property
     def state(self) -> np.ndarray:
+        if self._end != "completed":
+            return self._rows[-1][: -3].copy()  # held where the run ended
         p, lam = self.plant.measure()
         return np.concatenate([p, lam, self.controller.u])
+
+    @property
+    def end(self) -> str:
+        return self._end
+
+    @property
+    def n_rows(self) -> int:
+        return len(self._t)
+
+    def positions_from(self, start: int) -> np.ndarray:
+        return np.array([r[:3] for r in self._rows[start:]]).reshape(-1, 3)
+
+    def times_from(self, start: int) -> np.ndarray:
+        return np.asarray(self._t[start:], dtype=float)
+
+    def end_at(self, t: float, end: str, message: str) -> bool:
+        going = not self._ended
+        while len(self._t) > 1 and self._t[-1] > t + 1e-12 * max(1.0, t):
+            self._t.pop()
+            self._rows.pop()
+        self._end, self._message, self._ended = end, message, True
+        return going
+
+    def _beyond(self) -> str | None:
+        """The limit the plant's measured state is past (contract v3), as the run's message; None inside."""
+        if self.limits is None:
+            return None
+        p, lam = self.plant.measure()
+        p = np.asarray(p, dtype=float)
+        lo, hi = np.asarray(self.limits.world_lower), np.asarray(self.limits.world_upper)
+        where = f"at t = {self.t:g}, P = ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g})"
+        for k in range(3):
+            if p[k] < lo[k] or p[k] > hi[k]:
+                self._end = "left_world"
+                bound = f"{'xyz'[k]} {'<' if p[k] < lo[k] else '>'} {lo[k] if p[k] < lo[k] else hi[k]:g}"
+                return f"left the world's box ({bound}) {where}"
+        speed = float(np.linalg.norm(self.model.global_velocity(np.asarray(lam, dtype=float))))
+        if speed > self.limits.max_speed:
+            self._end = "diverged"
+            return f"speed above {self.limits.max_speed:g} (max_speed_factor x the largest reference speed) {where}"
+        return None
 
     @property
     def ended(self) -> bool:
@@ -177,6 +257,12 @@ class SampledPlant:
             self._steps += 1
             if self._steps % per_row == 0 or self.t >= self.t_end - 1e-12:
                 self._record()
+            why = self._beyond()
+            if why is not None:
+                if self._t[-1] < self.t:
+                    self._record()
+                self._message, self._ended = why, True
+                return
         if self.t >= self.t_end - 1e-12:
             self._ended = True
 
@@ -189,10 +275,12 @@ class SampledPlant:
         lam = rows[:, 3:3 + n]
         g = np.array([self.model.global_velocity(x) for x in lam])
         e_lam = 0.5 * np.sum((g - rows[:, -3:]) ** 2, axis=1)
+        ref = rows[:, -3:]  # a sampled plant's command is the field's reference (no stall floor)
         return SimulationResult(t=_array(t), rows=_array(rows), distance=_array(dist), arrival_distance=_array(arrival),
                                 e_lambda=_array(e_lam), e_p=_array(np.zeros(len(t))), noise=_array(np.zeros((0, 0))),
-                                wind=_array(np.zeros((0, 0))), end="completed", message="", t_final=float(t[-1]),
-                                arrived=False, min_clearance=float("inf"),
+                                wind=_array(np.zeros((0, 0))), reference=_array(ref), end=self._end,
+                                message=self._message, t_final=float(t[-1]), arrived=False,
+                                min_clearance=float("inf"), collided_obstacle=-1,
                                 integrator=IntegratorStats(steps=self._steps, rhs_evals=0, jac_evals=0,
                                                            jac_rhs_evals=0, nonlinear_iterations=0,
                                                            error_test_fails=0, reinits=0, wall_seconds=0.0),
@@ -200,7 +288,10 @@ class SampledPlant:
                                 # hold has no gain K, so none is claimed (gain 0, condition_held False).
                                 barrier=Barrier(gain=0.0, max_abs_q=0.0,
                                                 max_abs_q_bounded=float(self.controller.max_abs_q_bounded),
-                                                events=int(self.controller.switches), condition_held=False))
+                                                events=int(self.controller.switches), condition_held=False,
+                                                switches=int(self.controller.switches),
+                                                held_inward_seconds=float(self.controller.held_inward_seconds),
+                                                gain_given=False))
 
 
 __all__ = ["ExternalPlant", "ModelPlant", "Plant", "SampledController", "SampledPlant"]

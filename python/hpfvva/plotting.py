@@ -345,6 +345,7 @@ def run_figures(result):
             _potential_panel(ax, plan, f.log_attraction, f.kind, coords[0], coords[1],
                              "dynamic (solid) and kinematic (eq. 2) paths", stream=False)
             ax.plot(p[:, 0], p[:, 1], color="deepskyblue", lw=1.8, zorder=6, label="trajectory (dynamic)")
+            _world_box(ax, sc.world, p)
             wind_arrows(ax, run)
             dev = run.summary_fields.get("field", {}).get("kinematic_deviation") if run.summary_fields else None
             if dev:
@@ -411,6 +412,19 @@ def run_figures(result):
     return figs
 
 
+def _world_box(ax, world, p: np.ndarray) -> None:
+    """The world's box drawn, and the limits widened to the whole trajectory (a vehicle that left the world is
+    seen leaving it)."""
+    lo, hi = np.asarray(world.lower[:2], dtype=float), np.asarray(world.upper[:2], dtype=float)
+    ax.add_patch(patches.Rectangle(lo, *(hi - lo), fill=False, ls="--", ec="black", lw=1.2, zorder=7,
+                                   label="world box"))
+    a, b = np.minimum(lo, p[:, :2].min(axis=0)), np.maximum(hi, p[:, :2].max(axis=0))
+    if np.any(a < lo) or np.any(b > hi):
+        pad = 0.03 * float(max(b - a))
+        ax.set_xlim(a[0] - pad, b[0] + pad)
+        ax.set_ylim(a[1] - pad, b[1] + pad)
+
+
 def wind_arrows(ax, run, z: float | None = None) -> None:
     """The known wind on a top view: a coarse lattice of arrows over the axes' extent where it varies in space, one
     arrow in the corner for a uniform mean; labelled with the largest speed."""
@@ -465,6 +479,11 @@ def _projections(run, title: str, target) -> object:
         a, b = "xyz"[i], "xyz"[j]
         if ref is not None:
             ax.plot(ref[:, i], ref[:, j], "--", color="0.3", lw=1, label="kinematic path (eq. 2)")
+        world = run.scenario.world
+        if world is not None and max(i, j) < world.dims:
+            lo, hi = world.lower, world.upper
+            ax.add_patch(patches.Rectangle((lo[i], lo[j]), hi[i] - lo[i], hi[j] - lo[j], fill=False, ls="--",
+                                           ec="0.4", lw=1, label="world box"))
         ax.plot(p[:, i], p[:, j], color="orangered", lw=1.5, label="trajectory")
         ax.plot(p[0, i], p[0, j], "o", color="orangered", mec="black", label="start")
         if target is not None:

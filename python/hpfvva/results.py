@@ -54,6 +54,9 @@ class Barrier:
     max_abs_q_bounded: float
     events: int
     condition_held: bool
+    switches: int  # holds and releases
+    held_inward_seconds: float  # time a control was held while its Q pointed into the box (0 when correct)
+    gain_given: bool  # K from [controller] barrier_gain (else chosen after the run from the largest |Q| met)
 
 
 @dataclass(frozen=True)
@@ -74,8 +77,8 @@ class IntegratorStats:
 class SimulationResult:
     """One vehicle's integration: the rows of trajectory.csv (t, P, lambda, u, P_r_dot) and per row E_lambda of
     eq. (20), E_P of eq. (27), the distance to the target and the distance arrival is judged on; how it ended
-    (`end`: "completed", "collided" or "failed", with `message`), the wind met (N x 3, empty without wind) and the
-    control noise (N x m, empty without)."""
+    (`end`: "completed", "collided", "left_world", "diverged" or "failed", with `message`), the wind met (N x 3,
+    empty without wind) and the control noise (N x m, empty without)."""
 
     t: np.ndarray
     rows: np.ndarray
@@ -85,11 +88,13 @@ class SimulationResult:
     arrival_distance: np.ndarray
     noise: np.ndarray
     wind: np.ndarray
+    reference: np.ndarray  # the field's P_r_dot at each row (N x 3), before wind compensation and the stall floor
     end: str
     message: str
     t_final: float
     arrived: bool
     min_clearance: float
+    collided_obstacle: int  # end "collided" with an obstacle: its index in [[world.obstacles]] (-1: none)
     barrier: Barrier
     integrator: IntegratorStats
 

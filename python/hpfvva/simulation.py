@@ -21,7 +21,7 @@ from .results import SimulationResult, typed
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 from .translate import Prepared, PreparedVehicle
 
-STATUSES = ("converged", "stalled", "trapped", "collided", "timeout", "failed")
+STATUSES = ("converged", "stalled", "trapped", "collided", "timeout", "failed", "left_world", "diverged")
 _STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")  # worst first
 
 
@@ -139,7 +139,37 @@ class Run:
 
     @property
     def reference_velocity(self) -> np.ndarray:
+        """The field's P_r_dot at each row (N x 3): speed x ramp x the direction of -grad V (or the analytic
+        field's), before the wind compensation and the stall floor (trajectory.csv's vx_ref columns)."""
+        return np.asarray(self.result.reference)
+
+    @property
+    def command_velocity(self) -> np.ndarray:
+        """The ground velocity the controller was asked for at each row: the reference less nothing, with the
+        stall floor of a vehicle that cannot hover (trajectory.csv's vx_cmd columns)."""
         return self.rows[:, -3:]
+
+    @property
+    def reverse_seconds(self) -> float | None:
+        """Time with the signed speed state v < 0 (models that have one), else None."""
+        k = self.setup.model.speed_index
+        if k < 0 or len(self.t) < 2:
+            return None if k < 0 else 0.0
+        v = self.local_state[:, k]
+        dt = np.diff(self.t)
+        return float(np.sum(dt[v[:-1] < 0]))
+
+    def heading(self, row: int = -1) -> np.ndarray | None:
+        """The unit heading at a row: G(lambda) with the speed state set to 1 (defined at rest too); None for a
+        model without a speed state."""
+        k = self.setup.model.speed_index
+        if k < 0:
+            return None
+        lam = np.array(self.local_state[row], dtype=float)
+        lam[k] = 1.0
+        g = np.asarray(self.setup.model.global_velocity(lam), dtype=float)
+        n = float(np.linalg.norm(g))
+        return g / n if n > 0 else None
 
     @property
     def speed(self) -> np.ndarray:
@@ -180,25 +210,34 @@ class Run:
         m = self.setup.model
         applied = [f"{c}_applied" for c in m.control_names] if self.noise is not None else []
         wind = ["wind_x", "wind_y", "wind_z"] if self.wind is not None else []
-        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied, *wind]
+        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied, *wind,
+                "vx_cmd", "vy_cmd", "vz_cmd"]
 
     def table(self) -> np.ndarray:
-        cols = [self.t, self.rows]
+        cols = [self.t, self.rows[:, :-3], self.reference_velocity]
         if self.noise is not None:
             cols.append(self.applied_control)
         if self.wind is not None:
             cols.append(self.wind)
+        cols.append(self.command_velocity)
         return np.column_stack(cols)
 
     def summary(self) -> dict[str, Any]:
         return self.summary_fields
 
 
+# Ends that stop a vehicle where they happen (contract v3): it is held there, out of the others' avoidance, and its
+# arrival_time is null; with "failed", the statuses a run's end decides by itself.
+ENDED = ("failed", "collided", "left_world", "diverged")
+HELD = ("collided", "left_world", "diverged")
+SINGULAR_DEGREES = 5.0  # contract v3: at rest with the heading within this of 90 degrees to the reference
+
+
 def classify(run_t: np.ndarray, result: Any, reference: Any, speed_end: float, position: np.ndarray,
              goal_tolerance: float, t_end: float) -> tuple[str, str | None]:
     """The contract's status, decided from the run (speed_end: |G(lambda)| at its last row)."""
     end = result.end
-    if end in ("failed", "collided"):
+    if end in ENDED:
         return end, result.message
     t = run_t
     d = float(result.distance[-1])
@@ -206,7 +245,7 @@ def classify(run_t: np.ndarray, result: Any, reference: Any, speed_end: float, p
         return "converged", None
     speed = speed_end
     p_end = position[-1]
-    where = f"at t = {t[-1]:g}, P = ({p_end[0]:.4g}, {p_end[1]:.4g}, {p_end[2]:.4g}), {d:.4g} from the reference"
+    where = f"at t = {t[-1]:g}, P = ({p_end[0]:.4g}, {p_end[1]:.4g}, {p_end[2]:.4g}), {d:.4g} from the target"
     if speed < 0.01 * reference.speed:
         return "stalled", f"stopped (speed {speed:.3g} < 1% of {reference.speed:g}) {where}"
     window = t >= t[-1] - 0.2 * t_end
@@ -243,6 +282,18 @@ def at_rest_short(run: Run) -> float | None:
     return float(run.result.distance[-1]) if np.all(run.speed[window] < 0.01 * ref) else None
 
 
+def singular_angle(run: Run) -> float | None:
+    """The angle (degrees) between the heading and the reference at the last row when it lies within
+    SINGULAR_DEGREES of 90 (a vehicle at rest there is on the singular set of J_lambda); None otherwise."""
+    h = run.heading(-1)
+    ref = run.reference_velocity[-1]
+    n = float(np.linalg.norm(ref))
+    if h is None or n == 0:
+        return None
+    angle = float(np.degrees(np.arccos(np.clip(float(h @ ref) / n, -1.0, 1.0))))
+    return angle if abs(angle - 90.0) <= SINGULAR_DEGREES else None
+
+
 def path_deviation(points: np.ndarray, path: np.ndarray) -> dict[str, float] | None:
     """Max and mean distance from each point to the polyline `path` (None for a one-point path), in the core."""
     if len(path) < 2:
@@ -273,12 +324,27 @@ def _finish(prepared: Prepared, setup: VehicleSetup, result: Any) -> Run:
         run.kinematic_deviation = path_deviation(run.position[:, : setup.plan.field.dims], ref_path)
     run.status, run.message = classify(run.t, result, setup.reference, float(np.linalg.norm(run.velocity[-1])),
                                        run.position, sc.simulation.goal_tolerance, setup.simulation.t_end)
-    run.arrival_time = arrival_time(run.t, np.asarray(result.arrival_distance), sc.simulation.goal_tolerance)
+    if result.end == "collided" and result.collided_obstacle >= 0 and sc.world is not None:
+        k = result.collided_obstacle
+        shape = sc.world.obstacles[k].shape if k < len(sc.world.obstacles) else "obstacle"
+        what = f"the map ([[world.obstacles]] {k})" if shape in ("map", "image") else \
+            f"[[world.obstacles]] {k} ({shape})"
+        run.message = result.message.replace(f"entered obstacle {k}", f"entered {what}", 1)
+    run.arrival_time = None if run.status in HELD else arrival_time(run.t, np.asarray(result.arrival_distance),
+                                                                    sc.simulation.goal_tolerance)
     run.at_rest_short = at_rest_short(run)
     if run.at_rest_short is not None:
-        note = (f"at rest {run.at_rest_short:.4g} short of the target (speed below 1% of the reference over the "
-                "last 10% of the run)")
-        run.message = f"{run.message}; {note}" if run.message else note
+        angle = singular_angle(run)
+        if angle is not None and run.status not in ENDED:  # contract v3: never converged, whatever the distance
+            p = run.position[-1]
+            run.status = "stalled"
+            run.message = (f"at rest on the singular set: heading {angle:.1f} degrees to the reference (J_lambda "
+                           f"loses rank at v = 0), {run.at_rest_short:.4g} from the target at t = {run.t[-1]:g}, "
+                           f"P = ({p[0]:.4g}, {p[1]:.4g}, {p[2]:.4g})")
+        else:
+            note = (f"at rest {run.at_rest_short:.4g} short of the target (speed below 1% of the reference over "
+                    "the last 10% of the run)")
+            run.message = f"{run.message}; {note}" if run.message else note
     _summarise(run, prepared.obstacles)
     return run
 
@@ -386,11 +452,13 @@ class Encounters:
             self.next_replan[i] += 1.0 / self.setups[i].vehicle.replan_rate
         return due
 
-    def spheres(self, i: int, positions: list[np.ndarray]) -> tuple[list[list[float]], list[float]]:
-        """What vehicle i plans around: every other vehicle as a (tie-broken) sphere; none when i does not avoid."""
+    def spheres(self, i: int, positions: list[np.ndarray], gone: set[int] | frozenset = frozenset()
+                ) -> tuple[list[list[float]], list[float]]:
+        """What vehicle i plans around: every other vehicle as a (tie-broken) sphere, but those whose runs ended
+        where they collided, left the world or diverged (`gone`); none when i does not avoid."""
         centres, radii = [], []
         if self.setups[i].vehicle.avoid:
-            for j in (j for j in range(len(self.setups)) if j != i):
+            for j in (j for j in range(len(self.setups)) if j != i and j not in gone):
                 c, r = tie_break(positions[i], positions[j], self.setups[i].vehicle.radius,
                                  self.setups[j].vehicle.radius)
                 centres.append(translate._pad3(c[: self.dims]))
@@ -581,10 +649,57 @@ class FlightLoop:
         self.plant_factory = plant_factory or ModelPlant
         self.plants: list[Plant] = []
 
+    def gone(self) -> set[int]:
+        """The vehicles whose runs ended where they collided, left the world or diverged (held there)."""
+        return {i for i, p in enumerate(self.plants) if p.ended and p.end in HELD}
+
+    def collide(self, starts: list[int]) -> None:
+        """Collisions between vehicles on the output rows of the segment just flown (contract v2: closer than the
+        sum of their radii): both runs end at the first such row, held there (contract v3). A vehicle whose run had
+        ended before stays where it ended and can still be hit. The earliest collision is applied first and the
+        rows looked at again, since a run it ends no longer flies on to meet another."""
+        plants, setups, d = self.plants, self.setups, self.dims
+        if len(plants) < 2:
+            return
+        first = [max(s - 1, 0) for s in starts]
+        while True:
+            seg = [p.positions_from(k) for p, k in zip(plants, first, strict=True)]
+            n = max(len(x) for x in seg)
+            if n == 0:
+                return
+            pos = [np.vstack([x, np.repeat(x[-1:], n - len(x), axis=0)])[:, :d] if len(x) else
+                   np.repeat(np.asarray(p.state)[None, :d], n, axis=0) for x, p in zip(seg, plants, strict=True)]
+            longest = int(np.argmax([len(x) for x in seg]))
+            times = np.asarray(plants[longest].times_from(first[longest]))
+            hit = None
+            for a, b in itertools.combinations(range(len(plants)), 2):
+                limit = setups[a].vehicle.radius + setups[b].vehicle.radius
+                sep = np.linalg.norm(pos[a] - pos[b], axis=1)
+                below = np.nonzero(sep < limit)[0]
+                if below.size:
+                    k = int(below[0])
+                    t = float(times[min(k, len(times) - 1)])
+                    ended_before = [plants[i].ended and self._last_time(i) <= t + 1e-12 for i in (a, b)]
+                    if all(ended_before):
+                        continue  # both had ended already (a collision seen before, or two held vehicles)
+                    if hit is None or t < hit[0]:
+                        hit = (t, a, b, float(sep[k]), limit, ended_before)
+            if hit is None:
+                return
+            t, a, b, sep, limit, ended_before = hit
+            for me, other, done in ((a, b, ended_before[0]), (b, a, ended_before[1])):
+                if not done:
+                    plants[me].end_at(t, "collided", f"collided with {setups[other].vehicle.name}: separation "
+                                                     f"{sep:.4g} below the radii sum {limit:g} at t = {t:g}")
+
+    def _last_time(self, i: int) -> float:
+        p = self.plants[i]
+        return float(p.times_from(max(p.n_rows - 1, 0))[-1])
+
     # The field vehicle i flies after a replan: every other vehicle where it is now when it avoids them, and what
     # it has seen as obstacles when it senses.
     def replanned(self, i: int, positions: list[np.ndarray], t: float = 0.0) -> Any:
-        centres, radii = self.encounters.spheres(i, positions)
+        centres, radii = self.encounters.spheres(i, positions, self.gone())
         blocked = self.sensing.blocked(i) if self.sensing is not None else None
         rp = self.replanners[i]
         field = rp.replan(centres, radii, blocked)
@@ -624,9 +739,12 @@ class FlightLoop:
             if self.sensing is not None and i in self.sensing.sensed:
                 self.sensing.hold_if_unreachable(i)
         held = self.sensing.held if self.sensing is not None else set()
+        starts = [p.n_rows for p in plants]
         for i, p in enumerate(plants):
             if i not in held:
                 p.advance(target)
+        if sc.multi:
+            self.collide(starts)
         self.clock.t = target
         if all(i in held or p.ended for i, p in enumerate(plants)):
             return False  # every run has ended (t_end, stop_on_arrival, a failure) or is held: nothing left to fly
@@ -685,7 +803,9 @@ def separations(runs: list[Run], dims: int) -> tuple[np.ndarray, list[tuple[int,
 
 def collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.ndarray, names: list[str],
                obstacles: list) -> None:
-    """Contract v2: two vehicles closer than the sum of their radii have collided; their status says so."""
+    """Contract v2: two vehicles closer than the sum of their radii have collided; their status says so. The flight
+    loop has already ended such runs where they collided (FlightLoop.collide); this labels what it could not see
+    (a run of rows flown by a loop of one segment) and keeps the first end of each run."""
     t = max((r.t for r in runs), key=len)
     for k, (a, b) in enumerate(pairs):
         limit = runs[a].setup.vehicle.radius + runs[b].setup.vehicle.radius
@@ -695,9 +815,10 @@ def collisions(runs: list[Run], pairs: list[tuple[int, int]], separation: np.nda
         i = int(hit[0])
         for me, other in ((a, b), (b, a)):
             r = runs[me]
-            if r.status == "failed":
+            if r.status in ENDED:
                 continue
             r.status = "collided"
+            r.arrival_time = None
             r.message = (f"collided with {names[other]}: separation {separation[i, k]:.4g} below the radii sum "
                          f"{limit:g} at t = {t[i]:g}")
             _summarise(r, obstacles)

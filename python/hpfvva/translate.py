@@ -597,8 +597,8 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
         cs.feed_forward = c.feed_forward
     if c.wind_compensation is not None:
         cs.wind_compensation = c.wind_compensation
-    if c.turn_speed is not None:
-        cs.turn_speed = c.turn_speed
+    # None: the core's default for the model (turning from rest for a vehicle that can rest, docs/controller.md)
+    cs.turn_speed = c.turn_speed if c.turn_speed is not None else control.default_turn_speed(m, cs.k_lambda)
     u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
     u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
     _, u0 = initial_state(sc, flight, m)
@@ -626,6 +626,18 @@ def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None, know
         ss.exact_jacobian = sim.jacobian == "exact"
     if sim.stop_on_arrival and not sc.multi:  # several vehicles: the loop ends when every one has arrived
         ss.arrival_distance = sim.goal_tolerance
+    # Contract v3, "Outcomes, round three": the run ends left_world outside the world's box (the planner's grid;
+    # x and y only in a 2-D world) and diverged above max_speed_factor x the largest reference speed.
+    if sc.world is not None:
+        lo, hi = [-math.inf] * 3, [math.inf] * 3
+        lo[: sc.world.dims] = [float(x) for x in sc.world.lower]
+        hi[: sc.world.dims] = [float(x) for x in sc.world.upper]
+        ss.world_lower, ss.world_upper = lo, hi
+    f = flight or sc.flights[0]
+    top = max(abs(float(f.field.speed)), float(m.stall_speed))
+    if top > 0:
+        wind = float(ss.wind.max_known_speed()) if sc.wind is not None else 0.0
+        ss.max_speed = sim.max_speed_factor * (top + wind)
     if sim.noise is not None:
         ss.noise_std = _named(sc, "simulation.noise", "std", sim.noise.std, list(m.control_names), 0.0, "control")
         if sim.noise.seed is not None:

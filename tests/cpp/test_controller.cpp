@@ -254,6 +254,96 @@ TEST(Controller, BarrierKeepsControlsInsideTheBox) {
   EXPECT_LT(r.distance.back(), 0.05);
 }
 
+TEST(Barrier, RestartReleasesAHeldControlWhoseQTurnedInward) {
+  // Q can jump at a restart of the integrator (a noise step, a replan); a held control's root function mode * Q
+  // then starts negative and never crosses zero, so the restart itself must test it (eq. 15-18).
+  Barrier b(VectorXd::Constant(2, -1.0), VectorXd::Constant(2, 1.0));
+  double u[2] = {1.0, -1.0};
+  const double out[2] = {0.5, -0.5};  // both push outward: both held
+  b.start(u, out);
+  EXPECT_EQ(b.mode(0), +1);
+  EXPECT_EQ(b.mode(1), -1);
+  EXPECT_EQ(b.switches(), 2);
+  EXPECT_FALSE(b.held_inward(out));
+  const double turned[2] = {-0.2, -0.5};  // u0's Q now points inward
+  EXPECT_TRUE(b.held_inward(turned));
+  EXPECT_EQ(b.restart(u, turned), 1);
+  EXPECT_EQ(b.mode(0), 0);
+  EXPECT_EQ(b.mode(1), -1);
+  EXPECT_FALSE(b.held_inward(turned));
+  EXPECT_EQ(b.switches(), 3);
+  const double back[2] = {0.3, -0.5};  // u0 still on its bound, pushed outward again: held again
+  EXPECT_EQ(b.restart(u, back), 1);
+  EXPECT_EQ(b.mode(0), +1);
+}
+
+TEST(Controller, NoiseStepsNeverLeaveAControlHeldInward) {
+  // The spherical vehicle on the bounded attractor with control noise: at every noise step Q jumps; the
+  // held-inward time over the run is 0 and the controls stay inside the box.
+  const auto sph = make_model("spherical", {});
+  AttractorField target({2, 2, 2}, 1.0, 1.0);
+  ControllerSettings c;
+  c.k_u = 2.0;
+  c.k_lambda = 2.0;
+  c.u_min = VectorXd::Constant(6, -0.4);
+  c.u_max = VectorXd::Constant(6, 0.4);
+  SimulationSettings s;
+  s.t_end = 20.0;
+  s.output_dt = 0.01;
+  s.noise_std = VectorXd::Constant(6, 0.3);
+  s.noise_seed = 71;
+  VectorXd lam(3);
+  lam << 0.0, M_PI / 2, M_PI / 2;
+  const auto r = simulate(*sph, target, {}, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
+  ASSERT_EQ(r.end, SimulationEnd::completed) << r.message;
+  EXPECT_GT(r.barrier.switches, 0);
+  EXPECT_EQ(r.barrier.held_inward_seconds, 0.0);
+  const auto u = r.rows.middleCols(6, 6);
+  EXPECT_LE(u.maxCoeff(), 0.4);
+  EXPECT_GE(u.minCoeff(), -0.4);
+}
+
+TEST(Controller, LeavingTheWorldAndTheSpeedCeilingEndTheRunWhereCrossed) {
+  const auto sph = make_model("spherical", {});
+  AttractorField target({20, 0, 0}, 1.0, 1.0);
+  ControllerSettings c;
+  c.k_u = 4.0;
+  c.k_lambda = 4.0;
+  SimulationSettings s;
+  s.t_end = 30.0;
+  s.world_upper = Vector3d(5.0, 10.0, 10.0);
+  VectorXd lam(3);
+  lam << 0.1, M_PI / 2, 0.0;
+  auto r = simulate(*sph, target, {}, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
+  ASSERT_EQ(r.end, SimulationEnd::left_world) << r.message;
+  EXPECT_NEAR(r.rows(r.rows.rows() - 1, 0), 5.0, 1e-6);
+  EXPECT_NE(r.message.find("x > 5"), std::string::npos) << r.message;
+  s.world_upper = Vector3d::Constant(std::numeric_limits<double>::infinity());
+  s.max_speed = 0.6;
+  r = simulate(*sph, target, {}, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
+  ASSERT_EQ(r.end, SimulationEnd::diverged) << r.message;
+  EXPECT_NEAR(r.rows(r.rows.rows() - 1, 3), 0.6, 1e-6);  // v, the speed state, at the ceiling
+}
+
+TEST(Controller, ASteadyFlightDoesNotStepOverAThinObstacle) {
+  // A straight line at constant speed lets CVODE take steps of seconds; contact is a root of the signed
+  // distance, seen only where it changes sign between the ends of a step. With obstacles the step is at most
+  // output_dt, so a wall 0.2 thick at speed 1 is entered, not jumped.
+  const auto sph = make_model("spherical", {});
+  LineField line({0, 0, 0}, {1, 0, 0}, 1.0, M_PI / 3, 1.0);
+  ControllerSettings c;
+  SimulationSettings s;
+  s.t_end = 20.0;
+  s.output_dt = 0.05;
+  ShapeList wall{std::make_shared<BoxShape>(3, Vec3{6.0, -1.0, -1.0}, Vec3{6.2, 1.0, 1.0})};
+  VectorXd lam(3);
+  lam << 1.0, M_PI / 2, 0.0;
+  const auto r = simulate(*sph, line, wall, {0, 0, 0}, lam, VectorXd::Zero(6), c, s);
+  ASSERT_EQ(r.end, SimulationEnd::collided) << r.message;
+  EXPECT_EQ(r.collided_obstacle, 0);
+  EXPECT_NEAR(r.rows(r.rows.rows() - 1, 0), 6.0, 1e-6);
+}
+
 TEST(Controller, SingularSetEndsTheRunWithWhere) {
   // Fixed wing braking hard with a sluggish controller: v reaches 0, where eq. (6) divides by zero.
   const auto fw = make_model("fixed_wing", {});

@@ -152,6 +152,47 @@ def test_polyline_distances_match_numpy(dims):
        ref=st.lists(st.floats(-2.0, 2.0), min_size=3, max_size=3),
        u=st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6))
 def test_turn_speed_lifts_the_angle_columns_of_eq10(v, theta, phi, turn, k_u, k_lambda, ref, u):
+    _lifted_eq10(v, theta, phi, turn, k_u, k_lambda, ref, u)
+
+
+@settings(max_examples=200, deadline=None)
+@given(v=st.floats(-2.0, 2.0), theta=st.floats(0.1, 3.04), phi=st.floats(-3.1, 3.1), turn=st.floats(0.01, 2.0),
+       d=st.floats(1e-4, 3.0), speed=st.floats(0.2, 2.0), slow=st.floats(0.1, 2.0),
+       u=st.lists(st.floats(-1.0, 1.0), min_size=6, max_size=6))
+def test_near_a_goal_the_lift_grows_with_the_inverse_ramp(v, theta, phi, turn, d, speed, slow, u):
+    # On the attractor's ramp, P_r_dot = speed min(1, d / slow) (target - P) / d: rho = min(1, d / slow), and the
+    # angle columns are taken at sqrt(v^2 + (turn_speed / rho)^2), so that at rest the heading turns at
+    # K_lambda turn_speed speed sin(angle) however close the target is.
+    model = control.make_model("spherical", {}, np.zeros((0, 0)))
+    c = control.ControllerSettings()
+    c.k_u, c.k_lambda, c.turn_speed = 1.3, 0.7, turn
+    target = np.array([d, 0.0, 0.0])
+    field = control.AttractorField(target, speed, slow)
+    lam, u = np.array([v, theta, phi]), np.array(u)
+    rho = min(1.0, d / slow)
+    ref = speed * rho * target / d
+    h = np.array([np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta), np.cos(theta)])
+    dh_theta = np.array([np.cos(phi) * np.cos(theta), np.sin(phi) * np.cos(theta), -np.sin(theta)])
+    dh_phi = np.array([-np.sin(phi) * np.sin(theta), np.cos(phi) * np.sin(theta), 0.0])
+    s = lifted(v, turn, rho, float(np.linalg.norm(ref)))
+    lam_r = c.k_lambda * np.column_stack([h, s * dh_theta, s * dh_phi]).T @ (ref - v * h)
+    b = model.actuation_jacobian(lam, u)
+    expected = c.k_u * b.T @ (lam_r - b @ u)
+    q = control.attractor_rate(model, field, c, np.zeros(3), lam, u)
+    assert np.allclose(q, expected, rtol=1e-10, atol=1e-10)
+    # at rest, the lifted columns times |P_r_dot|: turn_speed x speed, however close the target is
+    assert lifted(0.0, turn, rho, float(np.linalg.norm(ref))) * np.linalg.norm(ref) == pytest.approx(turn * speed)
+    # at the reference's speed or faster, the paper's columns
+    assert lifted(1.5 * np.linalg.norm(ref), turn, rho, float(np.linalg.norm(ref))) == 1.5 * np.linalg.norm(ref)
+
+
+def lifted(v: float, turn: float, rho: float, p: float) -> float:
+    """docs/controller.md, "Turning from rest": sqrt(v^2 + (turn / rho)^2 f), f = (1 - (v / p)^2)^2 below p, else 0."""
+    f = (1 - (v / p) ** 2) ** 2 if p > 0 and abs(v) < p else (1.0 if p == 0 and v == 0 else 0.0)
+    return float(np.sqrt(v * v + (turn / rho) ** 2 * f))
+
+
+def _lifted_eq10(v, theta, phi, turn, k_u, k_lambda, ref, u):
     # [controller] turn_speed against eq. (10) written out by hand for the spherical model (G = v h(theta, phi)):
     # lambda_r_dot = K_lambda [h, s dh/dtheta, s dh/dphi]^T (P_r_dot - G), s = sqrt(v^2 + turn_speed^2), and
     # Q = K_u B^T (lambda_r_dot - B u) (eq. 14). turn_speed = 0 is eq. (10) as printed (s = v).
@@ -162,7 +203,7 @@ def test_turn_speed_lifts_the_angle_columns_of_eq10(v, theta, phi, turn, k_u, k_
     h = np.array([np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta), np.cos(theta)])
     dh_theta = np.array([np.cos(phi) * np.cos(theta), np.sin(phi) * np.cos(theta), -np.sin(theta)])
     dh_phi = np.array([-np.sin(phi) * np.sin(theta), np.cos(phi) * np.sin(theta), 0.0])
-    s = np.hypot(v, turn) if turn > 0 else v
+    s = lifted(v, turn, 1.0, float(np.linalg.norm(ref))) if turn > 0 else v
     lam_r = k_lambda * np.column_stack([h, s * dh_theta, s * dh_phi]).T @ (np.array(ref) - v * h)
     b = model.actuation_jacobian(lam, u)
     expected = k_u * b.T @ (lam_r - b @ u)

@@ -23,7 +23,7 @@ def test_avoiding_vehicle_keeps_its_distance_and_the_analysis_is_reused(cli, sce
         with open(out / f"trajectory-{name}.csv") as fh:
             rows = list(csv.reader(fh))
         assert rows[0] == ["t", "x", "y", "z", "v", "gamma", "psi", "F_T", "F_N", "sigma", "vx_ref", "vy_ref",
-                           "vz_ref"]
+                           "vz_ref", "vx_cmd", "vy_cmd", "vz_cmd"]
     sep = np.genfromtxt(out / "separation.csv", delimiter=",", names=True)
     a = np.genfromtxt(out / "trajectory-a.csv", delimiter=",", names=True)
     b = np.genfromtxt(out / "trajectory-b.csv", delimiter=",", names=True)
@@ -38,7 +38,10 @@ def test_without_avoidance_the_vehicles_meet(scenarios_dir, tmp_path):
     (tmp_path / "s.toml").write_text(text)
     r = hpfvva.run(hpfvva.load_scenario(tmp_path / "s.toml"))
     s = r.summary()
-    assert s["min_separation"] < 0.5  # the avoidance above is what kept them apart
+    assert s["min_separation"] < 1.5  # the avoidance above is what kept them apart
+    # contract v3: both end where they collided (held there, not flown through each other)
+    assert [r.t[-1] for r in r.runs] == [r.runs[0].t[-1]] * 2 and r.runs[0].t[-1] < 10.0
+    assert s["arrival_time"] is None and all(v["arrival_time"] is None for v in s["vehicles"].values())
     # contract v2: a separation below the radii sum is a collision, for both vehicles and overall
     assert s["status"] == "collided"
     assert {v["status"] for v in s["vehicles"].values()} == {"collided"}

@@ -24,7 +24,8 @@ def test_fixed_wing_loiters_at_its_goal_and_never_is_asked_below_stall():
     assert run.status == "converged"
     assert s["tracking"]["loiter_radius"] == pytest.approx(0.15)  # half of goal_tolerance 0.3
     assert s["tracking"]["stall_speed"] == pytest.approx(0.3)
-    assert s["final_distance"] < 0.05  # to the circle
+    assert s["loiter_distance"] < 0.05  # to the circle
+    assert s["final_distance"] == pytest.approx(0.15, abs=0.05)  # to the goal point (contract v3)
     goal = np.array([8.5, 3.0])
     rho = np.linalg.norm(run.position[:, :2] - goal, axis=1)
     t = run.t
@@ -35,13 +36,13 @@ def test_fixed_wing_loiters_at_its_goal_and_never_is_asked_below_stall():
     # the reference the controller received: at least v_min along the heading, at every row
     g = np.array([run.setup.model.global_velocity(lam) for lam in run.local_state])
     heading = g / np.linalg.norm(g, axis=1)[:, None]
-    assert np.min(np.sum(heading * run.reference_velocity, axis=1)) >= 0.3 - 1e-9
+    assert np.min(np.sum(heading * run.command_velocity, axis=1)) >= 0.3 - 1e-9
 
 
 def test_without_feed_forward_the_tight_loiter_is_not_held_and_is_not_called_converged():
     run = _loiter(False)
     assert run.status != "converged"
-    assert run.summary()["final_distance"] > 0.3
+    assert run.summary()["loiter_distance"] > 0.3
 
 
 def test_feed_forward_removes_the_steady_lag_on_the_spiral():

@@ -73,13 +73,29 @@ def attractor_ref(P, target, speed=1.0, slow=1.0):
     return np.zeros(3) if d == 0 else speed * e / d * min(1.0, d / slow)
 
 
-def vva(G, F, Jl, Ju, ref, ku, kl, n, m):
+def vva(G, F, Jl, Ju, ref, ku, kl, n, m, turn_speed=0.0, speed=1.0):
+    # turn_speed > 0: eq. (10)'s angle columns at the lifted speed sqrt(v^2 + (turn_speed / rho)^2 f), rho =
+    # |P_r_dot| / speed within [1e-6, 1], f = (1 - (v / |P_r_dot|)^2)^2 below |P_r_dot| (docs/controller.md,
+    # "Turning from rest"); the speed's own column does not depend on v.
     def rhs(t, y):
         P, lam, u = y[:3], y[3:3 + n], y[3 + n:]
-        lam_r = kl * Jl(lam).T @ (ref(P) - G(lam))
+        at = lam
+        if turn_speed > 0:
+            p = float(np.linalg.norm(ref(P)))
+            rho = min(1.0, max(1e-6, p / speed))
+            f = (1 - (lam[0] / p) ** 2) ** 2 if p > 0 and abs(lam[0]) < p else 0.0
+            at = np.array([math.sqrt(lam[0] ** 2 + (turn_speed / rho) ** 2 * f), *lam[1:]])
+        lam_r = kl * Jl(at).T @ (ref(P) - G(lam))
         du = ku * Ju(lam, u).T @ (lam_r - F(lam, u))
         return np.concatenate([G(lam), F(lam, u), du])
     return rhs
+
+
+def run_turn_speed(sc) -> float:
+    from hpfvva import translate
+
+    prepared = translate.prepare(sc, planners=False)
+    return prepared.vehicles[0].controller.turn_speed
 
 
 def write(tmp_path, text, name="s.toml"):
@@ -130,8 +146,9 @@ atol = 1e-12
 
 
 @pytest.mark.parametrize("jacobian", ["difference", "exact"])
-@pytest.mark.parametrize("case", ["fixed_wing_line", "spherical_attractor"])
+@pytest.mark.parametrize("case", ["fixed_wing_line", "spherical_attractor", "spherical_attractor_printed"])
 def test_matches_independent_scipy_integration(tmp_path, case, jacobian):
+    # spherical_attractor: the default turn_speed of a vehicle that can rest (1.5 / K_lambda); _printed: eq. (10)
     def scenario(text):
         text = text.replace("[simulation]", f'[simulation]\njacobian = "{jacobian}"')
         return hpfvva.load_scenario(write(tmp_path, text))
@@ -143,10 +160,14 @@ def test_matches_independent_scipy_integration(tmp_path, case, jacobian):
                   5.0, 2.0, n, m)
         y0 = np.array([0, 0, 0, 1.0, 0.0, 0.785398, 0.0, 9.81, 0.0])
     else:
-        sc = scenario(SPH_ATTRACTOR)
+        printed = case.endswith("printed")
+        sc = scenario(SPH_ATTRACTOR.replace("k_lambda = 2.0", "k_lambda = 2.0\nturn_speed = 0.0") if printed
+                      else SPH_ATTRACTOR)
         n, m = 3, 6
         rhs = vva(sph_G, lambda lam, u: B57 @ u, sph_Jl, lambda lam, u: B57,
-                  lambda P: attractor_ref(P, np.array([2.0, 2, 2])), 2.0, 2.0, n, m)
+                  lambda P: attractor_ref(P, np.array([2.0, 2, 2])), 2.0, 2.0, n, m,
+                  turn_speed=0.0 if printed else 0.75)
+        assert run_turn_speed(sc) == (0.0 if printed else 0.75)  # the default: 1.5 / K_lambda
         y0 = np.concatenate([[0, 0, 0, 0.1, 1.5707963, 1.5707963], np.zeros(6)])
     assert sc.simulation.jacobian == jacobian
     res = hpfvva.run(sc)
@@ -183,7 +204,7 @@ def test_run_default_scenario_outputs(cli, tmp_path):
     with open(out / "trajectory.csv") as fh:
         rows = list(csv.reader(fh))
     assert rows[0] == ["t", "x", "y", "z", "v", "theta", "phi", "u1", "u2", "u3", "u4", "u5", "u6",
-                       "vx_ref", "vy_ref", "vz_ref"]
+                       "vx_ref", "vy_ref", "vz_ref", "vx_cmd", "vy_cmd", "vz_cmd"]
     data = np.array(rows[1:], float)
     assert np.all(np.isfinite(data))
     u = data[:, 7:13]
@@ -215,18 +236,18 @@ k_lambda = 1.0
 t_end = 60.0
 output_dt = 0.1
 """))
+    sc.controller.turn_speed = 0.0  # eq. (10) as printed: one key away from the default
     res = hpfvva.run(sc)
     s = res.summary()
     assert s["status"] == "stalled"
     assert s["final_distance"] == pytest.approx(0.40, abs=0.03)
-    assert "stopped" in s["message"]
+    assert "at rest on the singular set" in s["message"]  # contract v3
     # [controller] turn_speed: the heading turns at rest (eq. (10)'s angle columns at a lifted speed), and the same
-    # start arrives; the key is reported back, and a negative one is refused in one line.
-    sc.controller.turn_speed = 1.0
+    # start arrives untuned (the default for a vehicle that can rest: 1.5 / K_lambda); the key is reported back.
+    sc.controller.turn_speed = None
     s = hpfvva.run(sc).summary()
-    assert s["status"] == "converged"
-    assert s["final_distance"] < 0.03
-    assert s["controller"]["turn_speed"] == 1.0
+    assert s["status"] == "converged" and s["arrival_time"] < 15.0
+    assert s["controller"]["turn_speed"] == 1.5
 
 
 def test_same_seed_same_file(cli, tmp_path):

@@ -4,6 +4,7 @@ random mazes explored to their goals, the unreachable goal, the outputs, fleets 
 from __future__ import annotations
 
 import json
+import math
 import re
 from pathlib import Path
 
@@ -33,13 +34,21 @@ def centre(x: int, y: int, height: int = 32) -> list[float]:
     return [x + 0.5, height - y - 0.5]
 
 
-def check_arrived(res: hpfvva.RunResult) -> dict:
+def check_arrived(res: hpfvva.RunResult, optimal: float | None = None) -> dict:
+    """Arrived, never inside a true obstacle, after some replans. The flown path against a bound: with MovingAI's
+    optimal (8-connected) length, at least the any-angle shortest path it allows (optimal / 1.0824, less the
+    goal tolerance at each end); else (one route, a perfect maze) no shorter than the full-knowledge path."""
     s = res.summary()
     assert s["status"] == "converged", s["message"]
     assert s["min_clearance"] > 0  # never inside a true obstacle (that run would be `collided`)
     se = s["sensing"]
     assert se["replans"] >= 1 and 0 < se["known_fraction"] < 1
-    assert se["flown_over_full_knowledge"] >= 0.95  # no shorter than the full-knowledge path (to the grid)
+    if optimal is not None:
+        # On a map with several routes the explored one can be shorter than eq. (2)'s on the whole map (a harmonic
+        # path is not a shortest path): pick 3 flies 31.7 against 34.1. Nothing flies shorter than the shortest.
+        assert se["path_length"] >= optimal / math.sqrt(4 - 2 * math.sqrt(2)) - 2 * 0.3  # 8-connected / any-angle
+    else:
+        assert se["flown_over_full_knowledge"] >= 0.95  # no shorter than the full-knowledge path (to the grid)
     return se
 
 
@@ -54,7 +63,7 @@ def test_benchmark_instances_are_flown_to_their_goal_on_local_sensing(tmp_path, 
     cannot cycle; a reachable goal is reached, and never through a true obstacle."""
     inst = PICKS[k]
     check_arrived(hpfvva.run(maze(MAPS / "random-32-32-10.map", centre(*inst["start"]), centre(*inst["goal"]),
-                                  tmp_path)))
+                                  tmp_path)), optimal=inst["optimal"])
 
 
 def perfect_maze(cells: int, seed: int) -> list[str]:

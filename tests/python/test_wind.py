@@ -131,9 +131,9 @@ def test_drift_field_takes_the_tailwind_route_and_arrives_sooner(tmp_path):
     out = drift.write(tmp_path / "out", plots=False)
     with open(out / "trajectory.csv") as fh:
         header = next(csv.reader(fh))
-    assert header[-3:] == ["wind_x", "wind_y", "wind_z"]
+    assert header[-6:-3] == ["wind_x", "wind_y", "wind_z"] and header[-3:] == ["vx_cmd", "vy_cmd", "vz_cmd"]
     table = np.loadtxt(out / "trajectory.csv", delimiter=",", skiprows=1)
-    assert np.allclose(table[:, -3:], run.wind)
+    assert np.allclose(table[:, -6:-3], run.wind)
 
 
 def test_drift_gain_zero_is_the_harmonic_field():

@@ -40,7 +40,23 @@ void Barrier::start(const double* u, const double* q) {
   for (int i : bounded_) {
     if (u[i] == u_max_[i] && q[i] > 0.0) mode_[i] = +1;
     if (u[i] == u_min_[i] && q[i] < 0.0) mode_[i] = -1;
+    if (mode_[i] != 0) ++switches_;
   }
+}
+
+int Barrier::restart(const double* u, const double* q) {
+  int made = 0;
+  for (int i : bounded_) {
+    if (mode_[i] != 0 && mode_[i] * q[i] <= 0.0) {
+      mode_[i] = 0;  // eq. (15)-(18): Q points inward (or vanishes): the control leaves its bound
+      ++made;
+    } else if (mode_[i] == 0 && ((u[i] >= u_max_[i] && q[i] > 0.0) || (u[i] <= u_min_[i] && q[i] < 0.0))) {
+      mode_[i] = u[i] >= u_max_[i] ? +1 : -1;
+      ++made;
+    }
+  }
+  switches_ += made;
+  return made;
 }
 
 void Barrier::clamp(Eigen::MatrixXd& rows, int offset) const {

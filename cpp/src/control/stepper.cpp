@@ -23,6 +23,10 @@ const char* to_string(SimulationEnd e) {
       return "failed";
     case SimulationEnd::collided:
       return "collided";
+    case SimulationEnd::left_world:
+      return "left_world";
+    case SimulationEnd::diverged:
+      return "diverged";
   }
   return "failed";
 }
@@ -117,6 +121,13 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   system_ = std::make_unique<VvaSystem>(m, *field_, &obstacles_, controller_);
   system_->set_wind(sim_.wind.get());
   if (s.arrival_distance > 0.0) system_->set_arrival_distance(s.arrival_distance);
+  if (!(s.max_speed > 0.0)) throw SettingError("max_speed", "must be positive");
+  for (int a = 0; a < 3; ++a)
+    if (!(s.world_lower[a] < s.world_upper[a])) throw SettingError("world", "the world box is empty");
+  for (int a = 0; a < 3; ++a)
+    if (!(position[a] >= s.world_lower[a] && position[a] <= s.world_upper[a]))
+      throw SettingError("start", "the start lies outside the world's box");
+  system_->set_limits(s.world_lower, s.world_upper, s.max_speed);
   const Barrier& barrier = system_->barrier();
   for (int i = 0; i < mc; ++i)
     if (control[i] < barrier.lower(i) || control[i] > barrier.upper(i))
@@ -150,7 +161,15 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   // A control that starts on its bound with the attractor pushing outward starts held.
   system_->barrier().start(yd + 3 + n, system_->rates(0.0, yd).q.data());
   record(0.0, yd);
-  if (s.arrival_distance > 0.0 && res_.arrival_distance.back() <= s.arrival_distance) {
+  if (m.global_velocity(local_state).norm() > s.max_speed) {  // a root function that starts negative never crosses
+    res_.end = SimulationEnd::diverged;
+    std::ostringstream why;
+    why << "speed above " << s.max_speed << " (max_speed_factor x the largest reference speed) at the start, "
+        << where(0.0, yd);
+    res_.message = why.str();
+    ended_ = true;
+  }
+  if (!ended_ && s.arrival_distance > 0.0 && res_.arrival_distance.back() <= s.arrival_distance) {
     res_.arrived = true;  // stop_on_arrival, and already there
     ended_ = true;
   }
@@ -165,6 +184,9 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   sundials_check(CVodeSetLinearSolver(mem, cv_->ls, cv_->a), "CVodeSetLinearSolver");
   if (s.exact_jacobian) sundials_check(CVodeSetJacFn(mem, cvode_jacobian), "CVodeSetJacFn");
   sundials_check(CVodeSetMaxNumSteps(mem, s.max_steps), "CVodeSetMaxNumSteps");
+  if (!(s.max_step >= 0.0)) throw SettingError("max_step", "must not be negative");
+  const double h_max = s.max_step > 0.0 ? s.max_step : (obstacles_.empty() ? 0.0 : s.output_dt);
+  if (h_max > 0.0) sundials_check(CVodeSetMaxStep(mem, h_max), "CVodeSetMaxStep");
   if (system_->n_roots() > 0) {
     sundials_check(CVodeRootInit(mem, system_->n_roots(), cvode_roots), "CVodeRootInit");
     sundials_check(CVodeSetNoInactiveRootWarn(mem), "CVodeSetNoInactiveRootWarn");
@@ -186,7 +208,14 @@ void Stepper::reseed(std::uint64_t seed) {
   reinit();
 }
 
-void Stepper::reinit() {
+void Stepper::reinit(bool retest) {
+  // Q may jump here (noise, field, wind): test every held control's Q again before the integration restarts.
+  // (At a barrier root the switch just made is the located one: no retest.)
+  if (retest) {
+    const int n = system_->n();
+    double* yd = cv_->y.data();
+    system_->barrier().restart(yd + 3 + n, system_->rates(t_, yd).q.data());
+  }
   add_counters(cv_->mem.get(), done_);
   ++done_.reinits;
   sundials_check(CVodeReInit(cv_->mem.get(), t_, cv_->y), "CVodeReInit");
@@ -198,7 +227,46 @@ void Stepper::set_field(std::shared_ptr<const ReferenceField> field) {
   if (!ended_) reinit();
 }
 
-VectorXd Stepper::state() const { return Eigen::Map<const VectorXd>(cv_->y.data(), system_->dim()); }
+VectorXd Stepper::state() const {
+  if (truncated_) {  // ended by end_at: where the run ended, not where the integrator got to
+    const int dim = system_->dim(), width = dim + 3;
+    return Eigen::Map<const VectorXd>(rows_.data() + (res_.t.size() - 1) * width, dim);
+  }
+  return Eigen::Map<const VectorXd>(cv_->y.data(), system_->dim());
+}
+
+bool Stepper::end_at(double t, SimulationEnd end, const std::string& message) {
+  const bool was_running = !ended_;
+  const std::size_t width = static_cast<std::size_t>(system_->dim() + 3);
+  std::size_t keep = res_.t.size();
+  while (keep > 1 && res_.t[keep - 1] > t + 1e-12 * std::max(1.0, t)) --keep;
+  const std::size_t m = static_cast<std::size_t>(system_->m());
+  rows_.resize(keep * width);
+  if (noisy_) noise_rows_.resize(keep * m);
+  if (sim_.wind) wind_rows_.resize(keep * 3);
+  ref_rows_.resize(keep * 3);
+  for (auto* v : {&res_.t, &res_.e_p, &res_.e_lambda, &res_.distance, &res_.arrival_distance}) v->resize(keep);
+  res_.end = end;
+  res_.message = message;
+  res_.arrived = false;
+  ended_ = true;
+  truncated_ = true;
+  return was_running;
+}
+
+MatrixXd Stepper::positions_from(std::size_t from) const {
+  const std::size_t width = static_cast<std::size_t>(system_->dim() + 3);
+  const std::size_t n = from < res_.t.size() ? res_.t.size() - from : 0;
+  MatrixXd out(static_cast<Eigen::Index>(n), 3);
+  for (std::size_t r = 0; r < n; ++r)
+    for (int k = 0; k < 3; ++k) out(static_cast<Eigen::Index>(r), k) = rows_[(from + r) * width + k];
+  return out;
+}
+
+std::vector<double> Stepper::times_from(std::size_t from) const {
+  return from < res_.t.size() ? std::vector<double>(res_.t.begin() + static_cast<long>(from), res_.t.end())
+                              : std::vector<double>{};
+}
 
 void Stepper::record(double t, const double* y) {
   const AttractorRates r = system_->rates(t, y);
@@ -206,6 +274,8 @@ void Stepper::record(double t, const double* y) {
   rows_.insert(rows_.end(), y, y + dim);
   rows_.insert(rows_.end(), r.ground.data(), r.ground.data() + 3);  // the ground velocity asked for
   if (sim_.wind) wind_rows_.insert(wind_rows_.end(), r.wind.data(), r.wind.data() + 3);
+  const Vector3d field_velocity = field_->velocity(Eigen::Map<const Vector3d>(y));
+  ref_rows_.insert(ref_rows_.end(), field_velocity.data(), field_velocity.data() + 3);
   if (noisy_) noise_rows_.insert(noise_rows_.end(), system_->noise().data(), system_->noise().data() + system_->m());
   res_.t.push_back(t);
   res_.e_p.push_back((r.ground - r.g - r.wind).squaredNorm());  // eq. (27), on the ground velocity G + w
@@ -216,6 +286,7 @@ void Stepper::record(double t, const double* y) {
   const Barrier& b = system_->barrier();
   for (int i = 0; i < system_->m(); ++i) res_.barrier.max_abs_q = std::max(res_.barrier.max_abs_q, std::abs(r.q[i]));
   for (int i : b.bounded()) res_.barrier.max_abs_q_bounded = std::max(res_.barrier.max_abs_q_bounded, std::abs(r.q[i]));
+  if (res_.t.size() > 1 && b.held_inward(r.q.data())) res_.barrier.held_inward_seconds += t - res_.t[res_.t.size() - 2];
   if (!obstacles_.empty())
     res_.min_clearance = std::min(res_.min_clearance, signed_distance(obstacles_, {y[0], y[1], y[2]}));
 }
@@ -265,7 +336,31 @@ bool Stepper::step_to(double target) {
         }
       if (system_->has_contact() && info[system_->contact_slot()]) {
         res_.end = SimulationEnd::collided;
-        res_.message = "entered an obstacle at " + where(t_, yd);
+        const Vec3 p{yd[0], yd[1], yd[2]};
+        double nearest = std::numeric_limits<double>::infinity();
+        for (std::size_t k = 0; k < obstacles_.size(); ++k) {
+          const double d = obstacles_[k]->signed_distance(p);
+          if (d < nearest) {
+            nearest = d;
+            res_.collided_obstacle = static_cast<int>(k);
+          }
+        }
+        res_.message = "entered obstacle " + std::to_string(res_.collided_obstacle) + " at " + where(t_, yd);
+        stop = true;
+      }
+      for (std::size_t l = 0; !stop && l < system_->limits().size(); ++l) {
+        if (!info[system_->limit_slot() + static_cast<int>(l)]) continue;
+        const VvaSystem::Limit& lim = system_->limits()[l];
+        std::ostringstream why;
+        if (lim.axis < 3) {
+          res_.end = SimulationEnd::left_world;
+          why << "left the world's box (" << "xyz"[lim.axis] << (lim.side > 0 ? " > " : " < ") << lim.value << ") at "
+              << where(t_, yd);
+        } else {
+          res_.end = SimulationEnd::diverged;
+          why << "speed above " << lim.value << " (max_speed_factor x the largest reference speed) at " << where(t_, yd);
+        }
+        res_.message = why.str();
         stop = true;
       }
       if (!stop && system_->arrival_slot() >= 0 && info[system_->arrival_slot()]) {
@@ -286,7 +381,7 @@ bool Stepper::step_to(double target) {
         ended_ = true;
         return false;
       }
-      reinit();
+      reinit(false);
       continue;
     }
     if (flag == CV_TSTOP_RETURN && noisy_ && t_noise <= sim_.t_end &&
@@ -315,7 +410,11 @@ SimulationResult Stepper::result() const {
   if (sim_.wind)
     out.wind = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
         wind_rows_.data(), nrows, 3);
+  out.reference = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+      ref_rows_.data(), nrows, 3);
   const Barrier& b = system_->barrier();
+  out.barrier.switches = b.switches();
+  out.barrier.gain_given = controller_.barrier_gain > 0.0;
   if (b.active()) {
     out.barrier.gain = Barrier::chosen_gain(controller_.barrier_gain, res_.barrier.max_abs_q_bounded);
     out.barrier.condition_held = out.barrier.gain >= res_.barrier.max_abs_q_bounded;

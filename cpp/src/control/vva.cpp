@@ -51,7 +51,8 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
     r.lam_r = c_.local_reference;
   } else {
     // lambda_r_dot = K_lambda J_lambda^T P_e (10)
-    r.lam_r.noalias() = c_.k_lambda * force_jacobian(y + 3, ua, e).transpose() * (r.pr - r.g);
+    const double lv = turns_from_rest() ? lifted_speed(y[3 + model_->speed_index()], p) : 0.0;
+    r.lam_r.noalias() = c_.k_lambda * force_jacobian(y + 3, ua, e, lv).transpose() * (r.pr - r.g);
     if (c_.feed_forward) r.lam_r += feed_forward(p, y + 3, e);
   }
   r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
@@ -88,13 +89,27 @@ Vector3d VvaSystem::reference(const Vector3d& p, const Vector3d& g) const {
   return pr;
 }
 
+double VvaSystem::lifted_speed(double v, const Vector3d& p) const {
+  const double pr = (field_->velocity(p) - compensated(p)).norm();
+  const double rho = field_->speed > 0.0 ? std::clamp(pr / field_->speed, kMinRamp, 1.0) : 1.0;
+  double f = 0.0;
+  if (pr > 0.0) {
+    const double x = v / pr;
+    f = std::abs(x) < 1.0 ? (1.0 - x * x) * (1.0 - x * x) : 0.0;
+  } else {
+    f = v == 0.0 ? 1.0 : 0.0;
+  }
+  const double lift = c_.turn_speed / rho;
+  return std::sqrt(v * v + lift * lift * f);
+}
+
 VvaSystem::ForceJacobian VvaSystem::force_jacobian(const double* lam, const double* u, const ModelEvaluation& e,
-                                                   double* lifted) const {
+                                                   double lifted_v, double* lifted) const {
   if (!turns_from_rest()) return e.jl;
   const int s = model_->speed_index();
   double lt[16];
   std::copy(lam, lam + n_, lt);
-  lt[s] = std::hypot(lam[s], c_.turn_speed);  // smooth, >= turn_speed, within turn_speed^2 / 2|v| of |v|
+  lt[s] = lifted_v;
   ModelEvaluation at;
   model_->evaluate(lt, u, at);
   ForceJacobian j = at.jl;
@@ -196,21 +211,38 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
     }
   }
   double lifted[16];
-  const ForceJacobian jf = force_jacobian(y + 3, ua, e, lifted);  // e.jl unless turning from rest
+  const int si = model_->speed_index();
+  const double lv = turns_from_rest() ? lifted_speed(y[3 + si], p) : 0.0;
+  const ForceJacobian jf = force_jacobian(y + 3, ua, e, lv, lifted);  // e.jl unless turning from rest
   VectorXd lam_r =
       c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * jf.transpose() * dvec);
   if (c_.feed_forward && !c_.frozen_local_reference) lam_r += feed_forward(p, y + 3, e);
   const VectorXd err = lam_r - e.f;
   SecondOrderTerms so;
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
+  // The lifted speed's dependence on v and on P (through rho and |P_r_dot|), by central differences.
+  MatrixXd dlift_dp = MatrixXd::Zero(n, 3);
   if (turns_from_rest() && !c_.frozen_local_reference) {
     // d/dlambda_k (d . dG/dlambda_j at the lifted state): the Hessian there, its speed column times
-    // d(lifted speed)/dv = v / lifted; the speed's own row (dG/dv at lambda) is the model's.
+    // d(lifted speed)/dv; the speed's own row (dG/dv at lambda) is the model's.
     const int s = model_->speed_index();
     SecondOrderTerms at;
     model_->second_order(lifted, ua, dvec.data(), err.data(), at);
     MatrixXd hg = at.h_g;
-    hg.col(s) *= y[3 + s] / lifted[s];
+    const double v = y[3 + s];
+    Eigen::RowVector3d dlift = Eigen::RowVector3d::Zero();
+    for (int k = 0; k < 3; ++k) {
+      const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
+      Vector3d a = p, b = p;
+      a[k] += h;
+      b[k] -= h;
+      dlift[k] = (lifted_speed(v, a) - lifted_speed(v, b)) / (a[k] - b[k]);
+    }
+    const double hv = 6e-6 * std::max(1.0, std::abs(v));
+    const double dlift_dv = (lifted_speed(v + hv, p) - lifted_speed(v - hv, p)) / (2.0 * hv);
+    dlift_dp = hg.col(s) * dlift;  // rows j: d/d(lifted) of (d . dG/dlambda_j) at the lifted state
+    dlift_dp.row(s).setZero();     // the speed's own row is the model's, not lifted
+    hg.col(s) *= dlift_dv;
     hg.row(s) = so.h_g.row(s);
     so.h_g = hg;
   }
@@ -227,7 +259,7 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   }
   MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
   if (!c_.frozen_local_reference) {
-    dlr_dp = c_.k_lambda * jf.transpose() * dpr + dff_dp;
+    dlr_dp = c_.k_lambda * (jf.transpose() * dpr + dlift_dp) + dff_dp;
     dlr_dl = c_.k_lambda * (so.h_g - jf.transpose() * e.jl + jf.transpose() * dpr_dl) + dff_dl;
   }
   const MatrixXd ju = e.ju;
@@ -243,11 +275,21 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
 }
 
 int VvaSystem::n_roots() const {
-  return barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0) + (arrival_ > 0.0 ? 1 : 0);
+  return barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0) + static_cast<int>(limits_.size()) +
+         (arrival_ > 0.0 ? 1 : 0);
 }
 
 // Per bounded control two slots (bounds while free; the outward push while held), then the model's
 // regularity conditions, then the clearance to the obstacles.
+void VvaSystem::set_limits(const Vector3d& lower, const Vector3d& upper, double max_speed) {
+  limits_.clear();
+  for (int a = 0; a < 3; ++a) {
+    if (std::isfinite(lower[a])) limits_.push_back({a, -1, lower[a]});
+    if (std::isfinite(upper[a])) limits_.push_back({a, +1, upper[a]});
+  }
+  if (std::isfinite(max_speed)) limits_.push_back({3, +1, max_speed});
+}
+
 void VvaSystem::roots(double t, const double* y, double* g) const {
   const double* u = y + 3 + n_;
   bool held = false;
@@ -262,6 +304,13 @@ void VvaSystem::roots(double t, const double* y, double* g) const {
   const Eigen::Map<const VectorXd> lam(y + 3, n_);
   for (double v : model_->regularity(lam)) g[k++] = v;
   if (has_contact()) g[k++] = signed_distance(*obstacles_, {y[0], y[1], y[2]});
+  for (const Limit& l : limits_) {
+    if (l.axis < 3) {
+      g[k++] = l.side * (l.value - y[l.axis]);  // positive inside the box
+    } else {
+      g[k++] = l.value - model_->global_velocity(lam).norm();  // positive below the ceiling
+    }
+  }
   if (arrival_ > 0.0) g[k++] = field_->arrival_distance(Eigen::Map<const Vector3d>(y)) - arrival_;
 }
 
@@ -280,6 +329,14 @@ VvaSystem probe(const VehicleModel& model, const ReferenceField& field, const Co
   return s;
 }
 }  // namespace
+
+double default_turn_speed(const VehicleModel& model, double k_lambda) {
+  const int s = model.speed_index();
+  if (s < 0 || !(k_lambda > 0.0)) return 0.0;
+  for (int k : model.regularity_states())
+    if (k == s) return 0.0;  // bounded away from v = 0: it never rests
+  return kRestTurnGain / k_lambda;
+}
 
 VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,
                         const Vector3d& p, const VectorXd& lam, const VectorXd& u) {

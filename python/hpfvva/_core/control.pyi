@@ -8,7 +8,7 @@ import hpfvva._core.planner
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'REST_TURN_GAIN', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'default_turn_speed', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property
     def default(self) -> float:
@@ -72,6 +72,11 @@ class VehicleModel:
     def regularity_states(self) -> list[int]:
         """
         Per regularity condition, the index in lambda of the state it bounds.
+        """
+    @property
+    def speed_index(self) -> int:
+        """
+        The index of the signed speed state v in lambda (-1: the model has none)
         """
     @property
     def stall_speed(self) -> float:
@@ -321,6 +326,18 @@ class SimulationSettings:
     def max_events(self, arg0: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     @property
+    def max_speed(self) -> float:
+        ...
+    @max_speed.setter
+    def max_speed(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def max_step(self) -> float:
+        ...
+    @max_step.setter
+    def max_step(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
     def max_steps(self) -> int:
         ...
     @max_steps.setter
@@ -370,6 +387,18 @@ class SimulationSettings:
     @wind.setter
     def wind(self, arg1: WindField) -> None:
         ...
+    @property
+    def world_lower(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @world_lower.setter
+    def world_lower(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
+    @property
+    def world_upper(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        ...
+    @world_upper.setter
+    def world_upper(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> None:
+        ...
 class SimulationEnd:
     """
     Members:
@@ -379,11 +408,17 @@ class SimulationEnd:
       failed
     
       collided
+    
+      left_world
+    
+      diverged
     """
     __members__: typing.ClassVar[dict[str, SimulationEnd]]
     collided: typing.ClassVar[SimulationEnd]
     completed: typing.ClassVar[SimulationEnd]
+    diverged: typing.ClassVar[SimulationEnd]
     failed: typing.ClassVar[SimulationEnd]
+    left_world: typing.ClassVar[SimulationEnd]
     @typing.overload
     def __eq__(self, other: SimulationEnd) -> bool:
         ...
@@ -454,10 +489,19 @@ class BarrierReport:
     def gain(self) -> float:
         ...
     @property
+    def gain_given(self) -> bool:
+        ...
+    @property
+    def held_inward_seconds(self) -> float:
+        ...
+    @property
     def max_abs_q(self) -> float:
         ...
     @property
     def max_abs_q_bounded(self) -> float:
+        ...
+    @property
+    def switches(self) -> int:
         ...
 class SimulationResult:
     def __repr__(self) -> str:
@@ -470,6 +514,9 @@ class SimulationResult:
         ...
     @property
     def barrier(self) -> BarrierReport:
+        ...
+    @property
+    def collided_obstacle(self) -> int:
         ...
     @property
     def distance(self) -> list[float]:
@@ -498,6 +545,11 @@ class SimulationResult:
         With noise: n at each row (the actuators get u + n); else 0 x 0.
         """
     @property
+    def reference(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        The field's P_r_dot(P) at each row (before wind compensation and the stall floor).
+        """
+    @property
     def rows(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
         ...
     @property
@@ -521,6 +573,14 @@ class Stepper:
         """
         Integrate to min(t, t_end); False once the run has ended.
         """
+    def end_at(self, t: typing.SupportsFloat | typing.SupportsIndex, end: SimulationEnd, message: str) -> bool:
+        """
+        End the run at t (rows after it dropped) with this end and message; whether it was still going.
+        """
+    def positions_from(self, start: typing.SupportsInt | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, n]"]:
+        """
+        Positions (N x 3) of rows from `start` on.
+        """
     def reseed(self, seed: typing.SupportsInt | typing.SupportsIndex) -> None:
         ...
     def result(self) -> SimulationResult:
@@ -529,11 +589,21 @@ class Stepper:
         """
         A new reference field from now on (the integrator restarts from the current state).
         """
+    def times_from(self, start: typing.SupportsInt | typing.SupportsIndex) -> list[float]:
+        ...
+    @property
+    def end(self) -> SimulationEnd:
+        """
+        How the run ended (completed while it is still going).
+        """
     @property
     def ended(self) -> bool:
         ...
     @property
     def min_distance(self) -> float:
+        ...
+    @property
+    def n_rows(self) -> int:
         ...
     @property
     def state(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
@@ -544,6 +614,10 @@ class Stepper:
 def attractor_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
     """
     Q(P, lambda, u) of eq. (14), without the barrier.
+    """
+def default_turn_speed(model: VehicleModel, k_lambda: typing.SupportsFloat | typing.SupportsIndex) -> float:
+    """
+    The turn_speed a scenario gets when it gives none: 1.5 / K_lambda for a model that can rest, else 0.
     """
 def list_models() -> list[ModelDescription]:
     ...
@@ -562,3 +636,4 @@ def vva_rate(model: VehicleModel, field: ReferenceField, controller: ControllerS
     The right-hand side of (P, lambda, u) (held: per control 0 free, +-1 held at a bound).
     """
 BARRIER_GAIN_MARGIN: float = 1.05
+REST_TURN_GAIN: float = 1.5

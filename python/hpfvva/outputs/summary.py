@@ -136,8 +136,21 @@ def wind_summary(run: Any) -> dict[str, Any] | None:
             "gust_rms": [float(x) for x in np.sqrt(np.mean(gust ** 2, axis=0))] if gust is not None else None}
 
 
+def gain_rule(b: Any, setup: Any) -> str:
+    """How K of eq. (17) was chosen, in words (contract v3)."""
+    if not b.gain_given and b.gain == 0 and not b.condition_held:  # a sampled plant claims no K
+        return ("none: a sampled controller holds a bound it reaches and releases it when Q points inward; eq. (45) "
+                "is for the continuous barrier")
+    if b.gain_given:
+        return "given: [controller] barrier_gain, compared with the largest |Q| of a bounded control met in this run"
+    margin = f"{b.gain / b.max_abs_q_bounded:.3g} x " if b.max_abs_q_bounded > 0 else ""
+    return (f"chosen after the run: {margin}the largest |Q| of a bounded control met in this run (the barrier is "
+            "integrated in its limit, hold and release at the bounds, which every K >= that |Q| gives)")
+
+
 def run_summary(run: Any, has_obstacles: bool) -> dict[str, Any]:
     r = run.result
+    loiter = run.setup.reference.kind.startswith("loiter")
     setup = run.setup
     m = setup.model
     u = run.control
@@ -159,11 +172,14 @@ def run_summary(run: Any, has_obstacles: bool) -> dict[str, Any]:
         "name": run.scenario.title,
         "status": run.status,
         "message": run.message,
-        "final_distance": float(r.distance[-1]),
+        # contract v3: to the goal point or the path for every model; a loiter's circle has its own key
+        "final_distance": float(r.arrival_distance[-1]),
+        "loiter_distance": float(r.distance[-1]) if loiter else None,
         "min_clearance": float(r.min_clearance) if has_obstacles else None,
         "max_abs_control": {name: float(np.max(np.abs(u[:, i]))) for i, name in enumerate(m.control_names)},
         "t_final": float(r.t_final),
         "arrival_time": run.arrival_time,
+        "reverse_seconds": run.reverse_seconds,
         "control_effort": run.control_effort,
         "at_rest_short": run.at_rest_short,
         "final_position": run.position[-1].tolist(),
@@ -199,11 +215,15 @@ def run_summary(run: Any, has_obstacles: bool) -> dict[str, Any]:
             "max_abs_Q": float(b.max_abs_q_bounded),
             "eq45_condition_held": bool(b.condition_held),
             "events": int(b.events),
+            "switches": int(b.switches),
+            "held_inward_seconds": float(b.held_inward_seconds),
+            "gain_rule": gain_rule(b, setup),
         }
     return out
 
 
-_STATUS_ORDER = ("failed", "collided", "trapped", "stalled", "timeout", "converged")  # worst first
+# worst first (contract v3): failed, diverged, left_world, collided, then the v1 order
+_STATUS_ORDER = ("failed", "diverged", "left_world", "collided", "trapped", "stalled", "timeout", "converged")
 
 
 def fleet_summary(res: Any) -> dict[str, Any]:

@@ -466,8 +466,10 @@ class Controller(Table):
         "paper's eq. (14), blind to the wind ([wind.md](wind.md#compensation-controller-wind_compensation))", None)
     turn_speed: NonNegative | None = key(
         "eq. (10)'s J_lambda columns other than the speed's taken at the speed sqrt(v^2 + turn_speed^2), so the "
-        "heading turns towards the reference at rest; 0: eq. (10) as printed "
-        "([controller.md](controller.md#turning-from-rest-controller-turn_speed))", None)
+        "heading turns towards the reference at rest; divided by the reference's ramp near a goal, so the turning "
+        "does not vanish with the speed asked for; 0: eq. (10) as printed "
+        "([controller.md](controller.md#turning-from-rest-controller-turn_speed))", None,
+        shown="1.5 / `k_lambda` for a model that can rest (spherical), 0 for the fixed wings")
 
 
 class Vehicle(Table):
@@ -567,6 +569,9 @@ class Simulation(Table):
         "right-hand side ([controller.md](controller.md#integration))", None, hpfvva=True)
     stop_on_arrival: bool = key("end the run at `arrival_time` (several vehicles: when every one has arrived) "
                                 "([controller.md](controller.md#outputs))", False)
+    max_speed_factor: Positive = key(
+        "a vehicle whose speed exceeds this times the largest reference speed of its field (the field's `speed`, "
+        "or the stall speed if higher, plus the fastest known wind) ends `diverged`, where and when it happened", 5.0)
 
 
 class Expect(Table):
@@ -575,6 +580,8 @@ class Expect(Table):
     status: str | list[str] | None = key("the status equals it (a string, or a list of accepted strings)", None)
     final_distance_max: float | None = key("`final_distance <= value`", None)
     final_distance_min: float | None = key("`final_distance >= value`", None, hpfvva=True)
+    loiter_distance_max: float | None = key("a fixed wing loitering at its goal: `loiter_distance <= value` (the "
+                                            "distance to its loiter circle)", None, hpfvva=True)
     max_abs_control_max: float | None = key("the largest |u| over every control and row is `<= value`", None)
     min_separation_min: float | None = key("several vehicles: the smallest distance between two vehicles is at least "
                                            "this", None)

@@ -35,6 +35,11 @@ class Barrier {
   void roots(const double* u, const double* q, double* g) const;
   // A control starting on its bound with Q pushing outward starts held.
   void start(const double* u, const double* q);
+  // At every (re)start of the integrator (the first, noise steps, replans, field and wind changes): Q may have
+  // jumped, and a root function that starts negative never crosses zero, so the sign of Q of every held control
+  // is tested again (eq. 15-18: released when Q points inward) and a free control on its bound with Q pushing
+  // outward is held. Returns the number of switches made.
+  int restart(const double* u, const double* q);
   // At a root (info: CVODE's root flags for this barrier's slots): put a control that reached a bound exactly
   // on it and hold it if Q pushes outward (q_at(u) evaluates Q there); release a held control whose push turned.
   template <class QAt>
@@ -44,20 +49,33 @@ class Barrier {
       if (mode_[i] == 0 && (info[2 * b] || info[2 * b + 1])) {
         const int side = info[2 * b] ? +1 : -1;
         u[i] = side > 0 ? u_max_[i] : u_min_[i];
-        if (side * q_at(u)[i] > 0.0) mode_[i] = side;
+        if (side * q_at(u)[i] > 0.0) {
+          mode_[i] = side;
+          ++switches_;
+        }
       } else if (mode_[i] != 0 && info[2 * b]) {
         mode_[i] = 0;
+        ++switches_;
       }
     }
   }
   // Clamp column offset + i of every row into [u_min_i, u_max_i] (output rows never show rounding past a bound).
   void clamp(Eigen::MatrixXd& rows, int offset) const;
+  // Holds and releases so far.
+  long switches() const { return switches_; }
+  // Whether any held control's Q points into the box (u_i' = 0 although eq. (15) would move it inward).
+  bool held_inward(const double* q) const {
+    for (int i : bounded_)
+      if (mode_[i] * q[i] < 0.0) return true;
+    return false;
+  }
   // Test hook: force the held pattern (size m).
   void set_modes(const std::vector<int>& modes) { mode_ = modes; }
 
  private:
   Eigen::VectorXd u_min_, u_max_;
   std::vector<int> bounded_, mode_;
+  long switches_ = 0;
 };
 
 }  // namespace hpfvva

@@ -29,8 +29,10 @@ struct ControllerSettings {
   // controller is asked for the airspeed P_r_dot - w; false: the paper's eq. (14), blind to the wind.
   bool wind_compensation = true;
   // Turning from rest (docs/controller.md): > 0 takes eq. (10)'s J_lambda columns other than the radial speed's
-  // at the speed sqrt(v^2 + turn_speed^2), so that the heading still turns towards the reference at v = 0, where
-  // the paper's J_lambda loses rank (docs/paper.md, pitfall 4); 0: the paper's eq. (10).
+  // at the lifted speed (lifted_speed below), so that the heading still turns towards the reference at v = 0,
+  // where the paper's J_lambda loses rank (docs/paper.md, pitfall 4), and near a goal, where the ramp would take
+  // the turning authority with it; the lift fades out as |v| reaches |P_r_dot|, so a vehicle flying at its
+  // reference's speed flies eq. (10) as printed. 0: the paper's eq. (10) everywhere.
   double turn_speed = 0.0;
   ControllerSettings() = default;
 };
@@ -74,8 +76,16 @@ class VvaSystem {
   // The J_lambda eq. (10) uses at lambda (e: the model evaluated there): e.jl itself, or with turn_speed > 0 its
   // columns other than the speed's taken at the lifted speed sqrt(v^2 + turn_speed^2) (lifted: that state).
   using ForceJacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 16>;
-  ForceJacobian force_jacobian(const double* lam, const double* u, const ModelEvaluation& e,
+  ForceJacobian force_jacobian(const double* lam, const double* u, const ModelEvaluation& e, double lifted_v,
                                double* lifted = nullptr) const;
+  // The speed eq. (10)'s angle columns are taken at, for the speed state v at P:
+  //   sqrt(v^2 + (turn_speed / rho)^2 f),  f = (1 - (v / p)^2)^2 for |v| < p, else 0,
+  // with p = |P_r_dot(P) - the compensated wind| and rho = p / speed within [kMinRamp, 1] (the reference's ramp;
+  // 1 for a field of speed 0). At rest (f = 1) the heading turns at K_lambda turn_speed speed sin(angle) however
+  // close the goal, since the lift grows with 1 / rho as the ramp of slow_radius shrinks P_r_dot; at |v| >= p it
+  // is |v|: the paper's columns (C^1 in v, so CVODE sees no kink in the Jacobian's rate of change).
+  static constexpr double kMinRamp = 1e-6;
+  double lifted_speed(double v, const Vector3d& p) const;
   bool turns_from_rest() const { return c_.turn_speed > 0.0 && model_->speed_index() >= 0; }
   // The feed-forward term J_lambda^+ (dP_r_dot/dP) G (zero unless feed_forward; call only then).
   SmallVector feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
@@ -86,6 +96,18 @@ class VvaSystem {
   // Root slots after the barrier's: the model's regularity conditions, then obstacle contact.
   int regularity_slot() const { return barrier_.n_roots(); }
   int contact_slot() const { return has_contact() ? barrier_.n_roots() + n_regular_ : -1; }
+  // Run limits (contract v3, "Outcomes, round three"), roots after the contact slot: the world's box on the axes
+  // where its bounds are finite (a position leaving it) and a ceiling on the speed |G(lambda)| (inf: none).
+  struct Limit {
+    int axis;      // 0-2: a face of the box; 3: the speed ceiling
+    int side;      // +1 upper bound, -1 lower bound
+    double value;  // the bound
+  };
+  void set_limits(const Vector3d& lower, const Vector3d& upper, double max_speed);
+  const std::vector<Limit>& limits() const { return limits_; }
+  int limit_slot() const {
+    return limits_.empty() ? -1 : barrier_.n_roots() + n_regular_ + (has_contact() ? 1 : 0);
+  }
   // stop_on_arrival: a root where the field's distance falls to `distance` (> 0; 0: none), the last slot.
   void set_arrival_distance(double distance) { arrival_ = distance; }
   int arrival_slot() const { return arrival_ > 0.0 ? n_roots() - 1 : -1; }
@@ -101,7 +123,16 @@ class VvaSystem {
   VectorXd noise_;
   const WindField* wind_ = nullptr;
   double arrival_ = 0.0;
+  std::vector<Limit> limits_;
 };
+
+// The turn_speed a scenario gets when it gives none: kRestTurnGain / K_lambda for a model that can come to rest
+// (a speed state its regularity conditions do not bound away from 0: the spherical models), so that an untuned
+// vehicle turns from rest and near its goal, its heading at rest turning at |P_r_dot| / rho sin(angle), the
+// field's speed (docs/controller.md, "Turning from rest"); 0 (eq. (10) as printed) for the others (the fixed
+// wings, v > 0).
+constexpr double kRestTurnGain = 1.5;
+double default_turn_speed(const VehicleModel& model, double k_lambda);
 
 // Q(P, lambda, u) of eq. (14) (no barrier), for tests and diagnostics.
 VectorXd attractor_rate(const VehicleModel& model, const ReferenceField& field, const ControllerSettings& c,

@@ -1,0 +1,47 @@
+"""Numbers in docs come from code: the tables the tools write from fresh runs match what the committed docs say,
+statuses exactly, distances and times to 2% (the docs round to three figures)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tools"))
+
+import turn_speed_table  # noqa: E402
+
+
+def test_turn_speed_table_is_a_fresh_run():
+    doc = turn_speed_table.parse(turn_speed_table.committed(turn_speed_table.DOC.read_text()))
+    fresh = turn_speed_table.rows()
+    assert [r[0].split(" ")[0] for r in doc] == [r[0].split(" ")[0] for r in fresh]
+    for (label, status, dist, arrival), (_, f_status, f_dist, f_arrival) in zip(doc, fresh, strict=True):
+        assert status == f_status, label
+        assert dist == pytest.approx(f_dist, rel=0.02), label
+        assert (arrival is None) == (f_arrival is None), label
+        if arrival is not None:
+            assert arrival == pytest.approx(f_arrival, rel=0.02), label
+
+
+import paper_table  # noqa: E402
+
+
+def test_paper_table_is_a_fresh_run():
+    doc = paper_table.committed(paper_table.DOC.read_text())
+    fresh = paper_table.table(paper_table.rows())
+    bad = paper_table.agree(doc, fresh)
+    assert not bad, "docs/paper.md's table differs from a fresh run (python tools/paper_table.py):\n" + "\n".join(bad)
+
+
+def test_the_comparison_catches_a_drifted_number():
+    doc = paper_table.committed(paper_table.DOC.read_text())
+    row = next(line for line in doc.splitlines() if line.startswith("| 25-29 |"))
+    value = paper_table.numbers(row)[-1]  # the distance from the target
+    drifted = doc.replace(row, row.replace(f"{value:.3g}", f"{value * 1.05:.3g}"), 1)
+    assert drifted != doc
+    assert paper_table.agree(drifted, doc)  # 5% off is caught
+    near = doc.replace(row, row.replace(f"{value:.3g}", f"{value * 1.005:.3g}"), 1)
+    assert not paper_table.agree(near, doc)  # 0.5% is within the tolerance
