@@ -12,6 +12,7 @@ import re
 import sys
 from pathlib import Path
 
+import doc_blocks
 import hpfvva
 import numpy as np
 
@@ -77,7 +78,7 @@ def table(values: list[tuple[str, str, str, str]]) -> str:
 
 
 def committed(text: str) -> str:
-    return text[text.index(START) + len(START): text.index(END)].strip()
+    return doc_blocks.committed(text, START, END)
 
 
 NUMBER = re.compile(r"-?\d+(?:\.\d+)?(?:e-?\d+)?")
@@ -106,10 +107,7 @@ def main() -> int:
     fresh = table(rows())
     if "--check" in sys.argv[1:]:
         return 1 if agree(committed(text), fresh) else 0
-    new = re.sub(re.escape(START) + ".*?" + re.escape(END), f"{START}\n{fresh}\n{END}", text, flags=re.S)
-    tmp = DOC.with_suffix(".md.tmp")
-    tmp.write_text(new)
-    tmp.replace(DOC)
+    doc_blocks.write(DOC, START, END, fresh)
     return 0
 
 

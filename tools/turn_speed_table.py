@@ -8,11 +8,11 @@ figures in the table)."""
 
 from __future__ import annotations
 
-import re
 import sys
 import tempfile
 from pathlib import Path
 
+import doc_blocks
 import hpfvva
 
 DOC = Path(__file__).resolve().parent.parent / "docs" / "controller.md"
@@ -60,7 +60,7 @@ def table(values: list[tuple[str, str, float, float | None]]) -> str:
 
 
 def committed(text: str) -> str:
-    return text[text.index(START) + len(START): text.index(END)].strip()
+    return doc_blocks.committed(text, START, END)
 
 
 def parse(block: str) -> list[tuple[str, str, float, float | None]]:
@@ -76,10 +76,7 @@ def main() -> int:
     fresh = table(rows())
     if "--check" in sys.argv[1:]:
         return 0 if fresh == committed(text) else 1
-    new = re.sub(re.escape(START) + ".*?" + re.escape(END), f"{START}\n{fresh}\n{END}", text, flags=re.S)
-    tmp = DOC.with_suffix(".md.tmp")
-    tmp.write_text(new)
-    tmp.replace(DOC)
+    doc_blocks.write(DOC, START, END, fresh)
     return 0
 
 
