@@ -3,6 +3,7 @@ statuses exactly, distances and times to 2% (the docs round to three figures).""
 
 from __future__ import annotations
 
+import re
 import sys
 from pathlib import Path
 
@@ -45,3 +46,31 @@ def test_the_comparison_catches_a_drifted_number():
     assert paper_table.agree(drifted, doc)  # 5% off is caught
     near = doc.replace(row, row.replace(f"{value:.3g}", f"{value * 1.005:.3g}"), 1)
     assert not paper_table.agree(near, doc)  # 0.5% is within the tolerance
+
+
+import paper_figures  # noqa: E402
+
+
+def test_paper_figures_are_written_by_the_tool():
+    shown = set(re.findall(r"img/paper/([\w.-]+\.png)", (ROOT / "docs" / "paper.md").read_text()))
+    assert shown == set(paper_figures.FIGURES), "docs/paper.md shows figures tools/paper_figures.py does not write"
+    assert {p.name for p in paper_figures.OUT.glob("*.png")} == set(paper_figures.FIGURES)
+
+
+def test_paper_figures_agree_with_a_fresh_run():
+    import hpfvva
+
+    fresh: dict[str, dict] = {}
+    for name, (scenario, _) in paper_figures.FIGURES.items():
+        drawn = paper_figures.read(paper_figures.OUT / name)
+        assert drawn is not None, f"{name} carries no {paper_figures.KEY} (python tools/paper_figures.py)"
+        assert drawn["scenario"] == scenario
+        if scenario not in fresh:
+            s = hpfvva.run(hpfvva.load_scenario(ROOT / "scenarios" / "paper" / f"{scenario}.toml")).summary()
+            fresh[scenario] = paper_figures.provenance(s, scenario)
+        now = fresh[scenario]
+        assert drawn["status"] == now["status"], name
+        assert drawn["final_distance"] == pytest.approx(now["final_distance"], rel=0.02, abs=1e-12), name
+        if now["kinematic_deviation"] is not None:
+            for k in ("max", "mean"):
+                assert drawn["kinematic_deviation"][k] == pytest.approx(now["kinematic_deviation"][k], rel=0.02), name
