@@ -27,7 +27,7 @@ def main() -> None:
     print(f"{'scenario':>28} {'status':>10} {'arrived':>8} {'first':>7} {'last':>7} {'min sep':>8} {'radii sum':>9} "
           f"{'wall s':>7}")
     with tempfile.TemporaryDirectory() as tmp:
-        for path in write(Path(tmp), sizes):
+        for path in write(Path(tmp), sizes, dense=False):
             sc = hpfvva.load_scenario(path)
             t0 = time.perf_counter()
             res = hpfvva.run(sc)

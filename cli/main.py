@@ -325,9 +325,14 @@ def run_cmd(scenario: Path | None, out: str | None, check: bool, no_plots: bool,
     if s.get("barrier"):
         b = s["barrier"]
         how = "given" if not b["barrier_gain_chosen"] else "chosen after the run"
-        click.echo(f"  barrier: K = {b['barrier_gain']:.3g} ({how}), largest |Q| met in this run {b['max_abs_Q']:.3g}, "
-                   f"eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}; {b['switches']} holds and "
-                   f"releases, held inward {b['held_inward_seconds']:.3g} s")
+        if b["gain_rule"].startswith("none"):  # a sampled controller: no K, eq. (45) does not apply
+            click.echo(f"  barrier: sampled hold (no K: eq. (45) is for the continuous barrier), largest |Q| "
+                       f"{b['max_abs_Q']:.3g}; {b['switches']} holds and releases, held inward "
+                       f"{b['held_inward_seconds']:.3g} s")
+        else:
+            click.echo(f"  barrier: K = {b['barrier_gain']:.3g} ({how}), largest |Q| met in this run "
+                       f"{b['max_abs_Q']:.3g}, eq. (45) {'held' if b['eq45_condition_held'] else 'did NOT hold'}; "
+                       f"{b['switches']} holds and releases, held inward {b['held_inward_seconds']:.3g} s")
     if s.get("min_separation") is not None:
         def replans(v: dict) -> str:
             how = (f"multigrid, {v['iterations'] / max(v['replans'], 1):.1f} CG iterations each"

@@ -2,7 +2,8 @@
 point opposite, every one avoiding the others (the standard multi-agent test of the collision-avoidance
 literature, e.g. van den Berg et al., "Reciprocal n-body collision avoidance", 2011).
 
-    python tools/make_antipodal.py          # rewrites scenarios/antipodal/*.toml (N = 2, 4, 8)
+    python tools/make_antipodal.py          # rewrites scenarios/antipodal/*.toml (N = 2, 4, 8 at radius 6;
+                                            # 10 spherical vehicles at radius 4 and 5: issue 27's swaps)
 
 N = 16 is run by bench/antipodal.py (a minute or more per model; not part of the regression).
 """
@@ -21,12 +22,23 @@ MODELS = {
 }
 
 
-def scenario(n: int, model: str) -> str:
+# Denser circles of spherical vehicles (issue 27: 8 of 10 arrived at radius 5 before the default turn_speed;
+# two rested on the singular set): (N, circle radius).
+DENSE = ((10, 4.0), (10, 5.0))
+
+
+def name(n: int, model: str, circle: float = CIRCLE) -> str:
+    tail = "" if circle == CIRCLE else f"-r{circle:g}"
+    return f"antipodal-{n:02d}-{model.replace('_', '-')}{tail}"
+
+
+def scenario(n: int, model: str, circle: float = CIRCLE) -> str:
+    tail = "" if circle == CIRCLE else f"-r{circle:g}"
     lines = [
-        f"# {n} {model.replace('_', '-')} vehicles evenly on a circle of radius {CIRCLE:g}, each flying to the",
+        f"# {n} {model.replace('_', '-')} vehicles evenly on a circle of radius {circle:g}, each flying to the",
         "# antipode while avoiding every other (each treats the others as moving spheres, replanned 5 times a",
         "# second, with the pass-right tie-break). Written by tools/make_antipodal.py.",
-        f'name = "antipodal-{n}-{model.replace("_", "-")}"',
+        f'name = "antipodal-{n}-{model.replace("_", "-")}{tail}"',
         "",
         "[world]",
         "dims = 2",
@@ -49,7 +61,7 @@ def scenario(n: int, model: str) -> str:
     s0, s1, s2 = MODELS[model]
     for k in range(n):
         a = 2 * math.pi * k / n
-        x, y = CIRCLE * math.cos(a), CIRCLE * math.sin(a)
+        x, y = circle * math.cos(a), circle * math.sin(a)
         heading = a + math.pi
         state = (f"{{ {s0} = 0.5, {s1} = 1.5707963267948966, {s2} = {heading:.15g} }}" if model == "spherical"
                  else f"{{ {s0} = 0.5, {s1} = 0.0, {s2} = {heading:.15g} }}")
@@ -82,13 +94,18 @@ def scenario(n: int, model: str) -> str:
     return "\n".join(lines) + "\n"
 
 
-def write(out: Path, sizes: tuple[int, ...] = (2, 4, 8)) -> list[Path]:
+def write(out: Path, sizes: tuple[int, ...] = (2, 4, 8), dense: bool = True) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     paths = []
     for model in MODELS:
         for n in sizes:
-            path = out / f"antipodal-{n:02d}-{model.replace('_', '-')}.toml"
+            path = out / f"{name(n, model)}.toml"
             path.write_text(scenario(n, model))
+            paths.append(path)
+    if dense:
+        for n, circle in DENSE:
+            path = out / f"{name(n, 'spherical', circle)}.toml"
+            path.write_text(scenario(n, "spherical", circle))
             paths.append(path)
     return paths
 

@@ -2,18 +2,25 @@
 the bundled scenario (which docs/paper.md explains). Prints one Markdown table row per group. The printed runs use
 eq. (10) and (14) as printed: no feed-forward, turn_speed 0.
 
-    python tools/printed_gains.py
+    python tools/printed_gains.py          # rewrite the table in docs/paper.md
+    python tools/printed_gains.py --check  # exit 1 when the committed table differs from a fresh run
+
+tests/python/test_docs_numbers.py compares the committed table with a fresh run as tools/paper_table.py's.
 """
 
 from __future__ import annotations
 
 import math
+import sys
 from pathlib import Path
 
+import doc_blocks
 import hpfvva
 from hpfvva.errors import ScenarioError
 
 ROOT = Path(__file__).resolve().parent.parent / "scenarios" / "paper"
+DOC = ROOT.parent.parent / "docs" / "paper.md"
+START, END = "<!-- printed gains -->", "<!-- /printed gains -->"
 PI = math.pi
 # group: (scenario, printed K_u, K_lambda (None: the scenario's), printed initial state or None (as the scenario), note)
 GROUPS = [
@@ -54,10 +61,9 @@ def outcome(sc: hpfvva.Scenario) -> str:
     return text
 
 
-def main() -> None:
-    print("| figures | printed K_u, K_lambda | printed initial state | outcome as printed | scenario's gains |"
-          " scenario's outcome |")
-    print("| --- | --- | --- | --- | --- | --- |")
+def table() -> str:
+    lines = ["| figures | printed K_u, K_lambda | printed initial state | outcome as printed | scenario's gains |"
+             " scenario's outcome |", "| --- | --- | --- | --- | --- | --- |"]
     for group, name, ku, kl, state, note in GROUPS:
         base = hpfvva.load_scenario(ROOT / name)
         printed = hpfvva.load_scenario(ROOT / name)
@@ -72,9 +78,22 @@ def main() -> None:
         f0 = base.flights[0]
         shown = ", ".join(f"{k} = {v:.4g}" for k, v in (state or {}).items()) or "as the scenario"
         gains = f"{ku:g}, {kl:g}" if ku is not None else f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g}"
-        print(f"| {group} | {gains} ({note}) | {shown} | {outcome(printed)} | "
-              f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g} | {outcome(base)} |")
+        lines.append(f"| {group} | {gains} ({note}) | {shown} | {outcome(printed)} | "
+                     f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g} | {outcome(base)} |")
+    return "\n".join(lines)
+
+
+def main() -> int:
+    fresh = table()
+    if "--check" in sys.argv[1:]:
+        import paper_table
+
+        bad = paper_table.agree(doc_blocks.committed(DOC.read_text(), START, END), fresh)
+        print("\n".join(bad))
+        return 1 if bad else 0
+    doc_blocks.write(DOC, START, END, fresh)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -76,12 +76,15 @@ void bind_fields(py::module_& m) {
                              [](const HarmonicReference& r) { return std::const_pointer_cast<WindField>(r.wind_); });
   py::class_<LoiterField, ReferenceField, std::shared_ptr<LoiterField>>(m, "LoiterField")
       .def(py::init([](std::shared_ptr<ReferenceField> inner, Vector3d goal, double radius, double speed,
-                       double blend_radius, bool planar) {
-             return std::make_shared<LoiterField>(inner, goal, radius, speed, blend_radius, planar);
+                       double blend_radius, bool planar, bool feed_forward) {
+             return std::make_shared<LoiterField>(inner, goal, radius, speed, blend_radius, planar, feed_forward);
            }),
            py::arg("inner"), py::arg("goal"), py::arg("radius"), py::arg("loiter_speed"), py::arg("blend_radius"),
-           py::arg("planar"))
-      .def_readonly("radius", &LoiterField::radius_);
+           py::arg("planar"), py::arg("feed_forward") = true)
+      .def_readonly("radius", &LoiterField::radius_)
+      .def_readonly("feed_forward", &LoiterField::feed_forward_)
+      .def("feed_forward_weight", &LoiterField::feed_forward_weight, py::arg("p"),
+           "The weight of the feed-forward term the loiter asks for at P (1 on the circle, 0 beyond 2 R_b).");
   py::class_<UniformField, ReferenceField, std::shared_ptr<UniformField>>(m, "UniformField")
       .def(py::init<Vector3d>(), py::arg("velocity"));
 }
@@ -100,6 +103,8 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("frozen_local_reference", &ControllerSettings::frozen_local_reference)
       .def_readwrite("local_reference", &ControllerSettings::local_reference)
       .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation)
+      .def_readwrite("measured_lambda_rate", &ControllerSettings::measured_lambda_rate,
+                     "[controller] lambda_rate = \"measured\": eq. (14) with the plant's lambda'")
       .def_readwrite("turn_speed", &ControllerSettings::turn_speed);
   py::class_<SimulationSettings>(m, "SimulationSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())

@@ -35,7 +35,29 @@ void bind_models(py::module_& m) {
       .def_property_readonly("loiter_radius", &VehicleModel::loiter_radius,
                              "params.loiter_radius (0: half of goal_tolerance)")
       .def_property_readonly("regularity_states", &VehicleModel::regularity_states,
-                             "Per regularity condition, the index in lambda of the state it bounds.");
+                             "Per regularity condition, the index in lambda of the state it bounds.")
+      .def_property_readonly("airspeed_drag", &VehicleModel::airspeed_drag,
+                             "Whether the wind enters as airspeed drag in F (P' = G) rather than P' = G + w")
+      .def_property_readonly("drag", &VehicleModel::drag, "D of the airspeed drag -D (v - w) (zero: none)")
+      .def_property_readonly(
+          "tilt_cone",
+          [](const VehicleModel& v) -> py::object {
+            int r = -1, p = -1;
+            double t = 0.0;
+            if (!v.tilt_cone(r, p, t)) return py::none();
+            return py::make_tuple(r, p, t);
+          },
+          "(roll index, pitch index, tilt_max) of the cone the barrier holds, or None")
+      .def_property_readonly(
+          "default_bounds",
+          [](const VehicleModel& v) {
+            Eigen::VectorXd lo, hi;
+            v.default_bounds(lo, hi);
+            return py::make_tuple(lo, hi);
+          },
+          "(u_min, u_max) the barrier holds unless the scenario gives others (+-inf: none)")
+      .def_property_readonly("hover_control", &VehicleModel::hover_control,
+                             "The start control when the scenario gives none (a multirotor: hover)");
   m.def("list_models", &list_models);
   m.def(
       "make_model",

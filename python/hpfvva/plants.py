@@ -121,6 +121,13 @@ class SampledController:
     def __init__(self, model: Any, reference: Any, settings: Any, u0: np.ndarray, wind: Any = None):
         self.model, self.reference, self.settings, self.wind = model, reference, settings, wind
         self.u = np.array(u0, dtype=float)
+        self.cone = model.tilt_cone  # (roll, pitch, tilt_max) or None: held by scaling (roll, pitch) onto it
+        self.cone_held = False
+        # lambda_rate = "measured": the plant's lambda' from the measured lambda, a first-order filter of the
+        # difference quotient (time constant FILTER_PERIODS command periods: a simulator's state is noisy).
+        self.measured = bool(getattr(settings, "measured_lambda_rate", False))
+        self._last_lam: np.ndarray | None = None
+        self._lam_rate: np.ndarray | None = None
         self.u_min, self.u_max = np.asarray(settings.u_min, dtype=float), np.asarray(settings.u_max, dtype=float)
         self.held = np.zeros(len(self.u), dtype=int)  # 0 free, +1 held at u_max, -1 at u_min
         self.switches = 0
@@ -133,6 +140,8 @@ class SampledController:
         free = np.zeros(len(self.u), dtype=int).tolist()
         rate = np.asarray(_core.control.vva_rate(self.model, self.reference, self.settings, y, free, self.wind,
                                                  t))[-len(self.u):]
+        if self.measured:
+            rate = rate + self._measured_correction(np.asarray(lam, dtype=float), dt)
         if self.bounded.any():
             self.max_abs_q_bounded = max(self.max_abs_q_bounded,
                                          float(np.max(np.abs(rate[self.bounded]))) / self.settings.k_u)
@@ -152,8 +161,49 @@ class SampledController:
                 self.switches += 1
         if np.any(self.held * rate < 0):  # never, when the release above is right: measured, not assumed
             self.held_inward_seconds += dt
+        if self.cone is not None:
+            u = self._onto_cone(u)
         self.u = u
         return self.u.copy()
+
+    FILTER_PERIODS = 4.0
+
+    def _measured_correction(self, lam: np.ndarray, dt: float) -> np.ndarray:
+        """K_u J_u^T (F - lambda'_measured): what turns eq. (14) with the model's lambda' into eq. (14) with the
+        plant's (zero until two measurements exist)."""
+        if self._last_lam is None:
+            self._last_lam = lam
+            return np.zeros(len(self.u))
+        raw = (lam - self._last_lam) / dt
+        self._last_lam = lam
+        a = dt / (self.FILTER_PERIODS * dt + dt)
+        self._lam_rate = raw if self._lam_rate is None else self._lam_rate + a * (raw - self._lam_rate)
+        f = np.asarray(self.model.local_dynamics(lam, self.u))
+        ju = np.asarray(self.model.actuation_jacobian(lam, self.u))
+        return self.settings.k_u * ju.T @ (f - self._lam_rate)
+
+    def _onto_cone(self, u: np.ndarray) -> np.ndarray:
+        r, p, tilt = self.cone
+        c = np.cos(tilt)
+        inside = np.cos(u[r]) * np.cos(u[p]) >= c
+        if inside:
+            if self.cone_held:
+                self.cone_held = False
+                self.switches += 1
+            return u
+        lo, hi = 0.0, 1.0  # scale (roll, pitch) by s until the tilt is tilt_max
+        for _ in range(60):
+            s = 0.5 * (lo + hi)
+            if np.cos(s * u[r]) * np.cos(s * u[p]) >= c:
+                lo = s
+            else:
+                hi = s
+        u = u.copy()
+        u[r], u[p] = lo * u[r], lo * u[p]
+        if not self.cone_held:
+            self.cone_held = True
+            self.switches += 1
+        return u
 
 
 class SampledPlant:
@@ -161,11 +211,15 @@ class SampledPlant:
     command times that fall on it)."""
 
     def __init__(self, plant: ExternalPlant, controller: SampledController, rate: float, t_end: float,
-                 output_dt: float, reference: Any, model: Any, limits: Any = None):
+                 output_dt: float, reference: Any, model: Any, limits: Any = None, obstacles: Any = None):
         """limits: SimulationSettings whose world_lower, world_upper and max_speed end the run left_world or
-        diverged, tested on the plant's measured position and speed (contract v3)."""
+        diverged, tested on the plant's measured position and speed (contract v3). obstacles: the core's shapes; a
+        measured position inside one ends the run collided, naming it."""
         self.plant, self.controller, self.rate = plant, controller, float(rate)
         self.limits = limits
+        self.obstacles = list(obstacles or [])
+        self._clearance = float("inf")
+        self._collided = -1
         self._end, self._message = "completed", ""
         self.t_end, self.output_dt = t_end, output_dt
         self.reference, self.model = reference, model
@@ -215,10 +269,17 @@ class SampledPlant:
 
     def _beyond(self) -> str | None:
         """The limit the plant's measured state is past (contract v3), as the run's message; None inside."""
-        if self.limits is None:
-            return None
         p, lam = self.plant.measure()
         p = np.asarray(p, dtype=float)
+        if self.obstacles:
+            d = np.asarray(_core.geometry.signed_distances(self.obstacles, p[None, :]))
+            self._clearance = min(self._clearance, float(d.min()))
+            if d.min() <= 0.0:
+                self._end, self._collided = "collided", int(np.argmin(d))
+                return (f"collided: entered obstacle {self._collided} at t = {self.t:g}, "
+                        f"P = ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g})")
+        if self.limits is None:
+            return None
         lo, hi = np.asarray(self.limits.world_lower), np.asarray(self.limits.world_upper)
         where = f"at t = {self.t:g}, P = ({p[0]:.6g}, {p[1]:.6g}, {p[2]:.6g})"
         for k in range(3):
@@ -280,7 +341,7 @@ class SampledPlant:
                                 e_lambda=_array(e_lam), e_p=_array(np.zeros(len(t))), noise=_array(np.zeros((0, 0))),
                                 wind=_array(np.zeros((0, 0))), reference=_array(ref), end=self._end,
                                 message=self._message, t_final=float(t[-1]), arrived=False,
-                                min_clearance=float("inf"), collided_obstacle=-1,
+                                min_clearance=self._clearance, collided_obstacle=self._collided,
                                 integrator=IntegratorStats(steps=self._steps, rhs_evals=0, jac_evals=0,
                                                            jac_rhs_evals=0, nonlinear_iterations=0,
                                                            error_test_fails=0, reinits=0, wall_seconds=0.0),

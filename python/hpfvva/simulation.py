@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _core, translate
 from .planning import Plan, solve
-from .plants import ModelPlant, Plant
+from .plants import ModelPlant, Plant, SampledController, SampledPlant
 from .results import SimulationResult, typed
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 from .translate import Prepared, PreparedVehicle
@@ -82,6 +82,29 @@ def _setup(prepared: Prepared, pv: PreparedVehicle, plan: Any = None) -> Vehicle
         reference = pv.analytic
     reference = translate.loiter(prepared.scenario, flight, pv.model, reference)
     return VehicleSetup(pv, reference, p)
+
+
+def external_plant_factory(prepared: Prepared) -> Any:
+    """Contract v3, "Plants": the plant every vehicle flies in, when it is not the controller's own model (None).
+    A RotorPy quadrotor is stepped at [plant] rate by the discrete-time controller (plants.SampledController)."""
+    p = prepared.scenario.plant
+    if p.type != "rotorpy":
+        return None
+    from .rotorpy_plant import RotorPyPlant
+
+    def make(setup: VehicleSetup, obstacles: list) -> SampledPlant:
+        s = setup.simulation
+        wind = s.wind
+        params = setup.vehicle.vehicle.params
+        yaw_control = params.get("yaw") == "control"
+        yaw = 0.0 if yaw_control else float(params.get("yaw", 0.0))
+        air = (lambda pos, t: np.asarray(wind.at(np.asarray(pos, dtype=float), t))) if wind is not None else None
+        plant = RotorPyPlant(p.vehicle, p.aero, setup.vehicle.position, setup.lam0[:3], yaw, yaw_control, air)
+        c = SampledController(setup.model, setup.reference, setup.controller, setup.u0, wind)
+        return SampledPlant(plant, c, p.rate, s.t_end, s.output_dt, setup.reference, setup.model, limits=s,
+                            obstacles=obstacles)
+
+    return make
 
 
 def setup_vehicle(sc: Scenario, flight: Flight, plan: Any = None) -> VehicleSetup:
@@ -646,7 +669,7 @@ class FlightLoop:
         rates = self.encounters.rates() + ([sc.sensing.rate] if self.sensing is not None else [])
         first = setups[0].simulation
         self.clock = Clock(first.t_end, first.output_dt, rates, whole=not sc.multi and self.sensing is None)
-        self.plant_factory = plant_factory or ModelPlant
+        self.plant_factory = plant_factory or external_plant_factory(prepared) or ModelPlant
         self.plants: list[Plant] = []
 
     def gone(self) -> set[int]:

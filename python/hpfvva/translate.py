@@ -220,6 +220,7 @@ def prepare(sc: Scenario, planners: bool = True) -> Prepared:
     wind is built once; each vehicle's gusts and noise are seeded from it (seed + SEED_STRIDE x index).
     planners=False: the checks only (the planner's per-node arrays are not built)."""
     g, obs = _check_world(sc) if sc.world is not None else (None, [])
+    check_plant(sc)
     models = [model(sc, f) for f in sc.flights]
     starts = [initial_state(sc, f, m) for f, m in zip(sc.flights, models, strict=True)]
     controllers = [controller_settings(sc, f, m) for f, m in zip(sc.flights, models, strict=True)]
@@ -296,6 +297,22 @@ def _too_much(sc: Scenario, table: str, key: str, what: str, need: float) -> Non
     if need > limit:
         raise error(sc.path, table, key, f"{what} would need about {need / 2**30:.3g} GiB, more than the "
                                          f"{limit / 2**30:.3g} GiB available")
+
+
+def check_plant(sc: Scenario) -> None:
+    """Contract v3, "Plants": the pairings of plant and model, and what this version does not fly."""
+    p = sc.plant
+    for f in sc.flights:
+        if p.type == "rotorpy" and f.vehicle.model != "multirotor":
+            raise error(sc.path, "plant", "type", f"\"rotorpy\" flies [vehicle] model = \"multirotor\", not "
+                        f"{f.vehicle.model!r} ({f.table} model)")
+        if p.type == "jsbsim":
+            raise error(sc.path, "plant", "type", "\"jsbsim\" is not available in this version of hpfvva "
+                        "(docs/plants.md)")
+    for key in ("attitude_time_constant", "motor_time_constant"):
+        if getattr(p, key) != 0.0:
+            raise error(sc.path, "plant", key, "lags of the model plant are not available in this version; must be 0 "
+                        "(docs/plants.md)")
 
 
 def check_grid_size(sc: Scenario) -> None:
@@ -529,8 +546,9 @@ def loiter(sc: Scenario, flight: Flight, m: Any, reference: Any) -> Any:
         planar = len(spec.goal) == 2
         altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
         goal = [*spec.goal[:2], altitude] if planar else list(spec.goal)
+    feed_forward = flight.controller.loiter_feed_forward is not False
     with keyed(sc, flight):
-        return control.LoiterField(reference, goal, radius, m.stall_speed, 2.0 * radius, planar)
+        return control.LoiterField(reference, goal, radius, m.stall_speed, 2.0 * radius, planar, feed_forward)
 
 
 # ---- the vehicle and the controller ---------------------------------------------------------------------
@@ -546,9 +564,22 @@ def model(sc: Scenario, flight: Flight) -> Any:
     known = [d.name for d in control.list_models()]
     if veh.model not in known:
         raise error(sc.path, flight.table, "model", f"unknown model {veh.model!r}{_close(veh.model, known)}")
-    scalars = {k: v for k, v in veh.params.items() if not isinstance(v, np.ndarray)}
+    scalars = {k: v for k, v in veh.params.items() if not isinstance(v, (np.ndarray, str))}
     actuation = np.zeros((0, 0))
     for k, v in veh.params.items():
+        if isinstance(v, str):  # "control": only a multirotor's yaw
+            if not (veh.model == "multirotor" and k == "yaw"):
+                raise error(sc.path, flight.table, f"params.{k}", "must be a number, got 'control'")
+            scalars["yaw_control"] = 1.0
+            continue
+        if isinstance(v, np.ndarray) and veh.model == "multirotor" and k == "drag":
+            if v.shape != (3,):
+                raise error(sc.path, flight.table, "params.drag", f"must be [dx, dy, dz], got shape {v.shape}")
+            scalars.update(drag_x=float(v[0]), drag_y=float(v[1]), drag_z=float(v[2]))
+            continue
+        if veh.model == "multirotor" and k in ("drag_x", "drag_y", "drag_z", "yaw_control"):
+            raise error(sc.path, flight.table, f"params.{k}", "unknown parameter of model multirotor (give "
+                        "drag = [dx, dy, dz] and yaw = \"control\")")
         if isinstance(v, np.ndarray):
             if k != "actuation":
                 raise error(sc.path, flight.table, f"params.{k}", "must be a number")
@@ -574,7 +605,12 @@ def initial_state(sc: Scenario, flight: Flight, m: Any) -> tuple[np.ndarray, np.
     """lambda(0) and u(0) by name (missing names are 0), checked against the model's singular set."""
     veh = flight.vehicle
     lam0 = _named(sc, flight.table, "state", veh.state, list(m.state_names), 0.0, "state")
-    u0 = _named(sc, flight.table, "control", veh.control, list(m.control_names), 0.0, "control")
+    u0 = np.asarray(m.hover_control, dtype=float).copy()  # a multirotor starts at hover unless told
+    for name, v in veh.control.items():
+        names = list(m.control_names)
+        if name not in names:
+            raise error(sc.path, flight.table, f"control.{name}", f"unknown control of this model{_close(name, names)}")
+        u0[names.index(name)] = v
     states = list(m.state_names)
     for ok, name, k in zip(m.regularity(lam0), m.regularity_names, m.regularity_states, strict=True):
         if not ok > 0:
@@ -599,9 +635,23 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
         cs.wind_compensation = c.wind_compensation
     # None: the core's default for the model (turning from rest for a vehicle that can rest, docs/controller.md)
     cs.turn_speed = c.turn_speed if c.turn_speed is not None else control.default_turn_speed(m, cs.k_lambda)
+    lo, hi = m.default_bounds  # the model's own (a multirotor's thrust range), where the scenario gives none
     u_min = _named(sc, ct, "u_min", c.u_min, names, -math.inf, "control")
     u_max = _named(sc, ct, "u_max", c.u_max, names, math.inf, "control")
+    for i, name in enumerate(names):
+        if name not in c.u_min:
+            u_min[i] = lo[i]
+        if name not in c.u_max:
+            u_max[i] = hi[i]
     _, u0 = initial_state(sc, flight, m)
+    cone = m.tilt_cone
+    if cone is not None:
+        r, p, tilt = cone
+        if math.cos(u0[r]) * math.cos(u0[p]) < math.cos(tilt):
+            raise error(sc.path, flight.table, "control.roll",
+                        f"the initial roll and pitch tilt the vehicle by more than params.tilt_max = {tilt:g} rad")
+    if c.lambda_rate is not None:
+        cs.measured_lambda_rate = c.lambda_rate == "measured"
     for i, name in enumerate(names):
         if u_min[i] > u_max[i]:
             raise error(sc.path, ct, f"u_min.{name}", f"exceeds u_max.{name} ({u_min[i]:g} > {u_max[i]:g})")

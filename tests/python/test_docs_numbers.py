@@ -74,3 +74,31 @@ def test_paper_figures_agree_with_a_fresh_run():
         if now["kinematic_deviation"] is not None:
             for k in ("max", "mean"):
                 assert drawn["kinematic_deviation"][k] == pytest.approx(now["kinematic_deviation"][k], rel=0.02), name
+
+
+import paper_prose  # noqa: E402
+import printed_gains  # noqa: E402
+
+
+def test_printed_gains_table_is_a_fresh_run():
+    doc = paper_table.doc_blocks.committed(printed_gains.DOC.read_text(), printed_gains.START, printed_gains.END)
+    bad = paper_table.agree(doc, printed_gains.table())
+    assert not bad, "docs/paper.md's printed-gains table differs from a fresh run (python tools/printed_gains.py):\n" \
+        + "\n".join(bad)
+
+
+def test_paper_prose_numbers_are_a_fresh_run():
+    text = paper_prose.DOC.read_text()
+    keys = {k for _, k in paper_prose.marked(text)}
+    assert len(keys) >= 30
+    values = paper_prose.fresh(keys & set(paper_prose.MEASURES))
+    bad = paper_prose.disagree(text, values)
+    assert not bad, "docs/paper.md's prose differs from a fresh run (python tools/paper_prose.py):\n" + "\n".join(bad)
+    # The check can fail: a number 5% off, a status changed and a marker without a measure are each caught.
+    said, _ = next((s, k) for s, k in paper_prose.marked(text) if k == "fig45.dev_max")
+    off = text.replace(f"{said}<!--=fig45.dev_max-->", f"{float(said) * 1.05:.3g}<!--=fig45.dev_max-->")
+    assert any(b.startswith("fig45.dev_max") for b in paper_prose.disagree(off, values))
+    flipped = text.replace("`trapped`<!--=", "`converged`<!--=", 1) if "`trapped`<!--=" in text else \
+        text.replace("`stalled`<!--=fig25p.status", "`converged`<!--=fig25p.status")
+    assert paper_prose.disagree(flipped, values)
+    assert paper_prose.disagree(text + "\n1.0<!--=no.such-->\n", values)

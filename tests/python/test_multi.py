@@ -7,6 +7,7 @@ import json
 
 import hpfvva
 import numpy as np
+from conftest import ROOT
 
 
 def test_avoiding_vehicle_keeps_its_distance_and_the_analysis_is_reused(cli, scenarios_dir, tmp_path):
@@ -67,3 +68,17 @@ def test_animation_gif(scenarios_dir, tmp_path):
     with Image.open(tmp_path / "a.gif") as im:
         assert im.n_frames == 8
     assert [p.name for p in tmp_path.iterdir()] == ["a.gif"]  # no temporary left behind
+
+
+def test_bundled_antipodal_scenarios_are_what_the_tool_writes(tmp_path, scenarios_dir):
+    # tools/make_antipodal.py is the one source of scenarios/antipodal/ (the 10-vehicle swaps of issue 27
+    # included): a hand edit of a bundled file, or a changed generator, fails here.
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("make_antipodal", ROOT / "tools" / "make_antipodal.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    written = {p.name: p.read_text() for p in mod.write(tmp_path)}
+    bundled = {p.name: p.read_text() for p in (scenarios_dir / "antipodal").glob("*.toml")}
+    assert written == bundled
+    assert {"antipodal-10-spherical-r4.toml", "antipodal-10-spherical-r5.toml"} <= set(bundled)

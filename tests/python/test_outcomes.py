@@ -15,6 +15,7 @@ from hypothesis import strategies as st
 def _loiter(feed_forward: bool) -> hpfvva.Run:
     sc = hpfvva.load_scenario(SCENARIOS / "fixed-wing-loiter.toml")
     sc.controller.feed_forward = feed_forward
+    sc.controller.loiter_feed_forward = feed_forward  # off: no feed-forward anywhere, not even in the loiter
     return hpfvva.run(sc).runs[0]
 
 
@@ -40,6 +41,7 @@ def test_fixed_wing_loiters_at_its_goal_and_never_is_asked_below_stall():
 
 
 def test_without_feed_forward_the_tight_loiter_is_not_held_and_is_not_called_converged():
+    # (test_outcomes_v3.py: the default loiter_feed_forward holds it untuned)
     run = _loiter(False)
     assert run.status != "converged"
     assert run.summary()["loiter_distance"] > 0.3

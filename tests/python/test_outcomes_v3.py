@@ -205,6 +205,83 @@ def test_fixed_wing_distances_are_to_the_goal_and_to_the_circle(tmp_path):
     assert json.loads((out / "summary.json").read_text())["final_distance"] == pytest.approx(s["final_distance"])
 
 
+@pytest.mark.parametrize("loiter_ff, status", [(None, "converged"), (False, "timeout")])
+def test_an_untuned_fixed_wing_holds_its_loiter(loiter_ff, status):
+    # Contract v3, loiter: the default loiter is held with the gains the vehicle flies. On main bd5ba59, without
+    # `feed_forward`, the vehicle wandered about the goal (0.342 from its circle at t = 40, timeout); the loiter
+    # now turns the feed-forward on within itself. `loiter_feed_forward = false` gives the old behaviour back, so
+    # this test can fail.
+    sc = hpfvva.load_scenario(SCENARIOS / "fixed-wing-loiter.toml")
+    sc.controller.feed_forward = None
+    sc.controller.loiter_feed_forward = loiter_ff
+    s = hpfvva.run(sc).runs[0].summary()
+    assert s["status"] == status, s["message"]
+    if status == "converged":
+        assert s["loiter_distance"] < 0.01
+    else:
+        assert s["loiter_distance"] > 0.1
+
+
+HEAD_ON_Y = """
+[world]
+dims = 2
+lower = [-5.0, -5.0]
+upper = [5.0, 15.0]
+resolution = 0.1
+
+[[vehicles]]
+name = "a"
+model = "fixed_wing"
+position = [0.0, 0.0, 2.0]
+state = { v = 1.0, gamma = 0.0, psi = 1.5707963267948966 }
+control = { F_T = 0.0, F_N = 9.81, sigma = 0.0 }
+radius = 0.5
+avoid = true
+replan_rate = 5.0
+[vehicles.field]
+type = "harmonic"
+goal = [0.0, 12.0]
+goal_radius = 0.3
+speed = 1.0
+slow_radius = 1.0
+[vehicles.controller]
+k_u = 5.0
+k_lambda = 2.0
+
+[[vehicles]]
+name = "b"
+model = "fixed_wing"
+position = [0.0, 10.0, 2.0]
+state = { v = 1.0, gamma = 0.0, psi = -1.5707963267948966 }
+control = { F_T = 0.0, F_N = 9.81, sigma = 0.0 }
+radius = 1.0
+avoid = false
+[vehicles.field]
+type = "line"
+point = [0.0, 0.0, 2.0]
+direction = [0.0, -1.0, 0.0]
+speed = 1.0
+
+[simulation]
+t_end = 30.0
+output_dt = 0.05
+goal_tolerance = 0.3
+"""
+
+
+def test_head_on_fixed_wing_that_arrives_stays(tmp_path):
+    # Issue 27: `a` arrived at t = 13.9 and then ended 0.80 from its goal at t = 40, timeout (untuned, without
+    # feed_forward). b flies on out of the world (its own status), a stays on its circle.
+    path = tmp_path / "y.toml"
+    path.write_text(HEAD_ON_Y)
+    s = hpfvva.run(hpfvva.load_scenario(path)).summary()
+    a = s["vehicles"]["a"]
+    assert a["status"] == "converged", a["message"]
+    assert a["loiter_distance"] < 0.01 and a["arrival_time"] < 15.0
+    assert s["min_separation"] > 1.5
+    assert s["vehicles"]["b"]["status"] == "left_world"
+
+
 def test_reference_columns_are_the_field_and_the_command_is_floored():
     sc = hpfvva.load_scenario(SCENARIOS / "fixed-wing-loiter.toml")
     run = hpfvva.run(sc).runs[0]

@@ -3,6 +3,7 @@
 #include "hpfvva/errors.hpp"
 
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
 #include <unsupported/Eigen/AutoDiff>
@@ -280,6 +281,93 @@ class Spherical : public AutoDiffModel<Spherical> {
   MatrixXd b_;
 };
 
+// Contract v3, "Multirotor": lambda = v (world frame, z up), u = (thrust in units of m g, roll, pitch[, yaw_rate]);
+// F(lambda, u) = T g R(roll, pitch, yaw) e3 - g e3 - D v, with R = Rz(yaw) Ry(pitch) Rx(roll) (the aerospace ZYX
+// order) and D = diag(drag). G(lambda) = v, so J_lambda = [I 0]: no singular set. With params.yaw = "control" the
+// yaw is a fourth state, yaw' = yaw_rate; otherwise held at params.yaw. Wind enters as airspeed drag, + D w.
+class Multirotor : public AutoDiffModel<Multirotor> {
+ public:
+  Multirotor(double mass, double g, Vector3d drag, double thrust_min, double thrust_max, double tilt_max, double yaw,
+             bool yaw_control)
+      : mass_(mass), g_(g), drag_(drag), thrust_min_(thrust_min), thrust_max_(thrust_max), tilt_max_(tilt_max),
+        yaw_(yaw), yaw_control_(yaw_control) {
+    if (!(mass > 0.0) || !std::isfinite(mass)) throw SettingError("params.mass", "must be positive");
+    if (!(g > 0.0) || !std::isfinite(g)) throw SettingError("params.g", "must be positive");
+    for (int k = 0; k < 3; ++k)
+      if (!(drag[k] >= 0.0) || !std::isfinite(drag[k])) throw SettingError("params.drag", "must be finite and >= 0");
+    // The thrust stays above 0 (the attitude, and so the direction of the thrust, is lost at T = 0).
+    if (!(thrust_min > 0.0) || !std::isfinite(thrust_min))
+      throw SettingError("params.thrust_min", "must be positive (at zero thrust the attitude does not act)");
+    if (!(thrust_max > thrust_min) || !std::isfinite(thrust_max))
+      throw SettingError("params.thrust_max", "must be finite and exceed thrust_min");
+    if (!(tilt_max > 0.0 && tilt_max < 0.5 * M_PI))
+      throw SettingError("params.tilt_max", "must lie in (0, pi/2) radians");
+    if (!std::isfinite(yaw)) throw SettingError("params.yaw", "must be a finite number or \"control\"");
+  }
+  static constexpr int kStates = Eigen::Dynamic, kControls = Eigen::Dynamic;
+  std::string name() const override { return "multirotor"; }
+  int n_state() const override { return yaw_control_ ? 4 : 3; }
+  int n_control() const override { return yaw_control_ ? 4 : 3; }
+  std::vector<std::string> state_names() const override {
+    if (yaw_control_) return {"vx", "vy", "vz", "yaw"};
+    return {"vx", "vy", "vz"};
+  }
+  std::vector<std::string> control_names() const override {
+    if (yaw_control_) return {"thrust", "roll", "pitch", "yaw_rate"};
+    return {"thrust", "roll", "pitch"};
+  }
+  template <class T>
+  void g(const T* lam, T* out) const {
+    for (int k = 0; k < 3; ++k) out[k] = lam[k];
+  }
+  template <class T, class U>
+  void f(const T* lam, const U* u, T* out) const {
+    using std::cos;
+    using std::sin;
+    const U cr = cos(u[1]), sr = sin(u[1]), cp = cos(u[2]), sp = sin(u[2]);
+    const U tg = u[0] * g_;
+    if (yaw_control_) {
+      const T cy = cos(lam[3]), sy = sin(lam[3]);
+      out[0] = tg * (cy * sp * cr + sy * sr) - drag_[0] * lam[0];
+      out[1] = tg * (sy * sp * cr - cy * sr) - drag_[1] * lam[1];
+      out[3] = T(u[3]);
+    } else {
+      const double cy = std::cos(yaw_), sy = std::sin(yaw_);
+      out[0] = tg * (cy * sp * cr + sy * sr) - drag_[0] * lam[0];
+      out[1] = tg * (sy * sp * cr - cy * sr) - drag_[1] * lam[1];
+    }
+    out[2] = tg * cp * cr - g_ - drag_[2] * lam[2];
+  }
+  int speed_index() const override { return -1; }
+  bool airspeed_drag() const override { return true; }
+  Vector3d drag() const override { return drag_; }
+  bool tilt_cone(int& roll, int& pitch, double& tilt_max) const override {
+    roll = 1;
+    pitch = 2;
+    tilt_max = tilt_max_;
+    return true;
+  }
+  void default_bounds(VectorXd& lo, VectorXd& hi) const override {
+    constexpr double inf = std::numeric_limits<double>::infinity();
+    lo = VectorXd::Constant(n_control(), -inf);
+    hi = VectorXd::Constant(n_control(), inf);
+    lo[0] = thrust_min_;
+    hi[0] = thrust_max_;
+  }
+  VectorXd hover_control() const override {
+    VectorXd u = VectorXd::Zero(n_control());
+    u[0] = 1.0;
+    return u;
+  }
+  double mass() const { return mass_; }
+
+ private:
+  double mass_, g_;
+  Vector3d drag_;
+  double thrust_min_, thrust_max_, tilt_max_, yaw_;
+  bool yaw_control_;
+};
+
 MatrixXd paper_actuation() {  // eq. (57)
   MatrixXd b(3, 6);
   b << 1, 0, 0, 1, 0, 0,  //
@@ -336,6 +424,21 @@ std::vector<ModelDescription> list_models() {
         {"rho", 1.0, "air density"},
         {"v_min", 0.3, "stall speed: the reference never asks for less"},
         {"loiter_radius", 0.0, "radius of the loiter circle at a goal (0: half of goal_tolerance)"}}},
+      {"multirotor",
+       "multirotor (contract v3): lambda = (vx, vy, vz) in the world frame, z up; controls thrust (units of m g), "
+       "roll, pitch (radians; ZYX), and yaw_rate with params.yaw = \"control\"; F = T g R e3 - g e3 - D (v - w)",
+       {"vx", "vy", "vz"},
+       {"thrust", "roll", "pitch"},
+       {{"mass", 1.0, "mass (kg): for the plants and the setpoints; F is per unit mass"},
+        {"g", 9.81, "gravity"},
+        {"drag_x", 0.25, "linear drag along x (1/s); the scenario's params.drag = [dx, dy, dz]"},
+        {"drag_y", 0.25, "linear drag along y (1/s)"},
+        {"drag_z", 0.2, "linear drag along z (1/s)"},
+        {"thrust_min", 0.2, "least thrust (units of m g), held by the barrier; must be > 0"},
+        {"thrust_max", 2.0, "largest thrust (units of m g), held by the barrier"},
+        {"tilt_max", 0.6, "largest tilt (rad): a cone on the angle between body z and world z, held by the barrier"},
+        {"yaw", 0.0, "yaw held (rad)"},
+        {"yaw_control", 0.0, "1: yaw a state and yaw_rate a fourth control (the scenario's params.yaw = \"control\")"}}},
       {"spherical",
        "spherical vehicle, eq. (56) corrected: lambda' = B u with params.actuation = B (3 x m, rows v, theta, phi); "
        "default B is the redundant 6-input matrix of eq. (57)",
@@ -352,6 +455,14 @@ std::shared_ptr<const VehicleModel> make_model(const std::string& name, const Mo
     std::shared_ptr<VehicleModel> model;
     if (name == "fixed_wing") {
       model = std::make_shared<FixedWing>(param(p, "mass", 1.0), param(p, "g", 9.81));
+    } else if (name == "multirotor") {
+      const double yc = param(p, "yaw_control", 0.0);
+      if (yc != 0.0 && yc != 1.0) throw SettingError("params.yaw_control", "must be 0 or 1");
+      return std::make_shared<Multirotor>(
+          param(p, "mass", 1.0), param(p, "g", 9.81),
+          Vector3d(param(p, "drag_x", 0.25), param(p, "drag_y", 0.25), param(p, "drag_z", 0.2)),
+          param(p, "thrust_min", 0.2), param(p, "thrust_max", 2.0), param(p, "tilt_max", 0.6), param(p, "yaw", 0.0),
+          yc == 1.0);
     } else if (name == "fixed_wing_aero") {
       model = std::make_shared<FixedWingAero>(param(p, "mass", 1.0), param(p, "g", 9.81), param(p, "C_D", 0.02),
                                               param(p, "C_L", 0.1), param(p, "rho", 1.0));

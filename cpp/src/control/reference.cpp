@@ -143,12 +143,13 @@ double HarmonicReference::distance(const Vector3d& p) const {
 }
 
 LoiterField::LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius, double loiter_speed,
-                         double blend_radius, bool planar)
+                         double blend_radius, bool planar, bool feed_forward)
     : inner_(std::move(inner)),
       goal_(goal),
       radius_(radius),
       blend_radius_(blend_radius),
       planar_(planar),
+      feed_forward_(feed_forward),
       orbit_(goal[0], goal[1], radius, goal[2], loiter_speed, false, 0.5 * M_PI, 1.0 / radius, 1.0) {
   if (!inner_) throw std::invalid_argument("LoiterField: no inner field");
   if (!(radius > 0.0)) throw std::invalid_argument("loiter radius must be positive");
@@ -157,11 +158,17 @@ LoiterField::LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d g
   speed = inner_->speed;
 }
 
-Vector3d LoiterField::velocity(const Vector3d& p) const {
-  const Vector3d far = inner_->velocity(p);
+double LoiterField::blend(const Vector3d& p) const {
   const double rho = std::hypot(p[0] - goal_[0], p[1] - goal_[1]);
   const double s = std::clamp((rho - blend_radius_) / blend_radius_, 0.0, 1.0);
-  const double w = s * s * (3.0 - 2.0 * s);  // 1 beyond 2 R_b, 0 inside R_b
+  return s * s * (3.0 - 2.0 * s);  // 1 beyond 2 R_b, 0 inside R_b
+}
+
+double LoiterField::feed_forward_weight(const Vector3d& p) const { return feed_forward_ ? 1.0 - blend(p) : 0.0; }
+
+Vector3d LoiterField::velocity(const Vector3d& p) const {
+  const Vector3d far = inner_->velocity(p);
+  const double w = blend(p);
   if (w >= 1.0) return far;
   Vector3d near = orbit_.velocity(p);
   if (planar_) near[2] = far[2];  // a 2-D world: the inner field holds the altitude

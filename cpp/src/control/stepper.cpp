@@ -132,6 +132,8 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   for (int i = 0; i < mc; ++i)
     if (control[i] < barrier.lower(i) || control[i] > barrier.upper(i))
       throw SettingError("control", "the initial control " + m.control_names()[i] + " lies outside its bounds");
+  if (barrier.has_cone() && barrier.cone_value(control.data()) < 0.0)
+    throw SettingError("control", "the initial roll and pitch tilt the vehicle beyond params.tilt_max");
   const auto reg0 = m.regularity(local_state);
   for (std::size_t k = 0; k < reg0.size(); ++k)
     if (!(reg0[k] > 0.0))
@@ -278,7 +280,7 @@ void Stepper::record(double t, const double* y) {
   ref_rows_.insert(ref_rows_.end(), field_velocity.data(), field_velocity.data() + 3);
   if (noisy_) noise_rows_.insert(noise_rows_.end(), system_->noise().data(), system_->noise().data() + system_->m());
   res_.t.push_back(t);
-  res_.e_p.push_back((r.ground - r.g - r.wind).squaredNorm());  // eq. (27), on the ground velocity G + w
+  res_.e_p.push_back((r.ground - r.g - r.drift).squaredNorm());  // eq. (27), on the ground velocity G + w
   res_.e_lambda.push_back((r.lam_r - r.f).squaredNorm());       // eq. (20)
   res_.distance.push_back(field_->distance(Eigen::Map<const Vector3d>(y)));
   res_.arrival_distance.push_back(field_->arrival_distance(Eigen::Map<const Vector3d>(y)));
@@ -286,7 +288,8 @@ void Stepper::record(double t, const double* y) {
   const Barrier& b = system_->barrier();
   for (int i = 0; i < system_->m(); ++i) res_.barrier.max_abs_q = std::max(res_.barrier.max_abs_q, std::abs(r.q[i]));
   for (int i : b.bounded()) res_.barrier.max_abs_q_bounded = std::max(res_.barrier.max_abs_q_bounded, std::abs(r.q[i]));
-  if (res_.t.size() > 1 && b.held_inward(r.q.data())) res_.barrier.held_inward_seconds += t - res_.t[res_.t.size() - 2];
+  if (res_.t.size() > 1 && (b.held_inward(r.q.data()) || b.cone_held_inward(y + 3 + system_->n(), r.q.data())))
+    res_.barrier.held_inward_seconds += t - res_.t[res_.t.size() - 2];
   if (!obstacles_.empty())
     res_.min_clearance = std::min(res_.min_clearance, signed_distance(obstacles_, {y[0], y[1], y[2]}));
 }

@@ -24,11 +24,16 @@ VvaSystem::VvaSystem(const VehicleModel& model, const ReferenceField& field, con
       noise_(VectorXd::Zero(model.n_control())) {
   if (barrier_.modes().size() != static_cast<std::size_t>(m_))
     throw SettingError("u_min", "the bounds must have one entry per control");
+  int roll = -1, pitch = -1;
+  double tilt_max = 0.0;
+  if (model.tilt_cone(roll, pitch, tilt_max)) barrier_.set_cone(roll, pitch, tilt_max);
 }
 
 // Eq. (14): u' = K_u J_u^T [K_lambda J_lambda^T (P_r_dot - G) - F]; the actuated control is u + noise.
 Vector3d VvaSystem::compensated(const Vector3d& p) const {
-  return wind_ != nullptr && c_.wind_compensation ? wind_->known(p) : Vector3d::Zero();
+  // A model with airspeed drag flies its ground velocity: the reference is not lessened; the known wind enters
+  // the controller's F instead (rates()).
+  return wind_ != nullptr && c_.wind_compensation && !model_->airspeed_drag() ? wind_->known(p) : Vector3d::Zero();
 }
 
 AttractorRates VvaSystem::rates(double t, const double* y) const {
@@ -41,9 +46,24 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
   r.g = e.g;
   r.f = e.f;
   r.pr = reference(p, r.g);
+  SmallVector f_ctrl = r.f;  // the lambda' eq. (14) compares with lambda_r_dot
   if (wind_ != nullptr) {
     r.wind = wind_->at(p, t);
     r.ground = r.pr + compensated(p);
+    if (model_->airspeed_drag()) {
+      // v' = ... - D (v - w): the plant's F in the true wind; the controller's with the known wind when
+      // compensating, the true one when lambda' is measured, none for eq. (14) blind to the wind.
+      const Vector3d d = model_->drag();
+      const Vector3d known = c_.measured_lambda_rate ? r.wind
+                             : c_.wind_compensation  ? wind_->known(p)
+                                                     : Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        r.f[k] += d[k] * r.wind[k];
+        f_ctrl[k] += d[k] * known[k];
+      }
+    } else {
+      r.drift = r.wind;
+    }
   } else {
     r.ground = r.pr;
   }
@@ -53,9 +73,9 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
     // lambda_r_dot = K_lambda J_lambda^T P_e (10)
     const double lv = turns_from_rest() ? lifted_speed(y[3 + model_->speed_index()], p) : 0.0;
     r.lam_r.noalias() = c_.k_lambda * force_jacobian(y + 3, ua, e, lv).transpose() * (r.pr - r.g);
-    if (c_.feed_forward) r.lam_r += feed_forward(p, y + 3, e);
+    if (uses_feed_forward()) r.lam_r += flown_feed_forward(p, y + 3, e);
   }
-  r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - r.f);  // eq. (14)
+  r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - f_ctrl);  // eq. (14)
   return r;
 }
 
@@ -144,12 +164,18 @@ SmallVector VvaSystem::feed_forward(const Vector3d& p, const double* lam, const 
   return ff;
 }
 
+SmallVector VvaSystem::flown_feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const {
+  const double w = c_.feed_forward ? 1.0 : field_->feed_forward_weight(p);
+  if (!(w > 0.0)) return SmallVector::Zero(n_);
+  return w * feed_forward(p, lam, e);
+}
+
 // (P, lambda, u)' = (G, F, Q + chi): eq. (5), (14) and (15).
 void VvaSystem::rhs(double t, const double* y, double* d) const {
   const AttractorRates r = rates(t, y);
-  for (int k = 0; k < 3; ++k) d[k] = r.g[k] + r.wind[k];
+  for (int k = 0; k < 3; ++k) d[k] = r.g[k] + r.drift[k];
   for (int k = 0; k < n_; ++k) d[3 + k] = r.f[k];
-  for (int k = 0; k < m_; ++k) d[3 + n_ + k] = barrier_.rate(k, r.q[k]);
+  barrier_.rates(y + 3 + n_, r.q.data(), d + 3 + n_);
 }
 
 // Exact (nested automatic differentiation of G and F) but for the reference's own derivatives (dP_r_dot/dP;
@@ -180,7 +206,7 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   const bool floored = model_->stall_speed() > 0.0 && (pr - (field_->velocity(p) - compensated(p))).squaredNorm() > 0.0;
   // The feed-forward term's derivatives (central differences of the whole term).
   MatrixXd dff_dp = MatrixXd::Zero(n, 3), dff_dl = MatrixXd::Zero(n, n);
-  if (floored || (c_.feed_forward && !c_.frozen_local_reference)) {
+  if (floored || uses_feed_forward()) {
     double lam[16];
     std::copy(y + 3, y + 3 + n, lam);
     auto eval_at = [&](const double* l) {
@@ -197,16 +223,16 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
       lb[j] -= h;
       const ModelEvaluation ea = eval_at(la), eb = eval_at(lb);
       if (floored) dpr_dl.col(j) = (reference(p, ea.g) - reference(p, eb.g)) / (la[j] - lb[j]);
-      if (c_.feed_forward && !c_.frozen_local_reference)
-        dff_dl.col(j) = (feed_forward(p, la, ea) - feed_forward(p, lb, eb)) / (la[j] - lb[j]);
+      if (uses_feed_forward())
+        dff_dl.col(j) = (flown_feed_forward(p, la, ea) - flown_feed_forward(p, lb, eb)) / (la[j] - lb[j]);
     }
-    if (c_.feed_forward && !c_.frozen_local_reference) {
+    if (uses_feed_forward()) {
       for (int k = 0; k < 3; ++k) {
         const double h = 6e-6 * std::max(1.0, std::abs(p[k]));
         Vector3d a = p, b = p;
         a[k] += h;
         b[k] -= h;
-        dff_dp.col(k) = (feed_forward(a, lam, e) - feed_forward(b, lam, e)) / (a[k] - b[k]);
+        dff_dp.col(k) = (flown_feed_forward(a, lam, e) - flown_feed_forward(b, lam, e)) / (a[k] - b[k]);
       }
     }
   }
@@ -216,7 +242,7 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   const ForceJacobian jf = force_jacobian(y + 3, ua, e, lv, lifted);  // e.jl unless turning from rest
   VectorXd lam_r =
       c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * jf.transpose() * dvec);
-  if (c_.feed_forward && !c_.frozen_local_reference) lam_r += feed_forward(p, y + 3, e);
+  if (uses_feed_forward()) lam_r += flown_feed_forward(p, y + 3, e);
   const VectorXd err = lam_r - e.f;
   SecondOrderTerms so;
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
@@ -248,22 +274,34 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   }
   for (int r = 0; r < 3; ++r)
     for (int j = 0; j < n; ++j) at(r, 3 + j) = e.jl(r, j);  // dG/dlambda
+  MatrixXd dfc_dp = MatrixXd::Zero(n, 3);                   // d(the controller's F)/dP: the known wind's drag
   if (wind_ != nullptr && wind_->has_spatial()) {           // dw/dP (the gusts do not depend on P)
     const Eigen::Matrix3d dw = wind_->known_gradient(p);
-    for (int r = 0; r < 3; ++r)
-      for (int j = 0; j < 3; ++j) at(r, j) = dw(r, j);
+    if (model_->airspeed_drag()) {
+      const Vector3d dr = model_->drag();
+      for (int r = 0; r < 3; ++r)
+        for (int j = 0; j < 3; ++j) at(3 + r, j) = dr[r] * dw(r, j);
+      if (c_.measured_lambda_rate || c_.wind_compensation)
+        for (int r = 0; r < 3; ++r)
+          for (int j = 0; j < 3; ++j) dfc_dp(r, j) = dr[r] * dw(r, j);
+    } else {
+      for (int r = 0; r < 3; ++r)
+        for (int j = 0; j < 3; ++j) at(r, j) = dw(r, j);
+    }
   }
   for (int r = 0; r < n; ++r) {
     for (int j = 0; j < n; ++j) at(3 + r, 3 + j) = so.f_lambda(r, j);
     for (int j = 0; j < m; ++j) at(3 + r, 3 + n + j) = e.ju(r, j);
   }
+  // (the lambda rows' wind terms were set above, before these: keep them)
+
   MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
   if (!c_.frozen_local_reference) {
     dlr_dp = c_.k_lambda * (jf.transpose() * dpr + dlift_dp) + dff_dp;
     dlr_dl = c_.k_lambda * (so.h_g - jf.transpose() * e.jl + jf.transpose() * dpr_dl) + dff_dl;
   }
   const MatrixXd ju = e.ju;
-  const MatrixXd dq_dp = c_.k_u * ju.transpose() * dlr_dp;
+  const MatrixXd dq_dp = c_.k_u * ju.transpose() * (dlr_dp - dfc_dp);
   const MatrixXd dq_dl = c_.k_u * (so.h_ul + ju.transpose() * (dlr_dl - so.f_lambda));
   const MatrixXd dq_du = c_.k_u * (so.h_uu - ju.transpose() * ju);
   for (int i = 0; i < m; ++i) {
@@ -271,6 +309,45 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
     for (int j = 0; j < 3; ++j) at(3 + n + i, j) = dq_dp(i, j);
     for (int j = 0; j < n; ++j) at(3 + n + i, 3 + j) = dq_dl(i, j);
     for (int j = 0; j < m; ++j) at(3 + n + i, 3 + n + j) = dq_du(i, j);
+  }
+  if (barrier_.cone_held()) {
+    // The held cone's rows: d(rates)/dy = A dQ/dy + B du/dy, A = d(rates)/dQ and B = d(rates)/du on the cone's two
+    // controls, by central differences of Barrier::rates (piecewise linear in Q, smooth in u).
+    const int ir = barrier_.cone_roll(), ip = barrier_.cone_pitch(), idx[2] = {ir, ip};
+    double u0[16], q0[16];
+    const AttractorRates r0 = rates(0.0, y);
+    std::copy(y + 3 + n, y + 3 + n + m, u0);
+    std::copy(r0.q.data(), r0.q.data() + m, q0);
+    Eigen::Matrix2d a, bm;
+    for (int c = 0; c < 2; ++c) {
+      double qa[16], qb[16], ua[16], ub[16], ra[16], rb[16];
+      const double hq = 1e-7 * std::max(1.0, std::abs(q0[idx[c]])), hu = 1e-7;
+      std::copy(q0, q0 + m, qa);
+      std::copy(q0, q0 + m, qb);
+      qa[idx[c]] += hq;
+      qb[idx[c]] -= hq;
+      barrier_.rates(u0, qa, ra);
+      barrier_.rates(u0, qb, rb);
+      for (int k = 0; k < 2; ++k) a(k, c) = (ra[idx[k]] - rb[idx[k]]) / (2.0 * hq);
+      std::copy(u0, u0 + m, ua);
+      std::copy(u0, u0 + m, ub);
+      ua[idx[c]] += hu;
+      ub[idx[c]] -= hu;
+      barrier_.rates(ua, q0, ra);
+      barrier_.rates(ub, q0, rb);
+      for (int k = 0; k < 2; ++k) bm(k, c) = (ra[idx[k]] - rb[idx[k]]) / (2.0 * hu);
+    }
+    for (int k = 0; k < 2; ++k) {
+      const int row = 3 + n + idx[k];
+      for (int j = 0; j < dim; ++j) at(row, j) = 0.0;
+      for (int c = 0; c < 2; ++c) {
+        if (barrier_.mode(idx[c]) != 0) continue;
+        for (int j = 0; j < 3; ++j) at(row, j) += a(k, c) * dq_dp(idx[c], j);
+        for (int j = 0; j < n; ++j) at(row, 3 + j) += a(k, c) * dq_dl(idx[c], j);
+        for (int j = 0; j < m; ++j) at(row, 3 + n + j) += a(k, c) * dq_du(idx[c], j);
+        at(row, 3 + n + idx[c]) += bm(k, c);
+      }
+    }
   }
 }
 
@@ -292,9 +369,7 @@ void VvaSystem::set_limits(const Vector3d& lower, const Vector3d& upper, double 
 
 void VvaSystem::roots(double t, const double* y, double* g) const {
   const double* u = y + 3 + n_;
-  bool held = false;
-  for (int i : barrier_.bounded()) held = held || barrier_.mode(i) != 0;
-  if (held) {
+  if (barrier_.any_held()) {
     const AttractorRates r = rates(t, y);
     barrier_.roots(u, r.q.data(), g);
   } else {

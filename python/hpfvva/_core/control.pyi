@@ -55,8 +55,28 @@ class VehicleModel:
         J_lambda = dG/dlambda, eq. (10)
         """
     @property
+    def airspeed_drag(self) -> bool:
+        """
+        Whether the wind enters as airspeed drag in F (P' = G) rather than P' = G + w
+        """
+    @property
     def control_names(self) -> list[str]:
         ...
+    @property
+    def default_bounds(self) -> tuple[typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"], typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]]:
+        """
+        (u_min, u_max) the barrier holds unless the scenario gives others (+-inf: none)
+        """
+    @property
+    def drag(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[3, 1]"]:
+        """
+        D of the airspeed drag -D (v - w) (zero: none)
+        """
+    @property
+    def hover_control(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The start control when the scenario gives none (a multirotor: hover)
+        """
     @property
     def loiter_radius(self) -> float:
         """
@@ -86,6 +106,11 @@ class VehicleModel:
     @property
     def state_names(self) -> list[str]:
         ...
+    @property
+    def tilt_cone(self) -> typing.Any:
+        """
+        (roll index, pitch index, tilt_max) of the cone the barrier holds, or None
+        """
 class DrydenSettings:
     """
     Defaults are the C++ constructor's.
@@ -234,7 +259,14 @@ class HarmonicReference(ReferenceField):
     def wind(self) -> WindField:
         ...
 class LoiterField(ReferenceField):
-    def __init__(self, inner: ReferenceField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, loiter_speed: typing.SupportsFloat | typing.SupportsIndex, blend_radius: typing.SupportsFloat | typing.SupportsIndex, planar: bool) -> None:
+    def __init__(self, inner: ReferenceField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], radius: typing.SupportsFloat | typing.SupportsIndex, loiter_speed: typing.SupportsFloat | typing.SupportsIndex, blend_radius: typing.SupportsFloat | typing.SupportsIndex, planar: bool, feed_forward: bool = True) -> None:
+        ...
+    def feed_forward_weight(self, p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        The weight of the feed-forward term the loiter asks for at P (1 on the circle, 0 beyond 2 R_b).
+        """
+    @property
+    def feed_forward(self) -> bool:
         ...
     @property
     def radius(self) -> float:
@@ -280,6 +312,14 @@ class ControllerSettings:
         ...
     @local_reference.setter
     def local_reference(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
+    def measured_lambda_rate(self) -> bool:
+        """
+        [controller] lambda_rate = "measured": eq. (14) with the plant's lambda'
+        """
+    @measured_lambda_rate.setter
+    def measured_lambda_rate(self, arg0: bool) -> None:
         ...
     @property
     def turn_speed(self) -> float:

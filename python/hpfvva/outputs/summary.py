@@ -113,7 +113,8 @@ def tracking(run: Any) -> dict[str, Any]:
             "lag_deg_max": stat(np.max, lag), "lag_deg_mean_second_half": stat(np.mean, lag[late]),
             "lag_deg_final": stat(lambda x: x[-1], lag[-1:]),
             "stall_speed": float(run.setup.model.stall_speed) or None,
-            "loiter_radius": float(run.setup.reference.radius) if loiter else None}
+            "loiter_radius": float(run.setup.reference.radius) if loiter else None,
+            "loiter_feed_forward": bool(run.setup.reference.feed_forward) if loiter else None}
 
 
 def wind_summary(run: Any) -> dict[str, Any] | None:
@@ -134,6 +135,28 @@ def wind_summary(run: Any) -> dict[str, Any] | None:
             "max_known_speed": float(field.max_known_speed()),
             "speed_met_max": float(speed.max()), "speed_met_mean": float(speed.mean()),
             "gust_rms": [float(x) for x in np.sqrt(np.mean(gust ** 2, axis=0))] if gust is not None else None}
+
+
+def integrator_method(run: Any) -> str:
+    """How the run was integrated: CVODE on the controller and its own model, or a plant stepped from outside."""
+    plant = run.scenario.plant
+    if plant.type == "rotorpy":
+        return (f"RotorPy {plant.vehicle} stepped by its own scipy solve_ivp each command period; the controller's u "
+                f"by forward Euler at {plant.rate:g} Hz (steps: commands sent)")
+    return "CVODE BDF, Newton, dense direct solver"
+
+
+def plant_summary(run: Any) -> dict[str, Any]:
+    """Contract v3, summary.json `plant`: type, rate, the largest commanded tilt (and the actual one, for RotorPy)
+    and the time any control sat at a bound."""
+    plant = run.scenario.plant
+    out: dict[str, Any] = {"type": plant.type, "rate": float(plant.rate) if plant.type != "model" else None}
+    cone = run.setup.model.tilt_cone
+    if cone is not None:
+        u = np.asarray(run.control)
+        r, p, _ = cone
+        out["max_tilt_cmd"] = float(np.max(np.arccos(np.clip(np.cos(u[:, r]) * np.cos(u[:, p]), -1.0, 1.0))))
+    return out
 
 
 def gain_rule(b: Any, setup: Any) -> str:
@@ -193,9 +216,10 @@ def run_summary(run: Any, has_obstacles: bool) -> dict[str, Any]:
         "warnings": list(run.warnings),
         "tracking": tracking(run),
         "barrier": None,
+        "plant": plant_summary(run),
         "errors": {"E_lambda_initial": float(e_lam[0]), "E_lambda_final": float(e_lam[-1]),
                    "E_P_initial": float(e_p[0]), "E_P_final": float(e_p[-1])},
-        "integrator": {"method": "CVODE BDF, Newton, dense direct solver", "steps": int(st.steps),
+        "integrator": {"method": integrator_method(run), "steps": int(st.steps),
                        "rhs_evals": int(st.rhs_evals), "jac_evals": int(st.jac_evals),
                        "jac_rhs_evals": int(st.jac_rhs_evals), "error_test_fails": int(st.error_test_fails),
                        "nonlinear_iterations": int(st.nonlinear_iterations), "wall_seconds": float(st.wall_seconds),

@@ -41,7 +41,9 @@ def _vector(value: Any) -> np.ndarray:
     return arr
 
 
-def _matrix_or_number(value: Any) -> float | np.ndarray:
+def _matrix_or_number(value: Any) -> float | np.ndarray | str:
+    if value == "control":  # a multirotor's params.yaw = "control" (contract v3): the model says where it fits
+        return "control"
     if isinstance(value, (list, np.ndarray)):
         try:
             arr = np.asarray(value, dtype=float)
@@ -61,7 +63,7 @@ def _matrix_or_number(value: Any) -> float | np.ndarray:
 _ARRAY_SCHEMA = {"type": "array", "items": {"type": "number"}}
 Vector = Annotated[np.ndarray, BeforeValidator(_vector), PlainSerializer(lambda a: a.tolist()),
                    WithJsonSchema(_ARRAY_SCHEMA)]
-Param = Annotated[float | np.ndarray, BeforeValidator(_matrix_or_number),
+Param = Annotated[float | np.ndarray | str, BeforeValidator(_matrix_or_number),
                   PlainSerializer(lambda a: a.tolist() if isinstance(a, np.ndarray) else a),
                   WithJsonSchema({"anyOf": [{"type": "number"}, {"type": "array"}]})]
 Positive = Annotated[float, Field(gt=0)]
@@ -461,6 +463,15 @@ class Controller(Table):
     feed_forward: bool | None = key(
         "add J_lambda^+ dP_r_dot/dt to eq. (10), removing the steady lag on curved fields; needed for a tight loiter "
         "([controller.md](controller.md#feed-forward-of-the-reference-controller-feed_forward))", None)
+    lambda_rate: Literal["model", "measured"] | None = key(
+        "the lambda' of eq. (14)'s first line: `\"model\"`, F(lambda, u) of the controller's model (eq. (14) as "
+        "printed, with the known wind when compensating); `\"measured\"`, the plant's (integral action on a "
+        "disturbance the model does not know) ([multirotor.md](multirotor.md#lambda_rate))", "model",
+        core="measured_lambda_rate")
+    loiter_feed_forward: bool | None = key(
+        "a fixed wing loitering at its goal: the feed-forward term on within the loiter (weighted by the loiter's "
+        "blend), whatever `feed_forward`, so the circle is held with the gains the vehicle flies; `false`: the "
+        "feedback of eq. (14) alone ([controller.md](controller.md#loitering-at-a-goal))", True, hpfvva=True)
     wind_compensation: bool | None = key(
         "with `[wind]`: eq. (14) enforces G + w = P_r_dot with the known (mean and spatial) wind; `false`: the "
         "paper's eq. (14), blind to the wind ([wind.md](wind.md#compensation-controller-wind_compensation))", None)
@@ -473,8 +484,8 @@ class Controller(Table):
 
 
 class Vehicle(Table):
-    model: str = key("`fixed_wing`, `fixed_wing_aero` or `spherical` (`hpfvva models`); an unknown one is bad input "
-                     "that lists the known ones")
+    model: str = key("`fixed_wing`, `fixed_wing_aero`, `spherical` or `multirotor` (`hpfvva models`); an unknown "
+                     "one is bad input that lists the known ones")
     position: Vector = key("initial P; for planning, the start (its first `dims` entries); must lie inside the world "
                            "and outside every obstacle", type="3 numbers", core="start")
     state: Names = key("initial lambda by the model's state names (an unknown name is bad input); fixed-wing models "
@@ -485,7 +496,9 @@ class Vehicle(Table):
     params: dict[str, Param] = key(
         "model parameters by name; `actuation` (spherical) is a 3 x m matrix, a list of 3 rows; the fixed-wing "
         "models' `v_min` (stall speed, default 0.3; 0: none) and `loiter_radius` (default half of `goal_tolerance`) "
-        "([controller.md](controller.md#vehicles-that-cannot-hover-stall-speed-and-loiter))", {}, type="table",
+        "([controller.md](controller.md#vehicles-that-cannot-hover-stall-speed-and-loiter)); the multirotor's "
+        "`drag = [dx, dy, dz]` and `yaw` (radians, or `\"control\"`) ([multirotor.md](multirotor.md))", {},
+        type="table",
         shown="the model's defaults")
 
 
@@ -516,6 +529,24 @@ class WindData:
     def __init__(self, lower: np.ndarray, upper: np.ndarray, spacing: np.ndarray, w: tuple):
         self.dims = len(lower)
         self.lower, self.upper, self.spacing, self.w = lower, upper, spacing, w
+
+
+class Plant(Table):
+    """Contract v3, "Plants": where the vehicles' motion comes from."""
+
+    type: Literal["model", "rotorpy", "jsbsim"] = key(
+        "`model`: the controller's own model, integrated with it by CVODE; `rotorpy`: RotorPy's quadrotor "
+        "(`model = \"multirotor\"`), stepped at `rate` with commands sent as its `cmd_ctatt`; `jsbsim`: not in this "
+        "version (bad input) ([plants.md](plants.md))", "model")
+    rate: Positive = key("Hz: how often the controller reads the plant and sends a command (an external plant)",
+                         100.0, unit="Hz")
+    attitude_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the attitude (s); not "
+                                              "in this version unless 0", 0.0, unit="s")
+    motor_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the thrust (s); not in "
+                                           "this version unless 0", 0.0, unit="s")
+    vehicle: Literal["crazyflie", "hummingbird"] = key("type `rotorpy`: RotorPy's parameter set", "crazyflie")
+    aero: bool = key("type `rotorpy`: RotorPy's aerodynamic effects (drag, induced inflow)", True)
+    aircraft: str = key("type `jsbsim`: an aircraft the jsbsim package ships, or a folder", "c172p")
 
 
 class Wind(Table):
@@ -710,6 +741,8 @@ class Scenario(Table):
                                  shown="the core's")
     solver: Solver = key("the planner's linear solver", Solver(), type="table", shown="`auto`")
     wind: Wind | None = key("the air the vehicles fly in", None, type="table", shown="still air")
+    plant: Plant = key("where every vehicle's motion comes from", Plant(), type="table",
+                       shown="the controller's own model")
     sensing: Sensing | None = key("local sensing: the vehicles plan on what they have seen", None, type="table",
                                   shown="the whole map known")
     expect: Expect = key("what `--check` checks", Expect(), type="table", shown="nothing")

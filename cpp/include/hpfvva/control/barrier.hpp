@@ -20,16 +20,39 @@ class Barrier {
   }
 
   const std::vector<int>& bounded() const { return bounded_; }
-  bool active() const { return !bounded_.empty(); }
-  int n_roots() const { return 2 * static_cast<int>(bounded_.size()); }
+  bool active() const { return !bounded_.empty() || has_cone(); }
+  int n_roots() const { return 2 * static_cast<int>(bounded_.size()) + (has_cone() ? 1 : 0); }
+  // Contract v3, "Multirotor": a cone on the tilt of a multirotor, h(u) = cos(u_r) cos(u_p) - cos(tilt_max) >= 0
+  // (the angle between body z and world z at most tilt_max), held as eq. (15)-(18) hold the box: while the cone
+  // is free, h is a root function; on the cone with Q pushing outward (grad h . Q < 0) the rate is Q projected
+  // onto the cone's tangent plane, and the push grad h . Q is the root function that releases it.
+  void set_cone(int roll, int pitch, double tilt_max);
+  bool has_cone() const { return cone_roll_ >= 0; }
+  bool cone_held() const { return cone_held_; }
+  int cone_roll() const { return cone_roll_; }
+  int cone_pitch() const { return cone_pitch_; }
+  double cone_value(const double* u) const;                // h(u)
+  Eigen::Vector2d cone_gradient(const double* u) const;    // (dh/du_r, dh/du_p)
+  // The rate of u, given Q: 0 for a control held at a box bound, Q otherwise, projected on a held cone.
+  void rates(const double* u, const double* q, double* du) const;
+  // Put (u_r, u_p) on the cone (scaled towards 0), where it lies outside.
+  void onto_cone(double* u) const;
+  static constexpr double kConePull = 10.0;  // 1/s: the rate at which a held cone pulls drift back onto h = 0
+
   // Per control: 0 free, +1 held at u_max, -1 held at u_min.
   int mode(int i) const { return mode_[i]; }
   const std::vector<int>& modes() const { return mode_; }
   double lower(int i) const { return u_min_[i]; }
   double upper(int i) const { return u_max_[i]; }
 
-  // Eq. (15): u_i' = Q_i + chi_i, which is 0 while the control is held.
+  // Eq. (15): u_i' = Q_i + chi_i, which is 0 while the control is held (use rates() where a cone may be held).
   double rate(int i, double q) const { return mode_[i] != 0 ? 0.0 : q; }
+  // Whether any control is held (a box bound or the cone): the root functions then need Q.
+  bool any_held() const {
+    for (int m : mode_)
+      if (m != 0) return true;
+    return cone_held_;
+  }
   // Root functions, two per bounded control: the distances to both bounds while free; the outward push
   // mode * Q_i while held (a root where it turns inward).
   void roots(const double* u, const double* q, double* g) const;
@@ -58,6 +81,19 @@ class Barrier {
         ++switches_;
       }
     }
+    if (has_cone() && info[2 * bounded_.size()]) {
+      if (!cone_held_) {
+        onto_cone(u);
+        const auto q = q_at(u);
+        if (cone_gradient(u).dot(Eigen::Vector2d(q[cone_roll_], q[cone_pitch_])) < 0.0) {
+          cone_held_ = true;
+          ++switches_;
+        }
+      } else {
+        cone_held_ = false;
+        ++switches_;
+      }
+    }
   }
   // Clamp column offset + i of every row into [u_min_i, u_max_i] (output rows never show rounding past a bound).
   void clamp(Eigen::MatrixXd& rows, int offset) const;
@@ -69,13 +105,21 @@ class Barrier {
       if (mode_[i] * q[i] < 0.0) return true;
     return false;
   }
-  // Test hook: force the held pattern (size m).
+  // The cone held while Q points into it (grad h . Q > 0), at u.
+  bool cone_held_inward(const double* u, const double* q) const {
+    return cone_held_ && cone_gradient(u).dot(Eigen::Vector2d(q[cone_roll_], q[cone_pitch_])) > 0.0;
+  }
+  // Test hook: force the held pattern (size m), and the cone's.
   void set_modes(const std::vector<int>& modes) { mode_ = modes; }
+  void set_cone_held(bool held) { cone_held_ = held; }
 
  private:
   Eigen::VectorXd u_min_, u_max_;
   std::vector<int> bounded_, mode_;
   long switches_ = 0;
+  int cone_roll_ = -1, cone_pitch_ = -1;
+  double cone_cos_ = 0.0;
+  bool cone_held_ = false;
 };
 
 }  // namespace hpfvva

@@ -3,6 +3,7 @@
 // (Eigen's AutoDiff module) of the same templated code that evaluates G and F.
 #pragma once
 #include <Eigen/Dense>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -65,6 +66,19 @@ class VehicleModel {
   // Vehicles that cannot hover (contract v2, "Outcomes"): the stall speed params.v_min, below which the
   // reference never asks the vehicle to fly (0: none), and the radius of the circle it loiters on at a goal
   // (params.loiter_radius; 0: half of goal_tolerance, resolved by the caller).
+  // Wind as airspeed drag (contract v3, multirotor): P' = G, and F gains + D w, D = diag(drag()) (the wind
+  // leaves the Jacobians of F unchanged). Otherwise the wind enters P' = G + w (contract v2).
+  virtual bool airspeed_drag() const { return false; }
+  virtual Vector3d drag() const { return Vector3d::Zero(); }
+  // A cone the barrier holds on two controls (a multirotor's roll and pitch): true, with their indices and the
+  // largest tilt. None for most models.
+  virtual bool tilt_cone(int& /*roll*/, int& /*pitch*/, double& /*tilt_max*/) const { return false; }
+  // Bounds the barrier holds unless the scenario gives others (+-inf: none), and a start control (hover).
+  virtual void default_bounds(VectorXd& lo, VectorXd& hi) const {
+    lo = VectorXd::Constant(n_control(), -std::numeric_limits<double>::infinity());
+    hi = VectorXd::Constant(n_control(), std::numeric_limits<double>::infinity());
+  }
+  virtual VectorXd hover_control() const { return VectorXd::Zero(n_control()); }
   double stall_speed() const { return stall_speed_; }
   double loiter_radius() const { return loiter_radius_; }
   void set_flight_envelope(double stall_speed, double loiter_radius);

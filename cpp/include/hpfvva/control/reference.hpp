@@ -18,6 +18,10 @@ class ReferenceField {
   // Distance for arrival (arrival_time, stop_on_arrival): to the target point or the path. The same as
   // distance() but for a loiter, whose distance() is to its circle.
   virtual double arrival_distance(const Vector3d& p) const { return distance(p); }
+  // The weight in [0, 1] of the feed-forward term the field asks for at P whatever the controller's feed_forward
+  // (a loiter's circle, which the feedback of eq. (14) alone cannot hold at the stall speed); 0 for most fields.
+  virtual double feed_forward_weight(const Vector3d& /*p*/) const { return 0.0; }
+  virtual bool feeds_forward() const { return false; }
   virtual std::string kind() const = 0;
   double speed = 1.0;
 };
@@ -95,19 +99,24 @@ class HarmonicReference : public ReferenceField {
 // blending (smoothstep in the horizontal distance rho, from 2 R_b down to R_b, R_b = blend_radius) into a loiter
 // orbit of radius R about the goal at the stall speed, flown counter-clockwise, with the approach gain 1 / R.
 // distance() is to the loiter circle (in the horizontal plane through the goal; with its altitude in 3-D
-// worlds), arrival_distance() to the goal point (the inner field's distance).
+// worlds), arrival_distance() to the goal point (the inner field's distance). With feed_forward, the loiter
+// asks for the feed-forward term with the weight of its orbit in the blend (1 inside R_b, 0 beyond 2 R_b), so a
+// vehicle holds the circle with the gains it flies (contract v3, "Outcomes, round three", loiter).
 class LoiterField : public ReferenceField {
  public:
   LoiterField(std::shared_ptr<const ReferenceField> inner, Vector3d goal, double radius, double loiter_speed,
-              double blend_radius, bool planar);
+              double blend_radius, bool planar, bool feed_forward = true);
   Vector3d velocity(const Vector3d& p) const override;
   double distance(const Vector3d& p) const override;
   double arrival_distance(const Vector3d& p) const override { return inner_->distance(p); }
+  double feed_forward_weight(const Vector3d& p) const override;
+  bool feeds_forward() const override { return feed_forward_; }
+  double blend(const Vector3d& p) const;  // the inner field's weight: 1 beyond 2 R_b, 0 inside R_b
   std::string kind() const override { return "loiter(" + inner_->kind() + ")"; }
   std::shared_ptr<const ReferenceField> inner_;
   Vector3d goal_;
   double radius_, blend_radius_;
-  bool planar_;
+  bool planar_, feed_forward_;
   OrbitField orbit_;
 };
 

@@ -28,6 +28,10 @@ struct ControllerSettings {
   // Contract v2, "Wind": eq. (14) enforces G + w = P_r_dot with the known (mean and spatial) wind w, so the
   // controller is asked for the airspeed P_r_dot - w; false: the paper's eq. (14), blind to the wind.
   bool wind_compensation = true;
+  // Contract v3, `[controller] lambda_rate`: false ("model") is eq. (14) as printed, lambda' = F(lambda, u) of the
+  // controller's model (with the known wind when compensating); true ("measured") takes the plant's lambda' (here,
+  // the model plant's: F in the true wind), which gives eq. (14)'s first line integral action on a disturbance.
+  bool measured_lambda_rate = false;
   // Turning from rest (docs/controller.md): > 0 takes eq. (10)'s J_lambda columns other than the radial speed's
   // at the lifted speed (lifted_speed below), so that the heading still turns towards the reference at v = 0,
   // where the paper's J_lambda loses rank (docs/paper.md, pitfall 4), and near a goal, where the ramp would take
@@ -42,6 +46,7 @@ struct AttractorRates {
   Vector3d g, pr;                      // G(lambda), the reference the controller receives (P_r_dot, less the known wind
                                        // when compensating, floored at stall): an airspeed
   Vector3d wind = Vector3d::Zero();    // w(P, t), gusts included: P' = G + w
+  Vector3d drift = Vector3d::Zero();   // what the wind adds to P': w, or 0 for a model with airspeed drag
   Vector3d ground = Vector3d::Zero();  // the ground velocity asked for: pr plus the wind it was lessened by
   SmallVector f, lam_r, q;             // F(lambda, u + noise), lambda_r_dot (eq. 10), Q (eq. 14)
 };
@@ -89,6 +94,13 @@ class VvaSystem {
   bool turns_from_rest() const { return c_.turn_speed > 0.0 && model_->speed_index() >= 0; }
   // The feed-forward term J_lambda^+ (dP_r_dot/dP) G (zero unless feed_forward; call only then).
   SmallVector feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
+  // Whether eq. (10) carries the feed-forward term anywhere: the controller's feed_forward, or a field that asks
+  // for it (a loiter); and the term as flown at P, feed_forward() times the weight (1 with feed_forward, else
+  // the field's feed_forward_weight(P)).
+  bool uses_feed_forward() const {
+    return !c_.frozen_local_reference && (c_.feed_forward || field_->feeds_forward());
+  }
+  SmallVector flown_feed_forward(const Vector3d& p, const double* lam, const ModelEvaluation& e) const;
   void rhs(double t, const double* y, double* ydot) const;      // eq. (5), (14), (15); P' = G + w(P, t)
   void jacobian(double t, const double* y, double* jac) const;  // column-major, leading dimension dim()
   int n_roots() const;

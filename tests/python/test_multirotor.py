@@ -1,0 +1,235 @@
+"""Contract v3, "Multirotor": the model against an independent numpy statement of it, its actuation Jacobian
+against finite differences, hover as an equilibrium, the tilt cone held by the barrier, wind as airspeed drag,
+lambda_rate, and a whole run against scipy's integration of eq. (5) and (14) written here again."""
+
+from __future__ import annotations
+
+import math
+
+import hpfvva
+import numpy as np
+import pytest
+from conftest import SCENARIOS
+from hpfvva._core import control
+from scipy.integrate import solve_ivp
+
+ROOM = SCENARIOS / "multirotor" / "room-model.toml"
+G = 9.81
+DRAG = np.array([0.25, 0.25, 0.2])
+
+
+def body_z(roll: float, pitch: float, yaw: float) -> np.ndarray:
+    """R e3 for R = Rz(yaw) Ry(pitch) Rx(roll), from the rotation matrices themselves."""
+    cr, sr, cp, sp, cy, sy = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch), math.cos(yaw), \
+        math.sin(yaw)
+    rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return rz @ ry @ rx @ np.array([0.0, 0.0, 1.0])
+
+
+def f_numpy(v: np.ndarray, u: np.ndarray, yaw: float = 0.0, wind: np.ndarray | None = None) -> np.ndarray:
+    w = np.zeros(3) if wind is None else wind
+    return u[0] * G * body_z(u[1], u[2], yaw) - np.array([0, 0, G]) - DRAG * (v - w)
+
+
+def test_local_dynamics_is_the_rotation_of_the_thrust():
+    m = control.make_model("multirotor")
+    assert list(m.state_names) == ["vx", "vy", "vz"] and list(m.control_names) == ["thrust", "roll", "pitch"]
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        v, u = rng.normal(size=3), np.array([rng.uniform(0.3, 1.8), *rng.uniform(-0.5, 0.5, 2)])
+        assert np.allclose(m.local_dynamics(v, u), f_numpy(v, u), atol=1e-12)
+        assert np.allclose(m.global_velocity(v), v) and np.allclose(m.state_jacobian(v), np.eye(3))
+
+
+def test_yaw_held_and_yaw_as_a_control():
+    held = control.make_model("multirotor", {"yaw": 0.7})
+    v, u = np.array([0.1, -0.2, 0.3]), np.array([1.1, 0.2, -0.3])
+    assert np.allclose(held.local_dynamics(v, u), f_numpy(v, u, yaw=0.7), atol=1e-12)
+    free = control.make_model("multirotor", {"yaw_control": 1.0})
+    assert list(free.state_names)[-1] == "yaw" and list(free.control_names)[-1] == "yaw_rate"
+    f = free.local_dynamics(np.array([*v, 0.7]), np.array([*u, 0.25]))
+    assert np.allclose(f[:3], f_numpy(v, u, yaw=0.7), atol=1e-12) and f[3] == pytest.approx(0.25)
+
+
+@pytest.mark.parametrize("yaw_control", [0.0, 1.0])
+def test_actuation_jacobian_against_finite_differences(yaw_control):
+    m = control.make_model("multirotor", {"yaw_control": yaw_control})
+    n, k = len(m.state_names), len(m.control_names)
+    rng = np.random.default_rng(5)
+    for _ in range(10):
+        lam = rng.normal(size=n)
+        u = np.array([rng.uniform(0.3, 1.8), *rng.uniform(-0.5, 0.5, k - 1)])
+        ju = np.asarray(m.actuation_jacobian(lam, u))
+        fd = np.zeros((n, k))
+        for j in range(k):
+            h = 1e-6
+            a, b = u.copy(), u.copy()
+            a[j] += h
+            b[j] -= h
+            fd[:, j] = (np.asarray(m.local_dynamics(lam, a)) - np.asarray(m.local_dynamics(lam, b))) / (2 * h)
+        assert np.allclose(ju, fd, atol=1e-7)
+
+
+def test_hover_is_an_equilibrium_and_j_u_is_near_g_at_hover():
+    m = control.make_model("multirotor")
+    hover = np.asarray(m.hover_control)
+    assert np.allclose(hover, [1.0, 0.0, 0.0])
+    assert np.allclose(m.local_dynamics(np.zeros(3), hover), 0.0, atol=1e-14)
+    ju = np.asarray(m.actuation_jacobian(np.zeros(3), hover))
+    assert np.allclose(ju @ ju.T, G**2 * np.eye(3), atol=1e-9)  # one K_u sets every channel (issue 28)
+    lo, hi = m.default_bounds
+    assert lo[0] == 0.2 and hi[0] == 2.0 and np.all(np.isinf(lo[1:]))
+    assert m.tilt_cone == (1, 2, 0.6) and m.airspeed_drag and np.allclose(m.drag, DRAG)
+
+
+@pytest.mark.parametrize("params, key", [({"thrust_min": 0.0}, "thrust_min"), ({"tilt_max": 1.6}, "tilt_max"),
+                                         ({"thrust_max": 0.1}, "thrust_max"), ({"mass": -1.0}, "mass")])
+def test_bad_parameters_name_themselves(params, key):
+    with pytest.raises(ValueError) as err:
+        control.make_model("multirotor", params)
+    assert err.value.setting == f"params.{key}"  # the core names the key (translate turns it into file/table/key)
+
+
+def _tilt(u: np.ndarray) -> np.ndarray:
+    return np.arccos(np.clip(np.cos(u[:, 1]) * np.cos(u[:, 2]), -1, 1))
+
+
+def test_the_room_converges_and_thrust_and_tilt_stay_in_their_bounds():
+    run = hpfvva.run(hpfvva.load_scenario(ROOM)).runs[0]
+    s = run.summary()
+    assert s["status"] == "converged", s["message"]
+    assert s["min_clearance"] > 0.0 and s["final_distance"] < 0.05
+    u = np.asarray(run.control)
+    assert u[:, 0].min() >= 0.2 - 1e-12 and u[:, 0].max() <= 2.0 + 1e-12
+    assert _tilt(u).max() <= 0.6 + 1e-9
+    assert s["reverse_seconds"] is None  # no signed speed state
+
+
+def test_the_tilt_cone_is_held_exactly_when_the_gains_ask_for_more():
+    # A start at rest with a reference of 3 m/s and K_lambda = 8: the velocity loop asks for an acceleration of
+    # 24 m/s^2, a tilt far past 0.3 rad; the barrier holds the cone (never a box on roll and pitch: issue 28 saw
+    # a +-35 degree box allow 48 degrees).
+    sc = hpfvva.load_scenario(ROOM)
+    sc.field.speed = 3.0
+    sc.field.slow_radius = 1.5
+    sc.controller.k_lambda = 8.0
+    sc.flights[0].vehicle.params = {"tilt_max": 0.3}
+    run = hpfvva.run(sc).runs[0]
+    s = run.summary()
+    tilt = _tilt(np.asarray(run.control))
+    assert tilt.max() == pytest.approx(0.3, abs=1e-9)  # reached, never passed
+    assert s["barrier"]["switches"] >= 2 and s["barrier"]["held_inward_seconds"] == 0.0
+    assert (tilt > 0.3 - 1e-6).sum() > 10  # held on the cone over many rows
+
+
+def _vva_numpy(k_u: float, k_l: float, field) -> callable:
+    """Eq. (5), (10) and (14) for the multirotor, written from the paper: P' = v, v' = F, u' = K_u J_u^T (K_l (Pr -
+    v) - F); J_lambda = I, J_u by central differences of f_numpy."""
+
+    def rhs(_t, y):
+        p, v, u = y[:3], y[3:6], y[6:9]
+        f = f_numpy(v, u)
+        ju = np.zeros((3, 3))
+        for j in range(3):
+            a, b = u.copy(), u.copy()
+            a[j] += 1e-7
+            b[j] -= 1e-7
+            ju[:, j] = (f_numpy(v, a) - f_numpy(v, b)) / 2e-7
+        lam_r = k_l * (np.asarray(field.velocity(p)) - v)
+        return np.concatenate([v, f, k_u * ju.T @ (lam_r - f)])
+
+    return rhs
+
+
+FREE = """
+[field]
+type = "attractor"
+target = [1.5, 3.2, 0.9]
+speed = 0.5
+slow_radius = 0.5
+
+[vehicle]
+model = "multirotor"
+position = [0.8, 3.0, 0.6]
+
+[controller]
+k_u = 1.0
+k_lambda = 2.0
+
+[simulation]
+t_end = 4.0
+output_dt = 0.02
+rtol = 1e-10
+atol = 1e-12
+"""
+
+
+def test_a_free_flight_agrees_with_an_independent_integration(tmp_path):
+    # An attractor field, no bound reached: hpfvva's CVODE run against scipy's DOP853 at tight tolerances.
+    path = tmp_path / "free.toml"
+    path.write_text(FREE)
+    run = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
+    field = control.AttractorField(np.array([1.5, 3.2, 0.9]), 0.5, 0.5)
+    y0 = np.concatenate([[0.8, 3.0, 0.6], np.zeros(3), [1.0, 0.0, 0.0]])
+    ref = solve_ivp(_vva_numpy(1.0, 2.0, field), (0, 4.0), y0, method="DOP853", rtol=1e-11, atol=1e-12,
+                    t_eval=np.asarray(run.t))
+    assert run.summary()["barrier"]["switches"] == 0
+    assert np.max(np.abs(ref.y[:3].T - np.asarray(run.position))) < 1e-6
+    assert np.max(np.abs(ref.y[6:].T - np.asarray(run.control))) < 1e-5
+
+
+def _crosswind(tmp_path, lambda_rate: str, compensation: bool) -> dict:
+    text = ROOM.read_text().replace("[simulation]", "[wind]\nmean = [0.0, 1.0, 0.0]\n\n[simulation]")
+    text = text.replace("k_lambda = 2.0", f"k_lambda = 2.0\nlambda_rate = \"{lambda_rate}\"\n"
+                        f"wind_compensation = {str(compensation).lower()}")
+    path = tmp_path / f"wind-{lambda_rate}-{compensation}.toml"
+    path.write_text(text)
+    return hpfvva.run(hpfvva.load_scenario(path)).runs[0].summary()
+
+
+def test_wind_is_airspeed_drag_and_measured_lambda_rate_removes_the_steady_error(tmp_path):
+    # Issue 28: in a 1 m/s crosswind eq. (14) blind to the wind never arrives (a steady velocity error d / K_l);
+    # with the measured lambda' (integral action) it flies as without wind; with the known wind compensated in F
+    # too.
+    blind = _crosswind(tmp_path, "model", compensation=False)
+    assert blind["status"] != "converged" and blind["final_distance"] > 0.05
+    measured = _crosswind(tmp_path, "measured", compensation=False)
+    assert measured["status"] == "converged", measured["message"]
+    known = _crosswind(tmp_path, "model", compensation=True)
+    assert known["status"] == "converged", known["message"]
+
+
+ROTORPY = SCENARIOS / "multirotor" / "room-rotorpy.toml"
+
+
+def test_rotorpy_crazyflie_flies_the_room_as_the_model_does(tmp_path):
+    # A plant nobody here wrote: RotorPy's Crazyflie (its aerodynamics, motors and attitude loop) stepped at 100 Hz
+    # by the discrete-time controller. Issue 28's prototype: arrival 11.3 s, clearance 0.44.
+    text = ROTORPY.read_text().replace("t_end = 30.0", "t_end = 13.0")
+    path = tmp_path / "r.toml"
+    path.write_text(text)
+    r1 = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
+    s = r1.summary()
+    assert s["arrival_time"] is not None and s["arrival_time"] < 13.0
+    assert s["min_clearance"] > 0.3
+    assert s["plant"]["type"] == "rotorpy" and s["plant"]["max_tilt_cmd"] <= 0.6 + 1e-12
+    assert s["integrator"]["method"].startswith("RotorPy")
+    model = hpfvva.run(hpfvva.load_scenario(ROOM)).runs[0]
+    k = np.searchsorted(np.asarray(model.t), np.asarray(r1.t))
+    gap = np.linalg.norm(np.asarray(model.position)[k] - np.asarray(r1.position), axis=1)
+    assert gap.max() < 0.15  # the model is a good model of the Crazyflie at 0.5 m/s
+    r2 = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
+    assert np.array_equal(np.asarray(r1.position), np.asarray(r2.position))  # the same to the last digit
+
+
+def test_rotorpy_needs_a_multirotor(cli, tmp_path):
+    text = (SCENARIOS / "paper/fig25-29-spherical-target.toml").read_text() + '\n[plant]\ntype = "rotorpy"\n'
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    r = cli("run", str(path), "-o", str(tmp_path / "out"))
+    assert r.returncode == 2
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert len(lines) == 1 and "[plant] type" in lines[0] and "multirotor" in lines[0], r.stderr
+    assert not (tmp_path / "out").exists()
