@@ -46,6 +46,7 @@ add_library(hpfvva_core STATIC
   cpp/src/control/barrier.cpp
   cpp/src/control/vva.cpp
   cpp/src/control/stepper.cpp
+  cpp/src/control/sampled.cpp
   cpp/src/control/wind.cpp
   cpp/src/numerics/sundials_kernels.cpp)
 target_include_directories(hpfvva_core PUBLIC cpp/include)

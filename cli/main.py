@@ -442,13 +442,15 @@ def report_cmd(out: Path) -> None:
 def models_cmd() -> None:
     """List every vehicle model with its states, controls and parameters."""
     import hpfvva
+    from hpfvva.translate import scenario_params
 
     for d in hpfvva.models():
         click.echo(f"{d.name}: {d.description}")
         click.echo(f"  states (lambda): {', '.join(d.states)}")
         click.echo(f"  controls (u):    {', '.join(d.controls)}")
         if d.params:
-            click.echo("  params:          " + ", ".join(f"{p.name} = {p.default:g} ({p.meaning})" for p in d.params))
+            shown = scenario_params(d.name, d.params)
+            click.echo("  params:          " + ", ".join(f"{n} = {v} ({m})" for n, v, m in shown))
         if d.name == "spherical":
             click.echo("  params:          actuation = 3 x m matrix B (default eq. (57): "
                        "[[1,0,0,1,0,0],[0,1,1,0,1,0],[0,1,0,1,0,1]])")

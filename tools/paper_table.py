@@ -13,8 +13,8 @@ import sys
 from pathlib import Path
 
 import doc_blocks
-import hpfvva
 import numpy as np
+import paper_prose
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "paper.md"
@@ -23,7 +23,8 @@ START, END = "<!-- paper table -->", "<!-- /paper table -->"
 
 
 def _run(name: str) -> dict:
-    return hpfvva.run(hpfvva.load_scenario(PAPER / name)).summary()
+    # The runs tools/paper_prose.py also measures: one cache, so a check of both flies each scenario once.
+    return paper_prose.summary(name)
 
 
 def _g(x: float) -> str:

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import doc_blocks
 import hpfvva
+import paper_prose
 from hpfvva.errors import ScenarioError
 
 ROOT = Path(__file__).resolve().parent.parent / "scenarios" / "paper"
@@ -46,13 +47,17 @@ GROUPS = [
 ]
 
 
-def outcome(sc: hpfvva.Scenario) -> str:
-    try:
-        hpfvva.translate.check(sc)
-        res = hpfvva.run(sc)
-    except ScenarioError as exc:
-        return f"refused: {str(exc).split(': ', 1)[-1]}"
-    s = res.summary()
+def outcome(sc: hpfvva.Scenario | None, bundled: str | None = None) -> str:
+    """The outcome of a changed copy `sc`, or of the bundled scenario `bundled` (its run shared with
+    tools/paper_prose.py's cache)."""
+    if bundled is not None:
+        s = paper_prose.summary(bundled)
+    else:
+        try:
+            hpfvva.translate.check(sc)
+            s = hpfvva.run(sc).summary()
+        except ScenarioError as exc:
+            return f"refused: {str(exc).split(': ', 1)[-1]}"
     text = f"{s['status']}, final distance {s['final_distance']:.3g}"
     if s.get("min_separation") is not None:
         text += f", min separation {s['min_separation']:.3g}"
@@ -79,7 +84,7 @@ def table() -> str:
         shown = ", ".join(f"{k} = {v:.4g}" for k, v in (state or {}).items()) or "as the scenario"
         gains = f"{ku:g}, {kl:g}" if ku is not None else f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g}"
         lines.append(f"| {group} | {gains} ({note}) | {shown} | {outcome(printed)} | "
-                     f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g} | {outcome(base)} |")
+                     f"{f0.controller.k_u:g}, {f0.controller.k_lambda:g} | {outcome(None, name)} |")
     return "\n".join(lines)
 
 

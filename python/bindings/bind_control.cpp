@@ -1,3 +1,4 @@
+#include "hpfvva/control/sampled.hpp"
 #include "hpfvva/control/stepper.hpp"
 #include "pybind.hpp"
 
@@ -238,6 +239,31 @@ void bind_integration(py::module_& m) {
          const VectorXd& u) { return attractor_rate(*model, *field, c, p, lam, u); },
       py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("position"), py::arg("local_state"),
       py::arg("control"), "Q(P, lambda, u) of eq. (14), without the barrier.");
+  py::class_<SampledController>(m, "SampledController",
+                                "Eq. (14) as a discrete-time controller: step(t, P, lambda, dt) -> u (the barrier "
+                                "as anti-windup; contract v3, Plants).")
+      .def(py::init([](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field,
+                       const ControllerSettings& c, const VectorXd& u0, std::shared_ptr<WindField> wind) {
+             return std::make_unique<SampledController>(*model, *field, c, u0, wind.get());
+           }),
+           py::arg("model"), py::arg("field"), py::arg("controller"), py::arg("u0"), py::arg("wind") = nullptr,
+           py::keep_alive<1, 2>(), py::keep_alive<1, 3>(), py::keep_alive<1, 6>())
+      .def(
+          "step",
+          [](SampledController& s, double t, const Vector3d& p, const VectorXd& lam, double dt) {
+            return s.step(t, p, lam, dt);
+          },
+          py::arg("t"), py::arg("position"), py::arg("local_state"), py::arg("dt"),
+          "The command for the next dt from the measured P and lambda.")
+      .def(
+          "set_field", [](SampledController& s, std::shared_ptr<ReferenceField> f) { s.set_field(*f); },
+          py::arg("field"), py::keep_alive<1, 2>())
+      .def_property_readonly("control", &SampledController::control)
+      .def_property_readonly("held", &SampledController::held)
+      .def_property_readonly("cone_held", &SampledController::cone_held)
+      .def_property_readonly("switches", &SampledController::switches)
+      .def_property_readonly("max_abs_q_bounded", &SampledController::max_abs_q_bounded)
+      .def_property_readonly("held_inward_seconds", &SampledController::held_inward_seconds);
   m.def(
       "vva_rate",
       [](std::shared_ptr<VehicleModel> model, std::shared_ptr<ReferenceField> field, const ControllerSettings& c,

@@ -15,6 +15,7 @@ and its result. Two kinds fit:
 
 from __future__ import annotations
 
+from types import MappingProxyType
 from typing import Any, Protocol
 
 import numpy as np
@@ -112,98 +113,91 @@ class ExternalPlant(Protocol):
     def step(self, command: np.ndarray, dt: float) -> None: ...
 
 
+class LaggedMultirotor:
+    """Contract v3, "Plants": the controller's own multirotor model with first-order lags, stepped from outside:
+    P' = v, v' = F(v, u_actual) + D w(P, t), and the actual (thrust, roll, pitch) following the command with time
+    constants (motor, attitude, attitude); a lag of 0 passes the command through. scipy's DOP853 integrates each
+    command period at tight tolerances. Yaw as a control follows its command without a lag."""
+
+    ACTUAL = ("roll", "pitch", "yaw", "thrust")
+
+    def __init__(self, model: Any, position: np.ndarray, lam: np.ndarray, u0: np.ndarray, attitude_tau: float,
+                 motor_tau: float, wind: Any = None, yaw: float = 0.0):
+        self.model, self.wind, self.yaw = model, wind, float(yaw)
+        self.n = len(model.state_names)
+        self.tau = np.array([motor_tau, attitude_tau, attitude_tau])
+        self.y = np.concatenate([np.asarray(position, float), np.asarray(lam, float), np.asarray(u0, float)[:3]])
+        self.t = 0.0
+
+    def measure(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.y[:3].copy(), self.y[3:3 + self.n].copy()
+
+    def actual(self) -> dict[str, float]:
+        a = self.y[3 + self.n:]
+        yaw = self.y[3 + 3] if self.n > 3 else self.yaw
+        return {"roll": float(a[1]), "pitch": float(a[2]), "yaw": float(yaw), "thrust": float(a[0])}
+
+    def step(self, u: np.ndarray, dt: float) -> None:
+        from scipy.integrate import solve_ivp
+
+        u = np.asarray(u, dtype=float)
+        n, m, drag, t0 = self.n, self.model, np.asarray(self.model.drag), self.t
+
+        def rhs(s: float, y: np.ndarray) -> np.ndarray:
+            a = y[3 + n:]
+            ua = np.concatenate([a, u[3:]])  # yaw_rate (a fourth control) unlagged
+            dv = np.asarray(m.local_dynamics(y[3:3 + n], ua))
+            if self.wind is not None:
+                dv[:3] += drag * np.asarray(self.wind.at(np.ascontiguousarray(y[:3]), t0 + s))
+            da = np.where(self.tau > 0, (u[:3] - a) / np.where(self.tau > 0, self.tau, 1.0), 0.0)
+            return np.concatenate([y[3:6], dv, da])
+
+        y = self.y.copy()
+        y[3 + n:] = np.where(self.tau > 0, y[3 + n:], u[:3])  # no lag: the command itself
+        self.y = solve_ivp(rhs, (0.0, dt), y, method="DOP853", rtol=1e-10, atol=1e-12).y[:, -1]
+        self.y[3 + n:] = np.where(self.tau > 0, self.y[3 + n:], u[:3])
+        self.t += dt
+
+
 class SampledController:
-    """Eq. (14) as a discrete-time controller: step(t, P, lambda, dt) -> the command u for the next dt. u is held
-    inside; between commands it follows eq. (13), u' = K_u Q (the core's vva_rate at the measured state), by
-    forward Euler over the command period, and the barrier holds a control at a bound it reaches until Q points
-    back into the box (anti-windup)."""
+    """Eq. (14) as a discrete-time controller: step(t, P, lambda, dt) -> the command u for the next dt. The core's
+    (`_core.control.SampledController`, cpp/src/control/sampled.cpp): u is held inside; between commands it follows
+    eq. (13), u' = Q, by forward Euler over the command period; the barrier is the anti-windup (a control held at a
+    bound it reaches until Q points back into the box; a command outside a multirotor's tilt cone scaled onto it);
+    with lambda_rate = "measured" the lambda' of eq. (14) is the measured lambda's filtered difference quotient."""
 
     def __init__(self, model: Any, reference: Any, settings: Any, u0: np.ndarray, wind: Any = None):
-        self.model, self.reference, self.settings, self.wind = model, reference, settings, wind
-        self.u = np.array(u0, dtype=float)
-        self.cone = model.tilt_cone  # (roll, pitch, tilt_max) or None: held by scaling (roll, pitch) onto it
-        self.cone_held = False
-        # lambda_rate = "measured": the plant's lambda' from the measured lambda, a first-order filter of the
-        # difference quotient (time constant FILTER_PERIODS command periods: a simulator's state is noisy).
-        self.measured = bool(getattr(settings, "measured_lambda_rate", False))
-        self._last_lam: np.ndarray | None = None
-        self._lam_rate: np.ndarray | None = None
-        self.u_min, self.u_max = np.asarray(settings.u_min, dtype=float), np.asarray(settings.u_max, dtype=float)
-        self.held = np.zeros(len(self.u), dtype=int)  # 0 free, +1 held at u_max, -1 at u_min
-        self.switches = 0
-        self.bounded = np.isfinite(self.u_min) | np.isfinite(self.u_max)
-        self.max_abs_q_bounded = 0.0  # the largest |Q| of a bounded control met (Q = u' / K_u)
-        self.held_inward_seconds = 0.0  # command periods with a control held while its Q points inward
+        self.model, self.settings, self.wind = model, settings, wind
+        self._reference = reference
+        self.core = _core.control.SampledController(model, reference, settings, np.asarray(u0, dtype=float), wind)
+
+    @property
+    def reference(self) -> Any:
+        return self._reference
+
+    @reference.setter
+    def reference(self, field: Any) -> None:  # a replan: the next commands on the new field
+        self._reference = field
+        self.core.set_field(field)
+
+    @property
+    def u(self) -> np.ndarray:
+        return np.asarray(self.core.control)
+
+    @property
+    def switches(self) -> int:
+        return int(self.core.switches)
+
+    @property
+    def max_abs_q_bounded(self) -> float:
+        return float(self.core.max_abs_q_bounded)
+
+    @property
+    def held_inward_seconds(self) -> float:
+        return float(self.core.held_inward_seconds)
 
     def step(self, t: float, position: np.ndarray, lam: np.ndarray, dt: float) -> np.ndarray:
-        y = np.concatenate([position, lam, self.u])
-        free = np.zeros(len(self.u), dtype=int).tolist()
-        rate = np.asarray(_core.control.vva_rate(self.model, self.reference, self.settings, y, free, self.wind,
-                                                 t))[-len(self.u):]
-        if self.measured:
-            rate = rate + self._measured_correction(np.asarray(lam, dtype=float), dt)
-        if self.bounded.any():
-            self.max_abs_q_bounded = max(self.max_abs_q_bounded,
-                                         float(np.max(np.abs(rate[self.bounded]))) / self.settings.k_u)
-        # Release a held bound whose Q points into the box; hold a free one that reaches its bound.
-        for k in range(len(self.u)):
-            if (self.held[k] > 0 and rate[k] < 0) or (self.held[k] < 0 and rate[k] > 0):
-                self.held[k] = 0
-                self.switches += 1
-        step = np.where(self.held == 0, rate * dt, 0.0)
-        u = self.u + step
-        for k in range(len(u)):
-            if u[k] >= self.u_max[k] and self.held[k] == 0:
-                u[k], self.held[k] = self.u_max[k], 1
-                self.switches += 1
-            elif u[k] <= self.u_min[k] and self.held[k] == 0:
-                u[k], self.held[k] = self.u_min[k], -1
-                self.switches += 1
-        if np.any(self.held * rate < 0):  # never, when the release above is right: measured, not assumed
-            self.held_inward_seconds += dt
-        if self.cone is not None:
-            u = self._onto_cone(u)
-        self.u = u
-        return self.u.copy()
-
-    FILTER_PERIODS = 4.0
-
-    def _measured_correction(self, lam: np.ndarray, dt: float) -> np.ndarray:
-        """K_u J_u^T (F - lambda'_measured): what turns eq. (14) with the model's lambda' into eq. (14) with the
-        plant's (zero until two measurements exist)."""
-        if self._last_lam is None:
-            self._last_lam = lam
-            return np.zeros(len(self.u))
-        raw = (lam - self._last_lam) / dt
-        self._last_lam = lam
-        a = dt / (self.FILTER_PERIODS * dt + dt)
-        self._lam_rate = raw if self._lam_rate is None else self._lam_rate + a * (raw - self._lam_rate)
-        f = np.asarray(self.model.local_dynamics(lam, self.u))
-        ju = np.asarray(self.model.actuation_jacobian(lam, self.u))
-        return self.settings.k_u * ju.T @ (f - self._lam_rate)
-
-    def _onto_cone(self, u: np.ndarray) -> np.ndarray:
-        r, p, tilt = self.cone
-        c = np.cos(tilt)
-        inside = np.cos(u[r]) * np.cos(u[p]) >= c
-        if inside:
-            if self.cone_held:
-                self.cone_held = False
-                self.switches += 1
-            return u
-        lo, hi = 0.0, 1.0  # scale (roll, pitch) by s until the tilt is tilt_max
-        for _ in range(60):
-            s = 0.5 * (lo + hi)
-            if np.cos(s * u[r]) * np.cos(s * u[p]) >= c:
-                lo = s
-            else:
-                hi = s
-        u = u.copy()
-        u[r], u[p] = lo * u[r], lo * u[p]
-        if not self.cone_held:
-            self.cone_held = True
-            self.switches += 1
-        return u
+        return np.asarray(self.core.step(t, np.asarray(position, dtype=float), np.asarray(lam, dtype=float), dt))
 
 
 class SampledPlant:
@@ -211,13 +205,19 @@ class SampledPlant:
     command times that fall on it)."""
 
     def __init__(self, plant: ExternalPlant, controller: SampledController, rate: float, t_end: float,
-                 output_dt: float, reference: Any, model: Any, limits: Any = None, obstacles: Any = None):
+                 output_dt: float, reference: Any, model: Any, limits: Any = None, obstacles: Any = None,
+                 wind: Any = None):
         """limits: SimulationSettings whose world_lower, world_upper and max_speed end the run left_world or
         diverged, tested on the plant's measured position and speed (contract v3). obstacles: the core's shapes; a
-        measured position inside one ends the run collided, naming it."""
+        measured position inside one ends the run collided, naming it. wind: the WindField the plant flies in
+        (its value at each row is the trajectory's wind columns)."""
         self.plant, self.controller, self.rate = plant, controller, float(rate)
         self.limits = limits
         self.obstacles = list(obstacles or [])
+        self.wind = wind
+        # stop_on_arrival (a single vehicle): the run ends at the first command time within this distance (0: none)
+        self.arrival = float(getattr(limits, "arrival_distance", 0.0)) if limits is not None else 0.0
+        self._arrived = False
         self._clearance = float("inf")
         self._collided = -1
         self._end, self._message = "completed", ""
@@ -226,6 +226,7 @@ class SampledPlant:
         self.t = 0.0
         self._ended = False
         self._rows: list[np.ndarray] = []
+        self._actual: list[dict[str, float]] = []
         self._t: list[float] = []
         self._min = np.inf
         self._steps = 0  # commands sent
@@ -236,6 +237,8 @@ class SampledPlant:
         self._t.append(self.t)
         ref = np.asarray(self.reference.velocity(np.asarray(p, dtype=float)))
         self._rows.append(np.concatenate([p, lam, self.controller.u, ref]))
+        if hasattr(self.plant, "actual"):  # the plant's own measurements (a multirotor's attitude and thrust)
+            self._actual.append(self.plant.actual())
         self._min = min(self._min, float(self.reference.distance(np.asarray(p, dtype=float))))
 
     @property
@@ -264,6 +267,8 @@ class SampledPlant:
         while len(self._t) > 1 and self._t[-1] > t + 1e-12 * max(1.0, t):
             self._t.pop()
             self._rows.pop()
+            if self._actual:
+                self._actual.pop()
         self._end, self._message, self._ended = end, message, True
         return going
 
@@ -324,8 +329,21 @@ class SampledPlant:
                     self._record()
                 self._message, self._ended = why, True
                 return
+            if self.arrival > 0.0:
+                p, _ = self.plant.measure()
+                if float(self.reference.arrival_distance(np.asarray(p, dtype=float))) <= self.arrival:
+                    if self._t[-1] < self.t:
+                        self._record()
+                    self._arrived = self._ended = True
+                    return
         if self.t >= self.t_end - 1e-12:
             self._ended = True
+
+    def _wind_met(self, rows: np.ndarray, t: np.ndarray) -> np.ndarray:
+        if self.wind is None:
+            return np.zeros((0, 0))
+        return np.array([np.asarray(self.wind.at(np.ascontiguousarray(r[:3]), float(s)))
+                         for r, s in zip(rows, t, strict=True)])
 
     def result(self) -> SimulationResult:
         rows = np.array(self._rows)
@@ -339,8 +357,8 @@ class SampledPlant:
         ref = rows[:, -3:]  # a sampled plant's command is the field's reference (no stall floor)
         return SimulationResult(t=_array(t), rows=_array(rows), distance=_array(dist), arrival_distance=_array(arrival),
                                 e_lambda=_array(e_lam), e_p=_array(np.zeros(len(t))), noise=_array(np.zeros((0, 0))),
-                                wind=_array(np.zeros((0, 0))), reference=_array(ref), end=self._end,
-                                message=self._message, t_final=float(t[-1]), arrived=False,
+                                wind=_array(self._wind_met(rows, t)), reference=_array(ref), end=self._end,
+                                message=self._message, t_final=float(t[-1]), arrived=self._arrived,
                                 min_clearance=self._clearance, collided_obstacle=self._collided,
                                 integrator=IntegratorStats(steps=self._steps, rhs_evals=0, jac_evals=0,
                                                            jac_rhs_evals=0, nonlinear_iterations=0,
@@ -352,7 +370,9 @@ class SampledPlant:
                                                 events=int(self.controller.switches), condition_held=False,
                                                 switches=int(self.controller.switches),
                                                 held_inward_seconds=float(self.controller.held_inward_seconds),
-                                                gain_given=False))
+                                                gain_given=False),
+                                actual=MappingProxyType({k: _array(np.array([a[k] for a in self._actual]))
+                                                         for k in (self._actual[0] if self._actual else {})}))
 
 
-__all__ = ["ExternalPlant", "ModelPlant", "Plant", "SampledController", "SampledPlant"]
+__all__ = ["ExternalPlant", "LaggedMultirotor", "ModelPlant", "Plant", "SampledController", "SampledPlant"]

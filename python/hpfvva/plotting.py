@@ -298,6 +298,44 @@ def _time_figure(t, series, ylabel: str, title: str):
     return fig
 
 
+def attitude_figure(run, title: str):
+    """A multirotor's attitude and thrust: commanded (and, from an external plant, actual) roll and pitch, the
+    tilt against the cone the barrier holds, the thrust against its range."""
+    m = run.setup.model
+    names = list(m.control_names)
+    u, t = run.control, run.t
+    actual = run.result.actual
+    r, p, tilt_max = m.tilt_cone
+    fig, axes = plt.subplots(3, 1, figsize=(7, 6.4), sharex=True)
+    for name, colour in (("roll", "tab:blue"), ("pitch", "tab:orange")):
+        axes[0].plot(t, np.degrees(u[:, names.index(name)]), color=colour, lw=1.4, label=f"{name} commanded")
+        if name in actual:
+            axes[0].plot(t, np.degrees(actual[name]), "--", color=colour, lw=1.0, label=f"{name} actual")
+    axes[0].set_ylabel("angle [deg]")
+    tilt = np.degrees(np.arccos(np.clip(np.cos(u[:, r]) * np.cos(u[:, p]), -1, 1)))
+    axes[1].plot(t, tilt, color="tab:green", lw=1.4, label="tilt commanded")
+    if "roll" in actual:
+        axes[1].plot(t, np.degrees(np.arccos(np.clip(np.cos(actual["roll"]) * np.cos(actual["pitch"]), -1, 1))),
+                     "--", color="tab:green", lw=1.0, label="tilt actual")
+    axes[1].axhline(np.degrees(tilt_max), color="crimson", lw=1, ls=":", label="tilt_max (the cone)")
+    axes[1].set_ylabel("tilt [deg]")
+    k = names.index("thrust")
+    axes[2].plot(t, u[:, k], color="tab:purple", lw=1.4, label="thrust commanded")
+    if "thrust" in actual:
+        axes[2].plot(t, actual["thrust"], "--", color="tab:purple", lw=1.0, label="thrust actual")
+    lo, hi = run.setup.controller.u_min[k], run.setup.controller.u_max[k]
+    for b in (lo, hi):
+        if np.isfinite(b):
+            axes[2].axhline(b, color="crimson", lw=1, ls=":")
+    axes[2].set_ylabel("thrust [m g]")
+    axes[2].set_xlabel("t [s]")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="best")
+    axes[0].set_title(f"{title} - attitude and thrust", fontsize=10)
+    return fig
+
+
 def run_figures(result):
     """The paper's figures for a run: 3-D trajectory, x/y/z, speed, orientation, controls, E_lambda and E_P."""
     figs = []
@@ -359,12 +397,17 @@ def run_figures(result):
         figs.append(("position.png", _time_figure(t, [(p[:, i], name, "-") for i, name in enumerate("xyz")],
                                                   "position [m]", f"{title} - x, y, z")))
         ref_speed = np.linalg.norm(run.reference_velocity, axis=1)
-        speed_series = [(lam[:, 0], f"{m.state_names[0]} (the speed state, signed)", "-"),
-                        (speed, "|P'| = |G(lambda)|", ":"), (ref_speed, "|P_r'| (reference)", "--")]
+        speed_series = [(speed, "|P'| = |G(lambda)|", ":"), (ref_speed, "|P_r'| (reference)", "--")]
+        if m.speed_index >= 0:
+            s = m.speed_index
+            speed_series.insert(0, (lam[:, s], f"{m.state_names[s]} (the speed state, signed)", "-"))
         figs.append(("speed.png", _time_figure(t, speed_series, "speed [m/s]", f"{title} - speed")))
-        figs.append(("orientation.png", _time_figure(
-            t, [(lam[:, i], name, "-") for i, name in enumerate(m.state_names[1:], start=1)], "angle [rad]",
-            f"{title} - orientation")))
+        if m.tilt_cone is not None:
+            figs.append(("attitude.png", attitude_figure(run, title)))
+        else:
+            figs.append(("orientation.png", _time_figure(
+                t, [(lam[:, i], name, "-") for i, name in enumerate(m.state_names[1:], start=1)], "angle [rad]",
+                f"{title} - orientation")))
 
         fig, axes = plt.subplots(k, 1, figsize=(7, 1.6 * k + 1), sharex=True, squeeze=False)
         bounded = False

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import dataclasses
 import typing
+from collections.abc import Mapping
 from dataclasses import dataclass
+from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -27,6 +29,8 @@ def typed(cls: type, obj: Any) -> Any:
     hints = typing.get_type_hints(cls)
     kw = {}
     for f in dataclasses.fields(cls):
+        if not hasattr(obj, f.name) and f.default_factory is not dataclasses.MISSING:
+            continue  # an optional report the source does not have (the core: no plant's own columns)
         v = getattr(obj, f.name)
         t = hints[f.name]
         if dataclasses.is_dataclass(t):
@@ -97,6 +101,9 @@ class SimulationResult:
     collided_obstacle: int  # end "collided" with an obstacle: its index in [[world.obstacles]] (-1: none)
     barrier: Barrier
     integrator: IntegratorStats
+    # An external plant's own measurements at each row, by name (a multirotor's actual roll, pitch, yaw, thrust);
+    # empty for the model plant, whose actual controls are its commands.
+    actual: Mapping[str, np.ndarray] = dataclasses.field(default_factory=lambda: MappingProxyType({}))
 
     def __repr__(self) -> str:
         return f"SimulationResult({self.end}, {len(self.t)} rows, t_final {self.t_final:g})"

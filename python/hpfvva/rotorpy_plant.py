@@ -25,6 +25,18 @@ def rotorpy_params(vehicle: str) -> dict:
     return dict(mod.quad_params)
 
 
+def max_thrust(vehicle: str) -> float:
+    """The largest thrust of RotorPy's vehicle in units of m g: every rotor at its top speed."""
+    p = rotorpy_params(vehicle)
+    return float(p["num_rotors"] * p["k_eta"] * p["rotor_speed_max"] ** 2 / (p["mass"] * G))
+
+
+def attitude_bandwidth(vehicle: str) -> float:
+    """rad/s: the natural frequency sqrt(kp_att) of RotorPy's attitude loop for cmd_ctatt (its own gains, per unit
+    inertia)."""
+    return float(np.sqrt(rotorpy_params(vehicle).get("kp_att", 3000.0)))
+
+
 class RotorPyPlant:
     """One RotorPy multirotor. `wind(p, t)` gives the air at P (world frame) or None for still air."""
 
@@ -54,6 +66,13 @@ class RotorPyPlant:
     def thrust(self) -> float:
         """The actual collective thrust in units of m g (from the rotor speeds)."""
         return float(self.params["k_eta"] * np.sum(self.state["rotor_speeds"] ** 2) / (self.mass * G))
+
+    ACTUAL = ("roll", "pitch", "yaw", "thrust")
+
+    def actual(self) -> dict[str, float]:
+        """The plant's own attitude and thrust (trajectory.csv's actual columns, contract v3)."""
+        roll, pitch, yaw = self.attitude()
+        return {"roll": roll, "pitch": pitch, "yaw": yaw, "thrust": self.thrust()}
 
     def measure(self) -> tuple[np.ndarray, np.ndarray]:
         lam = self.state["v"].copy()

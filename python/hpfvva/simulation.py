@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _core, translate
 from .planning import Plan, solve
-from .plants import ModelPlant, Plant, SampledController, SampledPlant
+from .plants import LaggedMultirotor, ModelPlant, Plant, SampledController, SampledPlant
 from .results import SimulationResult, typed
 from .scenario import PLANNER_FIELDS, Flight, Scenario, error
 from .translate import Prepared, PreparedVehicle
@@ -88,21 +88,27 @@ def external_plant_factory(prepared: Prepared) -> Any:
     """Contract v3, "Plants": the plant every vehicle flies in, when it is not the controller's own model (None).
     A RotorPy quadrotor is stepped at [plant] rate by the discrete-time controller (plants.SampledController)."""
     p = prepared.scenario.plant
-    if p.type != "rotorpy":
+    lagged = p.type == "model" and (p.attitude_time_constant > 0 or p.motor_time_constant > 0)
+    if p.type != "rotorpy" and not lagged:
         return None
-    from .rotorpy_plant import RotorPyPlant
 
     def make(setup: VehicleSetup, obstacles: list) -> SampledPlant:
         s = setup.simulation
         wind = s.wind
         params = setup.vehicle.vehicle.params
-        yaw_control = params.get("yaw") == "control"
+        yaw_control = "yaw" in setup.model.state_names  # params.yaw = "control": the model's own fourth state
         yaw = 0.0 if yaw_control else float(params.get("yaw", 0.0))
-        air = (lambda pos, t: np.asarray(wind.at(np.asarray(pos, dtype=float), t))) if wind is not None else None
-        plant = RotorPyPlant(p.vehicle, p.aero, setup.vehicle.position, setup.lam0[:3], yaw, yaw_control, air)
+        if lagged:
+            plant: Any = LaggedMultirotor(setup.model, setup.vehicle.position, setup.lam0, setup.u0,
+                                          p.attitude_time_constant, p.motor_time_constant, wind, yaw)
+        else:
+            from .rotorpy_plant import RotorPyPlant
+
+            air = (lambda pos, t: np.asarray(wind.at(np.asarray(pos, dtype=float), t))) if wind is not None else None
+            plant = RotorPyPlant(p.vehicle, p.aero, setup.vehicle.position, setup.lam0[:3], yaw, yaw_control, air)
         c = SampledController(setup.model, setup.reference, setup.controller, setup.u0, wind)
         return SampledPlant(plant, c, p.rate, s.t_end, s.output_dt, setup.reference, setup.model, limits=s,
-                            obstacles=obstacles)
+                            obstacles=obstacles, wind=wind)
 
     return make
 
@@ -233,11 +239,14 @@ class Run:
         m = self.setup.model
         applied = [f"{c}_applied" for c in m.control_names] if self.noise is not None else []
         wind = ["wind_x", "wind_y", "wind_z"] if self.wind is not None else []
-        return ["t", "x", "y", "z", *m.state_names, *m.control_names, "vx_ref", "vy_ref", "vz_ref", *applied, *wind,
+        actual = list(self.result.actual)
+        # An external plant (contract v3): u is what was sent, `<control>_cmd`, and the plant's own measurements follow.
+        controls = [f"{c}_cmd" for c in m.control_names] if actual else list(m.control_names)
+        return ["t", "x", "y", "z", *m.state_names, *controls, *actual, "vx_ref", "vy_ref", "vz_ref", *applied, *wind,
                 "vx_cmd", "vy_cmd", "vz_cmd"]
 
     def table(self) -> np.ndarray:
-        cols = [self.t, self.rows[:, :-3], self.reference_velocity]
+        cols = [self.t, self.rows[:, :-3], *self.result.actual.values(), self.reference_velocity]
         if self.noise is not None:
             cols.append(self.applied_control)
         if self.wind is not None:

@@ -243,7 +243,7 @@ def prepare(sc: Scenario, planners: bool = True) -> Prepared:
             sensor.range = sc.sensing.range
         if sc.sensing.fov is not None:
             sensor.fov = sc.sensing.fov
-    return Prepared(sc, vehicles, obs, g, known, sensor, wind_warnings(sc, known))
+    return Prepared(sc, vehicles, obs, g, known, sensor, wind_warnings(sc, known, models) + plant_warnings(sc))
 
 
 def _meminfo(field: str, path: str = "/proc/meminfo") -> float | None:
@@ -310,9 +310,37 @@ def check_plant(sc: Scenario) -> None:
             raise error(sc.path, "plant", "type", "\"jsbsim\" is not available in this version of hpfvva "
                         "(docs/plants.md)")
     for key in ("attitude_time_constant", "motor_time_constant"):
-        if getattr(p, key) != 0.0:
-            raise error(sc.path, "plant", key, "lags of the model plant are not available in this version; must be 0 "
-                        "(docs/plants.md)")
+        if getattr(p, key) == 0.0:
+            continue
+        if p.type != "model":
+            raise error(sc.path, "plant", key, f"is a lag of the model plant; [plant] type is {p.type!r}")
+        for f in sc.flights:
+            if f.vehicle.model != "multirotor":
+                raise error(sc.path, "plant", key, f"lags a multirotor's attitude and thrust, not {f.vehicle.model!r} "
+                            f"({f.table} model)")
+
+
+def plant_warnings(sc: Scenario) -> list[str]:
+    """A measured lambda' closes eq. (14)'s loop through the plant's attitude: its rate at hover, K_u g^2 (J_u J_u^T =
+    g^2 I), must stay well below the attitude loop's bandwidth. Measured on RotorPy's hummingbird (bandwidth 23
+    rad/s) in the two-routes wind: K_u = 1 (96/s) saturates thrust and tilt and times out; K_u = 0.1 (9.6/s)
+    converges (docs/plants.md)."""
+    if sc.plant.type != "rotorpy":
+        return []
+    from .rotorpy_plant import attitude_bandwidth
+
+    bw = attitude_bandwidth(sc.plant.vehicle)
+    out = []
+    for f in sc.flights:
+        if f.controller.lambda_rate != "measured":
+            continue
+        k_u = f.controller.k_u if f.controller.k_u is not None else control.ControllerSettings().k_u
+        g = float(f.vehicle.params.get("g", 9.81))
+        if k_u * g * g > 0.5 * bw:
+            out.append(f"[{f.controller_table}] lambda_rate = \"measured\" with K_u g^2 = {k_u * g * g:.3g}/s, above "
+                       f"half the attitude bandwidth of RotorPy's {sc.plant.vehicle} ({bw:.3g} rad/s): the loop "
+                       f"through the plant's attitude may not settle; K_u <= {0.5 * bw / (g * g):.2g} keeps it below")
+    return out
 
 
 def check_grid_size(sc: Scenario) -> None:
@@ -502,14 +530,17 @@ def node_winds(sc: Scenario, flight: Flight, g: Any, known: Any = None) -> np.nd
     return known.knowns(np.ascontiguousarray(pts))
 
 
-def wind_warnings(sc: Scenario, wind: Any) -> list[str]:
+def wind_warnings(sc: Scenario, wind: Any, models: list | None = None) -> list[str]:
     """Contract v2: a known wind as fast as a vehicle's field speed is not bad input, but it is said: against it
-    the vehicle cannot make way, and the goal may be unreachable upwind (wind: the known wind, or None)."""
+    the vehicle cannot make way, and the goal may be unreachable upwind (wind: the known wind, or None). Not for a
+    model whose field speed is a ground speed (airspeed drag: a multirotor tilts into the wind)."""
     if wind is None:
         return []
     top = wind.max_known_speed()
     out = []
-    for f in sc.flights:
+    for i, f in enumerate(sc.flights):
+        if models is not None and models[i].airspeed_drag:
+            continue
         if top >= abs(f.field.speed):
             who = f"vehicle {f.name}" if sc.multi else "the vehicle"
             out.append(f"{sc.path}: [wind]: the known wind reaches {top:.4g}, at least {who}'s field speed "
@@ -587,8 +618,28 @@ def model(sc: Scenario, flight: Flight) -> Any:
                 raise error(sc.path, flight.table, "params.actuation",
                             f"must be a 3 x m matrix with m >= 1, got shape {v.shape}")
             actuation = v
+    if sc.plant.type == "rotorpy" and veh.model == "multirotor":  # the vehicle's own, unless the scenario says
+        from .rotorpy_plant import max_thrust, rotorpy_params
+
+        scalars.setdefault("thrust_max", max_thrust(sc.plant.vehicle))
+        scalars.setdefault("mass", float(rotorpy_params(sc.plant.vehicle)["mass"]))
     with keyed(sc, flight):
         return control.make_model(veh.model, scalars, actuation)
+
+
+def scenario_params(model_name: str, params: list) -> list[tuple[str, str, str]]:
+    """A model's parameters as a scenario names them (name, default, meaning): the inverse of model()'s unfolding of
+    a multirotor's `drag = [dx, dy, dz]` into drag_x, drag_y, drag_z and of `yaw = "control"` into yaw_control."""
+    out = [(p.name, f"{p.default:g}", p.meaning) for p in params]
+    if model_name != "multirotor":
+        return out
+    by = {p.name: p for p in params}
+    drag = ", ".join(f"{by[k].default:g}" for k in ("drag_x", "drag_y", "drag_z"))
+    out = [x for x in out if x[0] not in ("drag_x", "drag_y", "drag_z", "yaw_control")]
+    at = next(i for i, x in enumerate(out) if x[0] == "g") + 1
+    out.insert(at, ("drag", f"[{drag}]", "linear drag per axis (1/s), against the airspeed"))
+    return [(n, d, m + ', or "control": yaw a state and yaw_rate a fourth control' if n == "yaw" else m)
+            for n, d, m in out]
 
 
 def _named(sc: Scenario, table: str, key: str, values: dict[str, float], names: list[str], default: float,
@@ -605,12 +656,12 @@ def initial_state(sc: Scenario, flight: Flight, m: Any) -> tuple[np.ndarray, np.
     """lambda(0) and u(0) by name (missing names are 0), checked against the model's singular set."""
     veh = flight.vehicle
     lam0 = _named(sc, flight.table, "state", veh.state, list(m.state_names), 0.0, "state")
-    u0 = np.asarray(m.hover_control, dtype=float).copy()  # a multirotor starts at hover unless told
-    for name, v in veh.control.items():
-        names = list(m.control_names)
-        if name not in names:
-            raise error(sc.path, flight.table, f"control.{name}", f"unknown control of this model{_close(name, names)}")
-        u0[names.index(name)] = v
+    names = list(m.control_names)
+    u0 = _named(sc, flight.table, "control", veh.control, names, 0.0, "control")
+    hover = np.asarray(m.hover_control, dtype=float)  # a multirotor starts at hover unless told (others: 0)
+    for i, name in enumerate(names):
+        if name not in veh.control:
+            u0[i] = hover[i]
     states = list(m.state_names)
     for ok, name, k in zip(m.regularity(lam0), m.regularity_names, m.regularity_states, strict=True):
         if not ok > 0:

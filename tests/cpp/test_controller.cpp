@@ -5,6 +5,7 @@
 #include <random>
 
 #include "disk_world.hpp"
+#include "hpfvva/control/sampled.hpp"
 #include "hpfvva/control/stepper.hpp"
 #include "hpfvva/errors.hpp"
 #include "hpfvva/planner/planner.hpp"
@@ -448,4 +449,54 @@ TEST(Controller, TurnSpeedLeavesTheRestOfPitfall4) {
   ASSERT_EQ(arrives.end, SimulationEnd::completed) << arrives.message;
   EXPECT_NEAR(stalls.distance.back(), 0.40, 0.03);  // as docs/paper.md, pitfall 4 measured
   EXPECT_LT(arrives.distance.back(), 0.03);         // measured 0.0229 (docs/controller.md)
+}
+
+TEST(SampledController, EulerStepHoldAtBoundReleaseAndTheCone) {
+  // One command period is u + dt Q (eq. 13 by forward Euler), Q from attractor_rate; a control that crosses its
+  // bound is put on it and held while Q pushes outward, released when Q turns inward; a multirotor command outside
+  // its tilt cone is scaled onto it (the cone's h = 0), never past it.
+  const auto model = make_model("multirotor", {});
+  const AttractorField field(Vector3d(5, 0, 1), 1.0, 0.5);
+  ControllerSettings c;
+  c.k_u = 1.0;
+  c.k_lambda = 2.0;
+  const VectorXd hover = model->hover_control();
+  {
+    SampledController s(*model, field, c, hover);
+    const Vector3d p(0, 0, 1);
+    const VectorXd lam = VectorXd::Zero(3);
+    const VectorXd q = attractor_rate(*model, field, c, p, lam, hover);
+    const VectorXd u = s.step(0.0, p, lam, 0.01);
+    EXPECT_LT((u - (hover + 0.01 * q)).norm(), 1e-14);
+  }
+  {
+    ControllerSettings b = c;
+    b.u_min = Eigen::Vector3d(0.2, -1.0, -0.01);
+    b.u_max = Eigen::Vector3d(2.0, 1.0, 0.01);  // pitch boxed tight: the field asks for +x, pitch > 0
+    SampledController s(*model, field, b, hover);
+    VectorXd u;
+    for (int k = 0; k < 20; ++k) u = s.step(0.01 * k, Vector3d(0, 0, 1), VectorXd::Zero(3), 0.01);
+    EXPECT_EQ(u[2], 0.01);
+    EXPECT_EQ(s.held()[2], 1);
+    // Past the target the reference points back (-x): Q on pitch turns negative, the hold is released at once and
+    // pitch moves down to its lower bound, where it is held in turn.
+    u = s.step(1.0, Vector3d(6, 0, 1), Eigen::Vector3d(0.5, 0, 0), 0.01);
+    EXPECT_NE(s.held()[2], 1);
+    EXPECT_LT(u[2], 0.01);
+    for (int k = 0; k < 20; ++k) u = s.step(1.0, Vector3d(6, 0, 1), Eigen::Vector3d(0.5, 0, 0), 0.01);
+    EXPECT_EQ(s.held()[2], -1);
+    EXPECT_EQ(u[2], -0.01);
+    EXPECT_EQ(s.held_inward_seconds(), 0.0);
+  }
+  {
+    ModelParams narrow;
+    narrow.scalars["tilt_max"] = 0.05;
+    const auto tight = make_model("multirotor", narrow);
+    SampledController s(*tight, field, c, hover);
+    VectorXd u;
+    for (int k = 0; k < 50; ++k) u = s.step(0.01 * k, Vector3d(0, 0, 1), VectorXd::Zero(3), 0.01);
+    EXPECT_TRUE(s.cone_held());
+    EXPECT_NEAR(std::cos(u[1]) * std::cos(u[2]), std::cos(0.05), 1e-12);
+    EXPECT_GE(std::cos(u[1]) * std::cos(u[2]), std::cos(0.05) - 1e-15);
+  }
 }

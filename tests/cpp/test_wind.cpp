@@ -204,6 +204,61 @@ TEST(Wind, RightHandSideInWindAndItsJacobian) {
   EXPECT_GT(checked, 100);
 }
 
+TEST(Wind, MultirotorFeelsTheWindAsAirspeedDrag) {
+  // Contract v3, "Multirotor": P' = v, v' = F - D (v - w) (the plant in the true wind, gusts included); eq. (14)
+  // compares lambda_r_dot with F + D w_c, w_c the true wind (lambda_rate measured), the known one (compensating) or
+  // none; the reference is not lessened. The Jacobian (D dw/dP in the v block, the controller's wind in Q's)
+  // against central differences of the right-hand side.
+  const PlanResult planned = plan_disk_world();
+  ASSERT_EQ(planned.status, PlanStatus::reached);
+  auto wind = std::make_shared<WindField>(spatial_wind());
+  DrydenSettings gusts;
+  gusts.intensity = 0.1;
+  wind->set_turbulence(gusts);
+  const auto field = std::make_shared<HarmonicReference>(planned.field, Vector3d(5.5, 2, 0), 0.2, 1.0, 0.5, 1.0, 1.0);
+  const auto model = make_model("multirotor", {});
+  const Vector3d d = model->drag();
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> vel(-0.8, 0.8), tilt(-0.3, 0.3), thrust(0.6, 1.4), pos(0.6, 2.4);
+  const int n = 3, m = 3, dim = 9;
+  int checked = 0;
+  for (int mode = 0; mode < 3; ++mode) {  // blind, compensating, measured
+    ControllerSettings c;
+    c.k_u = 1.0;
+    c.k_lambda = 2.0;
+    c.wind_compensation = mode == 1;
+    c.measured_lambda_rate = mode == 2;
+    for (int trial = 0; trial < 4; ++trial) {
+      VectorXd y(dim);
+      y << pos(rng) * 2.0, pos(rng), 0.63, vel(rng), vel(rng), vel(rng), thrust(rng), tilt(rng), tilt(rng);
+      const double t = 1.234 + trial;
+      const VectorXd still = vva_rate(*model, *field, c, y);
+      const VectorXd moving = vva_rate(*model, *field, c, y, {}, wind.get(), t);
+      const Vector3d w = wind->at(y.head<3>(), t);
+      EXPECT_NEAR((moving.head<3>() - still.head<3>()).norm(), 0.0, 1e-15);  // P' = v: no drift
+      for (int k = 0; k < 3; ++k) EXPECT_NEAR(moving[3 + k] - still[3 + k], d[k] * w[k], 1e-14);
+      // The controller's u' differs from the still air's by K_u J_u^T (-D w_c).
+      const Vector3d wc = mode == 2 ? w : mode == 1 ? wind->known(y.head<3>()) : Vector3d::Zero();
+      const MatrixXd ju = model->actuation_jacobian(y.segment(3, n), y.tail(m));
+      const VectorXd expect = -c.k_u * ju.transpose() * (d.cwiseProduct(wc));
+      EXPECT_LT((moving.tail(m) - still.tail(m) - expect).norm(), 1e-12) << "mode " << mode;
+      const MatrixXd jac = vva_jacobian(*model, *field, c, y, {}, wind.get(), t);
+      for (int j = 0; j < dim; ++j) {
+        const double h = 1e-6 * std::max(1.0, std::abs(y[j]));
+        VectorXd a = y, b = y;
+        a[j] += h;
+        b[j] -= h;
+        const VectorXd fd =
+            (vva_rate(*model, *field, c, a, {}, wind.get(), t) - vva_rate(*model, *field, c, b, {}, wind.get(), t)) /
+            (2 * h);
+        EXPECT_LT((fd - jac.col(j)).norm(), 2e-6 * (1.0 + fd.norm())) << "mode " << mode << " column " << j;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_EQ(checked, 3 * 4 * 9);
+}
+
 TEST(Wind, DriftReferenceFliesTheAirspeedThroughTheWindTriangle) {
   // The drift field's reference: along the field's direction d, the ground speed g with |g d - w| = speed.
   PlannerSettings st;

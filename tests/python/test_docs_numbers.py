@@ -30,13 +30,6 @@ def test_turn_speed_table_is_a_fresh_run():
 import paper_table  # noqa: E402
 
 
-def test_paper_table_is_a_fresh_run():
-    doc = paper_table.committed(paper_table.DOC.read_text())
-    fresh = paper_table.table(paper_table.rows())
-    bad = paper_table.agree(doc, fresh)
-    assert not bad, "docs/paper.md's table differs from a fresh run (python tools/paper_table.py):\n" + "\n".join(bad)
-
-
 def test_the_comparison_catches_a_drifted_number():
     doc = paper_table.committed(paper_table.DOC.read_text())
     row = next(line for line in doc.splitlines() if line.startswith("| 25-29 |"))
@@ -49,6 +42,7 @@ def test_the_comparison_catches_a_drifted_number():
 
 
 import paper_figures  # noqa: E402
+import paper_prose  # noqa: E402
 
 
 def test_paper_figures_are_written_by_the_tool():
@@ -57,37 +51,31 @@ def test_paper_figures_are_written_by_the_tool():
     assert {p.name for p in paper_figures.OUT.glob("*.png")} == set(paper_figures.FIGURES)
 
 
-def test_paper_figures_agree_with_a_fresh_run():
-    import hpfvva
 
-    fresh: dict[str, dict] = {}
+
+import printed_gains  # noqa: E402
+
+
+def test_paper_page_agrees_with_fresh_runs():
+    """docs/paper.md's table, its figures, its printed-gains table and its prose against fresh runs, each bundled
+    paper scenario flown once for all four (tools/paper_prose.flown is the one cache)."""
+    doc = paper_table.committed(paper_table.DOC.read_text())
+    bad = paper_table.agree(doc, paper_table.table(paper_table.rows()))
+    assert not bad, "docs/paper.md's table differs from a fresh run (python tools/paper_table.py):\n" + "\n".join(bad)
     for name, (scenario, _) in paper_figures.FIGURES.items():
         drawn = paper_figures.read(paper_figures.OUT / name)
         assert drawn is not None, f"{name} carries no {paper_figures.KEY} (python tools/paper_figures.py)"
         assert drawn["scenario"] == scenario
-        if scenario not in fresh:
-            s = hpfvva.run(hpfvva.load_scenario(ROOT / "scenarios" / "paper" / f"{scenario}.toml")).summary()
-            fresh[scenario] = paper_figures.provenance(s, scenario)
-        now = fresh[scenario]
+        now = paper_figures.provenance(paper_prose.summary(f"{scenario}.toml"), scenario)
         assert drawn["status"] == now["status"], name
         assert drawn["final_distance"] == pytest.approx(now["final_distance"], rel=0.02, abs=1e-12), name
         if now["kinematic_deviation"] is not None:
             for k in ("max", "mean"):
                 assert drawn["kinematic_deviation"][k] == pytest.approx(now["kinematic_deviation"][k], rel=0.02), name
-
-
-import paper_prose  # noqa: E402
-import printed_gains  # noqa: E402
-
-
-def test_printed_gains_table_is_a_fresh_run():
-    doc = paper_table.doc_blocks.committed(printed_gains.DOC.read_text(), printed_gains.START, printed_gains.END)
-    bad = paper_table.agree(doc, printed_gains.table())
+    printed = paper_table.doc_blocks.committed(printed_gains.DOC.read_text(), printed_gains.START, printed_gains.END)
+    bad = paper_table.agree(printed, printed_gains.table())
     assert not bad, "docs/paper.md's printed-gains table differs from a fresh run (python tools/printed_gains.py):\n" \
         + "\n".join(bad)
-
-
-def test_paper_prose_numbers_are_a_fresh_run():
     text = paper_prose.DOC.read_text()
     keys = {k for _, k in paper_prose.marked(text)}
     assert len(keys) >= 30

@@ -207,12 +207,13 @@ ROTORPY = SCENARIOS / "multirotor" / "room-rotorpy.toml"
 def test_rotorpy_crazyflie_flies_the_room_as_the_model_does(tmp_path):
     # A plant nobody here wrote: RotorPy's Crazyflie (its aerodynamics, motors and attitude loop) stepped at 100 Hz
     # by the discrete-time controller. Issue 28's prototype: arrival 11.3 s, clearance 0.44.
-    text = ROTORPY.read_text().replace("t_end = 30.0", "t_end = 13.0")
+    text = ROTORPY.read_text().replace("t_end = 30.0", "t_end = 13.0")  # it stops on arrival
     path = tmp_path / "r.toml"
     path.write_text(text)
     r1 = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
     s = r1.summary()
-    assert s["arrival_time"] is not None and s["arrival_time"] < 13.0
+    assert s["status"] == "converged" and s["arrival_time"] is not None and s["arrival_time"] < 13.0
+    assert s["t_final"] == pytest.approx(s["arrival_time"], abs=0.011)  # stop_on_arrival: the command period after
     assert s["min_clearance"] > 0.3
     assert s["plant"]["type"] == "rotorpy" and s["plant"]["max_tilt_cmd"] <= 0.6 + 1e-12
     assert s["integrator"]["method"].startswith("RotorPy")
@@ -233,3 +234,128 @@ def test_rotorpy_needs_a_multirotor(cli, tmp_path):
     lines = [x for x in r.stderr.splitlines() if x.strip()]
     assert len(lines) == 1 and "[plant] type" in lines[0] and "multirotor" in lines[0], r.stderr
     assert not (tmp_path / "out").exists()
+
+
+def test_rotorpy_flies_in_the_scenario_s_wind(tmp_path):
+    # [wind] reaches RotorPy's state (the air its aerodynamics act against) and the trajectory's wind columns.
+    calm_text = ROTORPY.read_text().replace("t_end = 30.0", "t_end = 2.0")
+    windy, calm_path = tmp_path / "w.toml", tmp_path / "c.toml"
+    windy.write_text(calm_text.replace("[simulation]", "[wind]\nmean = [0.0, 0.5, 0.0]\n\n[simulation]"))
+    calm_path.write_text(calm_text)
+    run = hpfvva.run(hpfvva.load_scenario(windy)).runs[0]
+    assert np.all(np.asarray(run.wind) == np.array([0.0, 0.5, 0.0]))
+    assert run.summary()["wind"]["speed_met_max"] == pytest.approx(0.5)
+    calm = hpfvva.run(hpfvva.load_scenario(calm_path)).runs[0]
+    assert np.max(np.abs(np.asarray(run.position) - np.asarray(calm.position))) > 1e-4  # the wind pushed it
+
+
+@pytest.mark.parametrize("k_u, warned", [(1.0, True), (0.1, False)])
+def test_a_measured_lambda_rate_faster_than_the_attitude_loop_is_a_warning(tmp_path, k_u, warned):
+    # Measured on RotorPy's hummingbird in the two-routes wind (docs/plants.md): K_u = 1 (K_u g^2 = 96/s against an
+    # attitude bandwidth of 23 rad/s) saturated thrust and tilt and timed out; K_u = 0.1 converged.
+    text = ROTORPY.read_text().replace("k_u = 1.0", f"k_u = {k_u}").replace(
+        "k_lambda = 2.0", 'k_lambda = 2.0\nlambda_rate = "measured"').replace('"crazyflie"', '"hummingbird"')
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    warnings = hpfvva.translate.prepare(hpfvva.load_scenario(path), planners=False).warnings
+    assert any("attitude bandwidth" in w and "[controller] lambda_rate" in w for w in warnings) == warned
+
+
+def test_models_lists_the_multirotor_s_parameters_as_a_scenario_names_them(cli):
+    out = cli("models").stdout
+    line = next(x for x in out.splitlines()[out.splitlines().index(next(
+        x for x in out.splitlines() if x.startswith("multirotor:"))):] if x.strip().startswith("params:"))
+    assert "drag = [0.25, 0.25, 0.2]" in line and '"control"' in line
+    assert "drag_x" not in line and "yaw_control" not in line
+
+
+def test_setpoints_are_in_px4_conventions():
+    # Level at yaw 0 the nose points along +x (east): NED yaw 90 degrees.
+    from hpfvva.outputs.setpoints import ENU_TO_NED, enu_flu_rotation, ned_frd_quaternions
+
+    q = ned_frd_quaternions(np.zeros(1), np.zeros(1), np.zeros(1))[0]
+    assert np.allclose(q, [math.cos(math.pi / 4), 0, 0, math.sin(math.pi / 4)], atol=1e-12)
+    rng = np.random.default_rng(8)
+    roll, pitch, yaw = rng.uniform(-0.6, 0.6, 50), rng.uniform(-0.6, 0.6, 50), rng.uniform(-3, 3, 50)
+    qs = ned_frd_quaternions(roll, pitch, yaw)
+    from scipy.spatial.transform import Rotation
+
+    r_ned = Rotation.from_quat(np.column_stack([qs[:, 1:], qs[:, 0]])).as_matrix()
+    r_enu = enu_flu_rotation(roll, pitch, yaw).as_matrix()
+    for k in range(50):
+        # The thrust: -z of FRD in NED is the FLU body z in ENU, mapped to NED; the nose (x) likewise.
+        assert np.allclose(r_ned[k] @ [0, 0, -1], ENU_TO_NED @ r_enu[k] @ [0, 0, 1], atol=1e-12)
+        assert np.allclose(r_ned[k] @ [1, 0, 0], ENU_TO_NED @ r_enu[k] @ [1, 0, 0], atol=1e-12)
+    assert np.all(qs[:, 0] >= 0)
+
+
+def test_a_run_writes_setpoints_attitude_and_the_plant_summary(tmp_path):
+    sc = hpfvva.load_scenario(ROOM)
+    sc.simulation.t_end = 3.0
+    out = tmp_path / "o"
+    res = hpfvva.run(sc)
+    res.write(out)
+    rows = np.loadtxt(out / "setpoints.csv", delimiter=",", skiprows=1)
+    head = (out / "setpoints.csv").read_text().splitlines()[0].split(",")
+    assert head == ["t", "x_ned", "y_ned", "z_ned", "vx_ned", "vy_ned", "vz_ned", "qw", "qx", "qy", "qz",
+                    "thrust_norm"]
+    run = res.runs[0]
+    assert np.allclose(rows[:, 1], run.position[:, 1]) and np.allclose(rows[:, 3], -run.position[:, 2])
+    assert np.allclose(rows[0, -1], 1.0 / 2.0)  # hover over thrust_max 2
+    assert np.allclose(np.linalg.norm(rows[:, 7:11], axis=1), 1.0)
+    assert (out / "attitude.png").exists() and not (out / "orientation.png").exists()
+    plant = run.summary()["plant"]
+    assert plant["type"] == "model" and plant["rate"] is None and plant["max_tilt"] == plant["max_tilt_cmd"]
+
+
+def test_the_cone_held_counts_as_time_at_a_bound():
+    sc = hpfvva.load_scenario(ROOM)
+    sc.field.speed, sc.field.slow_radius = 3.0, 1.5
+    sc.controller.k_lambda = 8.0
+    sc.flights[0].vehicle.params = {"tilt_max": 0.3}
+    run = hpfvva.run(sc).runs[0]
+    tilt = _tilt(np.asarray(run.control))
+    t = np.asarray(run.t)
+    on = tilt >= 0.3 - 1e-9
+    assert run.summary()["plant"]["seconds_at_bound"] >= float(np.sum(np.diff(t)[on[:-1]])) > 0.1
+
+
+def test_a_lag_follows_its_first_order_law():
+    # The lagged model plant against the closed form: a constant command c from a = 0 gives a(t) = c (1 - e^-t/tau).
+    from hpfvva.plants import LaggedMultirotor
+
+    m = control.make_model("multirotor")
+    plant = LaggedMultirotor(m, np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0]), 0.05, 0.02)
+    cmd = np.array([1.3, 0.2, -0.1])
+    for _ in range(10):
+        plant.step(cmd, 0.01)
+    a = plant.actual()
+    assert a["roll"] == pytest.approx(0.2 * (1 - math.exp(-0.1 / 0.05)), rel=1e-8)
+    assert a["pitch"] == pytest.approx(-0.1 * (1 - math.exp(-0.1 / 0.05)), rel=1e-8)
+    assert a["thrust"] == pytest.approx(1.0 + 0.3 * (1 - math.exp(-0.1 / 0.02)), rel=1e-8)
+
+
+def test_the_model_plant_with_lags_flies_the_room_and_writes_both_attitudes(tmp_path):
+    text = ROOM.read_text().replace("[controller]", "[plant]\nattitude_time_constant = 0.05\n"
+                                    "motor_time_constant = 0.02\nrate = 100.0\n\n[controller]")
+    text = text.replace("t_end = 30.0", "t_end = 30.0\nstop_on_arrival = true")
+    path = tmp_path / "lag.toml"
+    path.write_text(text)
+    res = hpfvva.run(hpfvva.load_scenario(path))
+    s = res.runs[0].summary()
+    assert s["status"] == "converged", s["message"]
+    assert s["plant"]["rate"] == 100.0 and s["plant"]["max_tilt"] < s["plant"]["max_tilt_cmd"] + 1e-9
+    out = tmp_path / "o"
+    res.write(out, plots=False)
+    head = (out / "trajectory.csv").read_text().splitlines()[0].split(",")
+    assert head[7:14] == ["thrust_cmd", "roll_cmd", "pitch_cmd", "roll", "pitch", "yaw", "thrust"]
+
+
+def test_a_lag_on_another_model_is_bad_input(cli, tmp_path):
+    text = (SCENARIOS / "paper/fig25-29-spherical-target.toml").read_text() + \
+        "\n[plant]\nattitude_time_constant = 0.05\n"
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    r = cli("run", str(path), "-o", str(tmp_path / "out"))
+    assert r.returncode == 2 and "[plant] attitude_time_constant" in r.stderr and "spherical" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()

@@ -263,7 +263,7 @@ direction = [0.0, -1.0, 0.0]
 speed = 1.0
 
 [simulation]
-t_end = 30.0
+t_end = 22.0
 output_dt = 0.05
 goal_tolerance = 0.3
 """

@@ -5,6 +5,8 @@ values are the core's own (compared with the core's result of the same run)."""
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
+from types import MappingProxyType
 
 import hpfvva
 import numpy as np
@@ -36,6 +38,10 @@ def _walk(value, where):
     if dataclasses.is_dataclass(value):
         for f in dataclasses.fields(value):
             yield from _walk(getattr(value, f.name), f"{where}.{f.name}")
+    elif isinstance(value, Mapping):  # a plant's own columns: a read-only mapping of read-only arrays
+        assert isinstance(value, MappingProxyType), f"{where} is a mutable mapping"
+        for k, v in value.items():
+            yield from _walk(v, f"{where}[{k!r}]")
     else:
         yield where, value
 

@@ -53,10 +53,7 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
     if (model_->airspeed_drag()) {
       // v' = ... - D (v - w): the plant's F in the true wind; the controller's with the known wind when
       // compensating, the true one when lambda' is measured, none for eq. (14) blind to the wind.
-      const Vector3d d = model_->drag();
-      const Vector3d known = c_.measured_lambda_rate ? r.wind
-                             : c_.wind_compensation  ? wind_->known(p)
-                                                     : Vector3d::Zero();
+      const Vector3d d = model_->drag(), known = controller_wind(p, t);
       for (int k = 0; k < 3; ++k) {
         r.f[k] += d[k] * r.wind[k];
         f_ctrl[k] += d[k] * known[k];
@@ -77,6 +74,12 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
   }
   r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - f_ctrl);  // eq. (14)
   return r;
+}
+
+Vector3d VvaSystem::controller_wind(const Vector3d& p, double t) const {
+  if (wind_ == nullptr || !model_->airspeed_drag()) return Vector3d::Zero();
+  if (c_.measured_lambda_rate) return wind_->at(p, t);
+  return c_.wind_compensation ? wind_->known(p) : Vector3d::Zero();
 }
 
 Vector3d VvaSystem::reference(const Vector3d& p, const Vector3d& g) const {
@@ -183,7 +186,7 @@ void VvaSystem::rhs(double t, const double* y, double* d) const {
 // P_r_dot - G:
 //   d lambda_r_dot = K_lambda [J_lambda^T dP_r_dot + (sum_r d_r G_r'' - J_lambda^T J_lambda) dlambda]
 //   dQ = K_u [(sum_k e_k F_k,u'') d(lambda, u) + J_u^T (d lambda_r_dot - F_lambda dlambda - J_u du)]
-void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
+void VvaSystem::jacobian(double t, const double* y, double* jac) const {
   const int n = n_, m = m_, dim = this->dim();
   auto at = [&](int row, int col) -> double& { return jac[static_cast<std::size_t>(col) * dim + row]; };
   std::fill(jac, jac + static_cast<std::size_t>(dim) * dim, 0.0);
@@ -243,7 +246,11 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
   VectorXd lam_r =
       c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * jf.transpose() * dvec);
   if (uses_feed_forward()) lam_r += flown_feed_forward(p, y + 3, e);
-  const VectorXd err = lam_r - e.f;
+  VectorXd err = lam_r - e.f;  // lambda_r_dot less the controller's F (with the wind its drag model is given)
+  if (model_->airspeed_drag()) {
+    const Vector3d d = model_->drag(), cw = controller_wind(p, t);
+    for (int k = 0; k < 3; ++k) err[k] -= d[k] * cw[k];
+  }
   SecondOrderTerms so;
   model_->second_order(y + 3, ua, dvec.data(), err.data(), so);
   // The lifted speed's dependence on v and on P (through rho and |P_r_dot|), by central differences.
@@ -315,9 +322,9 @@ void VvaSystem::jacobian(double /*t*/, const double* y, double* jac) const {
     // controls, by central differences of Barrier::rates (piecewise linear in Q, smooth in u).
     const int ir = barrier_.cone_roll(), ip = barrier_.cone_pitch(), idx[2] = {ir, ip};
     double u0[16], q0[16];
-    const AttractorRates r0 = rates(0.0, y);
+    const VectorXd q = c_.k_u * ju.transpose() * err;  // eq. (14), as rates() gives it
     std::copy(y + 3 + n, y + 3 + n + m, u0);
-    std::copy(r0.q.data(), r0.q.data() + m, q0);
+    std::copy(q.data(), q.data() + m, q0);
     Eigen::Matrix2d a, bm;
     for (int c = 0; c < 2; ++c) {
       double qa[16], qb[16], ua[16], ub[16], ra[16], rb[16];

@@ -8,7 +8,7 @@ import hpfvva._core.planner
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'REST_TURN_GAIN', 'ReferenceField', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'default_turn_speed', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'REST_TURN_GAIN', 'ReferenceField', 'SampledController', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'default_turn_speed', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property
     def default(self) -> float:
@@ -650,6 +650,36 @@ class Stepper:
         ...
     @property
     def time(self) -> float:
+        ...
+class SampledController:
+    """
+    Eq. (14) as a discrete-time controller: step(t, P, lambda, dt) -> u (the barrier as anti-windup; contract v3, Plants).
+    """
+    def __init__(self, model: VehicleModel, field: ReferenceField, controller: ControllerSettings, u0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], wind: WindField = None) -> None:
+        ...
+    def set_field(self, field: ReferenceField) -> None:
+        ...
+    def step(self, t: typing.SupportsFloat | typing.SupportsIndex, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], dt: typing.SupportsFloat | typing.SupportsIndex) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        The command for the next dt from the measured P and lambda.
+        """
+    @property
+    def cone_held(self) -> bool:
+        ...
+    @property
+    def control(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        ...
+    @property
+    def held(self) -> list[int]:
+        ...
+    @property
+    def held_inward_seconds(self) -> float:
+        ...
+    @property
+    def max_abs_q_bounded(self) -> float:
+        ...
+    @property
+    def switches(self) -> int:
         ...
 def attractor_rate(model: VehicleModel, field: ReferenceField, controller: ControllerSettings, position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
     """

@@ -143,20 +143,40 @@ def integrator_method(run: Any) -> str:
     if plant.type == "rotorpy":
         return (f"RotorPy {plant.vehicle} stepped by its own scipy solve_ivp each command period; the controller's u "
                 f"by forward Euler at {plant.rate:g} Hz (steps: commands sent)")
+    if plant.attitude_time_constant > 0 or plant.motor_time_constant > 0:
+        return (f"the multirotor model with lags stepped by scipy DOP853 each command period; the controller's u by "
+                f"forward Euler at {plant.rate:g} Hz (steps: commands sent)")
     return "CVODE BDF, Newton, dense direct solver"
 
 
 def plant_summary(run: Any) -> dict[str, Any]:
-    """Contract v3, summary.json `plant`: type, rate, the largest commanded tilt (and the actual one, for RotorPy)
-    and the time any control sat at a bound."""
+    """Contract v3, summary.json `plant`: type, rate (null for the model plant), the time any control was at a bound
+    of the barrier (the thrust range, the tilt cone, the box of [controller]) and, for a multirotor, the largest
+    commanded and actual tilt (the model plant's actual attitude is its command)."""
     plant = run.scenario.plant
-    out: dict[str, Any] = {"type": plant.type, "rate": float(plant.rate) if plant.type != "model" else None}
+    stepped = plant.type != "model" or plant.attitude_time_constant > 0 or plant.motor_time_constant > 0
+    out: dict[str, Any] = {"type": plant.type, "rate": float(plant.rate) if stepped else None}
+    u, t = np.asarray(run.control), np.asarray(run.t)
+    c = run.setup.controller
+    lo, hi = np.asarray(c.u_min, dtype=float), np.asarray(c.u_max, dtype=float)
+    tol = 1e-9 * (1.0 + np.abs(u))
+    at = np.any((np.isfinite(lo) & (u <= lo + tol)) | (np.isfinite(hi) & (u >= hi - tol)), axis=1)
     cone = run.setup.model.tilt_cone
     if cone is not None:
-        u = np.asarray(run.control)
-        r, p, _ = cone
-        out["max_tilt_cmd"] = float(np.max(np.arccos(np.clip(np.cos(u[:, r]) * np.cos(u[:, p]), -1.0, 1.0))))
+        r, p, tilt_max = cone
+        tilt = _tilt(u[:, r], u[:, p])
+        at |= tilt >= tilt_max - 1e-9
+        out["max_tilt_cmd"] = float(tilt.max())
+        actual = run.result.actual
+        out["max_tilt"] = float(_tilt(actual["roll"], actual["pitch"]).max()) if "roll" in actual else \
+            out["max_tilt_cmd"]
+    out["seconds_at_bound"] = float(np.sum(np.diff(t)[at[:-1]])) if len(t) > 1 else 0.0
     return out
+
+
+def _tilt(roll: np.ndarray, pitch: np.ndarray) -> np.ndarray:
+    """The angle between body z and world z (Z-Y-X attitude)."""
+    return np.arccos(np.clip(np.cos(np.asarray(roll)) * np.cos(np.asarray(pitch)), -1.0, 1.0))
 
 
 def gain_rule(b: Any, setup: Any) -> str:

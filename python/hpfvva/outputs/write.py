@@ -69,6 +69,10 @@ def write_plan(p: Any, out: Path, plots: bool = True) -> Path:
 def _write_vehicle(run: Any, out: Path, suffix: str = "") -> None:
     """trajectory[-name].csv, diagnostics[-name].csv and, on a planner field, field[-name].npz."""
     write_csv(out / f"trajectory{suffix}.csv", run.header(), run.table())
+    if run.setup.model.name == "multirotor":  # contract v3: the commands in PX4 offboard conventions
+        from .setpoints import HEADER, setpoints
+
+        write_csv(out / f"setpoints{suffix}.csv", HEADER, setpoints(run))
     if run.setup.plan is not None:
         write_npz(out / f"field{suffix}.npz", **field_arrays(run.setup.plan))
     r = run.result

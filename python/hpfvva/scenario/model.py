@@ -540,10 +540,10 @@ class Plant(Table):
         "version (bad input) ([plants.md](plants.md))", "model")
     rate: Positive = key("Hz: how often the controller reads the plant and sends a command (an external plant)",
                          100.0, unit="Hz")
-    attitude_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the attitude (s); not "
-                                              "in this version unless 0", 0.0, unit="s")
-    motor_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the thrust (s); not in "
-                                           "this version unless 0", 0.0, unit="s")
+    attitude_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the attitude (s); > 0 "
+                                              "steps the model as a plant at `rate`", 0.0, unit="s")
+    motor_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the thrust (s); > 0 "
+                                           "steps the model as a plant at `rate`", 0.0, unit="s")
     vehicle: Literal["crazyflie", "hummingbird"] = key("type `rotorpy`: RotorPy's parameter set", "crazyflie")
     aero: bool = key("type `rotorpy`: RotorPy's aerodynamic effects (drag, induced inflow)", True)
     aircraft: str = key("type `jsbsim`: an aircraft the jsbsim package ships, or a folder", "c172p")

@@ -72,6 +72,9 @@ class VvaSystem {
   const WindField* wind() const { return wind_; }
   // The known wind the controller compensates at P (zero without wind or without compensation).
   Vector3d compensated(const Vector3d& p) const;
+  // For a model with airspeed drag: the wind the controller's F is given (eq. 14 compares lambda_r_dot with
+  // F + D w): the true wind when lambda' is measured, the known one when compensating, else none.
+  Vector3d controller_wind(const Vector3d& p, double t) const;
 
   AttractorRates rates(double t, const double* y) const;  // eq. (10), (14)
   // The reference the controller receives at P with global velocity g: P_r_dot(P) less the compensated wind,
