@@ -12,8 +12,11 @@ own); mean and largest distance to the eq. (2) path; tilt range; thrust range (u
 which each still arrives. The target of issue 28: the VVA arrives at every speed and wind at which SE3Control does,
 and its clearance is never below the eq. (2) path's.
 
-    python bench/multirotor_vs_se3.py              # speeds 0.5 1 2 3
+    python bench/multirotor_vs_se3.py              # speeds 0.5 1 2 3, slow_radius 0.5 (the room's)
     python bench/multirotor_vs_se3.py 0.5 1.5      # some
+    python bench/multirotor_vs_se3.py --slope 2    # slow_radius = max(0.5, speed / 2): the field's slope near the
+                                                   # goal kept at 2/s (docs/plants.md: the slope against the
+                                                   # attitude loop)
 """
 
 from __future__ import annotations
@@ -38,9 +41,11 @@ RATE = 100.0
 TOLERANCE = 0.1
 
 
-def vva_scenario(tmp: Path, speed: float, wind: float) -> Path:
+def vva_scenario(tmp: Path, speed: float, wind: float, slope: float | None = None) -> Path:
     text = ROOM.read_text()
-    text = text.replace("speed = 0.5", f"speed = {speed}")  # slow_radius stays 0.5: the field's slope grows with speed
+    text = text.replace("speed = 0.5", f"speed = {speed}")  # slow_radius 0.5: the field's slope grows with speed
+    if slope is not None:
+        text = text.replace("slow_radius = 0.5", f"slow_radius = {max(0.5, speed / slope)}")
     text = text.replace("k_u = 1.0", "k_u = 0.08").replace(
         "k_lambda = 2.0", 'k_lambda = 2.0\nlambda_rate = "measured"\nwind_compensation = false')
     text = text.replace("t_end = 30.0", f"t_end = {30.0 / min(speed, 1.0) + 10.0}")
@@ -139,14 +144,20 @@ def row(name: str, r: dict) -> str:
 
 
 def main() -> None:
-    speeds = [float(a) for a in sys.argv[1:]] or [0.5, 1.0, 2.0, 3.0]
+    args = sys.argv[1:]
+    slope = None
+    if "--slope" in args:
+        k = args.index("--slope")
+        slope = float(args[k + 1])
+        del args[k:k + 2]
+    speeds = [float(a) for a in args] or [0.5, 1.0, 2.0, 3.0]
     best = {}
     failures = []
     with tempfile.TemporaryDirectory() as tmp:
         for speed in speeds:
             for label, wind in (("0", 0.0), ("30%", 0.3 * speed), ("1 m/s", 1.0)):
                 t0 = time.perf_counter()
-                vva, run = fly_vva(vva_scenario(Path(tmp), speed, wind))
+                vva, run = fly_vva(vva_scenario(Path(tmp), speed, wind, slope))
                 plan = run.setup.plan
                 # eq. (2)'s path ends on the goal region's rim: SE3Control is led on to the goal point itself
                 path = np.vstack([np.asarray(plan.path), np.asarray(run.scenario.field.goal, dtype=float)])

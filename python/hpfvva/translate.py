@@ -325,20 +325,38 @@ def plant_warnings(sc: Scenario) -> list[str]:
     g^2 I), must stay well below the attitude loop's bandwidth. Measured on RotorPy's hummingbird (bandwidth 23
     rad/s) in the two-routes wind: K_u = 1 (96/s) saturates thrust and tilt and times out; K_u = 0.1 (9.6/s)
     converges (docs/plants.md)."""
-    if sc.plant.type != "rotorpy":
-        return []
-    from .rotorpy_plant import attitude_bandwidth
+    p = sc.plant
+    if p.type == "rotorpy":
+        from .rotorpy_plant import attitude_bandwidth
 
-    bw = attitude_bandwidth(sc.plant.vehicle)
+        bw, who = attitude_bandwidth(p.vehicle), f"RotorPy's {p.vehicle}"
+    elif p.type == "model" and p.attitude_time_constant > 0:
+        bw, who = 1.0 / p.attitude_time_constant, "the model plant's attitude lag"
+    else:
+        return []
     out = []
+    defaults = control.ControllerSettings()
     for f in sc.flights:
+        # The velocity loop (K_lambda) and the field's slope near the goal (speed / slow_radius, a position gain)
+        # against the attitude loop: measured on RotorPy's Crazyflie in the quickstart room (bench/
+        # multirotor_vs_se3.py): a slope of 6/s (3 m/s, slow_radius 0.5) left the vehicle circling, 2/s and 4/s
+        # arrived.
+        k_l = f.controller.k_lambda if f.controller.k_lambda is not None else defaults.k_lambda
+        slow = getattr(f.field, "slow_radius", None)
+        slope = abs(f.field.speed) / slow if slow else 0.0
+        if max(k_l, slope) > 0.25 * bw:
+            what = (f"K_lambda = {k_l:g}/s" if k_l >= slope
+                    else f"the field's slope near the goal (speed / slow_radius) {slope:.3g}/s")
+            out.append(f"[{f.controller_table if k_l >= slope else f.field_table}] {what} is above a quarter of the "
+                       f"attitude bandwidth of {who} ({bw:.3g} rad/s): the vehicle may circle the goal or leave; "
+                       f"keep it below {0.25 * bw:.3g}/s (a larger slow_radius or a smaller K_lambda)")
         if f.controller.lambda_rate != "measured":
             continue
-        k_u = f.controller.k_u if f.controller.k_u is not None else control.ControllerSettings().k_u
+        k_u = f.controller.k_u if f.controller.k_u is not None else defaults.k_u
         g = float(f.vehicle.params.get("g", 9.81))
         if k_u * g * g > 0.5 * bw:
             out.append(f"[{f.controller_table}] lambda_rate = \"measured\" with K_u g^2 = {k_u * g * g:.3g}/s, above "
-                       f"half the attitude bandwidth of RotorPy's {sc.plant.vehicle} ({bw:.3g} rad/s): the loop "
+                       f"half the attitude bandwidth of {who} ({bw:.3g} rad/s): the loop "
                        f"through the plant's attitude may not settle; K_u <= {0.5 * bw / (g * g):.2g} keeps it below")
     return out
 

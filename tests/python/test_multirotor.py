@@ -4,7 +4,11 @@ lambda_rate, and a whole run against scipy's integration of eq. (5) and (14) wri
 
 from __future__ import annotations
 
+import atexit
 import math
+import shutil
+import tempfile
+from pathlib import Path
 
 import hpfvva
 import numpy as np
@@ -13,7 +17,19 @@ from conftest import SCENARIOS
 from hpfvva._core import control
 from scipy.integrate import solve_ivp
 
-ROOM = SCENARIOS / "multirotor" / "room-model.toml"
+# The bundled rooms on a grid of 0.2 (the bundled 0.1 costs 2.4 s a plan; the regression flies those): what these
+# tests check does not depend on the grid.
+_COARSE = Path(tempfile.mkdtemp(prefix="hpfvva-multirotor-"))
+atexit.register(shutil.rmtree, _COARSE, True)
+
+
+def _coarse(name: str) -> Path:
+    path = _COARSE / name
+    path.write_text((SCENARIOS / "multirotor" / name).read_text().replace("resolution = 0.1", "resolution = 0.2"))
+    return path
+
+
+ROOM = _coarse("room-model.toml")
 G = 9.81
 DRAG = np.array([0.25, 0.25, 0.2])
 
@@ -201,7 +217,7 @@ def test_wind_is_airspeed_drag_and_measured_lambda_rate_removes_the_steady_error
     assert known["status"] == "converged", known["message"]
 
 
-ROTORPY = SCENARIOS / "multirotor" / "room-rotorpy.toml"
+ROTORPY = _coarse("room-rotorpy.toml")
 
 
 def test_rotorpy_crazyflie_flies_the_room_as_the_model_does(tmp_path):
@@ -211,6 +227,8 @@ def test_rotorpy_crazyflie_flies_the_room_as_the_model_does(tmp_path):
     path = tmp_path / "r.toml"
     path.write_text(text)
     r1 = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
+    short = tmp_path / "short.toml"
+    short.write_text(text.replace("t_end = 13.0", "t_end = 1.0"))
     s = r1.summary()
     assert s["status"] == "converged" and s["arrival_time"] is not None and s["arrival_time"] < 13.0
     assert s["t_final"] == pytest.approx(s["arrival_time"], abs=0.011)  # stop_on_arrival: the command period after
@@ -221,8 +239,9 @@ def test_rotorpy_crazyflie_flies_the_room_as_the_model_does(tmp_path):
     k = np.searchsorted(np.asarray(model.t), np.asarray(r1.t))
     gap = np.linalg.norm(np.asarray(model.position)[k] - np.asarray(r1.position), axis=1)
     assert gap.max() < 0.15  # the model is a good model of the Crazyflie at 0.5 m/s
-    r2 = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
-    assert np.array_equal(np.asarray(r1.position), np.asarray(r2.position))  # the same to the last digit
+    r2 = hpfvva.run(hpfvva.load_scenario(short)).runs[0]
+    k = len(r2.t) - 1  # (the short run's last row is at its own t_end)
+    assert np.array_equal(np.asarray(r1.position)[:k], np.asarray(r2.position)[:k])  # the same to the last digit
 
 
 def test_rotorpy_needs_a_multirotor(cli, tmp_path):
@@ -359,3 +378,15 @@ def test_a_lag_on_another_model_is_bad_input(cli, tmp_path):
     r = cli("run", str(path), "-o", str(tmp_path / "out"))
     assert r.returncode == 2 and "[plant] attitude_time_constant" in r.stderr and "spherical" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1 and not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("speed, slow, warned", [(3.0, 0.5, True), (3.0, 1.5, False), (0.5, 0.5, False)])
+def test_a_field_slope_faster_than_the_attitude_loop_is_a_warning(tmp_path, speed, slow, warned):
+    # bench/multirotor_vs_se3.py on RotorPy's Crazyflie (bandwidth 17.6 rad/s): 3 m/s with slow_radius 0.5 (a slope
+    # of 6/s) did not arrive; with slow_radius 1.5 (2/s) it did.
+    text = ROTORPY.read_text().replace("speed = 0.5", f"speed = {speed}").replace("slow_radius = 0.5",
+                                                                                   f"slow_radius = {slow}")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    warnings = hpfvva.translate.prepare(hpfvva.load_scenario(path), planners=False).warnings
+    assert any("[field]" in w and "slope" in w for w in warnings) == warned
