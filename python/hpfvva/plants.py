@@ -112,14 +112,15 @@ class ExternalPlant(Protocol):
 
     def step(self, command: np.ndarray, dt: float) -> None: ...
 
+    # Optional: actual() -> {name: value}, the plant's own measurements written beside the commands (a
+    # multirotor's roll, pitch, yaw, thrust; SimulationResult.actual).
+
 
 class LaggedMultirotor:
     """Contract v3, "Plants": the controller's own multirotor model with first-order lags, stepped from outside:
     P' = v, v' = F(v, u_actual) + D w(P, t), and the actual (thrust, roll, pitch) following the command with time
     constants (motor, attitude, attitude); a lag of 0 passes the command through. scipy's DOP853 integrates each
     command period at tight tolerances. Yaw as a control follows its command without a lag."""
-
-    ACTUAL = ("roll", "pitch", "yaw", "thrust")
 
     def __init__(self, model: Any, position: np.ndarray, lam: np.ndarray, u0: np.ndarray, attitude_tau: float,
                  motor_tau: float, wind: Any = None, yaw: float = 0.0):

@@ -67,8 +67,6 @@ class RotorPyPlant:
         """The actual collective thrust in units of m g (from the rotor speeds)."""
         return float(self.params["k_eta"] * np.sum(self.state["rotor_speeds"] ** 2) / (self.mass * G))
 
-    ACTUAL = ("roll", "pitch", "yaw", "thrust")
-
     def actual(self) -> dict[str, float]:
         """The plant's own attitude and thrust (trajectory.csv's actual columns, contract v3)."""
         roll, pitch, yaw = self.attitude()
