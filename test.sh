@@ -8,37 +8,24 @@ JOBS=$(nproc)
 part() { printf 'test.sh: %-34s %4d s\n' "$1" $((SECONDS - start)); start=$SECONDS; }
 start=$SECONDS
 # The C++ unit tests under AddressSanitizer and UndefinedBehaviorSanitizer (float-cast-overflow included; any
-# report aborts the test), built and run in the background while pytest runs on every core: they share nothing
-# but the cores (pytest exercises the optimised core through the installed module), and the build's tail, a few
-# long translation units, would leave a core idle. Their log is printed when both are done.
-mkdir -p build
-cpp_tests() {
-  set -e
-  cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1" \
-        -DHPFVVA_BUILD_TESTS=ON -DHPFVVA_SANITIZE=ON >/dev/null
-  cmake --build build/sanitize
-  ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build/sanitize --output-on-failure -j "$JOBS" -E '^Multigrid'
-  # The multigrid tests start OpenMPI, whose own allocations at MPI_Init are never freed (LeakSanitizer reports
-  # them from its dlopen-ed components): the same sanitizers without the leak check.
-  ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir build/sanitize --output-on-failure -j "$JOBS" -R '^Multigrid'
-}
-(cpp_tests) > build/cpp-tests.log 2>&1 &
-cpp=$!
-trap 'kill "$cpp" 2>/dev/null || true' EXIT
+# report aborts the test). The optimised core is what pytest below exercises, through the module. Built at -O0:
+# the AutoDiff templates compile in half the time (measured: 155 s against 206-250 s for the whole build at -O1),
+# for 30 s more of ctest. (Building alongside pytest saved nothing: 550 s for both against 536 s one after the other.)
+cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O0 -g1" \
+      -DHPFVVA_BUILD_TESTS=ON -DHPFVVA_SANITIZE=ON >/dev/null
+cmake --build build/sanitize
+part "C++ build (sanitizers)"
+ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/sanitize --output-on-failure -j "$JOBS" -E '^Multigrid'
+# The multigrid tests start OpenMPI, whose own allocations at MPI_Init are never freed (LeakSanitizer reports
+# them from its dlopen-ed components): the same sanitizers without the leak check.
+ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+  ctest --test-dir build/sanitize --output-on-failure -j "$JOBS" -R '^Multigrid'
+part "ctest"
 # pytest on every core (pytest-xdist, the slowest test files started first); the tests that measure wall time
 # after it, alone.
 "$PY" -m pytest -q -n "$JOBS" --dist worksteal -m "not serial" --durations=15
 part "pytest (parallel)"
-cpp_status=0
-wait "$cpp" || cpp_status=$?
-cat build/cpp-tests.log
-if [ "$cpp_status" != 0 ]; then
-  echo "test.sh: the C++ build or unit tests (under sanitizers) failed; the log is above" >&2
-  exit 1
-fi
-part "C++ build and ctest (beyond pytest)"
 "$PY" -m pytest -q -m serial --durations=5
 part "pytest (serial)"
 # The scenario regression: every bundled scenario against its [expect] table.
