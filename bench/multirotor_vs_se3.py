@@ -17,11 +17,13 @@ and its clearance is never below the eq. (2) path's.
     python bench/multirotor_vs_se3.py --slope 2    # slow_radius = max(0.5, speed / 2): the field's slope near the
                                                    # goal kept at 2/s (docs/plants.md: the slope against the
                                                    # attitude loop)
+    python bench/multirotor_vs_se3.py --feed-forward --lead 0.05 --max-acceleration 2
+                                                   # [controller] feed_forward, lead_time, [field] max_acceleration
+    python bench/multirotor_vs_se3.py --tuned      # the same as the line above (docs/plants.md, "Flying fast")
 """
 
 from __future__ import annotations
 
-import sys
 import tempfile
 import time
 from pathlib import Path
@@ -41,13 +43,16 @@ RATE = 100.0
 TOLERANCE = 0.1
 
 
-def vva_scenario(tmp: Path, speed: float, wind: float, slope: float | None = None) -> Path:
+def vva_scenario(tmp: Path, speed: float, wind: float, slope: float | None = None, extra: str = "",
+                 accel: float = 0.0) -> Path:
     text = ROOM.read_text()
     text = text.replace("speed = 0.5", f"speed = {speed}")  # slow_radius 0.5: the field's slope grows with speed
     if slope is not None:
         text = text.replace("slow_radius = 0.5", f"slow_radius = {max(0.5, speed / slope)}")
     text = text.replace("k_u = 1.0", "k_u = 0.08").replace(
-        "k_lambda = 2.0", 'k_lambda = 2.0\nlambda_rate = "measured"\nwind_compensation = false')
+        "k_lambda = 2.0", 'k_lambda = 2.0\nlambda_rate = "measured"\nwind_compensation = false' + extra)
+    if accel:
+        text = text.replace("slow_radius =", f"max_acceleration = {accel}\nslow_radius =")
     text = text.replace("t_end = 30.0", f"t_end = {30.0 / min(speed, 1.0) + 10.0}")
     if wind:
         text = text.replace("[simulation]", f"[wind]\nmean = [0.0, {wind}, 0.0]\n\n[simulation]")
@@ -144,20 +149,29 @@ def row(name: str, r: dict) -> str:
 
 
 def main() -> None:
-    args = sys.argv[1:]
-    slope = None
-    if "--slope" in args:
-        k = args.index("--slope")
-        slope = float(args[k + 1])
-        del args[k:k + 2]
-    speeds = [float(a) for a in args] or [0.5, 1.0, 2.0, 3.0]
+    import argparse
+
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("speeds", nargs="*", type=float, default=[0.5, 1.0, 2.0, 3.0])
+    ap.add_argument("--slope", type=float, default=None, help="slow_radius = max(0.5, speed / SLOPE)")
+    ap.add_argument("--feed-forward", action="store_true", help="[controller] feed_forward = true")
+    ap.add_argument("--lead", type=float, default=0.0, help="[controller] lead_time (s)")
+    ap.add_argument("--max-acceleration", type=float, default=0.0, help="[field] max_acceleration (m/s^2)")
+    ap.add_argument("--tuned", action="store_true", help="--feed-forward --lead 0.05 --max-acceleration 2")
+    opt = ap.parse_args()
+    if opt.tuned:
+        opt.feed_forward, opt.lead, opt.max_acceleration = True, opt.lead or 0.05, opt.max_acceleration or 2.0
+    slope, accel, speeds = opt.slope, opt.max_acceleration, opt.speeds
+    extra = "\nfeed_forward = true" if opt.feed_forward else ""
+    if opt.lead:
+        extra += f"\nlead_time = {opt.lead}"
     best = {}
     failures = []
     with tempfile.TemporaryDirectory() as tmp:
         for speed in speeds:
             for label, wind in (("0", 0.0), ("30%", 0.3 * speed), ("1 m/s", 1.0)):
                 t0 = time.perf_counter()
-                vva, run = fly_vva(vva_scenario(Path(tmp), speed, wind, slope))
+                vva, run = fly_vva(vva_scenario(Path(tmp), speed, wind, slope, extra, accel))
                 plan = run.setup.plan
                 # eq. (2)'s path ends on the goal region's rim: SE3Control is led on to the goal point itself
                 path = np.vstack([np.asarray(plan.path), np.asarray(run.scenario.field.goal, dtype=float)])

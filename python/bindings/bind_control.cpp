@@ -73,6 +73,14 @@ void bind_fields(py::module_& m) {
           "fly_airspeed", [](HarmonicReference& r, std::shared_ptr<WindField> w) { r.fly_airspeed(w); },
           py::arg("wind"),
           "The drift field's reference: speed is the airspeed, the ground velocity the wind triangle's.")
+      .def("limit_acceleration", &HarmonicReference::limit_acceleration, py::arg("max_acceleration"),
+           "[field] max_acceleration: cap the speed so that the streamline's turns, and braking to them, ask for at "
+           "most this acceleration (0: no cap).")
+      .def_property_readonly("max_acceleration", &HarmonicReference::max_acceleration)
+      .def("acceleration_speed", &HarmonicReference::acceleration_speed, py::arg("p"),
+           "The speed cap of max_acceleration at p (inf without one).")
+      .def("curvature", &HarmonicReference::curvature, py::arg("p"),
+           "The curvature of the field's streamline through p (-1 where the field has no direction).")
       .def_property_readonly("wind",
                              [](const HarmonicReference& r) { return std::const_pointer_cast<WindField>(r.wind_); });
   py::class_<LoiterField, ReferenceField, std::shared_ptr<LoiterField>>(m, "LoiterField")
@@ -106,6 +114,8 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation)
       .def_readwrite("measured_lambda_rate", &ControllerSettings::measured_lambda_rate,
                      "[controller] lambda_rate = \"measured\": eq. (14) with the plant's lambda'")
+      .def_readwrite("lead_time", &ControllerSettings::lead_time,
+                     "[controller] lead_time: the sampled controller's eq. (14) at the state predicted this far ahead")
       .def_readwrite("turn_speed", &ControllerSettings::turn_speed);
   py::class_<SimulationSettings>(m, "SimulationSettings", "Defaults are the C++ constructor's.")
       .def(py::init<>())

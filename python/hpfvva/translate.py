@@ -350,10 +350,16 @@ def plant_warnings(sc: Scenario) -> list[str]:
             out.append(f"[{f.controller_table if k_l >= slope else f.field_table}] {what} is above a quarter of the "
                        f"attitude bandwidth of {who} ({bw:.3g} rad/s): the vehicle may circle the goal or leave; "
                        f"keep it below {0.25 * bw:.3g}/s (a larger slow_radius or a smaller K_lambda)")
-        if f.controller.lambda_rate != "measured":
-            continue
         k_u = f.controller.k_u if f.controller.k_u is not None else defaults.k_u
         g = float(f.vehicle.params.get("g", 9.81))
+        # The sampled controller integrates u' = Q by forward Euler over the command period: near hover Q's loop
+        # runs at K_u g^2, and the step is stable only while K_u g^2 / rate < 2 (monotone below 1).
+        if p.rate and k_u * g * g / p.rate > 1.0:
+            out.append(f"[{f.controller_table}] K_u g^2 = {k_u * g * g:.3g}/s at [plant] rate = {p.rate:g} Hz: the "
+                       f"sampled controller's Euler step of u' = Q overshoots above K_u g^2 / rate = 1 and diverges "
+                       f"above 2 (here {k_u * g * g / p.rate:.3g}); K_u <= {p.rate / (g * g):.2g} or a higher rate")
+        if f.controller.lambda_rate != "measured":
+            continue
         if k_u * g * g > 0.5 * bw:
             out.append(f"[{f.controller_table}] lambda_rate = \"measured\" with K_u g^2 = {k_u * g * g:.3g}/s, above "
                        f"half the attitude bandwidth of {who} ({bw:.3g} rad/s): the loop "
@@ -492,6 +498,8 @@ def harmonic_reference(flight: Flight, field: Any, goal_radius: float, known: An
     altitude = spec.altitude if spec.altitude is not None else float(flight.position[2])
     ref = control.HarmonicReference(field, _pad3(spec.goal), goal_radius, spec.speed, spec.slow_radius, altitude,
                                     spec.altitude_gain)
+    if spec.max_acceleration:
+        ref.limit_acceleration(spec.max_acceleration)
     if spec.type == "drift":
         if known is None:
             raise ValueError("harmonic_reference: a drift field's reference needs the known wind")
@@ -721,6 +729,7 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
                         f"the initial roll and pitch tilt the vehicle by more than params.tilt_max = {tilt:g} rad")
     if c.lambda_rate is not None:
         cs.measured_lambda_rate = c.lambda_rate == "measured"
+    cs.lead_time = c.lead_time
     for i, name in enumerate(names):
         if u_min[i] > u_max[i]:
             raise error(sc.path, ct, f"u_min.{name}", f"exceeds u_max.{name} ({u_min[i]:g} > {u_max[i]:g})")

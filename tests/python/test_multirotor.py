@@ -390,3 +390,134 @@ def test_a_field_slope_faster_than_the_attitude_loop_is_a_warning(tmp_path, spee
     path.write_text(text)
     warnings = hpfvva.translate.prepare(hpfvva.load_scenario(path), planners=False).warnings
     assert any("[field]" in w and "slope" in w for w in warnings) == warned
+
+
+def _controller_settings(lead: float, measured: bool) -> control.ControllerSettings:
+    cs = control.ControllerSettings()
+    cs.k_u, cs.k_lambda, cs.lead_time, cs.measured_lambda_rate = 0.08, 2.0, lead, measured
+    return cs
+
+
+@pytest.mark.parametrize("measured", [False, True])
+def test_lead_time_is_a_predictor_in_front_of_the_controller(measured):
+    # [controller] lead_time: a controller with lead tau given the measured states gives the commands of one without
+    # lead given the predicted states, written here from docs/plants.md: r the measured lambda's difference quotient
+    # filtered to first order (alpha = 1/5, 0 at the first command), lambda + tau r, P + tau (v + v + tau r) / 2.
+    m = control.make_model("multirotor")
+    field = control.AttractorField(np.array([3.0, 1.0, 1.5]), 1.0, 0.5)
+    tau, dt, alpha = 0.05, 0.01, 1.0 / 5.0
+    led = control.SampledController(m, field, _controller_settings(tau, measured), np.array([1.0, 0.0, 0.0]), None)
+    plain = control.SampledController(m, field, _controller_settings(0.0, measured), np.array([1.0, 0.0, 0.0]), None)
+    rng = np.random.default_rng(11)
+    p, v, r, last = np.array([0.5, 0.5, 0.5]), np.zeros(3), np.zeros(3), None
+    for k in range(30):
+        if last is not None:
+            r = r + alpha * ((v - last) / dt - r)
+        last = v.copy()
+        v_hat = v + tau * r
+        p_hat = p + 0.5 * tau * (v + v_hat)
+        a = led.step(k * dt, p, v, dt)
+        b = plain.step(k * dt, p_hat, v_hat, dt)
+        assert np.allclose(a, b, rtol=0, atol=1e-13), k
+        v = v + dt * rng.normal(0.0, 2.0, 3)  # any measured motion: the identity holds step by step
+        p = p + dt * v
+    assert not np.allclose(a, control.SampledController(m, field, _controller_settings(0.0, measured),
+                                                        np.array([1.0, 0.0, 0.0]), None).step(0.0, p, v, dt))
+
+
+def test_a_negative_lead_time_is_bad_input(cli, tmp_path):
+    path = tmp_path / "lead.toml"
+    path.write_text(ROOM.read_text().replace("[controller]", "[controller]\nlead_time = -0.1"))
+    r = cli("run", str(path), "-o", str(tmp_path / "o"))
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert "[controller]" in lines[0] and "lead_time" in lines[0] and not (tmp_path / "o").exists()
+
+
+def test_lead_time_offsets_a_slow_attitude_loop(tmp_path):
+    # The room at 2 m/s on the model plant with a 0.1 s attitude lag (feed-forward on): the late turn through the
+    # window cuts its corner; the predictor over the lag flies it wider.
+    def fly(lead: float) -> dict:
+        text = ROOM.read_text().replace("speed = 0.5", "speed = 2.0").replace(
+            "[controller]", "[plant]\nattitude_time_constant = 0.1\nrate = 100.0\n\n[controller]\nfeed_forward = true\n"
+            f"lead_time = {lead}").replace("k_u = 1.0", "k_u = 0.08").replace(
+            "t_end = 30.0", "t_end = 12.0\nstop_on_arrival = true")
+        path = tmp_path / f"lead-{lead}.toml"
+        path.write_text(text)
+        return hpfvva.run(hpfvva.load_scenario(path)).runs[0].summary()
+
+    without, with_lead = fly(0.0), fly(0.1)
+    assert with_lead["status"] == "converged", with_lead["message"]
+    assert with_lead["min_clearance"] > without["min_clearance"] + 0.01, (without["min_clearance"],
+                                                                          with_lead["min_clearance"])
+
+
+def _streamline_curvature(ref, p: np.ndarray, h: float) -> float:
+    """|dn/ds| of the reference's unit direction n at p: a central difference along n, written here (not the core's
+    curvature()), at its own step h."""
+    def n(q):
+        v = np.asarray(ref.velocity(q))
+        return v / np.linalg.norm(v)
+
+    d = n(p)
+    return float(np.linalg.norm(n(p + 0.5 * h * d) - n(p - 0.5 * h * d)) / h)
+
+
+def test_max_acceleration_caps_turns_and_braking_and_zero_is_eq1():
+    # [field] max_acceleration = a: v^2 kappa <= a on the streamlines (kappa measured here from the uncapped field
+    # over two grid spacings, as docs/controller.md defines it; over one, the curvature of the interpolated
+    # field's streamlines, kinked at the cells' faces, reads higher), and along a streamline v^2 falls by about
+    # 2 a per metre at most, over a grid spacing or more (braking to the turn ahead at a: within 25%, the kinks
+    # again); a = 0 is eq. (1)'s speed exactly, and the cap never raises it.
+    sc = hpfvva.load_scenario(ROOM)
+    sc.field.speed = 3.0
+    plan = hpfvva.plan(sc)
+    free = plan.field.reference
+    a = 2.0
+    sc.field.max_acceleration = a
+    capped = hpfvva.plan(sc).field.reference
+    assert capped.max_acceleration == a and free.max_acceleration == 0.0
+    h = 0.2
+    # march the capped field's streamline from the start, in steps of h / 4
+    q, speeds, kappas, binding = np.asarray(plan.path[0], dtype=float), [], [], 0
+    for _ in range(400):
+        v = np.asarray(capped.velocity(q))
+        vf = np.asarray(free.velocity(q))
+        s = float(np.linalg.norm(v))
+        if capped.distance(q) < 0.6:  # the goal's ramp (slow_radius 0.5 and the goal region) takes over
+            break
+        assert s <= np.linalg.norm(vf) + 1e-12
+        assert np.allclose(v / s, vf / np.linalg.norm(vf), atol=1e-12)  # the direction is eq. (1)'s
+        speeds.append(s)
+        kappas.append(_streamline_curvature(free, q, 2.0 * h))
+        binding += s < np.linalg.norm(vf) - 1e-9
+        q = q + 0.25 * h * v / s
+    speeds, kappas = np.array(speeds), np.array(kappas)
+    assert binding > 20  # the cap acts on this flight
+    assert np.all(speeds ** 2 * kappas <= a * (1 + 1e-9)), (speeds ** 2 * kappas).max()
+    for lag in (4, 8):  # one and two grid spacings
+        fall = (speeds[lag:] ** 2 - speeds[:-lag] ** 2) / (0.25 * h * lag)
+        assert fall.min() >= -2.0 * a * 1.25, (lag, fall.min())
+    p = np.asarray(plan.path[len(plan.path) // 2], dtype=float)
+    sc.field.max_acceleration = 0.0
+    assert np.array_equal(np.asarray(hpfvva.plan(sc).field.reference.velocity(p)), np.asarray(free.velocity(p)))
+
+
+@pytest.mark.parametrize("k_u, warned", [(1.0, False), (1.5, True), (2.5, True)])
+def test_the_sampled_euler_step_diverges_where_it_is_warned(tmp_path, k_u, warned):
+    # Near hover u' = Q is u' = -K_u J_u^T J_u (u - u*) with J_u J_u^T = g^2 I: forward Euler over the period 1/rate
+    # multiplies the error by 1 - K_u g^2 / rate, which overshoots above 1 and grows above 2. At 100 Hz: K_u = 1 is
+    # 0.96, 1.5 is 1.44, 2.5 is 2.45. The warning names the ratio; the controller, held at one measured state,
+    # shows it.
+    text = ROTORPY.read_text().replace("k_u = 1.0", f"k_u = {k_u}")
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    warnings = hpfvva.translate.prepare(hpfvva.load_scenario(path), planners=False).warnings
+    assert any("Euler step" in w and "[controller]" in w for w in warnings) == warned, warnings
+    m = control.make_model("multirotor")
+    cs = control.ControllerSettings()
+    cs.k_u, cs.k_lambda = k_u, 2.0
+    ctl = control.SampledController(m, control.UniformField(np.zeros(3)), cs, np.array([1.05, 0.02, -0.02]), None)
+    errors = [np.linalg.norm(ctl.step(0.01 * k, np.zeros(3), np.zeros(3), 0.01) - [1.0, 0.0, 0.0])
+              for k in range(40)]
+    assert (errors[-1] > errors[0]) == (k_u * G * G / 100.0 > 2.0), errors[::8]

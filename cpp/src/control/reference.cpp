@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace hpfvva {
@@ -115,11 +116,54 @@ Vector3d HarmonicReference::velocity(const Vector3d& p) const {
     have = field_->direction(q, dir);
   }
   if (have) {
-    const double v = ground_speed(p, dir);
-    for (int k = 0; k < dims; ++k) out[k] = v * ramp * dir[k];
+    double v = ground_speed(p, dir) * ramp;
+    if (max_acceleration_ > 0.0 && d > goal_radius_) v = std::min(v, acceleration_speed(p));
+    for (int k = 0; k < dims; ++k) out[k] = v * dir[k];
   }
   if (dims == 2) out[2] = altitude_gain_ * (altitude_ - p[2]);
   return out;
+}
+
+void HarmonicReference::limit_acceleration(double a) {
+  if (!(a >= 0.0) || !std::isfinite(a)) throw std::invalid_argument("max_acceleration must be >= 0");
+  max_acceleration_ = a;
+}
+
+double HarmonicReference::curvature(const Vector3d& p) const {
+  const int dims = field_->grid().dims;
+  const double h = field_->grid().spacing;
+  Vec3 q{p[0], p[1], dims == 3 ? p[2] : 0.0}, n, na, nb;
+  if (!field_->direction(q, n)) return -1.0;
+  Vec3 a = q, b = q;
+  for (int k = 0; k < dims; ++k) {
+    a[k] += h * n[k];
+    b[k] -= h * n[k];
+  }
+  if (!field_->direction(a, na) || !field_->direction(b, nb)) return -1.0;
+  double s = 0.0;
+  for (int k = 0; k < dims; ++k) s += (na[k] - nb[k]) * (na[k] - nb[k]);
+  return std::sqrt(s) / (2.0 * h);
+}
+
+double HarmonicReference::acceleration_speed(const Vector3d& p) const {
+  const double a = max_acceleration_;
+  double best = std::numeric_limits<double>::infinity();
+  if (!(a > 0.0)) return best;
+  const int dims = field_->grid().dims;
+  const double h = 0.5 * field_->grid().spacing;  // the march's step
+  const double top = wind_ ? speed + wind_->known(p).norm() : speed;  // the fastest ground speed asked for
+  const double reach = top * top / (2.0 * a);  // the braking distance from it
+  Vector3d q = p;
+  for (double s = 0.0; s <= reach + 0.5 * h; s += h) {
+    if (distance(q) <= goal_radius_) break;  // the goal region: the ramp's own slowing takes over
+    const double kappa = curvature(q);
+    if (kappa < 0.0) break;  // no direction (an obstacle, the grid's edge): nothing ahead to brake for
+    if (kappa > 0.0) best = std::min(best, std::sqrt(a / kappa + 2.0 * a * s));
+    Vec3 qq{q[0], q[1], dims == 3 ? q[2] : 0.0}, n;
+    if (!field_->direction(qq, n)) break;
+    for (int k = 0; k < dims; ++k) q[k] += h * n[k];
+  }
+  return best;
 }
 
 double HarmonicReference::ground_speed(const Vector3d& p, const Vec3& dir) const {

@@ -12,6 +12,8 @@ SampledController::SampledController(const VehicleModel& model, const ReferenceF
     : model_(&model), settings_(settings), core_(settings), wind_(wind), u_(u0) {
   const int m = model.n_control();
   if (u0.size() != m) throw SettingError("control", "the initial control has the wrong size");
+  if (!(settings.lead_time >= 0.0) || !std::isfinite(settings.lead_time))
+    throw SettingError("lead_time", "must be a finite number >= 0");
   constexpr double inf = std::numeric_limits<double>::infinity();
   u_min_ = settings.u_min.size() ? settings.u_min : VectorXd::Constant(m, -inf);
   u_max_ = settings.u_max.size() ? settings.u_max : VectorXd::Constant(m, inf);
@@ -37,19 +39,38 @@ VectorXd SampledController::step(double t, const Vector3d& position, const Vecto
   const int n = model_->n_state(), m = model_->n_control();
   if (!(dt > 0.0) || !std::isfinite(dt)) throw SettingError("rate", "the command period must be positive");
   if (local_state.size() != n) throw std::invalid_argument("SampledController::step: local_state has the wrong size");
+  const double alpha = 1.0 / (kFilterPeriods + 1.0);  // the first-order filter of the difference quotients
+  // lead_time: a predictor in front of the controller. It reads the state predicted lead seconds ahead,
+  // lambda + lead r and P + lead (G(lambda) + G(lambda + lead r)) / 2, with r the measured lambda's difference
+  // quotient filtered as above (0 at the first command), so that the command the plant realises late is the one
+  // for where the vehicle will be (docs/plants.md, "Lead"). Everything below (the measured lambda' too) is taken
+  // on the predicted state.
+  Vector3d p = position;
+  VectorXd lam = local_state;
+  const double lead = settings_.lead_time;
+  if (lead > 0.0) {
+    if (lead_rate_.size() == 0) lead_rate_ = VectorXd::Zero(n);
+    if (has_lead_last_) lead_rate_ += alpha * ((local_state - lead_last_) / dt - lead_rate_);
+    lead_last_ = local_state;
+    has_lead_last_ = true;
+    ModelEvaluation now, ahead;
+    model_->evaluate(local_state.data(), u_.data(), now);
+    lam = local_state + lead * lead_rate_;
+    model_->evaluate(lam.data(), u_.data(), ahead);
+    p = position + 0.5 * lead * (now.g + ahead.g);
+  }
   VectorXd y(3 + n + m);
-  y << position, local_state, u_;
+  y << p, lam, u_;
   VectorXd q = system_->rates(t, y.data()).q;  // eq. (14)
   if (settings_.measured_lambda_rate) {
     if (has_last_) {
-      const VectorXd raw = (local_state - last_lambda_) / dt;
-      const double a = 1.0 / (kFilterPeriods + 1.0);
-      lambda_rate_ = lambda_rate_.size() ? VectorXd(lambda_rate_ + a * (raw - lambda_rate_)) : raw;
+      const VectorXd raw = (lam - last_lambda_) / dt;
+      lambda_rate_ = lambda_rate_.size() ? VectorXd(lambda_rate_ + alpha * (raw - lambda_rate_)) : raw;
       ModelEvaluation e;
-      model_->evaluate(local_state.data(), u_.data(), e);
+      model_->evaluate(lam.data(), u_.data(), e);
       q += settings_.k_u * e.ju.transpose() * (e.f - lambda_rate_);  // lambda' of eq. (14): the measured one
     }
-    last_lambda_ = local_state;
+    last_lambda_ = lam;
     has_last_ = true;
   }
   for (int i = 0; i < m; ++i)

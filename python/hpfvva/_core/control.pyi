@@ -251,10 +251,25 @@ class SpiralField(ReferenceField):
 class HarmonicReference(ReferenceField):
     def __init__(self, field: hpfvva._core.planner.HarmonicField, goal: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, speed: typing.SupportsFloat | typing.SupportsIndex, slow_radius: typing.SupportsFloat | typing.SupportsIndex, altitude: typing.SupportsFloat | typing.SupportsIndex, altitude_gain: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
+    def acceleration_speed(self, p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        The speed cap of max_acceleration at p (inf without one).
+        """
+    def curvature(self, p: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"]) -> float:
+        """
+        The curvature of the field's streamline through p (-1 where the field has no direction).
+        """
     def fly_airspeed(self, wind: WindField) -> None:
         """
         The drift field's reference: speed is the airspeed, the ground velocity the wind triangle's.
         """
+    def limit_acceleration(self, max_acceleration: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        """
+        [field] max_acceleration: cap the speed so that the streamline's turns, and braking to them, ask for at most this acceleration (0: no cap).
+        """
+    @property
+    def max_acceleration(self) -> float:
+        ...
     @property
     def wind(self) -> WindField:
         ...
@@ -306,6 +321,14 @@ class ControllerSettings:
         ...
     @k_u.setter
     def k_u(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def lead_time(self) -> float:
+        """
+        [controller] lead_time: the sampled controller's eq. (14) at the state predicted this far ahead
+        """
+    @lead_time.setter
+    def lead_time(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def local_reference(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:

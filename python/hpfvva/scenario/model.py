@@ -356,6 +356,10 @@ class _PlannedField(_FieldBase):
                                        "entering it", None, shown="2 h")
     slow_radius: NonNegative = key("speed ramp `min(1, d / slow_radius)` on the distance d to the goal (0: no ramp)",
                                    1.0)
+    max_acceleration: NonNegative = key(
+        "cap the speed so that flying the field's streamlines asks for at most this acceleration, in turns "
+        "(v^2 kappa) and braking to the turns ahead; 0: no cap ([controller.md](controller.md#turns-the-vehicle-can-"
+        "fly-field-max_acceleration))", 0.0, hpfvva=True)
 
 
 class HarmonicField(_PlannedField):
@@ -468,6 +472,10 @@ class Controller(Table):
         "printed, with the known wind when compensating); `\"measured\"`, the plant's (integral action on a "
         "disturbance the model does not know) ([multirotor.md](multirotor.md#lambda_rate))", "model",
         core="measured_lambda_rate")
+    lead_time: NonNegative = key(
+        "a sampled plant (`[plant] rate`): eq. (14) taken at the state predicted this many seconds ahead of the "
+        "measured one (its filtered rate carries it), to offset the plant's attitude or motor delay; 0: the measured "
+        "state ([plants.md](plants.md#lead-controller-lead_time))", 0.0, hpfvva=True)
     loiter_feed_forward: bool | None = key(
         "a fixed wing loitering at its goal: the feed-forward term on within the loiter (weighted by the loiter's "
         "blend), whatever `feed_forward`, so the circle is held with the gains the vehicle flies; `false`: the "

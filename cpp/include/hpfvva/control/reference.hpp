@@ -89,9 +89,23 @@ class HarmonicReference : public ReferenceField {
   void fly_airspeed(std::shared_ptr<const WindField> wind) { wind_ = std::move(wind); }
   // The ground speed along unit direction dir at p (speed without a wind).
   double ground_speed(const Vector3d& p, const Vec3& dir) const;
+  // [field] max_acceleration (hpfvva; docs/controller.md, "Turns the vehicle can fly"): the speed asked for is
+  // capped so that flying the field's streamline at it asks for at most `a` of turning, v^2 kappa <= a, and of
+  // braking to each turn ahead: v(p) <= min_i sqrt(a / kappa(q_i) + 2 a s_i) over points q_i marched along the
+  // streamline from p (steps of half a grid spacing, s_i the arc length) out to the braking distance
+  // speed^2 / (2 a).
+  // 0: no cap (eq. (1)'s speed).
+  void limit_acceleration(double a);
+  double max_acceleration() const { return max_acceleration_; }
+  // The cap above at p (infinity without one, or where the field has no direction).
+  double acceleration_speed(const Vector3d& p) const;
+  // The curvature |d n / ds| of the streamline through p (n the field's unit direction, a central difference
+  // along n over two grid spacings: the interpolated field's streamlines kink at the cells' faces, and a shorter
+  // base reads those kinks); -1 where the field has no direction there.
+  double curvature(const Vector3d& p) const;
   std::shared_ptr<const HarmonicField> field_;
   Vector3d goal_;
-  double goal_radius_, slow_radius_, altitude_, altitude_gain_;
+  double goal_radius_, slow_radius_, altitude_, altitude_gain_, max_acceleration_ = 0.0;
   std::shared_ptr<const WindField> wind_;
 };
 

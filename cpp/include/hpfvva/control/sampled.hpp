@@ -4,7 +4,8 @@
 // anti-windup: a control that reaches a bound of its box is held there until Q points back into the box, and a
 // command outside the tilt cone (a multirotor) is scaled onto it and held until Q points back in. With
 // measured_lambda_rate, eq. (14)'s lambda' is the measured one: the difference quotient of the measured lambda,
-// filtered to first order over filter_periods command periods.
+// filtered to first order over filter_periods command periods. With lead_time, eq. (14) is taken at the state
+// predicted lead_time ahead (that filtered rate carries lambda forward, the mean of G carries P).
 #pragma once
 #include <vector>
 
@@ -33,9 +34,9 @@ class SampledController {
   ControllerSettings settings_, core_;  // core_: the settings eq. (14)'s rate is taken with (see step)
   const WindField* wind_;
   std::unique_ptr<VvaSystem> system_;
-  VectorXd u_, u_min_, u_max_, last_lambda_, lambda_rate_;
+  VectorXd u_, u_min_, u_max_, last_lambda_, lambda_rate_, lead_last_, lead_rate_;
   std::vector<int> held_;
-  bool cone_held_ = false, has_last_ = false;
+  bool cone_held_ = false, has_last_ = false, has_lead_last_ = false;
   long switches_ = 0;
   double max_abs_q_bounded_ = 0.0, held_inward_seconds_ = 0.0;
 };

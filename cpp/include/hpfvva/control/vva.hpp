@@ -32,6 +32,10 @@ struct ControllerSettings {
   // controller's model (with the known wind when compensating); true ("measured") takes the plant's lambda' (here,
   // the model plant's: F in the true wind), which gives eq. (14)'s first line integral action on a disturbance.
   bool measured_lambda_rate = false;
+  // [controller] lead_time (hpfvva; the sampled controller only): eq. (14) is evaluated at the state predicted this
+  // many seconds ahead from the measured state and its filtered rate, which offsets a plant's attitude or motor
+  // delay (docs/plants.md, "Lead"). 0: the measured state, as printed.
+  double lead_time = 0.0;
   // Turning from rest (docs/controller.md): > 0 takes eq. (10)'s J_lambda columns other than the radial speed's
   // at the lifted speed (lifted_speed below), so that the heading still turns towards the reference at v = 0,
   // where the paper's J_lambda loses rank (docs/paper.md, pitfall 4), and near a goal, where the ramp would take
