@@ -20,18 +20,27 @@ def _interruptible(work, out_of):
     import threading
 
     box: dict = {}
+    done = threading.Event()
 
     def target():
         try:
             box["value"] = work()
         except BaseException as exc:  # handed to the main thread
             box["error"] = exc
+        finally:
+            done.set()
+        if "jsbsim" in sys.modules:
+            # JSBSim keeps a per-thread logger that holds a Python object; a thread's C++ thread_local destructors
+            # run after Python has let go of it, and one racing the interpreter's shutdown drops that object on a
+            # finalized interpreter (a segmentation fault at exit, seen under load). The worker never exits: a
+            # daemon thread parked here is ended with the process, its destructors not run.
+            threading.Event().wait()
 
     t = threading.Thread(target=target, daemon=True, name="hpfvva-work")
     t.start()
     try:
-        while t.is_alive():
-            t.join(0.1)
+        while not done.wait(0.1):
+            pass
     except KeyboardInterrupt:
         from hpfvva.outputs import cancel
 

@@ -114,6 +114,10 @@ void bind_settings_and_results(py::module_& m) {
       .def_readwrite("wind_compensation", &ControllerSettings::wind_compensation)
       .def_readwrite("measured_lambda_rate", &ControllerSettings::measured_lambda_rate,
                      "[controller] lambda_rate = \"measured\": eq. (14) with the plant's lambda'")
+      .def_readwrite("u_scale", &ControllerSettings::u_scale,
+                     "[controller] u_scale: eq. (14)'s K_u on the controls in these units (K_u S^2); empty: all 1")
+      .def_readwrite("lambda_scale", &ControllerSettings::lambda_scale,
+                     "[controller] lambda_scale: eq. (10)'s K_lambda on the local states in these units (K_lambda L^2)")
       .def_readwrite("lead_time", &ControllerSettings::lead_time,
                      "[controller] lead_time: the sampled controller's eq. (14) at the state predicted this far ahead")
       .def_readwrite("turn_speed", &ControllerSettings::turn_speed);

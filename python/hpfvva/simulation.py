@@ -89,7 +89,7 @@ def external_plant_factory(prepared: Prepared) -> Any:
     A RotorPy quadrotor is stepped at [plant] rate by the discrete-time controller (plants.SampledController)."""
     p = prepared.scenario.plant
     lagged = p.type == "model" and (p.attitude_time_constant > 0 or p.motor_time_constant > 0)
-    if p.type != "rotorpy" and not lagged:
+    if p.type not in ("rotorpy", "jsbsim") and not lagged:
         return None
 
     def make(setup: VehicleSetup, obstacles: list) -> SampledPlant:
@@ -98,8 +98,20 @@ def external_plant_factory(prepared: Prepared) -> Any:
         params = setup.vehicle.vehicle.params
         yaw_control = "yaw" in setup.model.state_names  # params.yaw = "control": the model's own fourth state
         yaw = 0.0 if yaw_control else float(params.get("yaw", 0.0))
-        if lagged:
-            plant: Any = LaggedMultirotor(setup.model, setup.vehicle.position, setup.lam0, setup.u0,
+        if p.type == "jsbsim":
+            from .jsbsim_plant import JSBSimPlant, LocalFrame, default_params, identified
+
+            o = prepared.scenario.world.origin
+            air = (lambda pos, t: np.asarray(wind.at(np.asarray(pos, dtype=float), t))) if wind is not None else None
+            aircraft = translate.jsbsim_aircraft(prepared.scenario)
+            table = identified(aircraft)
+            # the parameters the controller's model was made with (translate.model): the aircraft's, unless given
+            made = {**default_params(table, float(setup.vehicle.field.speed)),
+                    **{k: float(v) for k, v in params.items() if isinstance(v, (int, float))}}
+            plant: Any = JSBSimPlant(aircraft, LocalFrame(o.lat, o.lon, o.alt), setup.vehicle.position, setup.lam0,
+                                     p.rate, setup.model.name, made, air, table=table)
+        elif lagged:
+            plant = LaggedMultirotor(setup.model, setup.vehicle.position, setup.lam0, setup.u0,
                                           p.attitude_time_constant, p.motor_time_constant, wind, yaw)
         else:
             from .rotorpy_plant import RotorPyPlant

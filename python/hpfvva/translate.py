@@ -307,8 +307,21 @@ def check_plant(sc: Scenario) -> None:
             raise error(sc.path, "plant", "type", f"\"rotorpy\" flies [vehicle] model = \"multirotor\", not "
                         f"{f.vehicle.model!r} ({f.table} model)")
         if p.type == "jsbsim":
-            raise error(sc.path, "plant", "type", "\"jsbsim\" is not available in this version of hpfvva "
-                        "(docs/plants.md)")
+            if f.vehicle.model not in ("fixed_wing", "fixed_wing_aero"):
+                raise error(sc.path, "plant", "type", f"\"jsbsim\" flies [vehicle] model = \"fixed_wing\" or "
+                            f"\"fixed_wing_aero\", not {f.vehicle.model!r} ({f.table} model)")
+            if sc.world.origin is None:
+                raise error(sc.path, "world", "origin", "is required with [plant] type = \"jsbsim\" (the local "
+                            "flat-earth frame's anchor: { lat, lon, alt })")
+            if abs(float(f.vehicle.state.get("gamma", 0.0))) > 0.0:
+                raise error(sc.path, f.table, "state.gamma", "must be 0 with [plant] type = \"jsbsim\" (the start is "
+                            "JSBSim's trimmed level flight)")
+    if p.type == "jsbsim":
+        from .jsbsim_plant import aircraft_known
+
+        why = aircraft_known(p.aircraft, sc.path.parent if sc.path else None)
+        if why:
+            raise error(sc.path, "plant", "aircraft", why)
     for key in ("attitude_time_constant", "motor_time_constant"):
         if getattr(p, key) == 0.0:
             continue
@@ -649,8 +662,22 @@ def model(sc: Scenario, flight: Flight) -> Any:
 
         scalars.setdefault("thrust_max", max_thrust(sc.plant.vehicle))
         scalars.setdefault("mass", float(rotorpy_params(sc.plant.vehicle)["mass"]))
+    if sc.plant.type == "jsbsim" and veh.model in ("fixed_wing", "fixed_wing_aero"):  # the aircraft's own
+        from .jsbsim_plant import default_params, identified
+
+        table = identified(jsbsim_aircraft(sc))
+        for k, v in default_params(table, float(flight.field.speed)).items():
+            scalars.setdefault(k, v)
     with keyed(sc, flight):
         return control.make_model(veh.model, scalars, actuation)
+
+
+def jsbsim_aircraft(sc: Scenario) -> str:
+    """[plant] aircraft: a name the jsbsim package ships, or a folder (relative to the scenario file)."""
+    a = sc.plant.aircraft
+    if sc.path is not None and ("/" in a or a.startswith(".")):
+        return str((Path(sc.path).parent / a).resolve())
+    return a
 
 
 def scenario_params(model_name: str, params: list) -> list[tuple[str, str, str]]:
@@ -688,6 +715,20 @@ def initial_state(sc: Scenario, flight: Flight, m: Any) -> tuple[np.ndarray, np.
     for i, name in enumerate(names):
         if name not in veh.control:
             u0[i] = hover[i]
+    if sc.plant.type == "jsbsim":  # contract v3: a trimmed level flight at the field's speed unless told
+        from .jsbsim_plant import identified, level_controls
+
+        if "v" not in veh.state:
+            lam0[0] = float(flight.field.speed)
+        table = identified(jsbsim_aircraft(sc))
+        if not table["stall_speed"] <= lam0[0] <= table["max_speed"]:
+            raise error(sc.path, *((flight.table, "state.v") if "v" in veh.state else (flight.field_table, "speed")),
+                        f"JSBSim's {sc.plant.aircraft} trims in level flight from {table['stall_speed']:g} to "
+                        f"{table['max_speed']:g} m/s, not at {lam0[0]:g}")
+        level = level_controls(m, lam0)
+        for i, name in enumerate(names):
+            if name not in veh.control:
+                u0[i] = level[i]
     states = list(m.state_names)
     for ok, name, k in zip(m.regularity(lam0), m.regularity_names, m.regularity_states, strict=True):
         if not ok > 0:
@@ -730,6 +771,19 @@ def controller_settings(sc: Scenario, flight: Flight, m: Any) -> Any:
     if c.lambda_rate is not None:
         cs.measured_lambda_rate = c.lambda_rate == "measured"
     cs.lead_time = c.lead_time
+    if c.u_scale:
+        scale = _named(sc, ct, "u_scale", c.u_scale, names, 1.0, "control")
+        for i, name in enumerate(names):
+            if not (scale[i] > 0.0 and math.isfinite(scale[i])):
+                raise error(sc.path, ct, f"u_scale.{name}", f"must be a positive number, got {scale[i]:g}")
+        cs.u_scale = scale
+    if c.lambda_scale:
+        states = list(m.state_names)
+        scale = _named(sc, ct, "lambda_scale", c.lambda_scale, states, 1.0, "state")
+        for i, name in enumerate(states):
+            if not (scale[i] > 0.0 and math.isfinite(scale[i])):
+                raise error(sc.path, ct, f"lambda_scale.{name}", f"must be a positive number, got {scale[i]:g}")
+        cs.lambda_scale = scale
     for i, name in enumerate(names):
         if u_min[i] > u_max[i]:
             raise error(sc.path, ct, f"u_min.{name}", f"exceeds u_max.{name} ({u_min[i]:g} > {u_max[i]:g})")

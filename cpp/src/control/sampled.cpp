@@ -68,14 +68,14 @@ VectorXd SampledController::step(double t, const Vector3d& position, const Vecto
       lambda_rate_ = lambda_rate_.size() ? VectorXd(lambda_rate_ + alpha * (raw - lambda_rate_)) : raw;
       ModelEvaluation e;
       model_->evaluate(lam.data(), u_.data(), e);
-      q += settings_.k_u * e.ju.transpose() * (e.f - lambda_rate_);  // lambda' of eq. (14): the measured one
+      q += system_->control_gain().asDiagonal() * (e.ju.transpose() * (e.f - lambda_rate_));  // eq. (14), measured
     }
     last_lambda_ = lam;
     has_last_ = true;
   }
   for (int i = 0; i < m; ++i)
     if (std::isfinite(u_min_[i]) || std::isfinite(u_max_[i]))
-      max_abs_q_bounded_ = std::max(max_abs_q_bounded_, std::abs(q[i]) / settings_.k_u);
+      max_abs_q_bounded_ = std::max(max_abs_q_bounded_, std::abs(q[i]) / system_->control_gain()[i]);
   // Eq. (15)-(18) per period: a held control whose Q points into the box is released; a free one that reaches a
   // bound is put on it and held.
   for (int i = 0; i < m; ++i) {

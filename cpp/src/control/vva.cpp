@@ -27,6 +27,24 @@ VvaSystem::VvaSystem(const VehicleModel& model, const ReferenceField& field, con
   int roll = -1, pitch = -1;
   double tilt_max = 0.0;
   if (model.tilt_cone(roll, pitch, tilt_max)) barrier_.set_cone(roll, pitch, tilt_max);
+  gain_u_ = VectorXd::Constant(m_, controller.k_u);
+  weight_l_ = VectorXd::Ones(n_);
+  if (controller.lambda_scale.size()) {
+    if (controller.lambda_scale.size() != n_) throw SettingError("lambda_scale", "must have one entry per state");
+    for (int i = 0; i < n_; ++i) {
+      const double s = controller.lambda_scale[i];
+      if (!(s > 0.0) || !std::isfinite(s)) throw SettingError("lambda_scale", "every entry must be a positive number");
+      weight_l_[i] = s * s;
+    }
+  }
+  if (controller.u_scale.size()) {
+    if (controller.u_scale.size() != m_) throw SettingError("u_scale", "must have one entry per control");
+    for (int i = 0; i < m_; ++i) {
+      const double s = controller.u_scale[i];
+      if (!(s > 0.0) || !std::isfinite(s)) throw SettingError("u_scale", "every entry must be a positive number");
+      gain_u_[i] *= s * s;
+    }
+  }
 }
 
 // Eq. (14): u' = K_u J_u^T [K_lambda J_lambda^T (P_r_dot - G) - F]; the actuated control is u + noise.
@@ -69,10 +87,10 @@ AttractorRates VvaSystem::rates(double t, const double* y) const {
   } else {
     // lambda_r_dot = K_lambda J_lambda^T P_e (10)
     const double lv = turns_from_rest() ? lifted_speed(y[3 + model_->speed_index()], p) : 0.0;
-    r.lam_r.noalias() = c_.k_lambda * force_jacobian(y + 3, ua, e, lv).transpose() * (r.pr - r.g);
+    r.lam_r.noalias() = c_.k_lambda * (weight_l_.asDiagonal() * (force_jacobian(y + 3, ua, e, lv).transpose() * (r.pr - r.g)));
     if (uses_feed_forward()) r.lam_r += flown_feed_forward(p, y + 3, e);
   }
-  r.q.noalias() = c_.k_u * e.ju.transpose() * (r.lam_r - f_ctrl);  // eq. (14)
+  r.q.noalias() = gain_u_.asDiagonal() * (e.ju.transpose() * (r.lam_r - f_ctrl));  // eq. (14)
   return r;
 }
 
@@ -160,7 +178,9 @@ SmallVector VvaSystem::feed_forward(const Vector3d& p, const double* lam, const 
     // The stall floor holds for the whole local reference: the feedback part asks for the speed change
     // K_lambda (heading . P_r_dot - |G|) >= K_lambda (v_min - |G|); the feed-forward may use only the slack.
     const Vector3d heading = e.g / speed;
-    const double slack = c_.k_lambda * (heading.dot(reference(p, e.g)) - v_min);
+    const double slack =
+        c_.k_lambda * (model_->speed_index() >= 0 ? weight_l_[model_->speed_index()] : 1.0) *
+        (heading.dot(reference(p, e.g)) - v_min);
     const double asked = heading.dot(e.jl * ff);  // the rate of |G| the feed-forward asks for
     if (asked < -slack) ff += e.jl.transpose() * solver.solve(Vector3d((-slack - asked) * heading));
   }
@@ -244,7 +264,8 @@ void VvaSystem::jacobian(double t, const double* y, double* jac) const {
   const double lv = turns_from_rest() ? lifted_speed(y[3 + si], p) : 0.0;
   const ForceJacobian jf = force_jacobian(y + 3, ua, e, lv, lifted);  // e.jl unless turning from rest
   VectorXd lam_r =
-      c_.frozen_local_reference ? VectorXd(c_.local_reference) : VectorXd(c_.k_lambda * jf.transpose() * dvec);
+      c_.frozen_local_reference ? VectorXd(c_.local_reference)
+                                : VectorXd(c_.k_lambda * (weight_l_.asDiagonal() * (jf.transpose() * dvec)));
   if (uses_feed_forward()) lam_r += flown_feed_forward(p, y + 3, e);
   VectorXd err = lam_r - e.f;  // lambda_r_dot less the controller's F (with the wind its drag model is given)
   if (model_->airspeed_drag()) {
@@ -304,13 +325,14 @@ void VvaSystem::jacobian(double t, const double* y, double* jac) const {
 
   MatrixXd dlr_dp = MatrixXd::Zero(n, 3), dlr_dl = MatrixXd::Zero(n, n);
   if (!c_.frozen_local_reference) {
-    dlr_dp = c_.k_lambda * (jf.transpose() * dpr + dlift_dp) + dff_dp;
-    dlr_dl = c_.k_lambda * (so.h_g - jf.transpose() * e.jl + jf.transpose() * dpr_dl) + dff_dl;
+    dlr_dp = c_.k_lambda * (weight_l_.asDiagonal() * (jf.transpose() * dpr + dlift_dp)) + dff_dp;
+    dlr_dl = c_.k_lambda * (weight_l_.asDiagonal() * (so.h_g - jf.transpose() * e.jl + jf.transpose() * dpr_dl)) +
+             dff_dl;
   }
   const MatrixXd ju = e.ju;
-  const MatrixXd dq_dp = c_.k_u * ju.transpose() * (dlr_dp - dfc_dp);
-  const MatrixXd dq_dl = c_.k_u * (so.h_ul + ju.transpose() * (dlr_dl - so.f_lambda));
-  const MatrixXd dq_du = c_.k_u * (so.h_uu - ju.transpose() * ju);
+  const MatrixXd dq_dp = gain_u_.asDiagonal() * (ju.transpose() * (dlr_dp - dfc_dp));
+  const MatrixXd dq_dl = gain_u_.asDiagonal() * (so.h_ul + ju.transpose() * (dlr_dl - so.f_lambda));
+  const MatrixXd dq_du = gain_u_.asDiagonal() * (so.h_uu - ju.transpose() * ju);
   for (int i = 0; i < m; ++i) {
     if (barrier_.mode(i) != 0) continue;  // held: u_i' = 0
     for (int j = 0; j < 3; ++j) at(3 + n + i, j) = dq_dp(i, j);
@@ -322,7 +344,7 @@ void VvaSystem::jacobian(double t, const double* y, double* jac) const {
     // controls, by central differences of Barrier::rates (piecewise linear in Q, smooth in u).
     const int ir = barrier_.cone_roll(), ip = barrier_.cone_pitch(), idx[2] = {ir, ip};
     double u0[16], q0[16];
-    const VectorXd q = c_.k_u * ju.transpose() * err;  // eq. (14), as rates() gives it
+    const VectorXd q = gain_u_.asDiagonal() * (ju.transpose() * err);  // eq. (14), as rates() gives it
     std::copy(y + 3 + n, y + 3 + n + m, u0);
     std::copy(q.data(), q.data() + m, q0);
     Eigen::Matrix2d a, bm;

@@ -323,6 +323,14 @@ class ControllerSettings:
     def k_u(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
+    def lambda_scale(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        [controller] lambda_scale: eq. (10)'s K_lambda on the local states in these units (K_lambda L^2)
+        """
+    @lambda_scale.setter
+    def lambda_scale(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
     def lead_time(self) -> float:
         """
         [controller] lead_time: the sampled controller's eq. (14) at the state predicted this far ahead
@@ -361,6 +369,14 @@ class ControllerSettings:
         ...
     @u_min.setter
     def u_min(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
+        ...
+    @property
+    def u_scale(self) -> typing.Annotated[numpy.typing.NDArray[numpy.float64], "[m, 1]"]:
+        """
+        [controller] u_scale: eq. (14)'s K_u on the controls in these units (K_u S^2); empty: all 1
+        """
+    @u_scale.setter
+    def u_scale(self, arg0: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"]) -> None:
         ...
 class SimulationSettings:
     """

@@ -143,6 +143,10 @@ def integrator_method(run: Any) -> str:
     if plant.type == "rotorpy":
         return (f"RotorPy {plant.vehicle} stepped by its own scipy solve_ivp each command period; the controller's u "
                 f"by forward Euler at {plant.rate:g} Hz (steps: commands sent)")
+    if plant.type == "jsbsim":
+        return (f"JSBSim {plant.aircraft} at its own fixed step (120 Hz or the next multiple of the rate) behind "
+                f"hpfvva's inner loops; the controller's u by forward Euler at {plant.rate:g} Hz (steps: commands "
+                f"sent)")
     if plant.attitude_time_constant > 0 or plant.motor_time_constant > 0:
         return (f"the multirotor model with lags stepped by scipy DOP853 each command period; the controller's u by "
                 f"forward Euler at {plant.rate:g} Hz (steps: commands sent)")
@@ -171,6 +175,19 @@ def plant_summary(run: Any) -> dict[str, Any]:
         out["max_tilt"] = float(_tilt(actual["roll"], actual["pitch"]).max()) if "roll" in actual else \
             out["max_tilt_cmd"]
     out["seconds_at_bound"] = float(np.sum(np.diff(t)[at[:-1]])) if len(t) > 1 else 0.0
+    actual = run.result.actual
+    if plant.type == "jsbsim" and "bank" in actual:
+        # contract v3: the aircraft, its largest bank and its load-factor range (JSBSim's, at the output rows), and
+        # the time any surface command or the throttle was at its limit
+        out["aircraft"] = plant.aircraft
+        out["max_bank"] = float(np.max(np.abs(actual["bank"])))
+        out["load_factor_range"] = [float(np.min(actual["load_factor"])), float(np.max(actual["load_factor"]))]
+        limit = np.zeros(len(t), dtype=bool)
+        for name in ("aileron", "elevator", "rudder"):
+            limit |= np.abs(np.asarray(actual[name])) >= 1.0 - 1e-12
+        thr = np.asarray(actual["throttle"])
+        limit |= (thr <= 1e-12) | (thr >= 1.0 - 1e-12)
+        out["seconds_at_surface_limit"] = float(np.sum(np.diff(t)[limit[:-1]])) if len(t) > 1 else 0.0
     return out
 
 

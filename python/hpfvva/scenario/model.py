@@ -463,6 +463,16 @@ class Controller(Table):
     u_min: Names = key("the box of eq. (16), enforced by the barrier; `u_min <= u_max`", {},
                        type="table of control = number", shown="unbounded")
     u_max: Names = key("the box of eq. (16)", {}, type="table of control = number", shown="unbounded")
+    u_scale: Names = key(
+        "eq. (14) with K_u on each control measured in this unit, u' = K_u S^2 J_u^T (...), so that controls of unlike "
+        "units settle at like rates (1 / |dF/du_i| at the start gives each channel the rate K_u); every entry > 0 "
+        "([controller.md](controller.md#control-scales-controller-u_scale))", {}, type="table of control = number",
+        shown="1 for every control", hpfvva=True, core="u_scale")
+    lambda_scale: Names = key(
+        "eq. (10) with K_lambda on each local state measured in this unit, lambda_r_dot = K_lambda L^2 J_lambda^T P_e; "
+        "a fixed wing in SI: `{ gamma = 1 / v, psi = 1 / v }` gives its angles the speed's rate; every entry > 0 "
+        "([controller.md](controller.md#control-scales-controller-u_scale))", {}, type="table of state = number",
+        shown="1 for every state", hpfvva=True, core="lambda_scale")
     barrier_gain: Positive | None = key("K of eq. (17), checked against eq. (45) and reported", None, shown="chosen")
     feed_forward: bool | None = key(
         "add J_lambda^+ dP_r_dot/dt to eq. (10), removing the steady lag on curved fields; needed for a tight loiter "
@@ -544,8 +554,9 @@ class Plant(Table):
 
     type: Literal["model", "rotorpy", "jsbsim"] = key(
         "`model`: the controller's own model, integrated with it by CVODE; `rotorpy`: RotorPy's quadrotor "
-        "(`model = \"multirotor\"`), stepped at `rate` with commands sent as its `cmd_ctatt`; `jsbsim`: not in this "
-        "version (bad input) ([plants.md](plants.md))", "model")
+        "(`model = \"multirotor\"`), stepped at `rate` with commands sent as its `cmd_ctatt`; `jsbsim`: a JSBSim "
+        "aircraft behind hpfvva's inner loops (`fixed_wing` or `fixed_wing_aero`; `[world] origin` required) "
+        "([plants.md](plants.md))", "model")
     rate: Positive = key("Hz: how often the controller reads the plant and sends a command (an external plant)",
                          100.0, unit="Hz")
     attitude_time_constant: NonNegative = key("type `model`, multirotor: first-order lag of the attitude (s); > 0 "
@@ -554,7 +565,9 @@ class Plant(Table):
                                            "steps the model as a plant at `rate`", 0.0, unit="s")
     vehicle: Literal["crazyflie", "hummingbird"] = key("type `rotorpy`: RotorPy's parameter set", "crazyflie")
     aero: bool = key("type `rotorpy`: RotorPy's aerodynamic effects (drag, induced inflow)", True)
-    aircraft: str = key("type `jsbsim`: an aircraft the jsbsim package ships, or a folder", "c172p")
+    aircraft: str = key("type `jsbsim`: an aircraft the jsbsim package ships, or a folder (relative to the scenario "
+                        "file) holding `<folder name>.xml` ([plants.md](plants.md#jsbsim-pythonhpfvvajsbsim_plantpy))",
+                        "c172p")
 
 
 class Wind(Table):

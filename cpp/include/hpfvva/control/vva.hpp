@@ -15,6 +15,16 @@ namespace hpfvva {
 
 struct ControllerSettings {
   double k_u = 1.0;         // K_u of eq. (14)
+  // [controller] u_scale (hpfvva): eq. (14) with K_u on the controls measured in these units, u' = K_u S^2 J_u^T
+  // (...), S = diag(u_scale) (a positive definite gain: V' = -E^T J_u K_u S^2 J_u^T E <= 0 as before), so that
+  // controls of unlike units (a force in newtons and a bank in radians) settle at like rates. Empty: all 1.
+  VectorXd u_scale;
+  // [controller] lambda_scale (hpfvva): eq. (10) with K_lambda on the local states measured in these units,
+  // lambda_r_dot = K_lambda L^2 J_lambda^T P_e, L = diag(lambda_scale) (P_e . J_lambda lambda_r_dot >= 0 still:
+  // the kinematic stage's descent holds). A fixed wing in SI flies v in m/s and gamma, psi in radians: J_lambda's
+  // angle columns are v times its speed column, and lambda_scale = (1, 1 / v, 1 / v) gives every channel K_lambda.
+  // Empty: all 1.
+  VectorXd lambda_scale;
   double k_lambda = 1.0;    // K_lambda of eq. (14)
   VectorXd u_min, u_max;    // box of eq. (16), one entry per control (+-inf: unbounded); empty: no bounds
   double barrier_gain = 0;  // K of eq. (17); 0: chosen from the run (Barrier::chosen_gain)
@@ -71,6 +81,10 @@ class VvaSystem {
   const Barrier& barrier() const { return barrier_; }
   // Additive control noise: the actuated control is u + noise.
   VectorXd& noise() { return noise_; }
+  // K_u S^2 of eq. (14), one entry per control ([controller] u_scale).
+  const VectorXd& control_gain() const { return gain_u_; }
+  // L^2 of eq. (10), one entry per local state ([controller] lambda_scale).
+  const VectorXd& state_weight() const { return weight_l_; }
   // The air the vehicle moves in (null: still air); it must outlive the system.
   void set_wind(const WindField* wind) { wind_ = wind; }
   const WindField* wind() const { return wind_; }
@@ -140,6 +154,7 @@ class VvaSystem {
   Barrier barrier_;
   int n_, m_, n_regular_;
   VectorXd noise_;
+  VectorXd gain_u_, weight_l_;
   const WindField* wind_ = nullptr;
   double arrival_ = 0.0;
   std::vector<Limit> limits_;
