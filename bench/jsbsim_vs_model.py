@@ -20,6 +20,7 @@ from hpfvva.jsbsim_plant import G, default_params, identified
 ROOT = Path(__file__).resolve().parent.parent
 LINE = ROOT / "scenarios" / "jsbsim" / "line-c172p.toml"
 HEAD_ON = ROOT / "scenarios" / "jsbsim" / "head-on-c172p.toml"
+BERLIN = ROOT / "scenarios" / "jsbsim" / "berlin-j3cub.toml"
 
 
 def on_model(sc: hpfvva.Scenario) -> hpfvva.Scenario:
@@ -76,6 +77,23 @@ def main() -> None:
         sep = res.summary()["min_separation"]
         print(f"| {sa['plant']['type']} | {a.status} | {sa['loiter_distance']:.1f} | {b.status} | {sep:.1f} | "
               f"{bank:.3f} |")
+    print("\nStreet map (Berlin_1_256 at 10 m a cell, J3Cub at 25 m/s), 150 s:")
+    print("| plant | status | loiter distance (m) | least clearance (m) | max bank (rad) | load factor | "
+          "s at a bound of u | s at a surface limit |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for make in (lambda: hpfvva.load_scenario(BERLIN), lambda: on_model(hpfvva.load_scenario(BERLIN))):
+        run = hpfvva.run(make()).runs[0]
+        s = run.summary()
+        plant = s["plant"]
+        if plant["type"] == "jsbsim":
+            bank, load = plant["max_bank"], plant["load_factor_range"]
+            limit = f"{plant['seconds_at_surface_limit']:.1f}"
+        else:
+            u = np.asarray(run.control)
+            n = u[:, 1] / (float(run.setup.vehicle.vehicle.params["mass"]) * G)
+            bank, load, limit = float(np.max(np.abs(u[:, 2]))), [float(n.min()), float(n.max())], "-"
+        print(f"| {plant['type']} | {s['status']} | {s['loiter_distance']:.1f} | {s['min_clearance']:.1f} | "
+              f"{bank:.3f} | {load[0]:.2f}..{load[1]:.2f} | {plant['seconds_at_bound']:.1f} | {limit} |")
     print(f"\n(identified c172p: v_min = {default_params(identified('c172p'), 50.0)['v_min']:g} m/s, "
           f"loiter radius at 35 m/s {default_params(identified('c172p'), 35.0)['loiter_radius']:.0f} m; "
           f"{math.degrees(0.6):.0f} degree bank bound)")

@@ -181,11 +181,24 @@ def identified(aircraft: str) -> dict[str, Any]:
     return identify(aircraft)
 
 
-def default_params(table: dict[str, Any], speed: float, margin: float = 1.2) -> dict[str, float]:
+def isa_density(altitude: float) -> float:
+    """kg/m^3: the ISA troposphere's density at a geopotential altitude (m)."""
+    return 1.225 * (1.0 - 2.25577e-5 * altitude) ** 4.25588
+
+
+def default_params(table: dict[str, Any], speed: float, margin: float = 1.2,
+                   model: str = "fixed_wing") -> dict[str, float]:
     """[vehicle] params an aircraft gives (contract v3): its mass, v_min = the stall speed times `margin`, and the
-    loiter radius of a 30 degree banked turn at the field's speed."""
-    return {"mass": float(table["mass"]), "g": G, "v_min": margin * float(table["stall_speed"]),
-            "loiter_radius": speed * speed / (G * math.tan(math.radians(30.0)))}
+    loiter radius of a 30 degree banked turn at the field's speed. For fixed_wing_aero also eq. (7)-(8)'s drag and
+    lift areas C_D, C_L (force over dynamic pressure, the wing area folded in) at the field's speed in level flight,
+    with rho the ISA density at the sweep's altitude."""
+    out = {"mass": float(table["mass"]), "g": G, "v_min": margin * float(table["stall_speed"]),
+           "loiter_radius": speed * speed / (G * math.tan(math.radians(30.0)))}
+    if model == "fixed_wing_aero":
+        rho = isa_density(float(table["altitude"]))
+        q = 0.5 * rho * speed * speed
+        out.update(rho=rho, C_D=trim_drag(table, speed) / q, C_L=trim_lift(table, speed) / q)
+    return out
 
 
 def level_controls(model: Any, lam: np.ndarray) -> np.ndarray:
@@ -200,6 +213,8 @@ def level_controls(model: Any, lam: np.ndarray) -> np.ndarray:
             break
         j = np.asarray(model.actuation_jacobian(lam, u), dtype=float)[:, :2]
         u[:2] -= np.linalg.lstsq(j, f, rcond=None)[0]
+    if model.name == "fixed_wing_aero" and u[0] < 0:  # (T, epsilon) and (-T, epsilon + pi) give the same force
+        u[0], u[1] = -u[0], math.remainder(u[1] + math.pi, 2 * math.pi)
     return u
 
 
@@ -233,6 +248,11 @@ def trim_throttle(table: dict[str, Any], v: float) -> float:
 def trim_drag(table: dict[str, Any], v: float) -> float:
     rows = table["rows"]
     return float(np.interp(v, [r["v"] for r in rows], [r["drag"] for r in rows]))
+
+
+def trim_lift(table: dict[str, Any], v: float) -> float:
+    rows = table["rows"]
+    return float(np.interp(v, [r["v"] for r in rows], [r["lift"] for r in rows]))
 
 
 # ---- the plant -----------------------------------------------------------------------------------------------

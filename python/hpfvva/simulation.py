@@ -106,7 +106,7 @@ def external_plant_factory(prepared: Prepared) -> Any:
             aircraft = translate.jsbsim_aircraft(prepared.scenario)
             table = identified(aircraft)
             # the parameters the controller's model was made with (translate.model): the aircraft's, unless given
-            made = {**default_params(table, float(setup.vehicle.field.speed)),
+            made = {**default_params(table, float(setup.vehicle.field.speed), model=setup.model.name),
                     **{k: float(v) for k, v in params.items() if isinstance(v, (int, float))}}
             plant: Any = JSBSimPlant(aircraft, LocalFrame(o.lat, o.lon, o.alt), setup.vehicle.position, setup.lam0,
                                      p.rate, setup.model.name, made, air, table=table)

@@ -666,7 +666,7 @@ def model(sc: Scenario, flight: Flight) -> Any:
         from .jsbsim_plant import default_params, identified
 
         table = identified(jsbsim_aircraft(sc))
-        for k, v in default_params(table, float(flight.field.speed)).items():
+        for k, v in default_params(table, float(flight.field.speed), model=veh.model).items():
             scalars.setdefault(k, v)
     with keyed(sc, flight):
         return control.make_model(veh.model, scalars, actuation)

@@ -130,3 +130,17 @@ def test_level_controls_hold_the_model_still():
     u = J.level_controls(m, np.array([50.0, 0.0, 0.3]))
     assert np.allclose(m.local_dynamics(np.array([50.0, 0.0, 0.3]), u), 0.0, atol=1e-12)
     assert u[1] == pytest.approx(853.0 * J.G) and u[0] == pytest.approx(0.0, abs=1e-9)
+
+
+def test_fixed_wing_aero_takes_the_identified_drag_and_lift_and_trims_level():
+    # eq. (7)-(8) at the field's speed: C_D q and C_L q are the sweep's drag and lift there (q with the ISA density
+    # at the sweep's altitude); its level trim is F = 0 with T >= 0.
+    t = J.identified("c172p")
+    p = J.default_params(t, 50.0, model="fixed_wing_aero")
+    q = 0.5 * J.isa_density(t["altitude"]) * 50.0 ** 2
+    assert p["C_D"] * q == pytest.approx(J.trim_drag(t, 50.0)) and p["C_L"] * q == pytest.approx(J.trim_lift(t, 50.0))
+    assert J.isa_density(0.0) == 1.225 and J.isa_density(1000.0) == pytest.approx(1.1117, abs=1e-4)
+    m = control.make_model("fixed_wing_aero", {k: v for k, v in p.items() if k != "loiter_radius"})
+    lam = np.array([50.0, 0.0, 0.0])
+    u = J.level_controls(m, lam)
+    assert np.allclose(m.local_dynamics(lam, u), 0.0, atol=1e-10) and u[0] >= 0 and abs(u[1]) < math.pi / 2
