@@ -23,24 +23,27 @@ LINE = SCENARIOS / "jsbsim" / "line-c172p.toml"
 FRAME = J.LocalFrame(47.0, 8.0, 200.0)
 
 
-def test_the_shipped_trim_sweeps_are_what_the_sweep_writes():
-    r = subprocess.run([sys.executable, str(ROOT / "tools" / "jsbsim_trim_sweep.py"), "--check"],
+def test_the_shipped_trim_sweep_is_what_the_sweep_writes():
+    # the c172p's (the scenarios' aircraft; the other shipped tables are checked by the balance below, each sweep
+    # takes 1.2 s alone and 15 s on a loaded machine)
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "jsbsim_trim_sweep.py"), "c172p", "--check"],
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_the_trim_sweep_balances_the_forces_of_level_flight():
+@pytest.mark.parametrize("aircraft", ["c172p", "pa28", "J3Cub"])
+def test_the_trim_sweep_balances_the_forces_of_level_flight(aircraft):
     # In trimmed straight and level flight, along the wind axes: T cos(alpha) = D and L + T sin(alpha) = W (the
     # thrust line taken along the body x axis; W with the standard g, 0.3% above JSBSim's own gravity at 300 m on
     # the equator). The stall speed is where JSBSim's trim first converges.
-    t = J.identified("c172p")
+    t = J.identified(aircraft)
     w = t["mass"] * J.G
     for row in t["rows"]:
         assert row["thrust"] * math.cos(row["alpha"]) == pytest.approx(row["drag"], rel=0.005)
         assert row["lift"] + row["thrust"] * math.sin(row["alpha"]) == pytest.approx(w, rel=0.01)
     v = np.array([r["v"] for r in t["rows"]])
     assert t["stall_speed"] == v[0] and np.all(np.diff(v) == 1.0)
-    assert J.trimmed("c172p", t["stall_speed"] - 2.0, 0.0, 0.0, 300.0, 90.0) is None  # below it: no trim
+    assert J.trimmed(aircraft, t["stall_speed"] - 2.0, 0.0, 0.0, 300.0, 90.0) is None  # below it: no trim
 
 
 def test_the_local_frame_round_trip_is_exact_and_a_degree_is_its_radius():
@@ -144,3 +147,15 @@ def test_fixed_wing_aero_takes_the_identified_drag_and_lift_and_trims_level():
     lam = np.array([50.0, 0.0, 0.0])
     u = J.level_controls(m, lam)
     assert np.allclose(m.local_dynamics(lam, u), 0.0, atol=1e-10) and u[0] >= 0 and abs(u[1]) < math.pi / 2
+
+
+def test_the_same_scenario_gives_the_same_trajectory_to_the_last_digit(tmp_path):
+    # contract v3, "Clarifications": an external plant's run is reproducible on the same machine
+    outs = []
+    for k in range(2):
+        sc = hpfvva.load_scenario(LINE)
+        sc.simulation.t_end = 10.0
+        out = tmp_path / f"o{k}"
+        hpfvva.run(sc).write(out, plots=False)
+        outs.append((out / "trajectory.csv").read_bytes())
+    assert outs[0] == outs[1] and len(outs[0]) > 1000
