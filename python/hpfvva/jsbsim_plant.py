@@ -132,8 +132,9 @@ def _load(aircraft: str, dt: float | None) -> Any:
 
 def trimmed(aircraft: str, airspeed: float, lat: float, lon: float, alt: float, heading_deg: float,
             dt: float | None = None) -> Any | None:
-    """A JSBSim instance trimmed in straight and level flight at the true airspeed (m/s), or None where JSBSim's
-    trim does not converge (below the stall speed, or beyond the engine)."""
+    """A JSBSim instance trimmed in straight and level flight in still air at the true airspeed (m/s), or None
+    where JSBSim's trim does not converge (below the stall speed, or beyond the engine). (JSBSim's initial
+    conditions and trim reset its atmosphere's wind: the plant switches the wind on after them.)"""
     fdm = _fdm(aircraft, dt)
     fdm["ic/lat-geod-deg"], fdm["ic/long-gc-deg"], fdm["ic/h-sl-ft"] = lat, lon, alt / FT
     fdm["ic/vt-fps"], fdm["ic/psi-true-deg"], fdm["ic/gamma-deg"] = airspeed / FT, heading_deg, 0.0
@@ -279,6 +280,7 @@ class JSBSimPlant:
         if abs(gamma0) > 1e-9:
             raise ValueError("a JSBSim start is JSBSim's trimmed level flight: [vehicle] state gamma must be 0")
         lat, lon, alt = frame.to_geodetic(np.asarray(position, dtype=float))
+        # trimmed in still air; the wind of [wind] is on from the first step (docs/plants.md, "The start")
         self.fdm = trimmed(aircraft, v0, lat, lon, alt, 90.0 - math.degrees(psi0), self.jsb_dt)
         if self.fdm is None:
             raise ValueError(f"JSBSim's {aircraft} does not trim in level flight at {v0:g} m/s "

@@ -159,3 +159,30 @@ def test_the_same_scenario_gives_the_same_trajectory_to_the_last_digit(tmp_path)
         hpfvva.run(sc).write(out, plots=False)
         outs.append((out / "trajectory.csv").read_bytes())
     assert outs[0] == outs[1] and len(outs[0]) > 1000
+
+
+def test_jsbsim_flies_in_the_scenario_s_wind(tmp_path):
+    # [wind] mean is written into JSBSim's atmosphere (NED, ft/s) at every step, and lambda is air-relative. The
+    # start is JSBSim's trim in still air, the wind on from the first step (a step of the mean wind at t = 0: at 45
+    # degrees to a 5 m/s wind the airspeed reads 46.6 at once). P' = G(lambda) + w: the ground velocity is the
+    # air-relative one the plant reports plus the wind.
+    text = LINE.read_text().replace("[simulation]", "[wind]\nmean = [0.0, 5.0, 0.0]\n\n[simulation]")
+    text = text.replace("t_end = 90.0", "t_end = 10.0")
+    path = tmp_path / "w.toml"
+    path.write_text(text)
+    windy = hpfvva.run(hpfvva.load_scenario(path)).runs[0]
+    sc = hpfvva.load_scenario(LINE)
+    sc.simulation.t_end = 10.0
+    calm = hpfvva.run(sc).runs[0]
+    assert np.max(np.abs(np.asarray(windy.position) - np.asarray(calm.position))) > 5.0
+    v = np.asarray(windy.local_state)[:, 0]  # the airspeed, not the ground speed
+    assert v[1] == pytest.approx(46.6, abs=0.3)
+    t, p = np.asarray(windy.t), np.asarray(windy.position)
+    ground = np.gradient(p, t, axis=0)[5:-5]
+    g = np.array([windy.setup.model.global_velocity(x) for x in np.asarray(windy.local_state)])[5:-5]
+    assert np.max(np.abs(ground - g - [0.0, 5.0, 0.0])) < 0.5
+    t = J.identified("c172p")
+    plant = J.JSBSimPlant("c172p", FRAME, np.array([0.0, 0.0, 300.0]), np.array([50.0, 0.0, 0.0]), 50.0,
+                          params={"mass": t["mass"]}, wind=lambda p, s: np.array([0.0, 5.0, 0.0]), table=t)
+    assert plant.fdm["atmosphere/wind-north-fps"] == pytest.approx(5.0 / J.FT)
+    assert plant.fdm["atmosphere/wind-east-fps"] == pytest.approx(0.0, abs=1e-12)
