@@ -25,6 +25,7 @@ climb angle, psi its direction from east counter-clockwise."""
 from __future__ import annotations
 
 import contextlib
+import functools
 import json
 import math
 import os
@@ -173,9 +174,10 @@ def identify(aircraft: str, altitude: float = 300.0, speeds: np.ndarray | None =
             "max_speed": rows[-1]["v"], "rows": rows}
 
 
+@functools.lru_cache(maxsize=16)
 def identified(aircraft: str) -> dict[str, Any]:
     """The shipped trim sweep of a named aircraft (python/hpfvva/data/jsbsim/<name>.json), or a fresh one (an
-    aircraft folder, or a name without a table)."""
+    aircraft folder, or a name without a table), swept once per process. Not to be changed by the caller."""
     res = resources.files("hpfvva") / "data" / "jsbsim" / f"{aircraft}.json"
     if not Path(aircraft).is_dir() and res.is_file():
         return json.loads(res.read_text())

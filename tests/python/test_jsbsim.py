@@ -9,6 +9,7 @@ import json
 import math
 import subprocess
 import sys
+from pathlib import Path
 
 import hpfvva
 import numpy as np
@@ -186,3 +187,26 @@ def test_jsbsim_flies_in_the_scenario_s_wind(tmp_path):
                           params={"mass": t["mass"]}, wind=lambda p, s: np.array([0.0, 5.0, 0.0]), table=t)
     assert plant.fdm["atmosphere/wind-north-fps"] == pytest.approx(5.0 / J.FT)
     assert plant.fdm["atmosphere/wind-east-fps"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_an_aircraft_folder_relative_to_the_scenario_flies(cli, tmp_path):
+    # [plant] aircraft may be a folder holding <folder name>.xml (JSBSim's layout), relative to the scenario file:
+    # it is swept when loaded (no shipped table) and flown. A folder without its xml is one line, exit 2.
+    import shutil
+
+    import jsbsim
+
+    shutil.copytree(Path(jsbsim.get_default_root_dir()) / "aircraft" / "c172p", tmp_path / "planes" / "myplane")
+    (tmp_path / "planes" / "myplane" / "c172p.xml").rename(tmp_path / "planes" / "myplane" / "myplane.xml")
+    text = LINE.read_text().replace('aircraft = "c172p"', 'aircraft = "planes/myplane"').replace(
+        "t_end = 90.0", "t_end = 2.0")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    r = cli("run", str(path), "-o", str(tmp_path / "o"), "--no-plots")
+    assert r.returncode == 0, r.stderr
+    plant = json.loads((tmp_path / "o" / "summary.json").read_text())["plant"]
+    assert plant["type"] == "jsbsim" and plant["aircraft"] == "planes/myplane"
+    (tmp_path / "planes" / "myplane" / "myplane.xml").unlink()
+    r = cli("run", str(path), "-o", str(tmp_path / "o2"))
+    lines = [x for x in r.stderr.splitlines() if x.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and "[plant] aircraft" in lines[0] and "myplane.xml" in lines[0]
