@@ -42,6 +42,7 @@ add_library(hpfvva_core STATIC
   cpp/src/planner/replanner.cpp
   cpp/src/planner/sensing.cpp
   cpp/src/control/models.cpp
+  cpp/src/control/external_model.cpp
   cpp/src/control/reference.cpp
   cpp/src/control/barrier.cpp
   cpp/src/control/vva.cpp

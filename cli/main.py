@@ -448,11 +448,35 @@ def report_cmd(out: Path) -> None:
 
 
 @cli.command("models")
-def models_cmd() -> None:
-    """List every vehicle model with its states, controls and parameters."""
+@click.argument("file", required=False, type=click.Path(path_type=Path))
+def models_cmd(file: Path | None) -> None:
+    """List every vehicle model with its states, controls and parameters; with FILE.py, the models a user wrote in it
+    (contract v3, "Models a user writes")."""
     import hpfvva
     from hpfvva.translate import scenario_params
 
+    if file is not None:
+        from hpfvva import user_models
+
+        try:
+            names = user_models.classes(file)
+            if not names:
+                _fail(f"{file}: defines no model (a class with states, controls, G and F)")
+            for name in names:
+                um = user_models.read(file, name)
+                doc = (type(um.instance).__doc__ or "").strip()
+                click.echo(f"{file}:{name}: {doc.splitlines()[0] if doc else 'a model a user wrote'}")
+                click.echo(f"  states (lambda): {', '.join(um.states)}")
+                click.echo(f"  controls (u):    {', '.join(um.controls)}")
+                if um.params:
+                    shown = []
+                    for k, (d, lo, hi) in um.params.items():
+                        bounds = "" if (lo, hi) == (-float("inf"), float("inf")) else f" in [{lo:g}, {hi:g}]"
+                        shown.append(f"{k} = {d:g}{bounds}")
+                    click.echo("  params:          " + ", ".join(shown))
+        except user_models.ModelFileError as exc:
+            _fail(str(exc))
+        return
     for d in hpfvva.models():
         click.echo(f"{d.name}: {d.description}")
         click.echo(f"  states (lambda): {', '.join(d.states)}")

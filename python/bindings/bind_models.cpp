@@ -1,5 +1,6 @@
 #
 
+#include "hpfvva/control/external_model.hpp"
 #include "hpfvva/control/models.hpp"
 #include "pybind.hpp"
 
@@ -68,6 +69,19 @@ void bind_models(py::module_& m) {
         return std::const_pointer_cast<VehicleModel>(make_model(name, p));
       },
       py::arg("name"), py::arg("params") = std::map<std::string, double>{}, py::arg("actuation") = Eigen::MatrixXd());
+  m.def(
+      "load_external_model",
+      [](const std::string& library, const std::string& prefix, const std::string& name,
+         const std::vector<std::string>& states, const std::vector<std::string>& controls,
+         const std::vector<double>& params, int speed_index, bool rests, double stall_speed, double loiter_radius) {
+        return std::static_pointer_cast<VehicleModel>(std::make_shared<ExternalModel>(
+            library, prefix, name, states, controls, params, speed_index, rests, stall_speed, loiter_radius));
+      },
+      py::arg("library"), py::arg("prefix"), py::arg("name"), py::arg("states"), py::arg("controls"),
+      py::arg("params"), py::arg("speed_index") = -1, py::arg("rests") = true, py::arg("stall_speed") = 0.0,
+      py::arg("loiter_radius") = 0.0,
+      "A model a user wrote (contract v3): G, F and their derivatives from a CasADi-generated shared library "
+      "(hpfvva.user_models builds it).");
 }
 
 }  // namespace hpfvva_py

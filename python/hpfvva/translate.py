@@ -631,6 +631,19 @@ def _close(name: str, known: list[str]) -> str:
 
 def model(sc: Scenario, flight: Flight) -> Any:
     veh = flight.vehicle
+    from . import user_models
+
+    if user_models.is_user_model(veh.model):  # contract v3, "Models a user writes"
+        file, name = user_models.split(veh.model, Path(sc.path).parent if sc.path else None)
+        try:
+            with keyed(sc, flight):
+                return user_models.make(file, name, dict(veh.params))
+        except user_models.ModelFileError as exc:
+            msg = str(exc)
+            if msg.startswith("params."):
+                key, _, why = msg.partition(": ")
+                raise error(sc.path, flight.table, key, why) from None
+            raise error(sc.path, flight.table, "model", msg) from None
     known = [d.name for d in control.list_models()]
     if veh.model not in known:
         raise error(sc.path, flight.table, "model", f"unknown model {veh.model!r}{_close(veh.model, known)}")

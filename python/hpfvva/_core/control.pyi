@@ -8,7 +8,7 @@ import hpfvva._core.planner
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'REST_TURN_GAIN', 'ReferenceField', 'SampledController', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'default_turn_speed', 'list_models', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
+__all__: list[str] = ['AttractorField', 'BARRIER_GAIN_MARGIN', 'BarrierReport', 'ControllerSettings', 'DrydenSettings', 'HarmonicReference', 'IntegratorStats', 'LineField', 'LoiterField', 'ModelDescription', 'OrbitField', 'ParamInfo', 'REST_TURN_GAIN', 'ReferenceField', 'SampledController', 'SimulationEnd', 'SimulationResult', 'SimulationSettings', 'SpiralField', 'Stepper', 'UniformField', 'VehicleModel', 'WindField', 'attractor_rate', 'default_turn_speed', 'list_models', 'load_external_model', 'make_model', 'simulate', 'vva_jacobian', 'vva_rate']
 class ParamInfo:
     @property
     def default(self) -> float:
@@ -730,6 +730,10 @@ def default_turn_speed(model: VehicleModel, k_lambda: typing.SupportsFloat | typ
     """
 def list_models() -> list[ModelDescription]:
     ...
+def load_external_model(library: str, prefix: str, name: str, states: collections.abc.Sequence[str], controls: collections.abc.Sequence[str], params: collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], speed_index: typing.SupportsInt | typing.SupportsIndex = -1, rests: bool = True, stall_speed: typing.SupportsFloat | typing.SupportsIndex = 0.0, loiter_radius: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> VehicleModel:
+    """
+    A model a user wrote (contract v3): G, F and their derivatives from a CasADi-generated shared library (hpfvva.user_models builds it).
+    """
 def make_model(name: str, params: collections.abc.Mapping[str, typing.SupportsFloat | typing.SupportsIndex] = {}, actuation: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, n]"] = ...) -> VehicleModel:
     ...
 def simulate(model: VehicleModel, field: ReferenceField, obstacles: collections.abc.Sequence[hpfvva._core.geometry.Shape], position: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[3, 1]"], local_state: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], control: typing.Annotated[numpy.typing.ArrayLike, numpy.float64, "[m, 1]"], controller: ControllerSettings, simulation: SimulationSettings) -> SimulationResult:

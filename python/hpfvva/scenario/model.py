@@ -502,8 +502,9 @@ class Controller(Table):
 
 
 class Vehicle(Table):
-    model: str = key("`fixed_wing`, `fixed_wing_aero`, `spherical` or `multirotor` (`hpfvva models`); an unknown "
-                     "one is bad input that lists the known ones")
+    model: str = key("`fixed_wing`, `fixed_wing_aero`, `spherical` or `multirotor` (`hpfvva models`), or "
+                     "`\"FILE.py:NAME\"`, a model a user writes with CasADi ([user-models.md](user-models.md)); an "
+                     "unknown one is bad input that lists the known ones")
     position: Vector = key("initial P; for planning, the start (its first `dims` entries); must lie inside the world "
                            "and outside every obstacle", type="3 numbers", core="start")
     state: Names = key("initial lambda by the model's state names (an unknown name is bad input); fixed-wing models "
