@@ -13,6 +13,8 @@ import casadi as ca
 
 
 class Car:
+    """Car-like ground robot: the kinematic bicycle at the rear axle (Rajamani 2006; Kong et al. 2015)."""
+
     states = ["v", "psi"]
     controls = ["a", "delta"]
     params = {"wheelbase": (0.3, 1e-6, float("inf")), "v_min": (0.0, 0.0, float("inf")),

@@ -6,6 +6,8 @@ import casadi as ca
 
 
 class FixedWing:
+    """Point-mass fixed-wing aircraft, eq. (6): the built-in fixed_wing as a model file."""
+
     states = ["v", "gamma", "psi"]
     controls = ["F_T", "F_N", "sigma"]
     # the built-in's parameters and defaults (hpfvva models)

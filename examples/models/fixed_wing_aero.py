@@ -7,6 +7,8 @@ INF = float("inf")
 
 
 class FixedWingAero:
+    """Fixed wing with thrust, angle of attack and bank, eq. (6)-(8): the built-in fixed_wing_aero as a file."""
+
     states = ["v", "gamma", "psi"]
     controls = ["T", "epsilon", "sigma"]
     params = {"mass": (1.0, 1e-300, INF), "g": 9.81, "C_D": 0.02, "C_L": 0.1, "rho": 1.0,

@@ -10,6 +10,8 @@ B = [[1, 0, 0, 1, 0, 0],  # eq. (57): rows v, theta, phi
 
 
 class Spherical:
+    """Spherical vehicle, eq. (56) corrected, with eq. (57)'s actuation: the built-in spherical as a file."""
+
     states = ["v", "theta", "phi"]
     controls = ["u1", "u2", "u3", "u4", "u5", "u6"]
     params = {}
