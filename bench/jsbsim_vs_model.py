@@ -35,6 +35,18 @@ def on_model(sc: hpfvva.Scenario) -> hpfvva.Scenario:
     return sc
 
 
+def ranges(run) -> tuple[str, str, str]:
+    """The largest bank, the load-factor range and the time at a surface limit, as text: JSBSim's own (summary.json
+    `plant`), or the model's commanded sigma and F_N / (m g) (no surfaces: "-")."""
+    plant = run.summary()["plant"]
+    if plant["type"] == "jsbsim":
+        lo, hi = plant["load_factor_range"]
+        return f"{plant['max_bank']:.3f}", f"{lo:.2f}..{hi:.2f}", f"{plant['seconds_at_surface_limit']:.1f}"
+    u = np.asarray(run.control)
+    n = u[:, 1] / (float(run.setup.vehicle.vehicle.params["mass"]) * G)
+    return f"{np.max(np.abs(u[:, 2])):.3f}", f"{n.min():.2f}..{n.max():.2f}", "-"
+
+
 def line_row(run) -> str:
     s = run.summary()
     t, p = np.asarray(run.t), np.asarray(run.position)
@@ -43,16 +55,7 @@ def line_row(run) -> str:
     arrival = s["arrival_time"]
     after = d[t >= arrival] if arrival is not None else d
     plant = s["plant"]
-    if plant["type"] == "jsbsim":
-        bank = f"{plant['max_bank']:.3f}"
-        load = "{:.2f}..{:.2f}".format(*plant["load_factor_range"])
-        limit = f"{plant['seconds_at_surface_limit']:.1f}"
-    else:
-        u = np.asarray(run.control)
-        bank = f"{np.max(np.abs(u[:, 2])):.3f}"
-        n = u[:, 1] / (float(run.setup.vehicle.vehicle.params["mass"]) * G)
-        load = f"{n.min():.2f}..{n.max():.2f}"
-        limit = "-"
+    bank, load, limit = ranges(run)
     arr = f"{arrival:.2f}" if arrival is not None else "never"
     return (f"| {plant['type']} | {s['status']} | {arr} | {np.mean(d[t >= t[-1] / 2]):.3f} | {after.max():.2f} | "
             f"{bank} | {load} | {plant['seconds_at_bound']:.1f} | {limit} |")
@@ -84,16 +87,9 @@ def main() -> None:
     for make in (lambda: hpfvva.load_scenario(BERLIN), lambda: on_model(hpfvva.load_scenario(BERLIN))):
         run = hpfvva.run(make()).runs[0]
         s = run.summary()
-        plant = s["plant"]
-        if plant["type"] == "jsbsim":
-            bank, load = plant["max_bank"], plant["load_factor_range"]
-            limit = f"{plant['seconds_at_surface_limit']:.1f}"
-        else:
-            u = np.asarray(run.control)
-            n = u[:, 1] / (float(run.setup.vehicle.vehicle.params["mass"]) * G)
-            bank, load, limit = float(np.max(np.abs(u[:, 2]))), [float(n.min()), float(n.max())], "-"
-        print(f"| {plant['type']} | {s['status']} | {s['loiter_distance']:.1f} | {s['min_clearance']:.1f} | "
-              f"{bank:.3f} | {load[0]:.2f}..{load[1]:.2f} | {plant['seconds_at_bound']:.1f} | {limit} |")
+        bank, load, limit = ranges(run)
+        print(f"| {s['plant']['type']} | {s['status']} | {s['loiter_distance']:.1f} | {s['min_clearance']:.1f} | "
+              f"{bank} | {load} | {s['plant']['seconds_at_bound']:.1f} | {limit} |")
     print(f"\n(identified c172p: v_min = {default_params(identified('c172p'), 50.0)['v_min']:g} m/s, "
           f"loiter radius at 35 m/s {default_params(identified('c172p'), 35.0)['loiter_radius']:.0f} m; "
           f"{math.degrees(0.6):.0f} degree bank bound)")
