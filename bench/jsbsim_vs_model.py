@@ -76,10 +76,9 @@ def main() -> None:
         res = hpfvva.run(make())
         a, b = res.runs
         sa = a.summary()
-        bank = sa["plant"].get("max_bank", float(np.max(np.abs(np.asarray(a.control)[:, 2]))))
         sep = res.summary()["min_separation"]
         print(f"| {sa['plant']['type']} | {a.status} | {sa['loiter_distance']:.1f} | {b.status} | {sep:.1f} | "
-              f"{bank:.3f} |")
+              f"{ranges(a)[0]} |")
     print("\nStreet map (Berlin_1_256 at 10 m a cell, J3Cub at 25 m/s), 150 s:")
     print("| plant | status | loiter distance (m) | least clearance (m) | max bank (rad) | load factor | "
           "s at a bound of u | s at a surface limit |")
