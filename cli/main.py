@@ -9,14 +9,25 @@ from pathlib import Path
 import click
 
 
+def _env_rank() -> int:
+    """This process's rank under mpiexec, from the launcher's environment (0 without mpiexec)."""
+    for name in ("OMPI_COMM_WORLD_RANK", "PMI_RANK", "PMIX_RANK"):
+        value = os.environ.get(name)
+        if value and value.isdigit():
+            return int(value)
+    return 0
+
+
 def _fail(message: str, code: int = 2) -> None:
-    click.echo(f"hpfvva: {message}", err=True)
+    if _env_rank() == 0:  # under mpiexec every rank fails alike: the line is printed once
+        click.echo(f"hpfvva: {message}", err=True)
     sys.exit(code)
 
 
-def _interruptible(work, out_of):
+def _interruptible(work, out_of, stop=None):
     """Run work() on a worker thread (the core releases the GIL), so that Ctrl-C is answered within a second:
-    one line, exit 1, and no output folder swapped in (out_of() names the folder being written, if any)."""
+    one line, exit 1, and no output folder swapped in (out_of() names the folder being written, if any). stop():
+    ends what work() started elsewhere (a batch's children) and returns the line to print instead."""
     import threading
 
     box: dict = {}
@@ -45,7 +56,8 @@ def _interruptible(work, out_of):
         from hpfvva.outputs import cancel
 
         cancel(out_of())
-        click.echo("hpfvva: interrupted; no output was written", err=True)
+        line = stop() if stop is not None else "no output was written"
+        click.echo(f"hpfvva: interrupted; {line}", err=True)
         sys.stderr.flush()
         os._exit(1)
     if "error" in box:
@@ -94,10 +106,14 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **w
     where: dict = {}
     rank = _mpi_rank()
 
-    def work():
+    def checked():
         sc = hpfvva.load_scenario(scenario)
         target = where["out"] = _out_dir(out, sc.title)
         check_target(target)  # a -o that cannot be a folder is refused before anything is solved (on every rank)
+        return sc, target
+
+    def work():
+        sc, target = checked() if _mpi_size() <= 1 else _agreed(checked)
         result = solve(sc)
         if rank == 0:
             result.write(target, plots=not no_plots, **write_options)
@@ -113,6 +129,34 @@ def _solve_and_write(scenario: Path, solve, out: str | None, no_plots: bool, **w
         _fail(f"{scenario}: out of memory", 1)
     except RuntimeError as exc:
         _fail(f"{scenario}: solver failure: {exc}", 1)
+
+
+def _agreed(checked):
+    """Under mpiexec: every rank runs checked() and the scenario's checks (its memory among them: a node may have
+    less), then all agree before the collective solve. When any rank refused, every rank raises the lowest such
+    rank's refusal (a rank that refused alone would leave the others waiting in the solve for good)."""
+    import hpfvva
+    from hpfvva import _core, translate
+    from hpfvva.errors import OutputError
+
+    got, mine = None, None
+    try:
+        got = checked()
+        translate.check(got[0])
+    except hpfvva.ScenarioError as exc:
+        mine = f"2{exc}"
+    except OutputError as exc:
+        mine = f"{2 if exc.bad_input else 1}{exc}"
+    except MemoryError:
+        mine = "1out of memory"
+    rank, size = hpfvva.mpi_world()
+    first, message = _core.planner.mpi_first_refusal(mine is not None, mine or "")
+    if first < 0:
+        return got
+    code, text = int(message[0]), message[1:]
+    if first != rank:
+        text = f"rank {first} of {size} refused: {text}"
+    raise OutputError(text, bad_input=code == 2)
 
 
 def _warn(summary: dict) -> None:
@@ -157,6 +201,40 @@ def _dask_address(address: str) -> None:
               "http:// is the dashboard, not the scheduler)")
 
 
+DASK_DEADLINE = 15.0  # seconds for a scheduler to answer --dask (its own connect timeout is 10 s)
+
+
+def _dask_client(Client, address: str):
+    """A Client of the scheduler at ADDRESS, or an OutputError (exit 2) in one line: nothing listening, or a service
+    that is not a Dask scheduler (it may never answer the handshake, or answer bytes Dask reads as an absurd frame
+    length), within DASK_DEADLINE seconds."""
+    import threading
+
+    from hpfvva.errors import OutputError
+
+    box: dict = {}
+
+    def connect():
+        try:
+            box["client"] = Client(address, timeout="10s")
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller
+            box["error"] = exc
+
+    t = threading.Thread(target=connect, daemon=True, name="hpfvva-dask-connect")
+    t.start()
+    t.join(DASK_DEADLINE)
+    if t.is_alive():
+        raise OutputError(f"--dask {address}: no Dask scheduler answered there within {DASK_DEADLINE:g} s (is it "
+                          "a Dask scheduler's port? http:// is its dashboard)", bad_input=True)
+    exc = box.get("error")
+    if exc is not None:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        if isinstance(exc, MemoryError) or "EiB" in why or "PiB" in why:
+            why = "what it sent is not Dask's protocol"
+        raise OutputError(f"--dask {address}: cannot reach a Dask scheduler there: {why}", bad_input=True)
+    return box["client"]
+
+
 def _out_dir(out: str | None, name: str) -> Path:
     if out is not None and not out.strip():
         _fail("-o/--out: an empty folder name (leave -o out for results/<name>/)")
@@ -167,15 +245,22 @@ class _OneLineErrors(click.Group):
     """Usage errors (an unknown option, a bad choice) as one line, exit 2, like every other bad input."""
 
     def main(self, *args, **kwargs):
+        import warnings
+
         kwargs.pop("standalone_mode", None)
         try:
-            return super().main(*args, standalone_mode=False, **kwargs)
+            # numpy's floating-point RuntimeWarnings (an overflow while absurd input is checked) are never the
+            # command's message: the checks answer such input with their one line, and outputs are checked finite.
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                return super().main(*args, standalone_mode=False, **kwargs)
         except click.UsageError as exc:
             if type(exc).__name__ == "NoArgsIsHelpError":  # bare `hpfvva`: the help, as click prints it
                 click.echo(exc.format_message())
                 sys.exit(2)
             cmd = exc.ctx.command_path if exc.ctx is not None else "hpfvva"
-            click.echo(f"{cmd}: {exc.format_message()} (see '{cmd} --help')", err=True)
+            if _env_rank() == 0:
+                click.echo(f"{cmd}: {exc.format_message()} (see '{cmd} --help')", err=True)
             sys.exit(2)
         except click.ClickException as exc:
             click.echo(f"hpfvva: {exc.format_message()}", err=True)
@@ -288,12 +373,7 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
                 from distributed import Client
             except ImportError:
                 _fail("--dask needs Dask: pip install 'hpfvva[dask]'")
-            try:
-                client = Client(dask_address, timeout="10s")
-            except (OSError, TimeoutError, ValueError, TypeError) as exc:
-                why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-                raise OutputError(f"--dask {dask_address}: cannot reach the scheduler: {why}", bad_input=True) \
-                    from None
+            client = _dask_client(Client, dask_address)
         df = sweep(sc, values, range(seeds) if seeds else None, jobs=jobs, client=client,
                    progress=not no_progress)
         write_sweep(df, target, plots=not no_plots)
@@ -321,14 +401,17 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
 @click.option("--tolerance", type=float, default=None,
               help="Simplify the route to within this distance of it (default: the grid spacing; 0 keeps every point).")
 @click.option("--vehicle", default=None, help="The vehicle to export (required with several).")
-def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None) -> None:
+@click.option("--allow-failed", is_flag=True,
+              help="Export a route that did not reach its goal (refused by default: exit 1).")
+def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
+               allow_failed: bool) -> None:
     """Export the route of a plan or run folder OUT as a mission: waypoints simplified within the tolerance, no
     segment between them entering an obstacle (checked on the planner's grid), in geodetic coordinates from
     [world] origin."""
     from hpfvva.export import ExportError, export
 
     try:
-        done = export(out, fmt, file, tolerance, vehicle)
+        done = export(out, fmt, file, tolerance, vehicle, allow_failed)
     except ExportError as exc:
         _fail(str(exc), 2 if exc.bad_input else 1)
     who = f" ({done['vehicle']})" if done["vehicle"] else ""
@@ -444,7 +527,17 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
                     rows[futures[fut]] = fut.result()
                     bar.update(1)
 
-    _interruptible(work, lambda: None)
+    def stop() -> str:
+        from hpfvva.outputs.folder import remove_stale
+
+        done = len(rows)  # before the stop: the stopped children's rows are not finished ones
+        batch.CHILDREN.stop()  # every child killed and waited for: none writes after the line below
+        for name in names:
+            remove_stale(root / name)
+        return (f"{done} of {len(files)} scenarios had finished (their folders are in {root}); the others were "
+                "stopped and wrote nothing, and no batch table was written")
+
+    _interruptible(work, lambda: None, stop)
     ordered = [rows[str(p)] for p in files]
     for r, name in zip(ordered, names, strict=True):
         r["folder"] = name

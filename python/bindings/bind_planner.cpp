@@ -417,6 +417,19 @@ void bind_plan_functions(py::module_& m) {
       },
       "(rank, size) of MPI_COMM_WORLD, starting MPI in this thread if it is not running: under mpiexec -n N the "
       "multigrid solves are split over the N ranks.");
+  m.def(
+      "mpi_first_refusal",
+      [](bool refused, const std::string& message) {
+        MpiRefusal r;
+        {
+          py::gil_scoped_release release;
+          r = mpi_first_refusal(refused, message);
+        }
+        return py::make_tuple(r.rank, r.message);
+      },
+      py::arg("refused"), py::arg("message") = "",
+      "Collective over MPI_COMM_WORLD (every rank calls it, before a collective solve): (rank, message) of the lowest "
+      "rank that refused, or (-1, '') when none did.");
 
   m.def(
       "assemble_laplacian",

@@ -3,6 +3,7 @@ one table of outcomes."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import time
 import traceback
@@ -10,6 +11,9 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ScenarioError
+from .lifetime import PARENT_ENV, Children, die_with_parent
+
+CHILDREN = Children()  # the batch's running children: the CLI stops them all on an interrupt
 
 COLUMNS = ["scenario", "name", "folder", "command", "status", "final_distance", "min_clearance", "max_abs_control",
            "flat_cells", "seconds", "expect", "failures"]
@@ -109,27 +113,37 @@ def run_child(path: str, out: str, plots: bool, timeout: float | None, view: boo
 
     t0 = time.perf_counter()
     row = _empty_row(path)
+    proc = CHILDREN.start([sys.executable, "-m", "hpfvva.batch", path, out, "1" if plots else "0",
+                           "1" if view else "0", "1" if audit else "0"],
+                          stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, stdin=subprocess.DEVNULL)
+    if proc is None:  # the batch was interrupted before this one started
+        row.update(status="failed", expect="NOT met", failures=["not started: the batch was interrupted"])
+        return row
     try:
-        res = subprocess.run([sys.executable, "-m", "hpfvva.batch", path, out, "1" if plots else "0",
-                              "1" if view else "0", "1" if audit else "0"],
-                             capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL)
+        stdout, stderr = proc.communicate(timeout=timeout)
     except subprocess.TimeoutExpired:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
         row.update(status="failed", expect="NOT met", failures=[f"exceeded the time limit of {timeout:g} s"])
     else:
-        lines = res.stdout.strip().splitlines()
-        if res.returncode == 0 and lines:
+        lines = stdout.strip().splitlines()
+        if proc.returncode == 0 and lines:
+            CHILDREN.done(proc)
             return json.loads(lines[-1])
-        if res.returncode < 0:
+        if proc.returncode < 0:
             try:
-                why = f"killed by signal {signal.Signals(-res.returncode).name}"
+                why = f"killed by signal {signal.Signals(-proc.returncode).name}"
             except ValueError:
-                why = f"killed by signal {-res.returncode}"
-            if res.returncode == -signal.SIGKILL:
+                why = f"killed by signal {-proc.returncode}"
+            if proc.returncode == -signal.SIGKILL:
                 why += " (out of memory, or killed from outside)"
         else:
-            tail = (res.stderr.strip().splitlines() or ["no output"])[-1]
-            why = f"exited with status {res.returncode}: {tail}"
+            tail = (stderr.strip().splitlines() or ["no output"])[-1]
+            why = f"exited with status {proc.returncode}: {tail}"
         row.update(status="failed", expect="NOT met", failures=[why])
+    finally:
+        CHILDREN.done(proc)
     row["seconds"] = time.perf_counter() - t0
     return row
 
@@ -174,5 +188,7 @@ if __name__ == "__main__":  # the child of run_child: python -m hpfvva.batch PAT
     import json
     import sys
 
+    parent = os.environ.get(PARENT_ENV)
+    die_with_parent(int(parent) if parent and parent.isdigit() else None)  # no child outlives its batch
     plots, view, audit = (sys.argv[i] == "1" for i in (3, 4, 5))
     print(json.dumps(run_one(sys.argv[1], sys.argv[2], plots, view, audit), default=str))

@@ -355,9 +355,31 @@ def default_file(out: Path, fmt: str, vehicle: str | None, multi: bool) -> Path:
     return Path(out) / f"{stem}{'-' + vehicle if multi and vehicle else ''}.{EXTENSIONS[fmt]}"
 
 
+REACHED = ("reached", "converged")  # a plan's and a run's status that reached the goal
+
+
+def route_status(out: Path, route: Route) -> tuple[str | None, float | None]:
+    """(status, final distance) of the exported vehicle's plan or run, from OUT/summary.json (None where the
+    folder has no summary)."""
+    try:
+        s = json.loads((Path(out) / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None, None
+    if not isinstance(s, dict):
+        return None, None
+    per = s.get("vehicles")
+    if route.vehicle is not None and isinstance(per, dict) and isinstance(per.get(route.vehicle), dict):
+        s = per[route.vehicle]
+    status, dist = s.get("status"), s.get("final_distance")
+    return (status if isinstance(status, str) else None,
+            float(dist) if isinstance(dist, (int, float)) and not isinstance(dist, bool) else None)
+
+
 def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | None = None,
-           vehicle: str | None = None) -> dict[str, Any]:
-    """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance)."""
+           vehicle: str | None = None, allow_failed: bool = False) -> dict[str, Any]:
+    """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance).
+    A route that did not reach its goal (a plan not `reached`, a run not `converged`; a run on a field with no
+    goal, a line or an orbit, may also end `timeout`) is refused, exit 1, unless allow_failed."""
     from .outputs.files import atomic_write_bytes
 
     if fmt not in FORMATS:
@@ -369,6 +391,13 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
         raise ExportError(f"{Path(out) / 'scenario.json'}: [world] origin: missing required key ({fmt} export "
                           "needs the geodetic position of the world point (0, 0, 0): origin = { lat = .., lon = .., "
                           "alt = .. })")
+    status, dist = route_status(Path(out), route)
+    ended_well = status in REACHED or (status == "timeout" and route.goal is None)
+    if not allow_failed and not ended_well:
+        what = f"status {status}" if status else "no status: summary.json is missing or unreadable"
+        far = f", {dist:.4g} from its goal at the end" if dist is not None and route.goal is not None else ""
+        raise ExportError(f"{out}: the {route.source} did not reach its goal ({what}{far}): its route is no mission "
+                          "(--allow-failed exports it anyway)", bad_input=False)
     pts, tol = waypoints(route, tolerance)
     text = render(fmt, route, pts, Path(out).name)
     target = Path(file) if file is not None else default_file(Path(out), fmt, route.vehicle, route.fleet > 1)

@@ -107,6 +107,25 @@ def set_seed(sc: Scenario, seed: int) -> None:
         sc.wind.seed = int(seed)
 
 
+MAX_VALUES = 1_000_000  # of one --vary key (a:b:n)
+# What one run of a sweep holds until the sweep ends: its task, its row, its record and its share of the DataFrame
+# and of sweep.csv: 4.5 KB measured (tracemalloc, tests/python/test_reliability3.py keeps it below this).
+RUN_BYTES = 8192
+
+
+def check_run_count(sc: Scenario, vary: Mapping[str, Sequence[Any]], seeds: Any) -> int:
+    """The number of runs a sweep would fly; a ScenarioError, before anything is built, when their table would not
+    fit in memory (translate.memory_limit)."""
+    n = math.prod(len(v) for v in vary.values()) * (len(seeds) if seeds is not None else 1)
+    limit = translate.memory_limit()
+    if n * RUN_BYTES > limit:
+        what = " x ".join([f"{len(v)} ({k})" for k, v in vary.items()] + ([f"{len(seeds)} seeds"] if seeds else []))
+        raise ScenarioError(f"{sc.path}: a sweep of {what} = {n:,} runs: its table would need about "
+                            f"{n * RUN_BYTES / 2**30:.3g} GiB, more than the {limit / 2**30:.3g} GiB available",
+                            sc.path, "", "")
+    return n
+
+
 def parse_values(text: str) -> list[Any]:
     """`a:b:n` (n values from a to b, as numpy.linspace) or a comma list of numbers, true/false or words."""
     m = re.fullmatch(r"\s*([^:,]+):([^:,]+):(\d+)\s*", text)
@@ -114,6 +133,8 @@ def parse_values(text: str) -> list[Any]:
         a, b, n = float(m.group(1)), float(m.group(2)), int(m.group(3))
         if n < 1:
             raise ValueError("a:b:n needs n >= 1")
+        if n > MAX_VALUES:
+            raise ValueError(f"a:b:n with n = {n}: at most {MAX_VALUES:,} values")
         return [float(v) for v in np.linspace(a, b, n)]
     out: list[Any] = []
     for item in text.split(","):
@@ -204,6 +225,9 @@ def _local_task(task: tuple) -> dict[str, Any]:
 
 def _init_worker(blob: bytes) -> None:
     global _WORKER_BLOB
+    from .lifetime import worker_init
+
+    worker_init()  # killed with the sweep (Ctrl-C, kill -9), never left asleep holding the terminal
     _WORKER_BLOB = blob
 
 
@@ -297,6 +321,9 @@ def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, s
     import pandas as pd
 
     vary = dict(vary or {})
+    if seeds is not None and not hasattr(seeds, "__len__"):
+        seeds = list(seeds)
+    check_run_count(scenario, vary, seeds)
     seed_list = [int(s) for s in seeds] if seeds is not None else None
     for key, values in vary.items():
         if not len(values):

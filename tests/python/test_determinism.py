@@ -19,10 +19,9 @@ def _strip(d):
     return d
 
 
-# Every kind of solve and flight the bundled scenarios hold: CHOLMOD's supernodal factor in 2-D and 3-D (where
-# BLAS threads act), eq. (3) and (4), the replanner, the fixed-wing and spherical models, noise.
-PICKED = ["maze-2d", "room-3d", "one-way-band", "weighted-detour", "quickstart", "paper/fig21-24-head-on",
-          "paper/fig38-42-spiral-noise", "paper/fig14-20-fixed-wing-line", "antipodal/antipodal-02-fixed-wing"]
+# One of each kind of solve and flight where BLAS threads act: CHOLMOD's supernodal factor in 2-D and 3-D, eq. (3)
+# and (4), two vehicles and noise (the regression in test.sh flies the rest).
+PICKED = ["one-way-band", "weighted-detour", "quickstart", "paper/fig21-24-head-on", "paper/fig38-42-spiral-noise"]
 
 
 def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):

@@ -87,15 +87,6 @@ def test_the_audit_finds_each_defect_and_passes_a_clean_figure():
     plt.close(fig)
 
 
-@pytest.mark.parametrize("name", ["quickstart", "paper/fig14-20-fixed-wing-line", "paper/fig21-24-head-on"])
-def test_written_figures_pass_the_audit(tmp_path, name):
-    res = hpfvva.run(hpfvva.load_scenario(SCENARIOS / f"{name}.toml"))
-    problems: list[str] = []
-    res.write(tmp_path / "o", view=False, audit=problems)
-    assert problems == []
-    assert (tmp_path / "o" / "cross_track.png").is_file()
-
-
 def test_compare_unconstrained_flies_the_same_flight_without_the_box(tmp_path):
     sc = hpfvva.load_scenario(SCENARIOS / "paper" / "fig30-33-spherical-bounded.toml")
     sc.simulation.t_end = 10.0

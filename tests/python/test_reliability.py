@@ -126,14 +126,17 @@ def test_directional_sigmas_name_their_key(cli, tmp_path):
 
 
 def test_integrator_messages_never_reach_stderr_raw(cli, tmp_path):
-    # K_u = 1e200: CVODE's corrector fails at t = 0 (the build before this printed "[CVODE ERROR] ..." raw)
-    p = edited(tmp_path, FAST, {"controller.k_u": 1e200, "simulation.t_end": 5.0})
+    # K_u = K_lambda = 1e6, the largest accepted: on the quick start CVODE's error test fails at t = 1.24 (the build
+    # before the error handler printed "[CVODE ERROR] ..." raw)
+    quick = ROOT / "python" / "hpfvva" / "data" / "quickstart.toml"
+    p = edited(tmp_path, quick, {"controller.k_u": 1e6, "controller.k_lambda": 1e6,
+                                 "expect": None})
     out = tmp_path / "o"
-    res = cli("run", str(p), "-o", str(out), "--no-plots")
+    res = cli("run", str(p), "-o", str(out), "--no-plots", "--no-view")
     assert res.returncode == 0, res.stderr
     assert "[CVODE" not in res.stderr and "[ARKODE" not in res.stderr, res.stderr
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed" and "corrector convergence test failed" in summary["message"]
+    assert summary["status"] == "failed" and "error test failed" in summary["message"]
 
 
 def test_out_that_cannot_be_a_folder(cli, tmp_path):

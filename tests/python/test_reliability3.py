@@ -148,3 +148,160 @@ def test_export_into_a_path_below_a_file_blames_the_file(cli, tmp_path):
 def test_a_noise_seed_outside_64_bits_is_refused_not_reduced(cli, tmp_path, seed):
     noisy = ROOT / "scenarios" / "paper" / "fig38-42-spiral-noise.toml"
     bad(cli, tmp_path, edited(tmp_path, noisy, {"simulation.noise.seed": seed}), "[simulation.noise] seed")
+
+
+DRIFT = ROOT / "scenarios" / "wind" / "two-routes-drift.toml"
+
+
+@pytest.mark.parametrize("change", [{"field.drift_gain": 1e308}, {"wind.file": None, "wind.mean": [1e300, 0.0, 0.0]}])
+def test_a_drift_whose_conductances_leave_the_doubles_is_refused_with_its_numbers(cli, tmp_path, change):
+    # sigma = exp(drift_gain w d / speed): at gain x |w| / speed > 345 an edge's conductance underflows, and the
+    # factorization used to fail as "conductivity changes the sparsity pattern" with a traceback
+    shutil.copy(DRIFT.parent / "two-routes-wind.npz", tmp_path)
+    line, _ = bad(cli, tmp_path, edited(tmp_path, DRIFT, change), "[field] drift_gain", "exceeds 345", command="plan")
+
+
+@pytest.mark.parametrize("key", ["controller.k_u", "controller.k_lambda"])
+def test_an_attractor_gain_beyond_1e6_is_refused(cli, tmp_path, key):
+    bad(cli, tmp_path, edited(tmp_path, FAST, {key: 1e12}), f"[controller] {key.split('.')[1]}", "1e+06]")
+
+
+def _mpiexec(*args, env=None):
+    import os
+    import subprocess
+
+    from test_multigrid import MPI_ENV
+
+    return subprocess.run(["mpiexec", *args], capture_output=True, text=True, timeout=300,
+                          env=dict(os.environ, **MPI_ENV, **(env or {})))
+
+
+def test_one_mpi_rank_refusing_makes_every_rank_exit_with_its_line(tmp_path):
+    # rank 1 alone has too little memory (as a smaller node of a cluster would): before the collective check the
+    # other rank entered the multigrid solve and waited for it for good
+    from conftest import SCENARIOS, hpfvva_exe
+
+    path = tmp_path / "room.toml"
+    path.write_text((SCENARIOS / "room-3d.toml").read_text() + '\n[solver]\nmethod = "multigrid"\n')
+    cmd = [hpfvva_exe(), "plan", str(path), "-o", str(tmp_path / "o"), "--no-plots", "--no-view"]
+    r = _mpiexec("--quiet", "-n", "1", *cmd, ":", "-n", "1", "-x", "HPFVVA_MEMORY_LIMIT=1000", *cmd)
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1, r.stderr
+    assert lines[0].startswith("hpfvva: rank 1 of 2 refused: ") and "[world] resolution" in lines[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_a_usage_error_under_mpiexec_is_printed_once(tmp_path):
+    from conftest import hpfvva_exe
+
+    r = _mpiexec("--quiet", "-n", "2", hpfvva_exe(), "plan", str(tmp_path / "missing.toml"))
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+    r = _mpiexec("--quiet", "-n", "2", hpfvva_exe(), "plan", "--no-such-option")
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+def test_an_out_that_is_a_symbolic_link_is_followed(cli, tmp_path):
+    target = tmp_path / "real"
+    link = tmp_path / "link"
+    link.symlink_to(target)  # dangling at first: the run makes the folder it names
+    for _ in range(2):  # a new folder, then a folder replaced in place
+        r = cli("plan", str(MAZE), "-o", str(link), "--no-plots", "--no-view")
+        assert r.returncode == 0, r.stderr
+        assert link.is_symlink() and (target / "summary.json").is_file()
+        assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "real"]  # no .link.tmp-* left beside it
+
+
+def test_a_sweep_whose_table_would_not_fit_is_refused_before_it_starts(cli, tmp_path):
+    import time
+
+    t0 = time.perf_counter()
+    r = cli("sweep", str(FAST), "--vary", "controller.k_u=1:2:1000", "--vary", "controller.k_lambda=1:2:1000",
+            "--seeds", "100", "-o", str(tmp_path / "s"), env={"HPFVVA_MEMORY_LIMIT": str(2**30)})
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "100,000,000 runs" in lines[0] and "GiB" in lines[0], r.stderr
+    assert time.perf_counter() - t0 < 30 and not (tmp_path / "s").exists()
+    r = cli("sweep", str(FAST), "--vary", "controller.k_u=1:2:100000000", "-o", str(tmp_path / "s"))
+    assert r.returncode == 2 and "at most 1,000,000 values" in r.stderr, r.stderr
+
+
+def test_a_sweep_run_holds_less_than_the_bytes_its_count_check_assumes():
+    import tracemalloc
+
+    from hpfvva.sweeps import RUN_BYTES
+
+    sc = hpfvva.load_scenario(FAST)
+    sc.simulation.t_end = 0.5
+    peaks = {}
+    tracemalloc.start()
+    try:
+        for n in (5, 20, 120):  # the first warms every cache a sweep fills once
+            tracemalloc.reset_peak()
+            base, _ = tracemalloc.get_traced_memory()
+            df = hpfvva.sweep(sc, {"controller.k_u": [1.0 + i / n for i in range(n)]}, jobs=1, progress=False)
+            peaks[n] = tracemalloc.get_traced_memory()[1] - base
+            assert len(df) == n
+            del df
+    finally:
+        tracemalloc.stop()
+    per_run = (peaks[120] - peaks[20]) / 100
+    assert 0 < per_run < RUN_BYTES, per_run
+
+
+def test_a_dask_address_where_something_else_listens_is_one_line_in_time(cli, tmp_path):
+    # a TCP service that accepts and never speaks Dask's protocol (it sends an HTTP greeting and then nothing)
+    import socket
+    import threading
+    import time
+
+    server = socket.socket()
+    server.bind(("127.0.0.1", 0))
+    server.listen(8)
+    conns = []
+
+    def serve():
+        while True:
+            try:
+                c, _ = server.accept()
+            except OSError:
+                return
+            c.sendall(b"HTTP/1.1 200 OK\r\nContent-Length: 99999\r\n\r\n")
+            conns.append(c)
+
+    threading.Thread(target=serve, daemon=True).start()
+    t0 = time.perf_counter()
+    r = cli("sweep", str(FAST), "--vary", "controller.k_u=1,2", "--dask", f"tcp://127.0.0.1:{server.getsockname()[1]}",
+            "-o", str(tmp_path / "s"))
+    took = time.perf_counter() - t0
+    server.close()
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1 and "Dask scheduler" in lines[0], r.stderr
+    assert took < 60 and not (tmp_path / "s").exists()
+
+
+def test_movingai_rows_beyond_the_height_and_an_overflowing_cell_size_are_refused(cli, tmp_path):
+    src = ROOT / "scenarios" / "sensing" / "maze-explore.toml"
+    text = src.read_text()
+    m = (ROOT / "scenarios" / "maps" / "maze-32-32-2.map").read_text()
+    (tmp_path / "maps").mkdir()
+    (tmp_path / "maps" / "maze-32-32-2.map").write_text(m.rstrip("\n") + "\n" + m.splitlines()[-1] + "\n")
+    (tmp_path / "sensing").mkdir()
+    p = tmp_path / "sensing" / "s.toml"
+    p.write_text(text)
+    bad(cli, tmp_path, p, "[world.obstacles.0] file", "more map rows than the header's height 32")
+    (tmp_path / "maps" / "maze-32-32-2.map").write_text(m)
+    q = edited(tmp_path / "sensing", p, {"world.obstacles.0.resolution_map": 1e308}, "q.toml")
+    bad(cli, tmp_path, q, "resolution_map", "larger than any number")
+
+
+def test_export_of_a_run_that_did_not_reach_its_goal_is_refused_unless_allowed(cli, tmp_path):
+    out = tmp_path / "o"
+    p = edited(tmp_path, FAST, {"simulation.t_end": 0.5, "expect": None})
+    assert cli("run", str(p), "-o", str(out), "--no-plots", "--no-view").returncode == 0
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "timeout"
+    r = cli("export", str(out), "--format", "csv", "-o", str(tmp_path / "w.csv"))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 1 and len(lines) == 1 and "did not reach its goal (status timeout" in lines[0], r.stderr
+    assert f"{s['final_distance']:.4g} from its goal" in lines[0] and not (tmp_path / "w.csv").exists()
+    r = cli("export", str(out), "--format", "csv", "-o", str(tmp_path / "w.csv"), "--allow-failed")
+    assert r.returncode == 0 and (tmp_path / "w.csv").is_file(), r.stderr

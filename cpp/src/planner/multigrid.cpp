@@ -72,6 +72,21 @@ MpiWorld mpi_world() {
   return w;
 }
 
+MpiRefusal mpi_first_refusal(bool refused, const std::string& message) {
+  const MpiWorld w = mpi_world();
+  MpiRefusal out;
+  int mine = refused ? w.rank : w.size, first = w.size;
+  check_mpi(MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD), "MPI_Allreduce");
+  if (first == w.size) return out;
+  int length = w.rank == first ? static_cast<int>(message.size()) : 0;
+  check_mpi(MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD), "MPI_Bcast");
+  std::string text = w.rank == first ? message : std::string(static_cast<std::size_t>(length), '\0');
+  if (length > 0) check_mpi(MPI_Bcast(text.data(), length, MPI_CHAR, first, MPI_COMM_WORLD), "MPI_Bcast");
+  out.rank = first;
+  out.message = std::move(text);
+  return out;
+}
+
 struct MultigridSolver::Impl {
   Grid g;
   double tolerance;

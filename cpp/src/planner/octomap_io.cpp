@@ -1,7 +1,6 @@
 #include "hpfvva/planner/octomap_io.hpp"
 
 #include <octomap/OcTree.h>
-#include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
@@ -12,16 +11,20 @@
 
 namespace hpfvva {
 namespace {
-// OctoMap reports read errors on the standard error stream (std::cerr and fprintf): file descriptor 2 is sent to a
-// temporary file for the duration of a read, so that they reach the caller inside the exception, not the terminal.
+// OctoMap reports read errors through the C stream `stderr` (OCTOMAP_ERROR: fprintf) and through std::cerr
+// (OCTOMAP_ERROR_STR). For the duration of a read both are pointed at a buffer of this object, so that they reach
+// the caller inside the exception. File descriptor 2 itself is never touched: Python's own messages (the one line
+// of an interrupt, faulthandler's stack dump on SIGUSR1) still reach the terminal and never the map's errors.
 class CaptureStderr {
  public:
   CaptureStderr() {
     std::fflush(stderr);
-    std::cerr.flush();
     file_ = std::tmpfile();
-    saved_ = file_ ? ::dup(2) : -1;
-    if (saved_ >= 0) ::dup2(::fileno(file_), 2);
+    if (file_) {
+      saved_file_ = stderr;
+      stderr = file_;  // glibc's stderr is a plain variable: libraries' fprintf(stderr) read it at each call
+    }
+    saved_buf_ = std::cerr.rdbuf(buffer_.rdbuf());
   }
   ~CaptureStderr() {
     restore();
@@ -32,12 +35,13 @@ class CaptureStderr {
   // What was written, on one line, without OctoMap's progress messages.
   std::string text() {
     restore();
-    if (!file_) return {};
-    std::string all, line, out;
-    std::rewind(file_);
-    char buf[4096];
-    std::size_t got;
-    while ((got = std::fread(buf, 1, sizeof buf, file_)) > 0) all.append(buf, got);
+    std::string all = buffer_.str(), line, out;
+    if (file_) {
+      std::rewind(file_);
+      char buf[4096];
+      std::size_t got;
+      while ((got = std::fread(buf, 1, sizeof buf, file_)) > 0) all.append(buf, got);
+    }
     std::istringstream lines(all);
     while (std::getline(lines, line)) {
       if (line.empty() || line.rfind("Reading ", 0) == 0) continue;
@@ -48,15 +52,19 @@ class CaptureStderr {
 
  private:
   void restore() {
-    if (saved_ < 0) return;
-    std::fflush(stderr);
-    std::cerr.flush();
-    ::dup2(saved_, 2);
-    ::close(saved_);
-    saved_ = -1;
+    if (restored_) return;
+    restored_ = true;
+    std::cerr.rdbuf(saved_buf_);
+    if (saved_file_) {
+      std::fflush(file_);
+      stderr = saved_file_;
+    }
   }
   std::FILE* file_ = nullptr;
-  int saved_ = -1;
+  std::FILE* saved_file_ = nullptr;
+  std::ostringstream buffer_;
+  std::streambuf* saved_buf_ = nullptr;
+  bool restored_ = false;
 };
 
 [[noreturn]] void fail(const std::string& path, const std::string& problem) {

@@ -180,8 +180,23 @@ class DriftProblem : public HarmonicProblem {
       throw SettingError("drift_speed", "must be positive (the field's speed)");
     if (static_cast<std::int64_t>(st_.drift_wind.size()) != 3 * g.size())
       throw SettingError("drift_wind", "must hold the wind at every grid node (3 values per node)");
-    for (double v : st_.drift_wind)
+    double wind_max = 0.0;
+    for (double v : st_.drift_wind) {
       if (!std::isfinite(v)) throw SettingError("drift_wind", "the wind must be finite");
+      wind_max = std::max(wind_max, std::abs(v));
+    }
+    // sigma_k = exp(drift_gain w_k d_k / speed) lies in [exp(-X), exp(X)], X = drift_gain |w|max / speed: beyond
+    // X = 345 the conductances leave the normal doubles (1e-150 .. 1e150), edges vanish from the matrix and the
+    // problem splits. Refused before the first solve, with the numbers that make X.
+    constexpr double kMaxExponent = 345.0;
+    const double exponent = st_.drift_gain * wind_max / st_.drift_speed;
+    if (!(exponent <= kMaxExponent)) {
+      std::ostringstream msg;
+      msg << "drift_gain x |wind|max / speed = " << st_.drift_gain << " x " << wind_max << " / " << st_.drift_speed
+          << " = " << exponent << " exceeds " << kMaxExponent
+          << " (the conductances exp(+-that) must stay normal doubles)";
+      throw SettingError("drift_gain", msg.str());
+    }
     res.drift.status = DirectionalStatus::settled;
     if (st_.drift_gain == 0.0) return {};  // eq. (1) exactly
     return std::vector<double>(static_cast<std::size_t>(g.dims * g.size()), 1.0);

@@ -7,7 +7,7 @@ import hpfvva._core.geometry
 import numpy
 import numpy.typing
 import typing
-__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'KnownState', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'MultigridSolver', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
+__all__: list[str] = ['DirectionalRegion', 'DirectionalReport', 'DirectionalStatus', 'DriftReport', 'Formulation', 'HarmonicField', 'KinematicPath', 'KnownMap', 'KnownState', 'MULTIGRID_UNKNOWNS_2D', 'MULTIGRID_UNKNOWNS_3D', 'MultigridSolver', 'NodeCounts', 'NodeKind', 'PathSettings', 'PathStatus', 'PlanResult', 'PlanStatus', 'PlanTimings', 'PlannerSettings', 'ProblemType', 'Replanner', 'SensorSettings', 'SolverMethod', 'SolverReport', 'assemble_laplacian', 'chooses_multigrid', 'default_margin', 'integrate_path', 'mpi_first_refusal', 'mpi_world', 'path_from', 'plan', 'polyline_distances', 'solve_laplacian']
 class ProblemType:
     """
     Eq. (1) harmonic, eq. (3) directional, eq. (4) weighted, the drift planner
@@ -957,6 +957,10 @@ def default_margin(grid: hpfvva._core.geometry.Grid) -> float:
 def integrate_path(field: HarmonicField, obstacles: collections.abc.Sequence[hpfvva._core.geometry.Shape], start: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], goal: typing.Annotated[collections.abc.Sequence[typing.SupportsFloat | typing.SupportsIndex], "FixedSize(3)"], goal_radius: typing.SupportsFloat | typing.SupportsIndex, settings: PathSettings) -> KinematicPath:
     """
     The kinematic path of eq. (2) on a field (a replanned one, for instance).
+    """
+def mpi_first_refusal(refused: bool, message: str = '') -> tuple[int, str]:
+    """
+    Collective over MPI_COMM_WORLD (every rank calls it, before a collective solve): (rank, message) of the lowest rank that refused, or (-1, '') when none did.
     """
 def mpi_world() -> tuple[int, int]:
     """

@@ -61,8 +61,19 @@ def remove_stale(out: Path) -> None:
 MARKERS = ("summary.json", "batch.json", "sweep.json")  # a folder holding one of these is an hpfvva output
 
 
+def follow_link(out: Path) -> Path:
+    """OUT as a symbolic link is followed: the output is written beside and swapped into the link's target (a
+    link to a link, to its end; a dangling link, to the folder it names). The link itself stays as it is."""
+    out = Path(out)
+    try:
+        return Path(os.path.realpath(out)) if out.is_symlink() else out
+    except OSError:  # a name too long for the file system: check_target says so in its line
+        return out
+
+
 def check_target(out: Path) -> None:
     """OUT must be a folder this tool may fill: OutputError(bad_input=True) when it cannot be one."""
+    out = follow_link(out)
     name_max = 255
     with contextlib.suppress(OSError, ValueError, AttributeError):
         name_max = os.pathconf(next((str(p) for p in out.parents if p.exists()), "/"), "PC_NAME_MAX")
@@ -88,7 +99,7 @@ def check_target(out: Path) -> None:
 @contextlib.contextmanager
 def output_folder(out: Path) -> Iterator[Path]:
     """Yield a fresh temporary sibling of OUT to write into; on success it becomes OUT."""
-    out = Path(os.path.abspath(out))
+    out = Path(os.path.abspath(follow_link(out)))
     check_target(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
@@ -132,5 +143,5 @@ def cancel(out: Path | None, timeout: float = 1.0) -> None:
         if got:
             _COMMIT.release()
     if out is not None:
-        remove_stale(Path(os.path.abspath(out)))
+        remove_stale(Path(os.path.abspath(follow_link(out))))
 

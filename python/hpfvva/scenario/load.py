@@ -201,6 +201,9 @@ def _read_map(path: Path, table: str, ob: Any, file: Path, dims: int) -> None:
             data = read_map(file, ob.resolution_map)
         except MapError as exc:
             raise error(path, table, "file", str(exc)) from None
+        if not np.all(np.isfinite(data.upper)):
+            raise error(path, table, "resolution_map", f"{ob.resolution_map:g} makes the map's extent "
+                        f"({data.state.shape[1]} x {data.state.shape[0]} cells) larger than any number")
         ob._data, ob._path = data, file
         ob._key = key
     data = ob._data

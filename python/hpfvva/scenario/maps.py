@@ -230,6 +230,9 @@ def read_movingai(file: Path, resolution: float) -> MapData:
     rows = lines[i + 1: i + 1 + height]
     if len(rows) < height:
         raise MapError(f"map {file}: {len(rows)} map rows, the header says {height}")
+    extra = [n for n, line in enumerate(lines[i + 1 + height:], start=i + 2 + height) if line.strip()]
+    if extra:
+        raise MapError(f"map {file}: line {extra[0]}: {len(extra)} more map rows than the header's height {height}")
     state = np.empty((height, width), dtype=np.uint8)
     for r, row in enumerate(rows):
         row = row.rstrip("\r")

@@ -84,6 +84,7 @@ PathName = Annotated[str, AfterValidator(_file_name)]  # a path: no NUL (open() 
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Fraction = Annotated[float, Field(ge=0, le=1)]
+Gain = Annotated[float, Field(gt=0, le=1e6)]  # an attractor's gain (1/s): see Controller.k_u
 ApproachAngle = Annotated[float, Field(gt=0, le=math.pi / 2)]  # beyond pi/2 the field would turn away from its path
 Seed = Annotated[int, Field(ge=0, lt=2**64)]  # the core's generators take 64 bits: no seed is reduced without a word
 Names = dict[str, float]  # inline tables of name = number (state, control, u_min, u_max, noise.std)
@@ -476,8 +477,10 @@ PLANNER_FIELDS = ("harmonic", "drift", "directional", "weighted")
 
 
 class Controller(Table):
-    k_u: Positive | None = key("K_u of eq. (14)", None)
-    k_lambda: Positive | None = key("K_lambda of eq. (14)", None)
+    # At 1e6 the quick start's attractor already outruns CVODE's error test (it fails at t = 1.2 s); at 1e12 a run
+    # never ends. Beyond 1e6 no flight is integrable on this tool's clock: refused.
+    k_u: Gain | None = key("K_u of eq. (14), at most 1e6", None)
+    k_lambda: Gain | None = key("K_lambda of eq. (14), at most 1e6", None)
     u_min: Names = key("the box of eq. (16), enforced by the barrier; `u_min <= u_max`", {},
                        type="table of control = number", shown="unbounded")
     u_max: Names = key("the box of eq. (16)", {}, type="table of control = number", shown="unbounded")

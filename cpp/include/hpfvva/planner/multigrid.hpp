@@ -10,6 +10,7 @@
 #pragma once
 #include <cstdint>
 #include <memory>
+#include <string>
 #include <vector>
 
 #include "hpfvva/planner/harmonic.hpp"
@@ -29,6 +30,14 @@ struct MpiWorld {
   int rank = 0, size = 1;
 };
 MpiWorld mpi_world();
+// A collective check before a collective solve (every rank of MPI_COMM_WORLD calls it): the lowest rank that
+// refused (its own checks failed, `refused`) and that rank's message, or {-1, ""} when none did. A rank that
+// refuses alone would otherwise leave the others waiting in the solve for good.
+struct MpiRefusal {
+  int rank = -1;
+  std::string message;
+};
+MpiRefusal mpi_first_refusal(bool refused, const std::string& message);
 
 // One HYPRE Struct system on the grid, kept across solves: the grid, stencil, matrix, vectors and solver
 // objects are created once; set_operator() replaces the matrix values (new Dirichlet nodes, new
