@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import math
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,10 +50,19 @@ class Route:
 
 
 def _read_csv(path: Path) -> tuple[list[str], np.ndarray]:
+    import warnings
+
     with open(path, encoding="utf-8") as fh:
         header = fh.readline().strip().split(",")
-    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # numpy's "input contained no data" is a damaged file, not a warning
+        data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
     return header, data
+
+
+# What reading a damaged output folder raises (a file truncated, replaced, or a key of scenario.json retyped).
+DAMAGED = (OSError, ValueError, KeyError, IndexError, TypeError, AttributeError, EOFError, OverflowError,
+           UserWarning, RuntimeWarning)
 
 
 def read_route(out: Path, vehicle: str | None = None) -> Route:
@@ -111,7 +121,8 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
         raise ExportError(f"{out}: the route is empty or not finite", bad_input=False)
     grid = None
     if grid_file.is_file():
-        with np.load(grid_file) as z:
+        # the file opened here: numpy leaves its own handle open when a damaged archive fails to load
+        with open(grid_file, "rb") as fh, np.load(fh, allow_pickle=False) as z:
             grid = {k: z[k] for k in ("obstacle", "lower", "upper", "spacing")}
     fld = flight.get("field") or {}
     goal = fld.get("goal") or fld.get("target")
@@ -380,12 +391,24 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
     """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance).
     A route that did not reach its goal (a plan not `reached`, a run not `converged`; a run on a field with no
     goal, a line or an orbit, may also end `timeout`) is refused, exit 1, unless allow_failed."""
-    from .outputs.files import atomic_write_bytes
-
     if fmt not in FORMATS:
         raise ExportError(f"--format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
         raise ExportError(f"--tolerance: must be a finite number >= 0, got {tolerance:g}")
+    try:
+        return _export(out, fmt, file, tolerance, vehicle, allow_failed)
+    except ExportError:
+        raise
+    except DAMAGED + (zipfile.BadZipFile,) as exc:
+        why = str(exc).splitlines()[0][:160] if str(exc) else ""
+        raise ExportError(f"{out}: the folder is damaged or was not written by this version of hpfvva "
+                          f"({type(exc).__name__}{': ' + why if why else ''})") from None
+
+
+def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
+            allow_failed: bool) -> dict[str, Any]:
+    from .outputs.files import atomic_write_bytes
+
     route = read_route(Path(out), vehicle)
     if fmt in GEODETIC and route.origin is None:
         raise ExportError(f"{Path(out) / 'scenario.json'}: [world] origin: missing required key ({fmt} export "

@@ -33,6 +33,7 @@ def worker_init() -> None:
     """A pool worker: killed with its parent, and deaf to the terminal's Ctrl-C (the parent answers it, and stops
     the pool)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # the pool's own terminate() ends it (not the command's handler)
     die_with_parent(os.getppid())
 
 

@@ -1,10 +1,19 @@
 """The `hpfvva` command's entry point, outside the hpfvva package so that importing it takes no time: a Ctrl-C
-while the package and its libraries load (about 0.8 s) ends the command with its one line, not a traceback."""
+while the package and its libraries load (about 0.8 s) ends the command with its one line, not a traceback.
+SIGTERM (`kill PID`, `timeout`, a CI job's cancel) is answered as Ctrl-C is: no output folder swapped in, no
+temporary one left, one line, exit 1."""
 
+import signal
 import sys
 
 
+def _terminate(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main() -> int | None:
+    if signal.getsignal(signal.SIGTERM) == signal.SIG_DFL:  # an ignored SIGTERM stays ignored
+        signal.signal(signal.SIGTERM, _terminate)
     try:
         from hpfvva.cli.main import cli
 

@@ -91,4 +91,4 @@ def test_one_top_level_package():
 
     files = distribution("hpfvva").files
     top = {f.parts[0] for f in files if not f.parts[0].endswith(".dist-info") and f.parts[0] not in ("..", "bin")}
-    assert top == {"hpfvva"}, top
+    assert top == {"hpfvva", "hpfvva_entry"}, top  # the package and the command's import-free entry point
