@@ -403,15 +403,17 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
 @click.option("--vehicle", default=None, help="The vehicle to export (required with several).")
 @click.option("--allow-failed", is_flag=True,
               help="Export a route that did not reach its goal (refused by default: exit 1).")
+@click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
+              help="The flight stack: ardupilot's WPL files start with the home item, PX4's with the take-off.")
 def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
-               allow_failed: bool) -> None:
+               allow_failed: bool, autopilot: str) -> None:
     """Export the route of a plan or run folder OUT as a mission: waypoints simplified within the tolerance, no
     segment between them entering an obstacle (checked on the planner's grid), in geodetic coordinates from
     [world] origin."""
     from hpfvva.export import ExportError, export
 
     try:
-        done = export(out, fmt, file, tolerance, vehicle, allow_failed)
+        done = export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot)
     except ExportError as exc:
         _fail(str(exc), 2 if exc.bad_input else 1)
     who = f" ({done['vehicle']})" if done["vehicle"] else ""

@@ -44,6 +44,10 @@ class Route:
     origin: dict[str, float] | None
     dims: int
     fleet: int  # the number of [[vehicles]] (0 for a scenario with one top-level [vehicle])
+    model: str = "spherical"  # the vehicle's model
+    speed: float | None = None  # the field's speed (m/s): the mission's cruise and hover speed
+    loiter_radius: float | None = None  # a fixed wing's loiter radius (params.loiter_radius), where given
+    settings: dict[str, Any] | None = None  # the scenario's [export] table
 
 
 # ---- reading an output folder --------------------------------------------------------------------------------
@@ -140,7 +144,18 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
             if isinstance(v, bool) or not isinstance(v, (int, float)) or not (abs(float(v)) <= limit):
                 raise ExportError(f"{out}/scenario.json: [world] origin.{k} = {v!r} is not a {k} "
                                   f"(|{k}| <= {limit:g})")
-    return Route(points, source, names[index] if names else None, grid, goal3, origin, dims, len(names))
+    veh = flight.get("vehicle") or {}
+    params = veh.get("params") or {}
+    speed = fld.get("speed")
+    radius = params.get("loiter_radius")
+    if not (isinstance(radius, (int, float)) and radius > 0):  # the run's default: half of goal_tolerance
+        tol = (sc.get("simulation") or {}).get("goal_tolerance", 0.05)
+        radius = 0.5 * float(tol) if isinstance(tol, (int, float)) and not isinstance(tol, bool) else None
+    return Route(points, source, names[index] if names else None, grid, goal3, origin, dims, len(names),
+                 model=str(veh.get("model") or "spherical"),
+                 speed=float(speed) if isinstance(speed, (int, float)) and not isinstance(speed, bool) else None,
+                 loiter_radius=float(radius) if isinstance(radius, (int, float)) and radius > 0 else None,
+                 settings=sc.get("export") if isinstance(sc.get("export"), dict) else {})
 
 
 # ---- simplification and the segment check ---------------------------------------------------------------------
@@ -272,93 +287,182 @@ def geodetic(points: np.ndarray, origin: dict[str, float]) -> tuple[np.ndarray, 
     return np.atleast_1d(lat), np.atleast_1d(lon)
 
 
-def to_qgc(points: np.ndarray, origin: dict[str, float]) -> str:
-    """A QGroundControl plan: NAV_WAYPOINT (16) items, frame 3 (altitude relative to home, the start)."""
+FIXED_WINGS = ("fixed_wing", "fixed_wing_aero")
+AUTOPILOTS = ("px4", "ardupilot")
+# MAVLink commands and frames (common.xml)
+NAV_WAYPOINT, NAV_LOITER_UNLIM, NAV_RETURN_TO_LAUNCH, NAV_LAND, NAV_TAKEOFF = 16, 17, 20, 21, 22
+FRAME_GLOBAL, FRAME_GLOBAL_RELATIVE_ALT = 0, 3
+DATUM_WORDS = {"amsl": "metres above mean sea level", "ellipsoid": "metres above the WGS-84 ellipsoid"}
+
+
+@dataclass
+class Mission:
+    """What every geodetic format writes: home, a take-off, the waypoints, the end item (contract v3, "Missions
+    and maps, round two"). Altitudes `rel` are metres above home; `home_alt` is in `datum`."""
+
+    lat: np.ndarray  # the route's waypoints, home (the start) first
+    lon: np.ndarray
+    rel: np.ndarray  # metres above home, >= 0; rel[0] = 0 (home itself)
+    home_alt: float
+    datum: str
+    frame: str  # "relative" or "amsl"
+    takeoff: float
+    end: str  # land, rtl, loiter
+    loiter_radius: float
+    fixed_wing: bool
+    speed: float | None
+
+    def alt(self, rel: float) -> float:
+        """The number written for a height rel above home, in the mission's frame."""
+        return float(rel) if self.frame == "relative" else self.home_alt + float(rel)
+
+    @property
+    def frame_id(self) -> int:
+        return FRAME_GLOBAL_RELATIVE_ALT if self.frame == "relative" else FRAME_GLOBAL
+
+    def items(self) -> list[tuple[int, list[float | None]]]:
+        """(command, [param1..4, lat, lon, alt]) in flight order: NAV_TAKEOFF above home, a NAV_WAYPOINT per
+        waypoint after home, then NAV_LAND at the goal, NAV_RETURN_TO_LAUNCH or NAV_LOITER_UNLIM at the goal."""
+        pitch = 15.0 if self.fixed_wing else 0.0  # a fixed wing's take-off climb angle (degrees; PX4's default)
+        out: list[tuple[int, list[float | None]]] = [
+            (NAV_TAKEOFF, [pitch, 0.0, 0.0, None, float(self.lat[0]), float(self.lon[0]), self.alt(self.takeoff)])]
+        for la, lo, r in zip(self.lat[1:], self.lon[1:], self.rel[1:], strict=True):
+            out.append((NAV_WAYPOINT, [0.0, 0.0, 0.0, None, float(la), float(lo), self.alt(r)]))
+        la, lo, r = float(self.lat[-1]), float(self.lon[-1]), float(self.rel[-1])
+        if self.end == "land":
+            out.append((NAV_LAND, [0.0, 0.0, 0.0, None, la, lo, self.alt(0.0)]))
+        elif self.end == "rtl":
+            out.append((NAV_RETURN_TO_LAUNCH, [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]))
+        else:  # param3: the loiter radius, positive clockwise
+            out.append((NAV_LOITER_UNLIM, [0.0, 0.0, self.loiter_radius, None, la, lo, self.alt(max(r, self.takeoff))]))
+        return out
+
+
+def mission(route: Route, points: np.ndarray) -> Mission:
+    """The mission of the simplified route `points` (M x 3, the start first), with the scenario's [export]
+    settings and its origin's datum."""
+    cfg = dict(route.settings or {})
+    origin = route.origin or {}
+    datum = str(origin.get("datum", "amsl"))
+    frame = str(cfg.get("altitude") or "relative")
+    if frame == "amsl" and datum != "amsl":
+        raise ExportError('[export] altitude = "amsl" needs [world] origin.datum = "amsl" (an ellipsoidal height is '
+                          "not converted to one above sea level)")
+    fixed_wing = route.model in FIXED_WINGS
+    takeoff = float(cfg.get("takeoff_altitude") or (30.0 if fixed_wing else 2.0))
+    end = str(cfg.get("end") or ("loiter" if fixed_wing else "land"))
     lat, lon = geodetic(points, origin)
-    alt0 = origin.get("alt", 0.0)
     z0 = float(points[0, 2])
+    if route.dims == 2:  # a 2-D world has no heights of its own: the route is flown at flight_altitude
+        rel = np.full(len(points), float(cfg.get("flight_altitude") or takeoff))
+    else:  # the route's own heights above home; none below it (a run may sink a few mm under its start)
+        rel = np.maximum(points[:, 2] - z0, 0.0)
+    rel[0] = 0.0
+    radius = route.loiter_radius or 0.0  # the scenario's, as the run loiters (params.loiter_radius, its default)
+    return Mission(lat, lon, rel, float(origin.get("alt", 0.0)) + z0, datum, frame, takeoff, end, float(radius),
+                   fixed_wing, route.speed)
+
+
+def to_qgc(m: Mission, autopilot: str = "px4") -> str:
+    """A QGroundControl plan (version 2): the items of Mission.items, frame 3 (relative to home) or 0 (AMSL);
+    plannedHomePosition the start, in the origin's datum; vehicleType 1 (fixed wing) or 2 (multirotor);
+    cruiseSpeed and hoverSpeed the field's speed."""
     items = []
-    for i, (la, lo, z) in enumerate(zip(lat, lon, points[:, 2], strict=True)):
-        rel = float(z) - z0
-        items.append({"AMSLAltAboveTerrain": None, "Altitude": rel, "AltitudeMode": 1, "autoContinue": True,
-                      "command": 16, "doJumpId": i + 1, "frame": 3,
-                      "params": [0, 0, 0, None, float(la), float(lo), rel], "type": "SimpleItem"})
+    for i, (cmd, params) in enumerate(m.items()):
+        frame = 2 if cmd == NAV_RETURN_TO_LAUNCH else m.frame_id  # RTL has no position (MAV_FRAME_MISSION)
+        items.append({"AMSLAltAboveTerrain": None, "Altitude": params[6], "AltitudeMode": 1 if m.frame == "relative"
+                      else 2, "autoContinue": True, "command": cmd, "doJumpId": i + 1, "frame": frame,
+                      "params": params, "type": "SimpleItem"})
+    speed = m.speed if m.speed is not None else (15.0 if m.fixed_wing else 5.0)
     plan = {"fileType": "Plan", "geoFence": {"circles": [], "polygons": [], "version": 2},
             "groundStation": "QGroundControl",
-            "mission": {"cruiseSpeed": 15, "firmwareType": 12, "globalPlanAltitudeMode": 1, "hoverSpeed": 5,
-                        "items": items, "plannedHomePosition": [float(lat[0]), float(lon[0]), alt0 + z0],
-                        "vehicleType": 2, "version": 2},
-            "rallyPoints": {"points": [], "version": 2}, "version": 1}
+            "mission": {"cruiseSpeed": speed, "firmwareType": 12 if autopilot == "px4" else 3,
+                        "globalPlanAltitudeMode": 1 if m.frame == "relative" else 2, "hoverSpeed": speed,
+                        "items": items, "plannedHomePosition": [float(m.lat[0]), float(m.lon[0]), m.home_alt],
+                        "vehicleType": 1 if m.fixed_wing else 2, "version": 2},
+            "rallyPoints": {"points": [], "version": 2}, "version": 1,
+            "hpfvva": {"altitude_datum": m.datum, "home_altitude": f"{DATUM_WORDS[m.datum]}"}}
     return json.dumps(plan, indent=4) + "\n"
 
 
-def to_mavlink(points: np.ndarray, origin: dict[str, float]) -> str:
-    """A `QGC WPL 110` waypoint file: line 0 the home (the start, absolute altitude, frame 0), then one
-    NAV_WAYPOINT per waypoint, frame 3 (relative to home); tab-separated as QGroundControl and MAVProxy write it."""
-    lat, lon = geodetic(points, origin)
-    alt0 = origin.get("alt", 0.0)
-    z0 = float(points[0, 2])
-    lines = ["QGC WPL 110",
-             "\t".join(["0", "1", "0", "16", "0", "0", "0", "0", f"{lat[0]:.10f}", f"{lon[0]:.10f}",
-                        f"{alt0 + z0:.6f}", "1"])]
-    for i, (la, lo, z) in enumerate(zip(lat, lon, points[:, 2], strict=True)):
-        lines.append("\t".join([str(i + 1), "0", "3", "16", "0", "0", "0", "0", f"{la:.10f}", f"{lo:.10f}",
-                                f"{float(z) - z0:.6f}", "1"]))
+def to_mavlink(m: Mission, autopilot: str = "px4") -> str:
+    """A `QGC WPL 110` file (tab-separated, as QGroundControl and MAVProxy write it). ArduPilot: line 0 is home
+    (frame 0, in the origin's datum), its mission item 0. PX4 has no home item (it would fly line 0 as a
+    waypoint): the take-off is item 0."""
+    lines = ["QGC WPL 110"]
+    rows: list[tuple[int, int, list[float | None]]] = []
+    if autopilot == "ardupilot":
+        rows.append((FRAME_GLOBAL, NAV_WAYPOINT, [0.0, 0.0, 0.0, 0.0, float(m.lat[0]), float(m.lon[0]), m.home_alt]))
+    for cmd, params in m.items():
+        rows.append((2 if cmd == NAV_RETURN_TO_LAUNCH else m.frame_id, cmd, params))
+    for i, (frame, cmd, params) in enumerate(rows):
+        p = [0.0 if v is None else v for v in params]
+        lines.append("\t".join([str(i), "1" if i == 0 else "0", str(frame), str(cmd), *(f"{v:.8g}" for v in p[:4]),
+                                f"{p[4]:.10f}", f"{p[5]:.10f}", f"{p[6]:.6f}", "1"]))
     return "\n".join(lines) + "\n"
 
 
-def to_geojson(points: np.ndarray, origin: dict[str, float], goal: np.ndarray | None) -> str:
-    """RFC 7946: a FeatureCollection of the route (LineString of [lon, lat, alt], alt = origin.alt + z) and the
-    start and goal as Points."""
-    alt0 = origin.get("alt", 0.0)
-    lat, lon = geodetic(points, origin)
-    coords = [[float(lo), float(la), alt0 + float(z)] for la, lo, z in zip(lat, lon, points[:, 2], strict=True)]
-    g = points[-1] if goal is None else goal
-    glat, glon = geodetic(np.asarray(g, float)[None, :], origin)
-    feats = [{"type": "Feature", "properties": {"name": "route", "waypoints": len(coords)},
+def to_geojson(m: Mission, goal: tuple[float, float] | None) -> str:
+    """RFC 7946: a FeatureCollection of the route (LineString of [lon, lat, alt]) and the start and goal as
+    Points. Altitudes are in the origin's datum (RFC 7946 takes heights above the WGS-84 ellipsoid: with datum
+    amsl they are not, and the properties say so)."""
+    coords = [[float(lo), float(la), m.home_alt + float(r)] for la, lo, r in zip(m.lat, m.lon, m.rel, strict=True)]
+    where = {"altitude_datum": m.datum, "altitude_unit": DATUM_WORDS[m.datum]}
+    gl = [goal[1], goal[0], coords[-1][2]] if goal is not None else coords[-1]
+    feats = [{"type": "Feature", "properties": {"name": "route", "waypoints": len(coords),
+                                                "takeoff_altitude": m.takeoff, "end": m.end, **where},
               "geometry": {"type": "LineString", "coordinates": coords}},
-             {"type": "Feature", "properties": {"name": "start"},
+             {"type": "Feature", "properties": {"name": "start", **where},
               "geometry": {"type": "Point", "coordinates": coords[0]}},
-             {"type": "Feature", "properties": {"name": "goal"},
-              "geometry": {"type": "Point", "coordinates": [float(glon[0]), float(glat[0]), alt0 + float(g[2])]}}]
+             {"type": "Feature", "properties": {"name": "goal", **where},
+              "geometry": {"type": "Point", "coordinates": gl}}]
     return json.dumps({"type": "FeatureCollection", "features": feats}, indent=2) + "\n"
 
 
-def to_kml(points: np.ndarray, origin: dict[str, float], goal: np.ndarray | None, name: str) -> str:
-    """KML (simplekml): the route as a LineString with absolute altitudes (origin.alt + z), start and goal as
-    Placemarks."""
-    import simplekml
+def to_kml(m: Mission, goal: tuple[float, float] | None, name: str) -> str:
+    """OGC KML 2.2 (fastkml, valid against the OGC schema): the route as a LineString and the start and goal as
+    Points, altitudeMode absolute, in the origin's datum (stated in each description: KML's absolute mode is
+    above sea level, which an ellipsoidal height is not)."""
+    import pygeoif.geometry as geo
+    from fastkml import Document, Placemark, kml
+    from fastkml.enums import AltitudeMode
+    from fastkml.geometry import LineString, Point
 
-    alt0 = origin.get("alt", 0.0)
-    lat, lon = geodetic(points, origin)
-    kml = simplekml.Kml(name=name)
-    coords = [(float(lo), float(la), alt0 + float(z)) for la, lo, z in zip(lat, lon, points[:, 2], strict=True)]
-    line = kml.newlinestring(name="route", coords=coords)
-    line.altitudemode = simplekml.AltitudeMode.absolute
-    start = kml.newpoint(name="start", coords=[coords[0]])
-    start.altitudemode = simplekml.AltitudeMode.absolute
-    g = points[-1] if goal is None else goal
-    glat, glon = geodetic(np.asarray(g, float)[None, :], origin)
-    gp = kml.newpoint(name="goal", coords=[(float(glon[0]), float(glat[0]), alt0 + float(g[2]))])
-    gp.altitudemode = simplekml.AltitudeMode.absolute
-    return kml.kml()
+    said = f"altitudes in {DATUM_WORDS[m.datum]} (origin datum {m.datum})"
+    coords = [(float(lo), float(la), m.home_alt + float(r)) for la, lo, r in zip(m.lat, m.lon, m.rel, strict=True)]
+    end = (goal[1], goal[0], coords[-1][2]) if goal is not None else coords[-1]
+    marks = [Placemark(name="route", description=said,
+                       kml_geometry=LineString(geometry=geo.LineString(coords) if len(coords) > 1
+                                               else geo.LineString([coords[0], coords[0]]),
+                                               altitude_mode=AltitudeMode.absolute)),
+             Placemark(name="start", description=said,
+                       kml_geometry=Point(geometry=geo.Point(*coords[0]), altitude_mode=AltitudeMode.absolute)),
+             Placemark(name="goal", description=said,
+                       kml_geometry=Point(geometry=geo.Point(*end), altitude_mode=AltitudeMode.absolute))]
+    doc = kml.KML(features=[Document(name=name, features=marks)])
+    return '<?xml version="1.0" encoding="UTF-8"?>\n' + doc.to_string(prettyprint=True)
 
 
 def to_csv(points: np.ndarray) -> str:
     return "x,y,z\n" + "".join(f"{x:.10g},{y:.10g},{z:.10g}\n" for x, y, z in points)
 
 
-def render(fmt: str, route: Route, points: np.ndarray, name: str) -> str:
+def render(fmt: str, route: Route, points: np.ndarray, name: str, autopilot: str = "px4") -> str:
     """The file text of `points` in `fmt` (the geodetic formats need route.origin)."""
+    if fmt == "csv":
+        return to_csv(points)
+    m = mission(route, points)
+    goal = None
+    if route.goal is not None:
+        glat, glon = geodetic(np.asarray(route.goal, float)[None, :], route.origin)
+        goal = (float(glat[0]), float(glon[0]))
     if fmt == "qgc":
-        return to_qgc(points, route.origin)
+        return to_qgc(m, autopilot)
     if fmt == "mavlink":
-        return to_mavlink(points, route.origin)
+        return to_mavlink(m, autopilot)
     if fmt == "geojson":
-        return to_geojson(points, route.origin, route.goal)
-    if fmt == "kml":
-        return to_kml(points, route.origin, route.goal, name)
-    return to_csv(points)
+        return to_geojson(m, goal)
+    return to_kml(m, goal, name)
 
 
 def default_file(out: Path, fmt: str, vehicle: str | None, multi: bool) -> Path:
@@ -387,16 +491,18 @@ def route_status(out: Path, route: Route) -> tuple[str | None, float | None]:
 
 
 def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | None = None,
-           vehicle: str | None = None, allow_failed: bool = False) -> dict[str, Any]:
+           vehicle: str | None = None, allow_failed: bool = False, autopilot: str = "px4") -> dict[str, Any]:
     """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance).
     A route that did not reach its goal (a plan not `reached`, a run not `converged`; a run on a field with no
     goal, a line or an orbit, may also end `timeout`) is refused, exit 1, unless allow_failed."""
     if fmt not in FORMATS:
         raise ExportError(f"--format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if autopilot not in AUTOPILOTS:
+        raise ExportError(f"--autopilot: must be one of {', '.join(AUTOPILOTS)}, got {autopilot!r}")
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
         raise ExportError(f"--tolerance: must be a finite number >= 0, got {tolerance:g}")
     try:
-        return _export(out, fmt, file, tolerance, vehicle, allow_failed)
+        return _export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot)
     except ExportError:
         raise
     except DAMAGED + (zipfile.BadZipFile,) as exc:
@@ -406,7 +512,7 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
 
 
 def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
-            allow_failed: bool) -> dict[str, Any]:
+            allow_failed: bool, autopilot: str) -> dict[str, Any]:
     from .outputs.files import atomic_write_bytes
 
     route = read_route(Path(out), vehicle)
@@ -422,7 +528,7 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         raise ExportError(f"{out}: the {route.source} did not reach its goal ({what}{far}): its route is no mission "
                           "(--allow-failed exports it anyway)", bad_input=False)
     pts, tol = waypoints(route, tolerance)
-    text = render(fmt, route, pts, Path(out).name)
+    text = render(fmt, route, pts, Path(out).name, autopilot)
     target = Path(file) if file is not None else default_file(Path(out), fmt, route.vehicle, route.fleet > 1)
     if target.is_dir():
         raise ExportError(f"-o {target}: is a folder, not a file")

@@ -15,6 +15,7 @@ import pytest
 from hpfvva.export import segment_blocked
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from mission_readers import geojson_valid, kml_valid, mavsdk_import_plan, pymavlink_load_wpl
 from PIL import Image
 
 MAPS = Path(__file__).resolve().parents[2] / "scenarios" / "maps"
@@ -108,46 +109,66 @@ def test_every_format_round_trips_to_the_same_waypoints(cli, tmp_path):
     assert dist_to_polyline(r, wp).max() <= h + 1e-9  # within the default tolerance, the grid spacing
     assert segments_clear_of_map(wp)  # and no segment enters an occupied or unknown map cell
 
-    # QGroundControl .plan
+    # Each geodetic format as a flight stack reads it. The spherical vehicle can hover: a take-off to 2 m above home
+    # first, the 2-D world flown at that height ([export] flight_altitude, by default takeoff_altitude), a landing at
+    # the goal last ([export] end = "land").
+    lat, lon = geodetic_of(wp)
+    takeoff = 2.0
+
+    # QGroundControl .plan, imported by MAVSDK
     plan = json.loads((out / "mission.plan").read_text())
     assert plan["fileType"] == "Plan" and plan["version"] == 1 and plan["mission"]["version"] == 2
-    items = plan["mission"]["items"]
-    assert all(i["type"] == "SimpleItem" and i["command"] == 16 and i["frame"] == 3 for i in items)
-    assert all(len(i["params"]) == 7 and i["params"][3] is None for i in items)
-    lat, lon, alt = (np.array([i["params"][k] for i in items], dtype=float) for k in (4, 5, 6))
-    assert np.allclose(alt, wp[:, 2] - wp[0, 2])  # frame 3: relative to home, the start
+    assert plan["mission"]["vehicleType"] == 2 and plan["mission"]["cruiseSpeed"] == 1.0  # the field's speed
     home = plan["mission"]["plannedHomePosition"]
     assert home[:2] == pytest.approx([lat[0], lon[0]]) and home[2] == pytest.approx(ORIGIN["alt"] + wp[0, 2])
-    back = enu(lat, lon, alt + wp[0, 2])
-    assert np.abs(back - wp).max() < 5e-3 * max(1.0, np.abs(wp[:, :2]).max())
+    items = mavsdk_import_plan(out / "mission.plan")
+    assert [i.command for i in items] == [22] + [16] * (len(wp) - 1) + [21]
+    assert all(i.frame == 3 for i in items)  # relative to home
+    assert (items[0].x, items[0].y) == (round(lat[0] * 1e7), round(lon[0] * 1e7)) and items[0].z == takeoff
+    wlat = np.array([i.x for i in items[1:-1]]) / 1e7
+    wlon = np.array([i.y for i in items[1:-1]]) / 1e7
+    assert np.abs(wlat - lat[1:]).max() < 2e-7 and np.abs(wlon - lon[1:]).max() < 2e-7
+    assert all(i.z == takeoff for i in items[1:-1]) and items[-1].z == 0.0
+    back = enu(wlat, wlon, np.zeros(len(wlat)))
+    assert np.abs(back[:, :2] - wp[1:, :2]).max() < 5e-3 * max(1.0, np.abs(wp[:, :2]).max())
 
-    # MAVLink QGC WPL 110
-    lines = (out / "mission.waypoints").read_text().splitlines()
-    assert lines[0] == "QGC WPL 110"
-    rows = [ln.split("\t") for ln in lines[1:]]
-    assert all(len(r) == 12 for r in rows)
-    assert rows[0][:4] == ["0", "1", "0", "16"]  # home, absolute
-    assert all(r[2] == "3" and r[3] == "16" for r in rows[1:])
-    m = np.array([[float(r[8]), float(r[9]), float(r[10])] for r in rows[1:]])
-    assert np.allclose(m[:, :2], np.column_stack([lat, lon]), atol=1e-9) and np.allclose(m[:, 2], alt, atol=1e-6)
+    # MAVLink QGC WPL 110, loaded by pymavlink: PX4 (the default) has no home item, ArduPilot's line 0 is home
+    got = pymavlink_load_wpl(out / "mission.waypoints")
+    assert [w.command for w in got] == [22] + [16] * (len(wp) - 1) + [21] and got[0].current == 1
+    assert np.allclose([w.x for w in got[1:-1]], lat[1:], atol=1e-9) and all(w.z == takeoff for w in got[1:-1])
+    res = cli("export", str(out), "--format", "mavlink", "--autopilot", "ardupilot", "-o", str(out / "ap.waypoints"))
+    assert res.returncode == 0, res.stderr
+    ap = pymavlink_load_wpl(out / "ap.waypoints")
+    assert ap[0].command == 16 and ap[0].frame == 0 and ap[0].z == pytest.approx(ORIGIN["alt"] + wp[0, 2])
+    assert [w.command for w in ap[1:]] == [w.command for w in got]
 
-    # GeoJSON (RFC 7946: [lon, lat, alt])
-    gj = json.loads((out / "mission.geojson").read_text())
-    assert gj["type"] == "FeatureCollection"
+    # GeoJSON, valid by the geojson package; altitudes in the origin's datum, which it states
+    gj = geojson_valid((out / "mission.geojson").read_text())
     line = next(f for f in gj["features"] if f["geometry"]["type"] == "LineString")
+    assert line["properties"]["altitude_datum"] == "amsl"
     c = np.array(line["geometry"]["coordinates"])
     assert np.allclose(c[:, 0], lon) and np.allclose(c[:, 1], lat)
-    assert np.allclose(c[:, 2], ORIGIN["alt"] + wp[:, 2])  # absolute
+    home_alt = ORIGIN["alt"] + wp[0, 2]
+    assert c[0, 2] == pytest.approx(home_alt) and np.allclose(c[1:, 2], home_alt + takeoff)
     names = {f["properties"]["name"] for f in gj["features"] if f["geometry"]["type"] == "Point"}
     assert names == {"start", "goal"}
 
-    # KML
+    # KML, valid against the OGC KML 2.2 schema (fastkml's validator)
+    assert kml_valid(out / "mission.kml")
     ns = {"k": "http://www.opengis.net/kml/2.2"}
     root = ET.parse(out / "mission.kml").getroot()
     coords = root.find(".//k:LineString/k:coordinates", ns).text.split()
     k = np.array([[float(v) for v in t.split(",")] for t in coords])
-    assert np.allclose(k[:, 0], lon) and np.allclose(k[:, 1], lat) and np.allclose(k[:, 2], ORIGIN["alt"] + wp[:, 2])
+    assert np.allclose(k[:, 0], lon) and np.allclose(k[:, 1], lat) and np.allclose(k[:, 2], c[:, 2])
     assert root.find(".//k:LineString/k:altitudeMode", ns).text == "absolute"
+    assert "mean sea level" in root.find(".//k:Placemark/k:description", ns).text
+
+
+def geodetic_of(wp: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    import pymap3d
+
+    lat, lon, _ = pymap3d.enu2geodetic(wp[:, 0], wp[:, 1], wp[:, 2], ORIGIN["lat"], ORIGIN["lon"], ORIGIN["alt"])
+    return np.asarray(lat), np.asarray(lon)
 
 
 def test_a_run_exports_its_trajectory_and_a_3d_world_keeps_its_altitudes(cli, tmp_path):
@@ -292,3 +313,56 @@ def test_a_route_that_itself_enters_an_obstacle_is_refused_with_where(cli, tmp_p
     assert res.returncode == 1
     assert "route itself enters an obstacle cell" in res.stderr and len(res.stderr.strip().splitlines()) == 1
     assert not (out / "waypoints.csv").exists()
+
+
+def _with_origin(cli, tmp_path, src: Path, extra: str = "", command: str = "run") -> Path:
+    text = src.read_text().replace("[world]\n", f"[world]\norigin = {{ lat = {ORIGIN['lat']}, lon = {ORIGIN['lon']}, "
+                                                 f"alt = {ORIGIN['alt']} }}\n", 1) + extra
+    p = _toml(tmp_path, text, "withorigin")
+    out = tmp_path / "o"
+    res = cli(command, str(p), "-o", str(out), "--no-plots", "--no-view")
+    assert res.returncode == 0, res.stderr
+    return out
+
+
+def test_a_fixed_wing_mission_takes_off_at_30_m_and_loiters_at_the_goal(cli, tmp_path):
+    scen = Path(__file__).resolve().parents[2] / "scenarios" / "fixed-wing-loiter.toml"
+    out = _with_origin(cli, tmp_path, scen)
+    assert cli("export", str(out), "--format", "qgc").returncode == 0
+    plan = json.loads((out / "mission.plan").read_text())
+    assert plan["mission"]["vehicleType"] == 1 and plan["mission"]["cruiseSpeed"] == 1.0
+    items = mavsdk_import_plan(out / "mission.plan")
+    assert items[0].command == 22 and items[0].z == 30.0 and items[0].param1 == 15.0  # the climb angle
+    assert items[-1].command == 17 and items[-1].param3 == pytest.approx(0.15)  # half of goal_tolerance 0.3
+    assert all(i.z >= 30.0 for i in items[1:])  # a 2-D world flown at the take-off altitude, none below home
+
+
+def test_a_3d_route_keeps_its_heights_above_home_and_none_below_it(cli, tmp_path):
+    out = tb3_plan(cli, tmp_path, command="run", dims=3)
+    s = json.loads((out / "scenario.json").read_text())
+    assert cli("export", str(out), "--format", "csv").returncode == 0
+    wp = waypoints_csv(out)
+    assert cli("export", str(out), "--format", "mavlink").returncode == 0
+    got = pymavlink_load_wpl(out / "mission.waypoints")
+    rel = np.array([w.z for w in got[1:-1]])
+    assert np.all(rel >= 0.0) and np.allclose(rel, np.maximum(wp[1:, 2] - wp[0, 2], 0.0), atol=1e-6)
+    assert s["export"]["altitude"] == "relative"
+
+
+def test_amsl_frames_and_the_end_item_follow_the_export_table(cli, tmp_path):
+    scen = Path(__file__).resolve().parents[2] / "scenarios" / "fixed-wing-loiter.toml"
+    out = _with_origin(cli, tmp_path, scen, '\n[export]\naltitude = "amsl"\nend = "rtl"\ntakeoff_altitude = 50.0\n')
+    assert cli("export", str(out), "--format", "mavlink").returncode == 0
+    got = pymavlink_load_wpl(out / "mission.waypoints")
+    assert all(w.frame == 0 for w in got[:-1]) and got[-1].command == 20
+    home = ORIGIN["alt"] + json.loads((out / "scenario.json").read_text())["vehicle"]["position"][2]  # the start
+    assert got[0].z == pytest.approx(home + 50.0)
+
+
+def test_an_amsl_mission_from_an_ellipsoidal_origin_is_refused(cli, tmp_path):
+    scen = Path(__file__).resolve().parents[2] / "scenarios" / "fixed-wing-loiter.toml"
+    text = scen.read_text().replace("[world]\n", '[world]\norigin = { lat = 47.0, lon = 8.0, alt = 500.0, '
+                                                 'datum = "ellipsoid" }\n', 1) + '\n[export]\naltitude = "amsl"\n'
+    p = _toml(tmp_path, text, "ell")
+    res = cli("run", str(p), "-o", str(tmp_path / "o"), "--no-plots")
+    assert res.returncode == 2 and "[export] altitude" in res.stderr and "datum" in res.stderr

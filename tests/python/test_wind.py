@@ -206,6 +206,8 @@ BAD = {
                           ["[wind]", "file", "non-finite", "(3, 1)"]),
     "missing array": (lambda p: f'file = "{_npz(p, wz=None)}"', ["[wind]", "file", "lacks", "wz"]),
     "wrong shape": (lambda p: f'file = "{_npz(p, wx=np.zeros((21, 12)))}"', ["[wind]", "file", "shape"]),
+    "spacing of shape (1, 1)": (lambda p: f'file = "{_npz(p, spacing=np.ones((1, 1)))}"',  # was np.broadcast_to's
+                                ["[wind]", "file", "spacing", "shape (1, 1)"]),            # traceback (issue 32)
     "not an npz": (lambda p: (p / "x.npz").write_text("hello") and 'file = "x.npz"', ["[wind]", "file",
                                                                                      "cannot read wind file"]),
     "no such file": (lambda p: 'file = "nowhere.npz"', ["[wind]", "file", "not found"]),

@@ -366,6 +366,10 @@ def check(sc: M.Scenario, path: Path | None = None) -> None:
             if hi is not None and not lo <= hi:
                 raise error(path, f.controller_table, f"u_min.{name}", f"exceeds u_max.{name} ({lo:g} > {hi:g})")
     _check_wind(path, sc, base)
+    if sc.export.altitude == "amsl" and world is not None and world.origin is not None \
+            and world.origin.datum != "amsl":
+        raise error(path, "export", "altitude", '"amsl" needs [world] origin.datum = "amsl" (an ellipsoidal height '
+                    "is not converted to one above sea level)")
     if sc.sensing is not None:
         if world is None:
             raise error(path, "sensing", None, "a sensing vehicle plans on the world's grid: it needs a [world] table")

@@ -324,7 +324,10 @@ class GeodeticOrigin(Table):
 
     lat: Annotated[float, Field(ge=-90, le=90)] = key("latitude", unit="degrees")
     lon: Annotated[float, Field(ge=-180, le=180)] = key("longitude", unit="degrees")
-    alt: float = key("altitude (metres)", 0.0)
+    alt: Annotated[float, Field(ge=-1e4, le=1e5)] = key("altitude (metres) in `datum`", 0.0, unit="m")
+    datum: Literal["amsl", "ellipsoid"] = key(
+        "what `alt` is measured from: mean sea level, or the WGS-84 ellipsoid; every export states it and none "
+        "changes it ([export.md](export.md#altitudes))", "amsl")
 
 
 class World(Table):
@@ -652,6 +655,23 @@ class Simulation(Table):
         "or the stall speed if higher, plus the fastest known wind) ends `diverged`, where and when it happened", 5.0)
 
 
+class Export(Table):
+    """Contract v3, "Missions and maps, round two": how `hpfvva export` writes a mission ([export.md](export.md))."""
+
+    takeoff_altitude: Annotated[float, Field(gt=0, le=1e4)] | None = key(
+        "metres above home the NAV_TAKEOFF item climbs to (a 2-D world is flown at it by default)", None, unit="m",
+        shown="2.0 for a model that can hover, 30.0 for the fixed wings")
+    altitude: Literal["relative", "amsl"] = key(
+        "the waypoints' altitude frame: relative to home (MAV_FRAME_GLOBAL_RELATIVE_ALT, 3) or above mean sea level "
+        "(MAV_FRAME_GLOBAL, 0; needs `origin.datum = \"amsl\"`)", "relative")
+    flight_altitude: Annotated[float, Field(gt=0, le=1e4)] | None = key(
+        "2-D worlds: the height above home the route is flown at", None, unit="m", shown="`takeoff_altitude`")
+    end: Literal["land", "rtl", "loiter"] | None = key(
+        "the mission's last item: NAV_LAND (21) at the goal, NAV_RETURN_TO_LAUNCH (20), or NAV_LOITER_UNLIM (17) "
+        "at the goal on the loiter radius", None, shown="loiter for the fixed wings, land for every model that "
+        "can hover")
+
+
 class Expect(Table):
     """Checked by `--check` (exit 1 on a miss, one line per entry)."""
 
@@ -793,6 +813,8 @@ class Scenario(Table):
     sensing: Sensing | None = key("local sensing: the vehicles plan on what they have seen", None, type="table",
                                   shown="the whole map known")
     expect: Expect = key("what `--check` checks", Expect(), type="table", shown="nothing")
+    export: Export = key("how `hpfvva export` writes the mission", Export(), type="table",
+                         shown="the defaults below")
     _path: Path = PrivateAttr(default=Path("scenario.toml"))
 
     @model_validator(mode="after")

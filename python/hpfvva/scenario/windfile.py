@@ -42,10 +42,11 @@ def read_wind(file: Path) -> WindData:
     if lower.ndim != 1 or upper.shape != lower.shape or d not in (2, 3):
         raise WindFileError(f"wind file {file}: lower and upper must have 2 or 3 entries each, got "
                             f"{lower.size} and {upper.size}")
-    spacing = np.broadcast_to(np.atleast_1d(raw["spacing"]).astype(float), (d,)).copy() \
-        if np.atleast_1d(raw["spacing"]).size in (1, d) else None
+    given = np.atleast_1d(raw["spacing"]).astype(float)
+    spacing = np.broadcast_to(given.ravel(), (d,)).copy() if given.ndim == 1 and given.size in (1, d) else None
     if spacing is None:
-        raise WindFileError(f"wind file {file}: spacing must be one number or {d}, got {np.size(raw['spacing'])}")
+        raise WindFileError(f"wind file {file}: spacing must be one number or {d} in a row, got an array of shape "
+                             f"{np.shape(raw['spacing'])}")
     for name, v in (("lower", lower), ("upper", upper), ("spacing", spacing)):
         if not np.all(np.isfinite(v)):
             raise WindFileError(f"wind file {file}: {name} must be finite, got {v.tolist()}")
