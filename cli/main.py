@@ -566,6 +566,39 @@ def batch_cmd(paths: tuple[Path, ...], out: str, jobs: int | None, check: bool, 
         sys.exit(1)
 
 
+@cli.group("map")
+def map_group() -> None:
+    """Maps made by other tools (ROS map_server YAML, MovingAI .map, OctoMap .bt and .ot)."""
+
+
+@map_group.command("info")
+@click.argument("file", type=click.Path(path_type=Path))
+@click.option("--resolution-map", type=float, default=None, help="MovingAI: the length of one map cell (default 1).")
+@click.option("--json", "as_json", is_flag=True, help="Print the facts as one JSON object.")
+def map_info_cmd(file: Path, resolution_map: float | None, as_json: bool) -> None:
+    """Print MAP's bounds, resolution, the counts and areas of its free, occupied and unknown cells, and five free
+    points (contract v3)."""
+    import json
+    import math
+
+    from hpfvva.map_info import format_info, info
+    from hpfvva.scenario.maps import MapError
+
+    if resolution_map is not None and not (math.isfinite(resolution_map) and resolution_map > 0):
+        _fail(f"--resolution-map: must be a positive number, got {resolution_map:g}")
+    try:
+        if not file.exists():
+            raise MapError(f"map {file}: no such file")
+        d = info(file, resolution_map)
+    except MapError as exc:
+        _fail(str(exc))
+    except MemoryError:
+        _fail(f"map {file}: out of memory", 1)
+    click.echo(json.dumps(d) if as_json else format_info(d))
+    for note in d["notes"]:
+        click.echo(f"hpfvva: warning: {note}", err=True)
+
+
 @cli.command("report")
 @click.argument("out", type=click.Path(file_okay=False, path_type=Path))
 def report_cmd(out: Path) -> None:

@@ -192,6 +192,34 @@ def check(sc: Scenario) -> None:
     prepare(sc, planners=False)
 
 
+def _inside(world: Any, point: np.ndarray) -> str:
+    """Why a point is refused as inside an obstacle: a map's unknown cell is named as unknown (contract v3)."""
+    from .scenario.maps import UNKNOWN
+
+    p = np.asarray(point, dtype=float)
+    for i, ob in enumerate(world.obstacles):
+        data = getattr(ob, "data", None) if ob.shape == "map" else None
+        if data is None or ob.unknown != "obstacle":
+            continue
+        if data.dims == 3:
+            layers, rows, cols = data.state.shape
+            cell = [int(np.floor((p[k] - data.lower[k]) / data.resolution)) for k in range(3)]
+            if not all(0 <= c < n for c, n in zip(cell, (cols, rows, layers), strict=True)):
+                continue
+            state = data.state[cell[2], rows - 1 - cell[1], cell[0]]
+        else:
+            rows, cols = data.state.shape
+            c = int(np.floor((p[0] - data.lower[0]) / data.resolution))
+            r = rows - 1 - int(np.floor((p[1] - data.lower[1]) / data.resolution))
+            if not (0 <= c < cols and 0 <= r < rows):
+                continue
+            state = data.state[r, c]
+        if state == UNKNOWN:
+            return (f"lies in an unknown cell of the map {ob.path} ([world.obstacles.{i}] unknown = \"obstacle\" "
+                    f"makes unknown space an obstacle; unknown = \"free\" would fly there): {_fmt(point)}")
+    return f"lies inside an obstacle: {_fmt(point)}"
+
+
 def _check_world(sc: Scenario) -> tuple[Any, list]:
     world = sc.world
     check_grid_size(sc)
@@ -204,13 +232,13 @@ def _check_world(sc: Scenario) -> tuple[Any, list]:
         if np.any(pos < world.lower) or np.any(pos > world.upper):
             raise error(sc.path, f.table, "position", f"lies outside the world {box}: {_fmt(f.position)}")
         if obs and geometry.signed_distances(obs, pos[None, :])[0] <= 0.0:
-            raise error(sc.path, f.table, "position", f"lies inside an obstacle: {_fmt(f.position)}")
+            raise error(sc.path, f.table, "position", _inside(world, f.position))
         goal = getattr(f.field, "goal", None)
         if goal is not None:
             if np.any(goal < world.lower) or np.any(goal > world.upper):
                 raise error(sc.path, f.field_table, "goal", f"lies outside the world {box}: {_fmt(goal)}")
             if obs and geometry.signed_distances(obs, goal[None, :])[0] <= 0.0:
-                raise error(sc.path, f.field_table, "goal", f"lies inside an obstacle: {_fmt(goal)}")
+                raise error(sc.path, f.field_table, "goal", _inside(world, goal))
     if any(f.field.type in PLANNER_FIELDS for f in sc.flights):
         check_grid_memory(sc, g)
     return g, obs
@@ -244,7 +272,8 @@ def prepare(sc: Scenario, planners: bool = True) -> Prepared:
             sensor.range = sc.sensing.range
         if sc.sensing.fov is not None:
             sensor.fov = sc.sensing.fov
-    return Prepared(sc, vehicles, obs, g, known, sensor, wind_warnings(sc, known, models) + plant_warnings(sc))
+    return Prepared(sc, vehicles, obs, g, known, sensor,
+                    wind_warnings(sc, known, models) + plant_warnings(sc) + map_warnings(sc))
 
 
 def _meminfo(field: str, path: str = "/proc/meminfo") -> float | None:
@@ -356,6 +385,17 @@ def _multirotor_form(sc: Scenario, f: Flight) -> str:
     if um.airspeed_drag is None or um.tilt_cone is None or um.tilt_cone[:2] != ("roll", "pitch"):
         return "it must state its airspeed_drag and a tilt_cone on roll and pitch"
     return ""
+
+
+def map_warnings(sc: Scenario) -> list[str]:
+    """What the map readers had to say of valid maps (a free_thresh that makes map_saver's unknown grey free)."""
+    out: list[str] = []
+    for ob in (sc.world.obstacles if sc.world is not None else []):
+        data = getattr(ob, "_data", None)
+        for note in (getattr(data, "notes", None) or []):
+            if note not in out:
+                out.append(note)
+    return out
 
 
 def plant_warnings(sc: Scenario) -> list[str]:

@@ -120,7 +120,7 @@ def test_turtlebot3_plans_never_cross_occupied_and_by_default_unknown_cells(tmp_
 
 def test_unknown_space_is_not_planned_through_unless_asked(tmp_path):
     # (7, 7) and (-7, -7) lie in the map's unknown grey outside the walled arena
-    with pytest.raises(hpfvva.ScenarioError, match=r"\[field\] goal: lies inside an obstacle"):
+    with pytest.raises(hpfvva.ScenarioError, match=r"\[field\] goal: lies in an unknown cell of the map"):
         hpfvva.plan(scenario(tmp_path, tb3_world(0.1), [-2.0, -0.5, 0.0], [7.0, 7.0]))
     p = hpfvva.plan(scenario(tmp_path, tb3_world(0.1, unknown="free"), [-7.0, -7.0, 0.0], [7.0, 7.0]))
     assert p.summary()["status"] == "reached"
@@ -381,3 +381,79 @@ def test_any_ros_yaml_loads_or_is_one_scenario_error(tmp_path_factory, doc):
         scenario(tmp, world, [0.25, 0.25, 0.0], [0.75, 0.75])
     except hpfvva.ScenarioError as exc:
         assert "\n" not in str(exc) and "[world.obstacles.0]" in str(exc)
+
+
+# ---- contract v3, "Missions and maps, round two" ---------------------------------------------------------------
+
+
+def test_map_info_counts_bounds_and_free_points_agree_with_the_image_itself(cli):
+    import json
+
+    r = cli("map", "info", str(TB3), "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    p = (255.0 - tb3_pixels()) / 255.0  # map_server's trinary rule, from the PGM here
+    free, occupied = p < 0.196, p > 0.65
+    assert d["counts"] == {"free": int(free.sum()), "occupied": int(occupied.sum()),
+                           "unknown": int((~free & ~occupied).sum())}
+    assert d["areas"]["free"] == pytest.approx(free.sum() * TB3_RES**2)
+    rows, cols = free.shape
+    assert d["lower"] == pytest.approx(TB3_ORIGIN) and d["upper"] == pytest.approx(TB3_ORIGIN + [cols * TB3_RES,
+                                                                                                  rows * TB3_RES])
+    pts = np.array(d["free_points"])
+    assert len(pts) == 5
+    row, col = pixel_of(pts, TB3_ORIGIN, TB3_RES, rows)
+    assert free[row, col].all()
+    blocked = np.argwhere(~free)
+    centres = np.column_stack([TB3_ORIGIN[0] + (blocked[:, 1] + 0.5) * TB3_RES,
+                               TB3_ORIGIN[1] + (rows - 1 - blocked[:, 0] + 0.5) * TB3_RES])
+    for q in pts:  # at least 4 cells from any cell that is not free (brute force over every one)
+        assert np.min(np.linalg.norm(centres - q, axis=1)) >= 4 * TB3_RES
+    text = cli("map", "info", str(TB3)).stdout
+    assert "384 x 384 cells of 0.05 m" in text and "bounds: x -10 .. 9.2, y -10 .. 9.2" in text
+
+
+def test_map_info_of_a_movingai_map_counts_its_characters(cli):
+    text = (MAPS / "den312d.map").read_text().splitlines()
+    rows = text[text.index("map") + 1:]
+    r = cli("map", "info", str(MAPS / "den312d.map"), "--resolution-map", "0.5")
+    assert r.returncode == 0, r.stderr
+    n_free = sum(ch in ".GS" for row in rows for ch in row)
+    import re
+
+    assert re.search(rf"free:\s+{n_free:,} cells\s+{n_free * 0.25:.6g} m\^2", r.stdout), r.stdout
+
+
+def test_a_16_bit_pgm_or_png_reads_as_its_8_bit_original(tmp_path):
+    eight = tb3_pixels().astype(np.uint16)
+    for name in ("m16.pgm", "m16.png"):
+        Image.fromarray(eight * 257).save(tmp_path / name)  # 0..255 -> 0..65535
+        with Image.open(tmp_path / name) as img:
+            assert img.mode.startswith("I")  # 16 bits per pixel
+        (tmp_path / "m16.yaml").write_text(TB3.read_text().replace("turtlebot3_world.pgm", name))
+        from hpfvva.scenario.maps import read_map  # the reader the loader uses
+
+        assert np.array_equal(read_map(tmp_path / "m16.yaml").state, read_map(TB3).state)
+
+
+def test_an_image_given_without_its_yaml_is_told_what_to_write(cli, tmp_path):
+    r = cli("map", "info", str(TB3_PGM))
+    lines = r.stderr.strip().splitlines()
+    assert r.returncode == 2 and len(lines) == 1
+    assert "turtlebot3_world.yaml holding 'image: turtlebot3_world.pgm', 'resolution:" in lines[0]
+
+
+def test_a_free_thresh_that_turns_map_saver_s_unknown_grey_free_is_warned_of(cli, tmp_path):
+    # nav2's map_saver default free_thresh 0.25 exceeds the grey 205's occupancy 0.196: unknown space becomes free
+    import shutil
+
+    shutil.copy(TB3_PGM, tmp_path)
+    (tmp_path / "m.yaml").write_text(TB3.read_text().replace("free_thresh: 0.196", "free_thresh: 0.25"))
+    r = cli("map", "info", str(tmp_path / "m.yaml"))
+    assert r.returncode == 0 and "unknown:" in r.stdout
+    warn = [ln for ln in r.stderr.splitlines() if ln.startswith("hpfvva: warning:")]
+    assert len(warn) == 1 and "free_thresh 0.25 makes the image's" in warn[0] and "at most 0.196" in warn[0]
+    sc = scenario(tmp_path, {"dims": 2, "resolution": 0.1, "obstacles": [{"shape": "map", "file": str(tmp_path /
+                                                                                                     "m.yaml")}]},
+                  [-2.0, -0.5, 0.0], [1.5, 0.5])
+    assert any("free_thresh 0.25" in w for w in hpfvva.plan(sc).summary()["warnings"])

@@ -35,6 +35,8 @@ class MapData:
     def dims(self) -> int:
         return self.state.ndim
 
+    notes: list[str] | None = None  # what the reader must say though the map is valid (warnings)
+
     def counts(self) -> dict[str, int]:
         c = np.bincount(self.state.ravel(), minlength=3)
         return {"free": int(c[FREE]), "occupied": int(c[OCCUPIED]), "unknown": int(c[UNKNOWN])}
@@ -57,11 +59,16 @@ def read_map(file: Path, resolution_map: float | None = None) -> MapData:
         data = read_ros(file)
     elif suffix == ".map":
         data = read_movingai(file, 1.0 if resolution_map is None else resolution_map)
-    elif suffix == ".bt":
+    elif suffix in (".bt", ".ot"):
         data = read_octomap(file)
+    elif suffix in (".pgm", ".png", ".bmp", ".jpg", ".jpeg", ".tif", ".tiff"):
+        raise MapError(f"map {file}: an image is half of a ROS map: give its map_server YAML, a file {file.stem}.yaml "
+                       f"holding 'image: {file.name}', 'resolution: <metres per pixel>', 'origin: [x, y, 0.0]' (and "
+                       "optionally 'negate: 0', 'occupied_thresh: 0.65', 'free_thresh: 0.196'); or use shape = "
+                       '"image" for a plain picture')
     else:
         raise MapError(f"map {file}: unknown map format {suffix or '(no extension)'!r} (a ROS map_server .yaml, a "
-                       "MovingAI .map or an OctoMap .bt)")
+                       "MovingAI .map or an OctoMap .bt or .ot)")
     if resolution_map is not None and data.format != "movingai":
         raise MapError(f"map {file}: resolution_map applies to MovingAI .map files only (a {data.format} map "
                        "carries its own resolution)")
@@ -141,10 +148,19 @@ def read_ros(file: Path) -> MapData:
     image = image if image.is_absolute() else file.parent / image
     pixels, alpha = _read_pixels(image, file)
     state = classify_ros(pixels, alpha, occ_th, free_th, bool(negate), mode)
+    notes = []
+    if mode != "raw":  # map_saver writes unknown cells grey 205 (p = 0.196): a free_thresh above it makes them free
+        grey = 205.0 if not negate else 50.0
+        p_grey = (255.0 - (255.0 - grey if negate else grey)) / 255.0
+        if np.any(np.abs(pixels - grey) < 0.5) and p_grey < free_th:
+            n = int(np.count_nonzero(np.abs(pixels - grey) < 0.5))
+            notes.append(f"map {file}: free_thresh {free_th:g} makes the image's {n} unknown grey pixels "
+                         f"(value {grey:g}, occupancy {p_grey:.3f}) free; map_saver writes unknown space so: set "
+                         f"free_thresh to at most {p_grey:.3f} to keep it unknown")
     rows, cols = state.shape
     lower = np.array([float(origin[0]), float(origin[1])])
     upper = lower + np.array([cols, rows]) * resolution
-    return MapData("ros", state, lower, upper, resolution)
+    return MapData("ros", state, lower, upper, resolution, notes)
 
 
 def _read_pixels(image: Path, file: Path) -> tuple[np.ndarray, np.ndarray | None]:
@@ -152,8 +168,12 @@ def _read_pixels(image: Path, file: Path) -> tuple[np.ndarray, np.ndarray | None
     from .images import ImageError, read_image
 
     def channels(img) -> np.ndarray:
-        if img.mode in ("I;16", "I;16B", "I;16L", "I", "F"):
-            raise ImageError(f"image {image} has {img.mode} pixels; map_server reads 8-bit images")
+        if img.mode in ("I;16", "I;16B", "I;16L", "I"):
+            # 16-bit PGM and PNG (Pillow gives both on 0..65535, a PGM's maxval scaled to it): scaled to 0..255, as
+            # nav2's map_io (GraphicsMagick) reads them
+            return (np.asarray(img, dtype=float) * (255.0 / 65535.0))[..., None]
+        if img.mode == "F":
+            raise ImageError(f"image {image} has floating-point pixels; map_server reads 8- and 16-bit images")
         if img.mode in ("1", "L"):
             return np.asarray(img.convert("L"), dtype=float)[..., None]
         if img.mode in ("LA", "RGBA", "PA") or (img.mode == "P" and "transparency" in img.info):
