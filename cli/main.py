@@ -403,17 +403,19 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
 @click.option("--vehicle", default=None, help="The vehicle to export (required with several).")
 @click.option("--allow-failed", is_flag=True,
               help="Export a route that did not reach its goal (refused by default: exit 1).")
+@click.option("--route", "route_kind", type=click.Choice(["path", "shortened"]), default="path", show_default=True,
+              help="The harmonic path (or flown trajectory) as it is, or shortened within its homotopy class.")
 @click.option("--autopilot", type=click.Choice(["px4", "ardupilot"]), default="px4", show_default=True,
               help="The flight stack: ardupilot's WPL files start with the home item, PX4's with the take-off.")
 def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
-               allow_failed: bool, autopilot: str) -> None:
+               allow_failed: bool, autopilot: str, route_kind: str) -> None:
     """Export the route of a plan or run folder OUT as a mission: waypoints simplified within the tolerance, no
     segment between them entering an obstacle (checked on the planner's grid), in geodetic coordinates from
     [world] origin."""
     from hpfvva.export import ExportError, export
 
     try:
-        done = export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot)
+        done = export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot, route_kind)
     except ExportError as exc:
         _fail(str(exc), 2 if exc.bad_input else 1)
     who = f" ({done['vehicle']})" if done["vehicle"] else ""
@@ -597,6 +599,76 @@ def map_info_cmd(file: Path, resolution_map: float | None, as_json: bool) -> Non
     click.echo(json.dumps(d) if as_json else format_info(d))
     for note in d["notes"]:
         click.echo(f"hpfvva: warning: {note}", err=True)
+
+
+@cli.group("bench")
+def bench_group() -> None:
+    """The benchmarks of the planning field, on their own instances."""
+
+
+@bench_group.command("movingai")
+@click.argument("map_file", metavar="MAP.map", type=click.Path(path_type=Path))
+@click.argument("scen_file", metavar="SCEN.scen", type=click.Path(path_type=Path))
+@click.option("-o", "--out", type=click.Path(file_okay=False), help="Output folder (default results/movingai-<map>/).")
+@click.option("--buckets", default=None, metavar="A:B", help="Keep the buckets A to B, inclusive.")
+@click.option("--jobs", type=int, default=1, show_default=True, help="Worker processes (goals are shared out).")
+@click.option("--resolution", type=float, default=0.25, show_default=True,
+              help="The planner's grid spacing, in map cells.")
+@click.option("--no-progress", is_flag=True, help="No progress bar.")
+def bench_movingai_cmd(map_file: Path, scen_file: Path, out: str | None, buckets: str | None, jobs: int,
+                       resolution: float, no_progress: bool) -> None:
+    """Plan every instance of a MovingAI .scen on its map (one field per goal): OUT/movingai.csv, and a table by
+    bucket of the shortened route's length over the optimal one (contract v3)."""
+    import math
+    import re
+
+    import hpfvva
+    from hpfvva.errors import OutputError
+    from hpfvva.movingai_bench import by_bucket, format_table, run, write
+    from hpfvva.outputs import check_target
+    from hpfvva.scenario.maps import MapError
+
+    span = None
+    if buckets is not None:
+        m = re.fullmatch(r"\s*(\d+)\s*:\s*(\d+)\s*", buckets)
+        if not m or int(m.group(1)) > int(m.group(2)):
+            _fail(f"--buckets {buckets!r}: expected A:B with A <= B, e.g. 0:20")
+        span = (int(m.group(1)), int(m.group(2)))
+    if jobs < 1:
+        _fail(f"--jobs: must be at least 1, got {jobs}")
+    if not (math.isfinite(resolution) and 0.01 <= resolution <= 4.0):
+        _fail(f"--resolution: must lie in [0.01, 4] map cells, got {resolution:g}")
+    for f, what in ((map_file, "map"), (scen_file, "scenario file")):
+        if not f.is_file():
+            _fail(f"{f}: no such {what}")
+    target = Path(out) if out else Path("results") / f"movingai-{map_file.stem}"
+    try:
+        check_target(target)
+    except OutputError as exc:
+        _fail(str(exc))
+    where = {"out": target}
+
+    def work():
+        t0 = time.perf_counter()
+        rows = run(map_file, scen_file, span, jobs, resolution, progress=not no_progress)
+        if not rows:
+            raise MapError(f"scenario {scen_file}: no instance in buckets {buckets}")
+        meta = {"map": str(map_file), "scen": str(scen_file), "resolution": resolution, "instances": len(rows),
+                "seconds": time.perf_counter() - t0}
+        write(rows, target, meta)
+        return rows
+
+    import time
+
+    try:
+        rows = _interruptible(work, lambda: where["out"])
+    except (MapError, hpfvva.ScenarioError) as exc:
+        _fail(str(exc))
+    except OutputError as exc:
+        _fail(str(exc), 2 if exc.bad_input else 1)
+    click.echo(format_table(by_bucket(rows)))
+    reached = sum(r["status"] == "reached" for r in rows)
+    click.echo(f"{len(rows)} instances, {reached} reached -> {target}")
 
 
 @cli.command("report")

@@ -491,18 +491,21 @@ def route_status(out: Path, route: Route) -> tuple[str | None, float | None]:
 
 
 def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | None = None,
-           vehicle: str | None = None, allow_failed: bool = False, autopilot: str = "px4") -> dict[str, Any]:
+           vehicle: str | None = None, allow_failed: bool = False, autopilot: str = "px4",
+           route_kind: str = "path") -> dict[str, Any]:
     """Write the mission of OUT in `fmt`; returns what was written (file, waypoints, route points, tolerance).
     A route that did not reach its goal (a plan not `reached`, a run not `converged`; a run on a field with no
     goal, a line or an orbit, may also end `timeout`) is refused, exit 1, unless allow_failed."""
     if fmt not in FORMATS:
         raise ExportError(f"--format: must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if route_kind not in ("path", "shortened"):
+        raise ExportError(f"--route: must be path or shortened, got {route_kind!r}")
     if autopilot not in AUTOPILOTS:
         raise ExportError(f"--autopilot: must be one of {', '.join(AUTOPILOTS)}, got {autopilot!r}")
     if tolerance is not None and not (math.isfinite(tolerance) and tolerance >= 0):
         raise ExportError(f"--tolerance: must be a finite number >= 0, got {tolerance:g}")
     try:
-        return _export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot)
+        return _export(out, fmt, file, tolerance, vehicle, allow_failed, autopilot, route_kind)
     except ExportError:
         raise
     except DAMAGED + (zipfile.BadZipFile,) as exc:
@@ -512,7 +515,7 @@ def export(out: Path, fmt: str, file: Path | None = None, tolerance: float | Non
 
 
 def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, vehicle: str | None,
-            allow_failed: bool, autopilot: str) -> dict[str, Any]:
+            allow_failed: bool, autopilot: str, route_kind: str) -> dict[str, Any]:
     from .outputs.files import atomic_write_bytes
 
     route = read_route(Path(out), vehicle)
@@ -527,6 +530,20 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         far = f", {dist:.4g} from its goal at the end" if dist is not None and route.goal is not None else ""
         raise ExportError(f"{out}: the {route.source} did not reach its goal ({what}{far}): its route is no mission "
                           "(--allow-failed exports it anyway)", bad_input=False)
+    if route_kind == "shortened":
+        if route.grid is None:
+            raise ExportError(f"{out}: --route shortened needs the planner's grid (field.npz): the field is not a "
+                              "planner field")
+        from .shorten import FreeSpace, shorten
+
+        g = route.grid
+        short = shorten(route.points[:, : route.dims], FreeSpace(g["obstacle"], g["lower"], float(g["spacing"]),
+                                                                  route.dims))
+        pts3 = np.zeros((len(short), 3))
+        pts3[:, : route.dims] = short
+        if route.dims == 2:
+            pts3[:, 2] = route.points[0, 2]
+        route.points, route.source = pts3, f"shortened {route.source}"
     pts, tol = waypoints(route, tolerance)
     text = render(fmt, route, pts, Path(out).name, autopilot)
     target = Path(file) if file is not None else default_file(Path(out), fmt, route.vehicle, route.fleet > 1)

@@ -108,6 +108,24 @@ class Plan:
     def status(self) -> str:
         return self.result.status
 
+    @property
+    def route(self) -> np.ndarray:
+        """The shortened route (M x dims, contract v3): the shortest polyline in the path's homotopy class whose
+        points all have a free nearest grid node (hpfvva.shorten), computed once."""
+        cached = self.__dict__.get("_route")
+        if cached is None:
+            from .shorten import FreeSpace, shorten
+
+            space = FreeSpace(self.field.obstacle, self.field.lower, self.field.spacing, self.field.dims)
+            cached = self.__dict__["_route"] = shorten(self.path, space)
+        return cached
+
+    @property
+    def route_length(self) -> float:
+        from .shorten import length
+
+        return length(self.route)
+
     def summary(self) -> dict[str, Any]:
         from .outputs import plan_summary
 

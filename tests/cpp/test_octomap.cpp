@@ -73,7 +73,7 @@ TEST(OctoMap, BadFilesThrowNamingTheFunction) {
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("read_octomap: "), std::string::npos);
-    EXPECT_NE(std::string(e.what()).find("not an OctoMap binary file"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("not an OctoMap file"), std::string::npos);
   }
   EXPECT_THROW(read_octomap(temp_path("hpfvva_missing.bt"), 1000), std::runtime_error);
   octomap::OcTree tree(0.05);
@@ -83,4 +83,36 @@ TEST(OctoMap, BadFilesThrowNamingTheFunction) {
   EXPECT_THROW(read_octomap(big, 10), std::length_error);  // 50 voxels, more than 10
   std::remove(text.c_str());
   std::remove(big.c_str());
+}
+
+// An .ot file (OctoMap's full format, read through AbstractOcTree) holds the same tree as its .bt: the same
+// voxels, for an OcTree and for a ColorOcTree.
+TEST(OctoMap, FullOtFilesReadAsTheirBinaryTrees) {
+  const double res = 0.1;
+  octomap::OcTree tree(res);
+  octomap::ColorOcTree color(res);
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> u(0, 15);
+  for (int t = 0; t < 300; ++t) {
+    const octomap::point3d p((u(rng) + 0.5) * res, (u(rng) + 0.5) * res, (u(rng) % 6 + 0.5) * res);
+    tree.updateNode(p, t % 4 == 0);
+    color.updateNode(p, t % 4 == 0);
+  }
+  const std::string bt = temp_path("hpfvva_same.bt"), ot = temp_path("hpfvva_same.ot"),
+                    cot = temp_path("hpfvva_color.ot");
+  ASSERT_TRUE(tree.writeBinary(bt));
+  ASSERT_TRUE(tree.write(ot));
+  ASSERT_TRUE(color.write(cot));
+  const VoxelMap a = read_octomap(bt, 100000000), b = read_octomap(ot, 100000000), c = read_octomap(cot, 100000000);
+  EXPECT_EQ(a.state, b.state);
+  EXPECT_EQ(a.state, c.state);
+  EXPECT_EQ(a.cols, b.cols);
+  EXPECT_EQ(a.layers, c.layers);
+  EXPECT_DOUBLE_EQ(a.lower[2], c.lower[2]);
+  std::int64_t occupied = 0;
+  for (auto s : b.state) occupied += s == VoxelMap::kOccupied;
+  EXPECT_GT(occupied, 0);
+  std::remove(bt.c_str());
+  std::remove(ot.c_str());
+  std::remove(cot.c_str());
 }

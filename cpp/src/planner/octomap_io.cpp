@@ -1,11 +1,14 @@
 #include "hpfvva/planner/octomap_io.hpp"
 
+#include <octomap/AbstractOcTree.h>
+#include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
 
 #include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <memory>
 #include <sstream>
 #include <stdexcept>
 
@@ -72,30 +75,16 @@ class CaptureStderr {
 }
 }  // namespace
 
-VoxelMap read_octomap(const std::string& path, std::int64_t max_voxels) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, "cannot open the file");
-  std::string first;
-  std::getline(in, first);
-  if (first.rfind("# Octomap OcTree binary file", 0) != 0)
-    fail(path, "not an OctoMap binary file (.bt): its first line is not '# Octomap OcTree binary file'");
-  in.seekg(0);
-  octomap::OcTree tree(0.1);  // the file sets the resolution
-  {
-    CaptureStderr capture;
-    const bool ok = tree.readBinary(in);
-    const std::string why = capture.text();
-    if (!ok || !why.empty()) {
-      fail(path, "OctoMap could not read the tree" + (why.empty() ? std::string() : " (" + why + ")"));
-    }
-  }
+// The tree's leaves onto the finest voxels of its bounding box (the box snapped to multiples of the resolution).
+template <class Tree>
+VoxelMap voxels_of(const Tree& tree, const std::string& path, std::int64_t max_voxels) {
   if (tree.size() == 0) fail(path, "the tree has no nodes");
   VoxelMap map;
   map.resolution = tree.getResolution();
   if (!(map.resolution > 0.0) || !std::isfinite(map.resolution)) fail(path, "the tree's resolution is not positive");
   double x0, y0, z0, x1, y1, z1;
-  tree.getMetricMin(x0, y0, z0);
-  tree.getMetricMax(x1, y1, z1);
+  const_cast<Tree&>(tree).getMetricMin(x0, y0, z0);
+  const_cast<Tree&>(tree).getMetricMax(x1, y1, z1);
   const double r = map.resolution;
   // Leaf boundaries lie on multiples of the resolution: snap the box to them.
   const double lo[3] = {std::round(x0 / r) * r, std::round(y0 / r) * r, std::round(z0 / r) * r};
@@ -137,6 +126,38 @@ VoxelMap read_octomap(const std::string& path, std::int64_t max_voxels) {
       }
   }
   return map;
+}
+
+VoxelMap read_octomap(const std::string& path, std::int64_t max_voxels) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) fail(path, "cannot open the file");
+  std::string first;
+  std::getline(in, first);
+  in.seekg(0);
+  if (first.rfind("# Octomap OcTree binary file", 0) == 0) {  // .bt: occupancy bits only
+    octomap::OcTree tree(0.1);  // the file sets the resolution
+    CaptureStderr capture;
+    const bool ok = tree.readBinary(in);
+    const std::string why = capture.text();
+    if (!ok || !why.empty())
+      fail(path, "OctoMap could not read the tree" + (why.empty() ? std::string() : " (" + why + ")"));
+    return voxels_of(tree, path, max_voxels);
+  }
+  if (first.rfind("# Octomap OcTree file", 0) == 0) {  // .ot: any tree type, through AbstractOcTree
+    std::unique_ptr<octomap::AbstractOcTree> tree;
+    std::string why;
+    {
+      CaptureStderr capture;
+      tree.reset(octomap::AbstractOcTree::read(in));
+      why = capture.text();
+    }
+    if (!tree) fail(path, "OctoMap could not read the tree" + (why.empty() ? std::string() : " (" + why + ")"));
+    if (const auto* t = dynamic_cast<const octomap::OcTree*>(tree.get())) return voxels_of(*t, path, max_voxels);
+    if (const auto* t = dynamic_cast<const octomap::ColorOcTree*>(tree.get())) return voxels_of(*t, path, max_voxels);
+    fail(path, "a tree of type " + tree->getTreeType() + ": read are OcTree and ColorOcTree (occupancy trees)");
+  }
+  fail(path, "not an OctoMap file: its first line is neither '# Octomap OcTree binary file' (.bt) nor '# Octomap "
+             "OcTree file' (.ot)");
 }
 
 }  // namespace hpfvva

@@ -36,6 +36,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "message": r.message or None,
         "path_status": r.path.status,
         "path_length": r.path.length,
+        "route_length": p.route_length if r.status == "reached" else None,
         "final_distance": float(np.linalg.norm(final - spec.goal)),
         "min_clearance": r.path.min_clearance if has_obstacles else None,
         "min_boundary_clearance": r.path.min_boundary_clearance,

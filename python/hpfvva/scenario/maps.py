@@ -1,4 +1,4 @@
-"""Maps made by other tools, read as they define them: ROS map_server YAML (+ image), MovingAI .map, OctoMap .bt.
+"""Maps made by other tools, read as they define them: ROS map_server YAML (+ image), MovingAI .map, OctoMap .bt and .ot.
 
 Each becomes a MapData: one state per map cell (FREE, OCCUPIED, UNKNOWN) and the box the map covers in the world,
 from the map's own resolution and origin. Problems are ScenarioErrors naming the scenario file, the obstacle's
@@ -53,7 +53,7 @@ def _regular(file: Path, what: str) -> None:
 
 
 def read_map(file: Path, resolution_map: float | None = None) -> MapData:
-    """The map in `file`, by its extension: .yaml/.yml (ROS), .map (MovingAI), .bt (OctoMap)."""
+    """The map in `file`, by its extension: .yaml/.yml (ROS), .map (MovingAI), .bt and .ot (OctoMap)."""
     suffix = file.suffix.lower()
     if suffix in (".yaml", ".yml"):
         data = read_ros(file)

@@ -1,0 +1,180 @@
+"""OMPL's sampling planners against hpfvva's shortened route, on the same MovingAI instances, in one run.
+
+    python bench/ompl_compare.py scenarios/maps/random-32-32-10.map scenarios/maps/random-32-32-10-random-1.scen \
+        --every 20 [--times 1,5] [--jobs 2] [--doc]
+
+Each instance is planned by OMPL (PyPI `ompl`, its own C++ through its bindings) with RRTConnect followed by
+path simplification, RRT* and PRM*, each given 1 s and 5 s, on the map's continuous 2-D box. A state is valid in a
+free map cell; a motion is valid when every map cell the segment meets is free, walked exactly through the cells
+(Amanatides and Woo; a segment through a corner meets every cell at the corner, so no corner is cut, as the
+8-connected optimum of the .scen does not cut one). RRT* and PRM* minimise path length. hpfvva plans the same
+instances (one field per goal, the route shortened within the path's homotopy class: hpfvva bench movingai).
+Reported per planner: success, the median and largest length over the .scen optimum, seconds per query (hpfvva:
+also per goal, the field solve being shared by every start of a goal). --doc writes the table into
+docs/benchmarks.md between its markers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DOC = ROOT / "docs" / "benchmarks.md"
+PLANNERS = ("RRTConnect+simplify", "RRT*", "PRM*")
+
+
+def cell_walk_free(free: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """Every map cell the segment ab meets is free (x a column, y up; free[row, col] with row 0 at the top)."""
+    h, w = free.shape
+    x0, y0 = a
+    x1, y1 = b
+    cx, cy = int(math.floor(x0)), int(math.floor(y0))
+    ex, ey = int(math.floor(x1)), int(math.floor(y1))
+
+    def ok(c: int, r: int) -> bool:
+        return 0 <= c < w and 0 <= r < h and bool(free[h - 1 - r, c])
+
+    if not ok(cx, cy):
+        return False
+    dx, dy = x1 - x0, y1 - y0
+    sx, sy = (1 if dx > 0 else -1), (1 if dy > 0 else -1)
+    tmx = ((cx + (sx > 0)) - x0) / dx if dx != 0 else math.inf
+    tmy = ((cy + (sy > 0)) - y0) / dy if dy != 0 else math.inf
+    tdx = abs(1 / dx) if dx != 0 else math.inf
+    tdy = abs(1 / dy) if dy != 0 else math.inf
+    for _ in range(abs(ex - cx) + abs(ey - cy) + 4):
+        if (cx, cy) == (ex, ey):
+            return True
+        t = min(tmx, tmy)
+        if t > 1.0:
+            return True
+        if abs(tmx - tmy) <= 1e-12:  # through a corner: both neighbours and the diagonal
+            if not (ok(cx + sx, cy) and ok(cx, cy + sy)):
+                return False
+            cx, cy = cx + sx, cy + sy
+            tmx, tmy = tmx + tdx, tmy + tdy
+        elif tmx < tmy:
+            cx += sx
+            tmx += tdx
+        else:
+            cy += sy
+            tmy += tdy
+        if not ok(cx, cy):
+            return False
+    return True
+
+
+def ompl_plan(free: np.ndarray, start, goal, planner: str, seconds: float) -> float | None:
+    """The path length OMPL's planner finds within `seconds` (None when it finds none)."""
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util
+
+    util.setLogLevel(util.LogLevel.LOG_WARN)
+    h, w = free.shape
+    space = ob.RealVectorStateSpace(2)
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(0, 0.0)
+    bounds.setHigh(0, float(w))
+    bounds.setLow(1, 0.0)
+    bounds.setHigh(1, float(h))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+
+    def valid(s) -> bool:
+        c, r = int(math.floor(s[0])), int(math.floor(s[1]))
+        return 0 <= c < w and 0 <= r < h and bool(free[h - 1 - r, c])
+
+    class CellExact(ob.MotionValidator):
+        def checkMotion(self, s1, s2, *rest):
+            return cell_walk_free(free, (s1[0], s1[1]), (s2[0], s2[1]))
+
+    si.setStateValidityChecker(valid)
+    mv = CellExact(si)
+    si.setMotionValidator(mv)
+    si.setup()
+    pdef = ob.ProblemDefinition(si)
+    s, g = space.allocState(), space.allocState()
+    s[0], s[1] = start
+    g[0], g[1] = goal
+    pdef.setStartAndGoalStates(s, g, 1e-9)
+    pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
+    p = {"RRTConnect+simplify": og.RRTConnect, "RRT*": og.RRTstar, "PRM*": og.PRMstar}[planner](si)
+    p.setProblemDefinition(pdef)
+    p.setup()
+    t0 = time.perf_counter()
+    solved = p.solve(seconds)
+    if not solved or not pdef.hasExactSolution():
+        return None
+    path = pdef.getSolutionPath()
+    if planner == "RRTConnect+simplify":
+        left = max(0.0, seconds - (time.perf_counter() - t0))
+        og.PathSimplifier(si).simplify(path, max(left, 0.05))
+    return float(path.length())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("map", type=Path)
+    ap.add_argument("scen", type=Path)
+    ap.add_argument("--every", type=int, default=20, help="every k-th instance of the .scen (default 20)")
+    ap.add_argument("--times", default="1,5", help="OMPL's time budgets, seconds (default 1,5)")
+    ap.add_argument("--doc", action="store_true", help="write the table into docs/benchmarks.md")
+    args = ap.parse_args()
+    from hpfvva.movingai_bench import plan_goal
+    from hpfvva.scenario.maps import OCCUPIED, read_movingai, read_scen
+
+    free = read_movingai(args.map, 1.0).state != OCCUPIED
+    height = free.shape[0]
+    scen = read_scen(args.scen)
+    chosen = [(i, s) for i, s in enumerate(scen)][:: args.every]
+    times = [float(t) for t in args.times.split(",")]
+    results: dict[str, list] = {}
+    t0 = time.perf_counter()
+    ours = []
+    for i, s in chosen:  # one instance per goal here: each row's seconds include its field
+        ours += plan_goal(args.map, 0.25, height, s["goal"], [(i, s)])
+    results["hpfvva (shortened route)"] = [(r["ratio"], r["seconds"]) for r in ours]
+    print(f"hpfvva: {time.perf_counter() - t0:.1f} s for {len(chosen)} instances", file=sys.stderr)
+    for planner in PLANNERS:
+        for budget in times:
+            got = []
+            for _, s in chosen:
+                st = (s["start"][0] + 0.5, height - s["start"][1] - 0.5)
+                gl = (s["goal"][0] + 0.5, height - s["goal"][1] - 0.5)
+                t1 = time.perf_counter()
+                length = ompl_plan(free, st, gl, planner, budget)
+                got.append((None if length is None else length / s["optimal"], time.perf_counter() - t1))
+            results[f"OMPL {planner}, {budget:g} s"] = got
+            print(f"{planner} {budget:g} s done", file=sys.stderr)
+    lines = [f"On `{args.map.name}`, {len(chosen)} instances of `{args.scen.name}` (every {args.every}th), one run of "
+             f"`python bench/ompl_compare.py {args.map.relative_to(ROOT) if args.map.is_absolute() else args.map} "
+             f"{args.scen.relative_to(ROOT) if args.scen.is_absolute() else args.scen} --every {args.every} "
+             f"--times {args.times} --doc`:",
+             "", "| planner | solved | length / optimal, median | largest | seconds per query |",
+             "| --- | --- | --- | --- | --- |"]
+    for name, got in results.items():
+        ratios = np.array([r for r, _ in got if r is not None], dtype=float)
+        med = f"{np.median(ratios):.3f}" if len(ratios) else "-"
+        mx = f"{ratios.max():.3f}" if len(ratios) else "-"
+        lines.append(f"| {name} | {len(ratios)} of {len(got)} | {med} | {mx} | {np.mean([t for _, t in got]):.3f} |")
+    table = "\n".join(lines)
+    print(table)
+    if args.doc:
+        text = DOC.read_text()
+        a, b = "<!-- ompl_compare -->", "<!-- /ompl_compare -->"
+        if a in text and b in text:
+            text = text[: text.index(a) + len(a)] + "\n" + table + "\n" + text[text.index(b):]
+        else:
+            text += f"\n{a}\n{table}\n{b}\n"
+        DOC.write_text(text)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,154 @@
+"""`hpfvva bench movingai MAP.map SCEN.scen` (contract v3): the MovingAI grid benchmark as the planning field
+reports it. Every instance of the .scen is planned: one harmonic field per goal (every start of that goal is
+traced on it, eq. (2)), the path shortened within its homotopy class (hpfvva.shorten), and its length compared
+with the instance's optimal 8-connected length, by bucket.
+
+A cell (column x, row y) of the .scen is the world point (x + 0.5, H - y - 0.5). The lengths reported end at the
+goal: the path (and the route) stop in the goal region, and the straight remainder to the goal's cell centre is
+added, as bench/movingai.py does."""
+
+from __future__ import annotations
+
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+COLUMNS = ["instance", "bucket", "optimal", "path_length", "route_length", "ratio", "status", "seconds"]
+
+
+def _scenario(map_file: Path, resolution: float, start: list[float], goal: list[float]):
+    from .scenario.load import parse_scenario
+
+    raw = {"name": map_file.stem.replace(" ", "_")[:60] or "map", "command": "plan",
+           "world": {"dims": 2, "resolution": resolution, "obstacles": [{"shape": "map", "file": str(Path(map_file).resolve())}]},
+           "vehicle": {"model": "spherical", "position": [*start, 0.0]},
+           "field": {"type": "harmonic", "goal": goal}}
+    return parse_scenario(raw, Path(map_file).resolve().with_suffix(".toml"))
+
+
+def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, int],
+              instances: list[tuple[int, dict]]) -> list[dict[str, Any]]:
+    """The rows of every instance of one goal, on that goal's field."""
+    import hpfvva
+
+    from ._core import planner
+    from .shorten import FreeSpace, length, shorten
+
+    def centre(c: tuple[int, int]) -> list[float]:
+        return [c[0] + 0.5, height - c[1] - 0.5]
+
+    g = np.array(centre(goal))
+    t0 = time.perf_counter()
+    p = hpfvva.plan(_scenario(map_file, resolution, centre(instances[0][1]["start"]), list(g)))
+    field_seconds = time.perf_counter() - t0
+    space = FreeSpace(p.field.obstacle, p.field.lower, p.field.spacing, 2)
+    rows = []
+    for k, (index, inst) in enumerate(instances):
+        t1 = time.perf_counter()
+        if k == 0:
+            status, pts, plen = p.status, p.path[:, :2], p.result.path.length
+        else:
+            kp = planner.path_from(p.settings, p.result, [*centre(inst["start"]), 0.0])
+            status = "reached" if kp.status.name == "reached" else "not_reached"
+            pts, plen = np.asarray(kp.points)[:, :2], kp.length
+        row = {"instance": index, "bucket": inst["bucket"], "optimal": inst["optimal"], "path_length": None,
+               "route_length": None, "ratio": None, "status": status}
+        if status == "reached":
+            route = shorten(pts, space)
+            rest = float(np.linalg.norm(route[-1] - g))
+            row["path_length"] = plen + float(np.linalg.norm(pts[-1] - g))
+            row["route_length"] = length(route) + rest
+            row["ratio"] = row["route_length"] / inst["optimal"] if inst["optimal"] > 0 else None
+        # the field's solve counted once, with the goal's first instance
+        row["seconds"] = time.perf_counter() - t1 + (field_seconds if k == 0 else 0.0)
+        rows.append(row)
+    return rows
+
+
+def _plan_goal_task(args: tuple) -> list[dict[str, Any]]:
+    return plan_goal(*args)
+
+
+def _init() -> None:
+    from .lifetime import worker_init
+
+    worker_init()
+
+
+def run(map_file: Path, scen_file: Path, buckets: tuple[int, int] | None = None, jobs: int = 1,
+        resolution: float = 0.25, progress: bool = True) -> list[dict[str, Any]]:
+    """Every instance's row (COLUMNS), in .scen order."""
+    from .scenario.maps import read_movingai, read_scen
+
+    height = read_movingai(map_file, 1.0).state.shape[0]
+    scen = read_scen(scen_file)
+    chosen = [(i, s) for i, s in enumerate(scen) if buckets is None or buckets[0] <= s["bucket"] <= buckets[1]]
+    by_goal: dict[tuple[int, int], list] = defaultdict(list)
+    for i, s in chosen:
+        by_goal[s["goal"]].append((i, s))
+    tasks = [(map_file, resolution, height, goal, group) for goal, group in by_goal.items()]
+    from tqdm.auto import tqdm
+
+    rows: list[dict[str, Any]] = []
+    with tqdm(total=len(chosen), desc="instances", disable=not progress, leave=False) as bar:
+        if jobs <= 1:
+            for t in tasks:
+                got = _plan_goal_task(t)
+                rows += got
+                bar.update(len(got))
+        else:
+            import multiprocessing as mp
+            from concurrent.futures import ProcessPoolExecutor
+
+            ctx = mp.get_context("fork")
+            with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_init) as ex:
+                for got in ex.map(_plan_goal_task, tasks):
+                    rows += got
+                    bar.update(len(got))
+    return sorted(rows, key=lambda r: r["instance"])
+
+
+def by_bucket(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per bucket: instances, reached, the median and largest route/optimal ratio, seconds per query."""
+    out = []
+    for b in sorted({r["bucket"] for r in rows}):
+        sub = [r for r in rows if r["bucket"] == b]
+        ratios = np.array([r["ratio"] for r in sub if r["ratio"] is not None], dtype=float)
+        out.append({"bucket": b, "instances": len(sub), "reached": sum(r["status"] == "reached" for r in sub),
+                    "ratio_median": float(np.median(ratios)) if len(ratios) else None,
+                    "ratio_max": float(ratios.max()) if len(ratios) else None,
+                    "seconds_per_query": float(np.mean([r["seconds"] for r in sub]))})
+    return out
+
+
+def format_table(buckets: list[dict[str, Any]]) -> str:
+    head = f"{'bucket':>6} {'instances':>9} {'reached':>7} {'ratio median':>12} {'ratio max':>9} {'s/query':>8}"
+    lines = [head, "-" * len(head)]
+    for b in buckets:
+        med = "-" if b["ratio_median"] is None else f"{b['ratio_median']:.3f}"
+        mx = "-" if b["ratio_max"] is None else f"{b['ratio_max']:.3f}"
+        lines.append(f"{b['bucket']:>6} {b['instances']:>9} {b['reached']:>7} {med:>12} {mx:>9} "
+                     f"{b['seconds_per_query']:>8.3f}")
+    return "\n".join(lines)
+
+
+def write(rows: list[dict[str, Any]], out: Path, meta: dict[str, Any]) -> Path:
+    """OUT/movingai.csv and OUT/movingai.json (the table by bucket), the folder atomically."""
+    import csv
+    import io
+
+    from .outputs.files import atomic_write_bytes, write_json
+    from .outputs.folder import output_folder
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for r in rows:
+        w.writerow(["" if r[c] is None else (f"{r[c]:.10g}" if isinstance(r[c], float) else r[c]) for c in COLUMNS])
+    with output_folder(Path(out)) as tmp:
+        atomic_write_bytes(tmp / "movingai.csv", buf.getvalue().encode())
+        write_json(tmp / "movingai.json", {**meta, "buckets": by_bucket(rows)})
+    return Path(out)
