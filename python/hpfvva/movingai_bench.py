@@ -23,7 +23,8 @@ def _scenario(map_file: Path, resolution: float, start: list[float], goal: list[
     from .scenario.load import parse_scenario
 
     raw = {"name": map_file.stem.replace(" ", "_")[:60] or "map", "command": "plan",
-           "world": {"dims": 2, "resolution": resolution, "obstacles": [{"shape": "map", "file": str(Path(map_file).resolve())}]},
+           "world": {"dims": 2, "resolution": resolution,
+                     "obstacles": [{"shape": "map", "file": str(Path(map_file).resolve())}]},
            "vehicle": {"model": "spherical", "position": [*start, 0.0]},
            "field": {"type": "harmonic", "goal": goal}}
     return parse_scenario(raw, Path(map_file).resolve().with_suffix(".toml"))

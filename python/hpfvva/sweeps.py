@@ -109,8 +109,9 @@ def set_seed(sc: Scenario, seed: int) -> None:
 
 MAX_VALUES = 1_000_000  # of one --vary key (a:b:n)
 # What one run of a sweep holds until the sweep ends: its task, its row, its record and its share of the DataFrame
-# and of sweep.csv: 4.5 KB measured (tracemalloc, tests/python/test_reliability3.py keeps it below this).
-RUN_BYTES = 8192
+# and of sweep.csv: 0.7 KB measured (tracemalloc: the peak of a 120-run sweep less a 20-run one, over 100), with a
+# margin of 6 for pandas and Python versions; tests/python/test_reliability3.py keeps the measure below it.
+RUN_BYTES = 4096
 
 
 def check_run_count(sc: Scenario, vary: Mapping[str, Sequence[Any]], seeds: Any) -> int:

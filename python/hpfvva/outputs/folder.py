@@ -58,7 +58,8 @@ def remove_stale(out: Path) -> None:
                 shutil.rmtree(p, ignore_errors=True)
 
 
-MARKERS = ("summary.json", "batch.json", "sweep.json", "movingai.json")  # a folder holding one of these is an hpfvva output
+# a folder holding one of these is an hpfvva output
+MARKERS = ("summary.json", "batch.json", "sweep.json", "movingai.json")
 
 
 def follow_link(out: Path) -> Path:

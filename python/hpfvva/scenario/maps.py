@@ -1,4 +1,5 @@
-"""Maps made by other tools, read as they define them: ROS map_server YAML (+ image), MovingAI .map, OctoMap .bt and .ot.
+"""Maps made by other tools, read as they define them: ROS map_server YAML (+ image), MovingAI .map, OctoMap .bt
+and .ot.
 
 Each becomes a MapData: one state per map cell (FREE, OCCUPIED, UNKNOWN) and the box the map covers in the world,
 from the map's own resolution and origin. Problems are ScenarioErrors naming the scenario file, the obstacle's

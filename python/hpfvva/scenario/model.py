@@ -260,8 +260,8 @@ class Image(Table):
 
 class Map(Table):
     """a map made by another tool, placed by its own resolution and origin: a ROS map_server `.yaml`, a MovingAI
-    `.map`, an OctoMap `.bt` or `.ot` (3-D); a grid node is an obstacle when any occupied (by default, or unknown) map cell
-    overlaps its cell ([maps.md](maps.md))"""
+    `.map`, an OctoMap `.bt` or `.ot` (3-D); a grid node is an obstacle when any occupied (by default, or unknown)
+    map cell overlaps its cell ([maps.md](maps.md))"""
 
     shape: Literal["map"] = key("the shape")
     file: PathName = key("the map", type="file name")
