@@ -1,6 +1,7 @@
 // read_octomap against trees built here voxel by voxel: occupied, free and unknown voxels land where they were
 // put, pruned (larger) leaves fill every voxel they cover, and bad files throw with the function's name.
 #include <gtest/gtest.h>
+#include <octomap/ColorOcTree.h>
 #include <octomap/OcTree.h>
 
 #include <cstdio>
