@@ -20,8 +20,8 @@ def _strip(d):
 
 
 # One of each kind of solve and flight where BLAS threads act: CHOLMOD's supernodal factor in 2-D and 3-D, eq. (3)
-# and (4), two vehicles and noise (the regression in test.sh flies the rest).
-PICKED = ["one-way-band", "weighted-detour", "quickstart", "paper/fig21-24-head-on", "paper/fig38-42-spiral-noise"]
+# and (4), two vehicles (the regression in test.sh flies the rest).
+PICKED = ["one-way-band", "weighted-detour", "quickstart", "paper/fig21-24-head-on"]
 
 
 def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):

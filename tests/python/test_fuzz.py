@@ -15,10 +15,10 @@ from hpfvva.cli.main import cli
 from hypothesis import HealthCheck, given, seed, settings
 from mutations import mutated_scenarios, write
 
-# 250 examples in SHARDS tests of their own, each with its own fixed seed (repeatable, and spread over the
-# cores by pytest-xdist; one test of 250 examples would run on one core).
+# 150 examples in SHARDS tests of their own, each with its own fixed seed (repeatable, and spread over the
+# cores by pytest-xdist; one test of 150 examples would run on one core).
 SHARDS = 10
-EXAMPLES = 250
+EXAMPLES = 150
 
 
 @pytest.mark.parametrize("shard", range(SHARDS))

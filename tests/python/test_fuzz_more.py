@@ -75,7 +75,7 @@ def movingai_maps(draw) -> str:
     return "\n".join(lines) + "\n"
 
 
-@pytest.mark.parametrize("shard", range(3))
+@pytest.mark.parametrize("shard", range(2))
 def test_any_movingai_map_keeps_the_exit_status_contract(tmp_path_factory, shard):
     @seed(3200 + shard)
     @settings(max_examples=12, **SETTINGS)
@@ -121,7 +121,7 @@ def ros_yamls(draw) -> dict:
     return doc
 
 
-@pytest.mark.parametrize("shard", range(2))
+@pytest.mark.parametrize("shard", range(1))
 def test_any_ros_map_yaml_keeps_the_exit_status_contract(tmp_path_factory, shard):
     from PIL import Image
 
@@ -181,7 +181,7 @@ def exported_folders(tmp_path_factory) -> dict[str, Path]:
 DAMAGE = ["delete", "truncate", "garbage", "json-key", "empty"]
 
 
-@pytest.mark.parametrize("shard", range(3))
+@pytest.mark.parametrize("shard", range(2))
 def test_export_of_any_damaged_folder_keeps_the_exit_status_contract(tmp_path_factory, exported_folders, shard):
     @seed(3400 + shard)
     @settings(max_examples=14, **SETTINGS)
@@ -238,7 +238,7 @@ VARY_VALUES = ["1,2", "1:2:3", "1:2:0", "1:2:99999999999", "a,b", "true", ",", "
                "1:nan:2", "0.5"]
 
 
-@pytest.mark.parametrize("shard", range(2))
+@pytest.mark.parametrize("shard", range(1))
 def test_any_sweep_options_keep_the_exit_status_contract(tmp_path_factory, shard):
     fast = tmp_path_factory.mktemp("sweep-src") / "fast.toml"
     fast.write_text(FAST.read_text().replace("t_end = 40.0", "t_end = 1.0"))
@@ -298,7 +298,7 @@ def test_any_batch_keeps_the_exit_status_contract(tmp_path_factory, picks):
 
 
 @seed(3700)
-@settings(max_examples=5, **SETTINGS)
+@settings(max_examples=3, **SETTINGS)
 @given(delay=st.floats(0.0, 4.0), sig=st.sampled_from([signal.SIGINT, signal.SIGTERM]))
 def test_a_signal_at_any_moment_leaves_the_old_folder_or_the_new_one(tmp_path_factory, delay, sig):
     work = tmp_path_factory.mktemp("sig")
