@@ -11,7 +11,6 @@ The pipeline, one module a stage: scenario (the typed description) -> translate 
 """
 
 from dataclasses import dataclass
-from importlib.metadata import PackageNotFoundError, version
 
 from . import translate
 from .errors import ScenarioError
@@ -24,10 +23,18 @@ from .simulation import FlightLoop, Run, RunResult, run
 from .sweeps import sweep
 from .translate import Prepared, prepare
 
-try:
-    __version__ = version("hpfvva")
-except PackageNotFoundError:  # pragma: no cover - running from a source tree without installing
-    __version__ = "0+unknown"
+
+def __getattr__(name: str):
+    """__version__, read from the installed metadata when first asked for (importlib.metadata scans every installed
+    distribution: not at every command's start)."""
+    if name == "__version__":
+        from importlib.metadata import PackageNotFoundError, version
+
+        try:
+            return version("hpfvva")
+        except PackageNotFoundError:  # pragma: no cover - running from a source tree without installing
+            return "0+unknown"
+    raise AttributeError(f"module 'hpfvva' has no attribute {name!r}")
 
 
 def load_scenario(path) -> Scenario:
