@@ -30,3 +30,7 @@ fi
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q ".[test]"
 echo "install.sh: hpfvva installed in $(pwd)/.venv ($(.venv/bin/hpfvva --version))"
+# The C++ unit tests test.sh runs, built once here under ASan/UBSan (build/sanitize; test.sh rebuilds what changed).
+echo "install.sh: building the C++ unit tests (build/sanitize)"
+bash tools/build_tests.sh >/dev/null
+echo "install.sh: done"

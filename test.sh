@@ -7,13 +7,10 @@ PY=${HPFVVA_PYTHON:-.venv/bin/python}
 JOBS=$(nproc)
 part() { printf 'test.sh: %-34s %4d s\n' "$1" $((SECONDS - start)); start=$SECONDS; }
 start=$SECONDS
-# The C++ unit tests under AddressSanitizer and UndefinedBehaviorSanitizer (float-cast-overflow included; any
-# report aborts the test). The optimised core is what pytest below exercises, through the module. Built at -O0:
-# the AutoDiff templates compile in half the time (measured: 155 s against 206-250 s for the whole build at -O1),
-# for 30 s more of ctest. (Building alongside pytest saved nothing: 550 s for both against 536 s one after the other.)
-cmake -S . -B build/sanitize -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O0 -g1" \
-      -DHPFVVA_BUILD_TESTS=ON -DHPFVVA_SANITIZE=ON >/dev/null
-cmake --build build/sanitize
+# The C++ unit tests under AddressSanitizer and UndefinedBehaviorSanitizer (tools/build_tests.sh): install.sh has
+# built them; this rebuilds what changed since (everything, 70 to 160 s, in a tree install.sh has not built). The
+# optimised core is what pytest below exercises, through the module.
+bash tools/build_tests.sh
 part "C++ build (sanitizers)"
 ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
   ctest --test-dir build/sanitize --output-on-failure -j "$JOBS" -E '^Multigrid'

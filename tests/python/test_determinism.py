@@ -46,7 +46,7 @@ def test_the_bundled_batch_is_the_same_with_one_and_two_blas_threads(tmp_path):
         else:  # csv and npz: byte for byte
             assert a.read_bytes() == b.read_bytes(), rel
         compared += 1
-    assert compared > 25
+    assert compared >= 5 * len(PICKED)  # every table of every run (summary, trajectories, fields), not a few
 
 
 MIRRORED = """
