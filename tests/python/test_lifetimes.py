@@ -19,15 +19,15 @@ QUICK = ROOT / "python" / "hpfvva" / "data" / "quickstart.toml"
 def _children(pid: int) -> set[int]:
     """Every descendant of pid (from /proc/PID/task/*/children, recursively)."""
     out: set[int] = set()
-    todo = [pid]
-    while todo:
-        p = todo.pop()
+    unvisited = [pid]
+    while unvisited:
+        p = unvisited.pop()
         for task in Path(f"/proc/{p}/task").glob("*"):
             try:
                 kids = {int(k) for k in (task / "children").read_text().split()}
             except OSError:
                 continue
-            todo += list(kids - out)
+            unvisited += list(kids - out)
             out |= kids
     return out
 
