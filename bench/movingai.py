@@ -26,7 +26,7 @@ from pathlib import Path
 
 import hpfvva
 import numpy as np
-from hpfvva.scenario.load import parse_scenario
+from hpfvva.movingai_bench import cell_centre, scenario
 from hpfvva.scenario.maps import OCCUPIED, read_movingai, read_scen
 
 MAPS = Path(__file__).resolve().parent.parent / "scenarios" / "maps"
@@ -57,27 +57,14 @@ def octile_dijkstra(free: np.ndarray, start: tuple[int, int]) -> np.ndarray:
     return dijkstra(g, indices=idx[start[1], start[0]]).reshape(h, w)
 
 
-def scenario(map_file: Path, resolution: float) -> hpfvva.Scenario:
-    raw = {"name": map_file.stem, "command": "plan",
-           "world": {"dims": 2, "resolution": resolution,
-                     "obstacles": [{"shape": "map", "file": str(map_file)}]},
-           "vehicle": {"model": "spherical", "position": [0.5, 0.5, 0.0]},
-           "field": {"type": "harmonic", "goal": [0.5, 0.5]}}
-    return parse_scenario(raw, map_file.with_suffix(".toml"))
-
-
-def centre(x: int, y: int, height: int) -> list[float]:
-    return [x + 0.5, height - y - 0.5]
-
-
 def run_map(map_file: Path, instances: list[dict], resolution: float) -> dict:
-    sc = scenario(map_file, resolution)
+    sc = scenario(map_file, resolution, [0.5, 0.5], [0.5, 0.5])
     height = sc.world.obstacles[0].data.state.shape[0]
     reached, ratios, seconds = 0, [], []
     for inst in instances:
         (sx, sy), (gx, gy) = inst["start"], inst["goal"]
-        sc.vehicle.position = np.array(centre(sx, sy, height) + [0.0])
-        sc.field.goal = np.array(centre(gx, gy, height))
+        sc.vehicle.position = np.array(cell_centre((sx, sy), height) + [0.0])
+        sc.field.goal = np.array(cell_centre((gx, gy), height))
         t0 = time.perf_counter()
         p = hpfvva.plan(sc)
         seconds.append(time.perf_counter() - t0)

@@ -6,11 +6,12 @@
 Each instance is planned by OMPL (PyPI `ompl`, its own C++ through its bindings) with RRTConnect followed by
 path simplification, RRT* and PRM*, each given 1 s and 5 s, on the map's continuous 2-D box. A state is valid in a
 free map cell; a motion is valid when every map cell the segment meets is free, walked exactly through the cells
-(Amanatides and Woo; a segment through a corner meets every cell at the corner, so no corner is cut, as the
-8-connected optimum of the .scen does not cut one). RRT* and PRM* minimise path length. hpfvva plans the same
-instances (one field per goal, the route shortened within the path's homotopy class: hpfvva bench movingai).
-Reported per planner: success, the median and largest length over the .scen optimum, seconds per query (hpfvva:
-also per goal, the field solve being shared by every start of a goal). --doc writes the table into
+(the export's Amanatides and Woo walk, hpfvva.export.segment_blocked; a segment through a corner meets every cell
+at the corner, so no corner is cut, as the 8-connected optimum of the .scen does not cut one). RRT* and PRM*
+minimise path length. hpfvva plans the same instances (one field per goal, the route shortened within the path's
+homotopy class: hpfvva bench movingai).
+Reported per planner: success, the median and largest length over the .scen optimum, seconds per query (one
+instance per goal here, so each hpfvva query includes its field's solve). --doc writes the table into
 docs/benchmarks.md between its markers.
 """
 
@@ -30,44 +31,16 @@ PLANNERS = ("RRTConnect+simplify", "RRT*", "PRM*")
 
 
 def cell_walk_free(free: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> bool:
-    """Every map cell the segment ab meets is free (x a column, y up; free[row, col] with row 0 at the top)."""
+    """Every map cell the segment ab meets is free (x a column, y up; free[row, col] with row 0 at the top). The
+    export's exact walk (hpfvva.export.segment_blocked, Amanatides and Woo, every cell at a corner) on a grid whose
+    node i lies at the centre of map cell i, its dual cells the map cells; points outside the map are not free."""
+    from hpfvva.export import segment_blocked
+
     h, w = free.shape
-    x0, y0 = a
-    x1, y1 = b
-    cx, cy = int(math.floor(x0)), int(math.floor(y0))
-    ex, ey = int(math.floor(x1)), int(math.floor(y1))
-
-    def ok(c: int, r: int) -> bool:
-        return 0 <= c < w and 0 <= r < h and bool(free[h - 1 - r, c])
-
-    if not ok(cx, cy):
+    if not all(0.0 <= p[0] <= w and 0.0 <= p[1] <= h for p in (a, b)):
         return False
-    dx, dy = x1 - x0, y1 - y0
-    sx, sy = (1 if dx > 0 else -1), (1 if dy > 0 else -1)
-    tmx = ((cx + (sx > 0)) - x0) / dx if dx != 0 else math.inf
-    tmy = ((cy + (sy > 0)) - y0) / dy if dy != 0 else math.inf
-    tdx = abs(1 / dx) if dx != 0 else math.inf
-    tdy = abs(1 / dy) if dy != 0 else math.inf
-    for _ in range(abs(ex - cx) + abs(ey - cy) + 4):
-        if (cx, cy) == (ex, ey):
-            return True
-        t = min(tmx, tmy)
-        if t > 1.0:
-            return True
-        if abs(tmx - tmy) <= 1e-12:  # through a corner: both neighbours and the diagonal
-            if not (ok(cx + sx, cy) and ok(cx, cy + sy)):
-                return False
-            cx, cy = cx + sx, cy + sy
-            tmx, tmy = tmx + tdx, tmy + tdy
-        elif tmx < tmy:
-            cx += sx
-            tmx += tdx
-        else:
-            cy += sy
-            tmy += tdy
-        if not ok(cx, cy):
-            return False
-    return True
+    grid = {"obstacle": ~free[::-1].T, "lower": np.array([0.5, 0.5]), "spacing": 1.0}  # index order x, y
+    return segment_blocked(grid, 2, np.asarray(a, float), np.asarray(b, float)) is None
 
 
 def ompl_plan(free: np.ndarray, start, goal, planner: str, seconds: float) -> float | None:

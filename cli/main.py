@@ -621,6 +621,7 @@ def bench_movingai_cmd(map_file: Path, scen_file: Path, out: str | None, buckets
     bucket of the shortened route's length over the optimal one (contract v3)."""
     import math
     import re
+    import time
 
     import hpfvva
     from hpfvva.errors import OutputError
@@ -657,8 +658,6 @@ def bench_movingai_cmd(map_file: Path, scen_file: Path, out: str | None, buckets
                 "seconds": time.perf_counter() - t0}
         write(rows, target, meta)
         return rows
-
-    import time
 
     try:
         rows = _interruptible(work, lambda: where["out"])

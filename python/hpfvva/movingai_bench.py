@@ -19,7 +19,13 @@ import numpy as np
 COLUMNS = ["instance", "bucket", "optimal", "path_length", "route_length", "ratio", "status", "seconds"]
 
 
-def _scenario(map_file: Path, resolution: float, start: list[float], goal: list[float]):
+def cell_centre(cell: tuple[int, int], height: int) -> list[float]:
+    """The world point of a .scen cell (column x, row y; row 0 at the top) of a map `height` rows high."""
+    return [cell[0] + 0.5, height - cell[1] - 0.5]
+
+
+def scenario(map_file: Path, resolution: float, start: list[float], goal: list[float]):
+    """A plan of the harmonic field on the map alone, from start to goal (x-y world points)."""
     from .scenario.load import parse_scenario
 
     raw = {"name": map_file.stem.replace(" ", "_")[:60] or "map", "command": "plan",
@@ -38,12 +44,9 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
     from ._core import planner
     from .shorten import FreeSpace, length, shorten
 
-    def centre(c: tuple[int, int]) -> list[float]:
-        return [c[0] + 0.5, height - c[1] - 0.5]
-
-    g = np.array(centre(goal))
+    g = np.array(cell_centre(goal, height))
     t0 = time.perf_counter()
-    p = hpfvva.plan(_scenario(map_file, resolution, centre(instances[0][1]["start"]), list(g)))
+    p = hpfvva.plan(scenario(map_file, resolution, cell_centre(instances[0][1]["start"], height), list(g)))
     field_seconds = time.perf_counter() - t0
     space = FreeSpace(p.field.obstacle, p.field.lower, p.field.spacing, 2)
     rows = []
@@ -52,7 +55,7 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
         if k == 0:
             status, pts, plen = p.status, p.path[:, :2], p.result.path.length
         else:
-            kp = planner.path_from(p.settings, p.result, [*centre(inst["start"]), 0.0])
+            kp = planner.path_from(p.settings, p.result, [*cell_centre(inst["start"], height), 0.0])
             status = "reached" if kp.status.name == "reached" else "not_reached"
             pts, plen = np.asarray(kp.points)[:, :2], kp.length
         row = {"instance": index, "bucket": inst["bucket"], "optimal": inst["optimal"], "path_length": None,

@@ -50,6 +50,30 @@ def _contract(res, refused_names: tuple[str, ...] = ()) -> None:
                 assert name in lines[0], (name, lines[0])
 
 
+def _plan_on_map(work: Path, map_name: str, resolution: float, goal, start, map_keys: str = "") -> None:
+    """`hpfvva plan` of a scenario whose world is the map file alone, held to the exit-status contract."""
+    (work / "s.toml").write_text(f"""name = "m"
+command = "plan"
+[world]
+dims = 2
+resolution = {resolution!r}
+[[world.obstacles]]
+shape = "map"
+file = "{map_name}"
+{map_keys}[field]
+type = "harmonic"
+goal = [{goal[0]!r}, {goal[1]!r}]
+goal_radius = 0.3
+[vehicle]
+model = "spherical"
+position = [{start[0]!r}, {start[1]!r}, 0.0]
+""")
+    res = _invoke(["plan", "s.toml", "-o", "out", "--no-plots", "--no-view"], work)
+    _contract(res, ("s.toml",))
+    if res.exit_code == 2:
+        assert not (work / "out").exists()
+
+
 # ---- map files ---------------------------------------------------------------------------------------------------
 
 CELLS = st.sampled_from(list(".@TGSOW") + ["x", " ", "\t", "é"])
@@ -83,27 +107,7 @@ def test_any_movingai_map_keeps_the_exit_status_contract(tmp_path_factory, shard
     def check(text, res):
         work = tmp_path_factory.mktemp("mai")
         (work / "m.map").write_text(text, encoding="utf-8")
-        (work / "s.toml").write_text(f'''name = "m"
-command = "plan"
-[world]
-dims = 2
-resolution = 0.5
-[[world.obstacles]]
-shape = "map"
-file = "m.map"
-resolution_map = {res!r}
-[field]
-type = "harmonic"
-goal = [0.25, 0.25]
-goal_radius = 0.3
-[vehicle]
-model = "spherical"
-position = [0.75, 0.75, 0.0]
-''')
-        res_ = _invoke(["plan", "s.toml", "-o", "out", "--no-plots", "--no-view"], work)
-        _contract(res_, ("s.toml",))
-        if res_.exit_code == 2:
-            assert not (work / "out").exists()
+        _plan_on_map(work, "m.map", 0.5, (0.25, 0.25), (0.75, 0.75), f"resolution_map = {res!r}\n")
 
     check()
 
@@ -134,26 +138,7 @@ def test_any_ros_map_yaml_keeps_the_exit_status_contract(tmp_path_factory, shard
         work = tmp_path_factory.mktemp("ros")
         Image.fromarray(np.array(pixels, dtype=np.uint8).reshape(4, 4)).save(work / "m.pgm")
         (work / "m.yaml").write_text(yaml.safe_dump(doc))
-        (work / "s.toml").write_text('''name = "r"
-command = "plan"
-[world]
-dims = 2
-resolution = 0.25
-[[world.obstacles]]
-shape = "map"
-file = "m.yaml"
-[field]
-type = "harmonic"
-goal = [0.3, 0.3]
-goal_radius = 0.3
-[vehicle]
-model = "spherical"
-position = [1.5, 1.5, 0.0]
-''')
-        res = _invoke(["plan", "s.toml", "-o", "out", "--no-plots", "--no-view"], work)
-        _contract(res, ("s.toml",))
-        if res.exit_code == 2:
-            assert not (work / "out").exists()
+        _plan_on_map(work, "m.yaml", 0.25, (0.3, 0.3), (1.5, 1.5))
 
     check()
 
