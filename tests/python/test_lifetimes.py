@@ -147,3 +147,50 @@ def test_sigusr1_during_an_octomap_read_dumps_the_stacks_and_the_map_still_reads
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err[-2000:]
     assert "Thread 0x" in err and "could not read" not in err
+
+
+def test_an_interrupt_while_the_work_thread_writes_leaves_no_temporary_folder(tmp_path):
+    """The CLI's interrupt (cancel) races the abandoned work thread, which goes on writing into its temporary
+    folder and may be about to begin one: neither may leave a sibling behind (CI once found `.o.tmp-*` after a
+    SIGTERM at 2.7 s)."""
+    import threading
+
+    from hpfvva.outputs import folder
+
+    out = tmp_path / "o"
+    started = threading.Event()
+    errors: list[BaseException] = []
+
+    def writer():
+        try:
+            with folder.output_folder(out) as tmp:
+                started.set()
+                for i in range(100000):  # files keep appearing until the folder is taken away
+                    (tmp / f"f{i}.csv").write_text("x" * 64)
+        except BaseException as exc:  # OutputError once its folder is gone
+            errors.append(exc)
+
+    def beginner():
+        try:
+            with folder.output_folder(out):
+                pass
+        except BaseException as exc:  # KeyboardInterrupt: cancel() came first
+            errors.append(exc)
+
+    try:
+        t = threading.Thread(target=writer)
+        t.start()
+        assert started.wait(10)
+        time.sleep(0.05)
+        folder.cancel(out)
+        left = sorted(p.name for p in tmp_path.iterdir())  # what os._exit would leave, the writer still running
+        late = threading.Thread(target=beginner)  # a folder begun after the interrupt
+        late.start()
+        t.join(30)
+        late.join(30)
+        assert left == [], left
+        assert not t.is_alive() and not late.is_alive()
+        assert sorted(p.name for p in tmp_path.iterdir()) == []
+        assert len(errors) == 2 and isinstance(errors[1], KeyboardInterrupt), errors
+    finally:
+        folder._cancelled.clear()  # this process's later tests write folders

@@ -51,11 +51,22 @@ def _prefix(out: Path) -> str:
 
 
 def remove_stale(out: Path) -> None:
-    """Temporary siblings of OUT left by a killed run."""
+    """Temporary siblings of OUT left by a killed run, or being written by this process's abandoned work thread:
+    each is first renamed (the writer's next file then fails to open) and then removed, again while files appear
+    in it."""
     with contextlib.suppress(FileNotFoundError):
         for p in out.parent.iterdir():
-            if p.name.startswith(_prefix(out)):
-                shutil.rmtree(p, ignore_errors=True)
+            if not p.name.startswith(_prefix(out)):
+                continue
+            dead = p.with_name(p.name + "x")
+            try:
+                os.rename(p, dead)
+            except OSError:
+                dead = p
+            for _ in range(20):
+                shutil.rmtree(dead, ignore_errors=True)
+                if not os.path.lexists(dead):
+                    break
 
 
 # a folder holding one of these is an hpfvva output
@@ -104,8 +115,11 @@ def output_folder(out: Path) -> Iterator[Path]:
     check_target(out)
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        remove_stale(out)
-        tmp = Path(tempfile.mkdtemp(prefix=_prefix(out), dir=out.parent))
+        with _COMMIT:  # after cancel() no temporary folder is begun
+            if _cancelled.is_set():
+                raise KeyboardInterrupt
+            remove_stale(out)
+            tmp = Path(tempfile.mkdtemp(prefix=_prefix(out), dir=out.parent))
     except OSError as exc:
         raise OutputError(f"{out}: cannot create the output folder: {exc.strerror}", bad_input=True) from None
     try:
