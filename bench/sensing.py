@@ -2,7 +2,7 @@
 
 Two worlds, each flown for --seconds with [sensing] rate 5 Hz (unknown space free):
 - maze: MovingAI's maze-128-128-2 (scenarios/maps/) at 0.5 cells, a 257 x 257 grid;
-- city: a 64^3 box of random buildings, a 65 x 65 x 65 grid.
+- city: bench/worlds.py's 64 m cube of random buildings at 1 m, a 65 x 65 x 65 grid.
 Both replan by warm-started multigrid (what `auto` picks for a sensing vehicle); the cold solve is the
 full-knowledge plan of the same grid, by what `auto` picks for it.
 Each world is flown by the command line, `hpfvva run` in one process and `mpiexec -n 2 hpfvva run` (the replans'
@@ -24,9 +24,9 @@ import tempfile
 import time
 from pathlib import Path
 
-import numpy as np
 import tomli_w
 from multigrid_scale import MPI_ENV  # bench/ is on the path when a script of it runs
+from worlds import city
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -38,26 +38,6 @@ def maze(seconds: float) -> dict:
            "field": {"type": "harmonic", "goal": [123.0, 3.0], "goal_radius": 0.5, "speed": 1.0},
            "controller": {"k_u": 4.0, "k_lambda": 4.0},
            "sensing": {"range": 3.0, "rate": 5.0},
-           "simulation": {"t_end": seconds, "output_dt": 0.05}}
-    return raw
-
-
-def city(seconds: float, seed: int = 3) -> dict:
-    rng = np.random.default_rng(seed)
-    buildings = []
-    for _ in range(60):
-        x, y = rng.uniform(6, 58, 2)
-        w, d = rng.uniform(2, 6, 2)
-        h = rng.uniform(10, 50)
-        if np.hypot(x - 4, y - 4) < 8 or np.hypot(x - 60, y - 60) < 8:
-            continue  # keep start and goal clear
-        buildings.append({"shape": "box", "min": [x - w / 2, y - d / 2, 0.0], "max": [x + w / 2, y + d / 2, h]})
-    raw = {"name": "city-65", "world": {"dims": 3, "lower": [0.0, 0.0, 0.0], "upper": [64.0, 64.0, 64.0],
-                                        "resolution": 1.0, "obstacles": buildings},
-           "vehicle": {"model": "spherical", "position": [4.0, 4.0, 20.0], "state": {"v": 0.05, "theta": 1.5708}},
-           "field": {"type": "harmonic", "goal": [60.0, 60.0, 20.0], "goal_radius": 2.0, "speed": 2.0},
-           "controller": {"k_u": 4.0, "k_lambda": 4.0},
-           "sensing": {"range": 10.0, "rate": 5.0},
            "simulation": {"t_end": seconds, "output_dt": 0.05}}
     return raw
 

@@ -4,6 +4,7 @@
 
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
+#include "hpfvva/planner/potential.hpp"
 #include "hpfvva/planner/replanner.hpp"
 #include "pybind.hpp"
 
@@ -120,6 +121,9 @@ void bind_settings(py::module_& m) {
       .def_readwrite("sensed", &PlannerSettings::sensed)
       .def_readwrite("tolerance", &PlannerSettings::tolerance)
       .def_readwrite("max_iterations", &PlannerSettings::max_iterations)
+      .def_readwrite("certify", &PlannerSettings::certify)
+      .def_readwrite("certified_accuracy", &PlannerSettings::certified_accuracy)
+      .def_readwrite("certificate_tolerance", &PlannerSettings::certificate_tolerance)
       .def_readwrite("formulation", &PlannerSettings::formulation)
       .def_readwrite("margin", &PlannerSettings::margin)
       .def_readwrite("flat_tolerance", &PlannerSettings::flat_tolerance)
@@ -270,6 +274,8 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("levels", &SolverReport::levels)
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
       .def_readonly("deep_multigrid_levels", &SolverReport::deep_multigrid_levels)
+      .def_readonly("certified", &SolverReport::certified)
+      .def_readonly("certificate_iterations", &SolverReport::certificate_iterations)
       .def_readonly("factor_nonzeros", &SolverReport::factor_nonzeros)
       .def_readonly("ordering", &SolverReport::ordering);
   py::class_<DriftReport>(m, "DriftReport")
@@ -516,6 +522,72 @@ void bind_multigrid(py::module_& m) {
           py::arg("values"),
           "The solution with the Dirichlet nodes at `values` (one per node), from zero; RuntimeError when CG does "
           "not reach the tolerance.")
+      .def(
+          "solve_source",
+          [](BoundMultigrid& b, py::array_t<double, py::array::c_style | py::array::forcecast> source,
+             double tolerance) {
+            if (source.size() != b.grid.size()) throw std::invalid_argument("source must have one entry per grid node");
+            std::vector<double> f(source.data(), source.data() + source.size()), y;
+            {
+              py::gil_scoped_release release;
+              y = b.solver->solve_source(f, tolerance, b.report);
+            }
+            return as_grid_array(b.grid, y);
+          },
+          py::arg("source"), py::arg("tolerance"),
+          "y with (A y) = source at the free nodes and 0 at the Dirichlet nodes, by CG from zero on the same "
+          "hierarchy, to `tolerance` or the iteration limit (never raises for a CG that stopped short: see "
+          "converged).")
+      .def(
+          "apply",
+          [](BoundMultigrid& b, py::array_t<double, py::array::c_style | py::array::forcecast> v) {
+            if (v.size() != b.grid.size()) throw std::invalid_argument("v must have one entry per grid node");
+            std::vector<double> in(v.data(), v.data() + v.size()), out, mag;
+            {
+              py::gil_scoped_release release;
+              b.solver->apply(in, out, mag);
+            }
+            return py::make_tuple(as_grid_array(b.grid, out), as_grid_array(b.grid, mag));
+          },
+          py::arg("v"),
+          "(out, magnitude): the operator's row sums sum_j w_ij (v_i - v_j) at every free node (0 at Dirichlet "
+          "nodes) and sum_j w_ij (|v_i| + |v_j|), whose 16 eps bounds the rounding of out.")
+      .def(
+          "certify",
+          [](BoundMultigrid& b, py::array_t<double, py::array::c_style | py::array::forcecast> values,
+             py::array_t<double, py::array::c_style | py::array::forcecast> x, double tolerance,
+             double accuracy) -> py::object {
+            if (values.size() != b.grid.size() || x.size() != b.grid.size())
+              throw std::invalid_argument("values and x must have one entry per grid node");
+            std::vector<double> v(values.data(), values.data() + values.size()), xs(x.data(), x.data() + x.size());
+            Certificate cert;
+            bool ok = false;
+            std::vector<std::uint8_t> resolved;
+            {
+              py::gil_scoped_release release;
+              ok = certify(*b.solver, v, xs, tolerance, cert);
+              if (ok) resolved = certified_nodes(*b.solver, xs, cert.bound, accuracy);
+            }
+            py::dict out;
+            out["iterations"] = cert.iterations;
+            out["repaired"] = cert.repaired;
+            out["scale"] = cert.scale;
+            out["bound"] = ok ? py::object(as_grid_array(b.grid, cert.bound)) : py::none();
+            if (ok) {
+              std::vector<double> flags(resolved.begin(), resolved.end());
+              out["resolved"] = as_grid_array(b.grid, flags).attr("astype")("bool");
+            } else {
+              out["resolved"] = py::none();
+            }
+            return out;
+          },
+          py::arg("values"), py::arg("x"), py::arg("tolerance") = 1e-2, py::arg("accuracy") = 1e-3,
+          "The certificate of docs/planner.md for a solution x of this operator with the Dirichlet nodes at "
+          "`values`: {bound (|W - x| <= bound at every node, W the exact solution; None when no certificate was "
+          "found), resolved (the free nodes with a usable certified direction), iterations, scale, repaired}.")
+      .def_property_readonly(
+          "converged", [](const BoundMultigrid& b) { return b.report.converged; },
+          "whether the last solve reached its tolerance")
       .def_property_readonly(
           "iterations", [](const BoundMultigrid& b) { return b.report.iterations; }, "CG iterations of the last solve")
       .def_property_readonly(

@@ -150,6 +150,8 @@ class SolverReport:
     levels: int
     deep_unknowns: int
     deep_multigrid_levels: int
+    certified: bool = False
+    certificate_iterations: int = 0
 
 
 @dataclass(frozen=True)

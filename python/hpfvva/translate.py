@@ -541,6 +541,7 @@ def planner_settings(sc: Scenario, flight: Flight, g: Any = None, known: Any = N
     st.method = solver_method(sc)
     if sc.solver.tolerance is not None:
         st.tolerance = sc.solver.tolerance
+    st.certify = sc.solver.certify
     if spec.type == "directional":
         st.regions = [planner.DirectionalRegion(shp, _pad3(r.direction / np.linalg.norm(r.direction)))
                       for shp, r in zip(shapes(world, spec.regions), spec.regions, strict=True)]

@@ -148,12 +148,15 @@ TEST(Multigrid, ReplannerMatchesAFreshDirectPlan) {
 // after level (then by the direct solve once small): the field is the direct plan's, with no flat cell. Four walls
 // across x, each with one small window in alternating corners, put most of the room far below 1e-7. With a
 // closed and an open boundary (the sub-grid's halved boundary edges), and with eq. (4)'s conductivity (the
-// sub-grid's copy of it).
+// sub-grid's copy of it). With the floor (certify = false), where the remainder is most of the room; and with the
+// certificate (docs/planner.md, "Certified depth"), whose remainder is smaller and whose field is the direct
+// plan's to levels x 1e-3 relative.
 TEST(Multigrid, LargeThreeDimensionalRemainderByMultigridMatchesTheDirectPlan) {
   enum Variant { closed, open, weighted };
   for (Variant variant : {closed, open, weighted}) {
-    auto settings = [variant](SolverMethod method) {
+    auto settings = [variant](SolverMethod method, bool certify = false) {
       PlannerSettings st;
+      st.certify = certify;
       st.grid = Grid::from_box(3, {0, 0, 0}, {5, 4, 4}, 0.125);
       for (int wall = 1; wall <= 4; ++wall) {
         const double x = wall, lo = wall % 2 ? 0.25 : 3.25;  // the window: [lo, lo + 0.5]^2 in (y, z)
@@ -196,6 +199,13 @@ TEST(Multigrid, LargeThreeDimensionalRemainderByMultigridMatchesTheDirectPlan) {
     // A level resolves its nodes down to 10^3 x its tolerance: relative errors up to 1e-3 at that floor (measured:
     // 6e-6 closed, 2e-6 open, 9e-5 weighted; a floor on the wrong scale gave 2e-2).
     EXPECT_LT(max_log_difference(*mg.field, *direct.field), 1e-3);
+    // The certificate: the same field to its stated accuracy, from a smaller remainder.
+    const PlanResult certified = plan(settings(SolverMethod::multigrid, true));
+    EXPECT_TRUE(certified.solver.certified);
+    EXPECT_GT(certified.solver.certificate_iterations, 0);
+    EXPECT_LT(certified.solver.deep_unknowns, mg.solver.deep_unknowns);
+    EXPECT_EQ(certified.nodes.flat_cells, 0);
+    EXPECT_LT(max_log_difference(*certified.field, *direct.field), certified.solver.levels * 1e-3);
   }
 }
 

@@ -111,3 +111,34 @@ def test_the_tailsitter_s_figures_are_a_fresh_run():
     import tailsitter_figures
 
     assert tailsitter_figures.block(tailsitter_figures.figures()) == tailsitter_figures.committed()
+
+
+def test_the_solver_floor_table_is_a_fresh_run(tmp_path):
+    """docs/benchmarks.md's table from bench/solver_floor.py: the counts it reports (CG iterations, levels, deep
+    unknowns, flat cells at 129^3 and 65^3, certified and with the floor) are what a plan gives now; times are
+    the machine's and stay the run's."""
+    import hpfvva
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    import solver_floor
+
+    text = (ROOT / "docs" / "benchmarks.md").read_text()
+    a, b = solver_floor.MARKS
+    table = text[text.index(a) + len(a): text.index(b)]
+    row = re.search(r"\| hpfvva, certified \(default\) \| [\d.]+ \| (\d+) \((\d+) certificate\) \| (\d+) \| "
+                    r"([\d,]+) \| \d+ \| (\d+) \|", table)
+    line = re.search(r"certified [\d.]+ s \((\d+) levels, ([\d,]+) deep unknowns; the floor [\d.]+ s, "
+                     r"([\d,]+)\)", table)
+    assert row and line, "the table is not bench/solver_floor.py's"
+
+    def summary(resolution: float, certify: bool) -> dict:
+        return hpfvva.plan(hpfvva.load_scenario(solver_floor.scenario(resolution, "multigrid", certify,
+                                                                      tmp_path))).summary()
+
+    s = summary(0.5, True)
+    sv = s["solver"]
+    assert (sv["iterations"], sv["certificate_iterations"], sv["levels"], sv["deep_unknowns"], s["flat_cells"]) == (
+        int(row[1]), int(row[2]), int(row[3]), int(row[4].replace(",", "")), int(row[5]))
+    c, f = summary(1.0, True)["solver"], summary(1.0, False)["solver"]
+    assert (c["levels"], c["deep_unknowns"], f["deep_unknowns"]) == (
+        int(line[1]), int(line[2].replace(",", "")), int(line[3].replace(",", "")))

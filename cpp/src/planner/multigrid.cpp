@@ -183,6 +183,54 @@ struct MultigridSolver::Impl {
     }
   }
 
+  // CG from x0 on the right-hand side rhs (both this rank's slab), to `tol`; the solution on the whole grid.
+  // `strict`: a CG that stops short of tol throws; otherwise report.converged says so.
+  std::vector<double> run(const std::vector<double>& rhs, const std::vector<double>& x0, double tol, bool strict,
+                          MultigridReport& report) {
+    const std::int64_t n = g.size(), begin = first * plane, end = last * plane;
+    if (tol != tolerance) check(HYPRE_StructPCGSetTol(pcg.h, tol), "HYPRE_StructPCGSetTol");
+    if (end > begin) {
+      int lower[3], upper[3];
+      slab(lower, upper);
+      check(HYPRE_StructVectorSetBoxValues(b.h, lower, upper, const_cast<double*>(rhs.data())),
+            "HYPRE_StructVectorSetBoxValues");
+      check(HYPRE_StructVectorSetBoxValues(x.h, lower, upper, const_cast<double*>(x0.data())),
+            "HYPRE_StructVectorSetBoxValues");
+    }
+    check(HYPRE_StructVectorAssemble(b.h), "HYPRE_StructVectorAssemble");
+    check(HYPRE_StructVectorAssemble(x.h), "HYPRE_StructVectorAssemble");
+    const HYPRE_Int solved = HYPRE_StructPCGSolve(pcg.h, matrix.h, b.h, x.h);
+    // HYPRE's error flag is global and sticky: a CG that stopped short (HYPRE_ERROR_CONV) must be cleared before
+    // the queries below, or they report it as their own failure. Any other error is one.
+    if (solved != 0 && !HYPRE_CheckError(solved, HYPRE_ERROR_CONV)) check(solved, "HYPRE_StructPCGSolve");
+    HYPRE_ClearAllErrors();
+    if (tol != tolerance) check(HYPRE_StructPCGSetTol(pcg.h, tolerance), "HYPRE_StructPCGSetTol");
+    HYPRE_Int its = 0;
+    HYPRE_Real res = 0.0;
+    check(HYPRE_StructPCGGetNumIterations(pcg.h, &its), "HYPRE_StructPCGGetNumIterations");
+    check(HYPRE_StructPCGGetFinalRelativeResidualNorm(pcg.h, &res), "HYPRE_StructPCGGetFinalRelativeResidualNorm");
+    report.iterations = static_cast<int>(its);
+    report.relative_residual = static_cast<double>(res);
+    report.converged = res <= tol && std::isfinite(res);
+    if (!report.converged && strict) {
+      std::ostringstream msg;
+      msg << "MultigridSolver::solve: the CG iteration did not reach the relative residual " << tol << " in "
+          << max_iterations << " iterations (it reached " << res << ")";
+      throw std::runtime_error(msg.str());
+    }
+    std::vector<double> out(static_cast<std::size_t>(n), 0.0);
+    if (end > begin) {
+      int lower[3], upper[3];
+      slab(lower, upper);
+      check(HYPRE_StructVectorGetBoxValues(x.h, lower, upper, out.data() + begin), "HYPRE_StructVectorGetBoxValues");
+    }
+    if (size > 1)
+      check_mpi(MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, out.data(), counts.data(), displs.data(),
+                               MPI_DOUBLE, comm),
+                "MPI_Allgatherv");
+    return out;
+  }
+
   void create_solver() {
     pcg.reset();
     pfmg.reset();
@@ -342,44 +390,74 @@ std::vector<double> MultigridSolver::solve(const std::vector<double>& values, Mu
         rhs[static_cast<std::size_t>(nb - begin)] += m.edge_weight(i, nb, k, ia) * values[i];
       }
   }
-  if (end > begin) {
-    int lower[3], upper[3];
-    m.slab(lower, upper);
-    check(HYPRE_StructVectorSetBoxValues(m.b.h, lower, upper, rhs.data()), "HYPRE_StructVectorSetBoxValues");
-    check(HYPRE_StructVectorSetBoxValues(m.x.h, lower, upper, x0.data()), "HYPRE_StructVectorSetBoxValues");
-  }
-  check(HYPRE_StructVectorAssemble(m.b.h), "HYPRE_StructVectorAssemble");
-  check(HYPRE_StructVectorAssemble(m.x.h), "HYPRE_StructVectorAssemble");
-  const HYPRE_Int solved = HYPRE_StructPCGSolve(m.pcg.h, m.matrix.h, m.b.h, m.x.h);
-  // HYPRE's error flag is global and sticky: a CG that stopped short (HYPRE_ERROR_CONV) must be cleared before the
-  // queries below, or they report it as their own failure. Any other error is one.
-  if (solved != 0 && !HYPRE_CheckError(solved, HYPRE_ERROR_CONV)) check(solved, "HYPRE_StructPCGSolve");
-  HYPRE_ClearAllErrors();
-  HYPRE_Int its = 0;
-  HYPRE_Real res = 0.0;
-  check(HYPRE_StructPCGGetNumIterations(m.pcg.h, &its), "HYPRE_StructPCGGetNumIterations");
-  check(HYPRE_StructPCGGetFinalRelativeResidualNorm(m.pcg.h, &res), "HYPRE_StructPCGGetFinalRelativeResidualNorm");
-  report.iterations = static_cast<int>(its);
-  report.relative_residual = static_cast<double>(res);
-  report.converged = res <= m.tolerance && std::isfinite(res);
-  if (!report.converged) {
-    std::ostringstream msg;
-    msg << "MultigridSolver::solve: the CG iteration did not reach the relative residual " << m.tolerance << " in "
-        << m.max_iterations << " iterations (it reached " << res << ")";
-    throw std::runtime_error(msg.str());
-  }
-  std::vector<double> out(static_cast<std::size_t>(n), 0.0);
-  if (end > begin) {
-    int lower[3], upper[3];
-    m.slab(lower, upper);
-    check(HYPRE_StructVectorGetBoxValues(m.x.h, lower, upper, out.data() + begin), "HYPRE_StructVectorGetBoxValues");
-  }
-  if (m.size > 1)
-    check_mpi(MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, out.data(), m.counts.data(), m.displs.data(),
-                             MPI_DOUBLE, m.comm),
-              "MPI_Allgatherv");
-  return out;
+  return m.run(rhs, x0, m.tolerance, true, report);
 }
+
+std::vector<double> MultigridSolver::solve_source(const std::vector<double>& source, double tolerance,
+                                                  MultigridReport& report) {
+  Impl& m = *impl_;
+  const std::int64_t n = m.g.size();
+  if (!m.ready) throw std::logic_error("MultigridSolver::solve_source: no operator set");
+  if (static_cast<std::int64_t>(source.size()) != n)
+    throw std::invalid_argument("MultigridSolver::solve_source: one source value per node expected");
+  if (!(tolerance > 0.0 && tolerance < 1.0))
+    throw std::invalid_argument("MultigridSolver::solve_source: tolerance must be in (0, 1)");
+  const std::int64_t begin = m.first * m.plane, end = m.last * m.plane;
+  std::vector<double> rhs(static_cast<std::size_t>(end - begin), 0.0), x0(rhs.size(), 0.0);
+  for (std::int64_t i = begin; i < end; ++i)
+    if (!m.dirichlet[i]) rhs[static_cast<std::size_t>(i - begin)] = source[i];
+  return m.run(rhs, x0, tolerance, false, report);
+}
+
+void MultigridSolver::apply(const std::vector<double>& v, std::vector<double>& out,
+                            std::vector<double>& magnitude) const {
+  const Impl& m = *impl_;
+  const Grid& g = m.g;
+  const std::int64_t n = g.size();
+  if (static_cast<std::int64_t>(v.size()) != n)
+    throw std::invalid_argument("MultigridSolver::apply: one value per node expected");
+  out.assign(static_cast<std::size_t>(n), 0.0);
+  magnitude.assign(static_cast<std::size_t>(n), 0.0);
+  double diagonal = 0.0;
+  for (std::int64_t i = 0; i < n; ++i)
+    if (!m.dirichlet[i]) out[i] = apply_row(v, i, magnitude[i], diagonal);
+}
+
+double MultigridSolver::apply_row(const std::vector<double>& v, std::int64_t i, double& magnitude,
+                                  double& diagonal) const {
+  const Impl& m = *impl_;
+  const Grid& g = m.g;
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  const Index3 ia = g.unravel(i);
+  double sum = 0.0, mag = 0.0, diag = 0.0;
+  for (int k = 0; k < m.dims; ++k)
+    for (int side = 0; side < 2; ++side) {
+      const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
+      if (!inside) continue;
+      const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
+      const double w = m.edge_weight(i, nb, k, ia);
+      sum += w * (v[i] - v[nb]);
+      mag += w * (std::abs(v[i]) + std::abs(v[nb]));
+      diag += w;
+    }
+  magnitude = mag;
+  diagonal = diag;
+  return sum;
+}
+
+int MultigridSolver::neighbours(std::int64_t i, std::int64_t out[6]) const {
+  const Grid& g = impl_->g;
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  const Index3 ia = g.unravel(i);
+  int count = 0;
+  for (int k = 0; k < impl_->dims; ++k) {
+    if (ia[k] > 0) out[count++] = i - stride[k];
+    if (ia[k] + 1 < g.shape[k]) out[count++] = i + stride[k];
+  }
+  return count;
+}
+
+const std::vector<std::uint8_t>& MultigridSolver::dirichlet() const { return impl_->dirichlet; }
 
 std::vector<double> solve_multigrid(const LaplacianSystem& sys, const std::vector<double>& values, double tolerance,
                                     int max_iterations, MultigridReport& report, const std::vector<double>& initial) {

@@ -116,12 +116,146 @@ struct SubGrid {
 
 }  // namespace
 
+// Certified depth (docs/planner.md). With v = x and the Dirichlet nodes at their values, r_i = -(L v)_i is the
+// residual b - A x at free node i; |W - x| = |A^{-1} r|. A g >= |r| at every free node with g >= 0 on the
+// Dirichlet nodes gives A (g -+ (W - x)) >= 0 there, and (A an M-matrix, its inverse nonnegative) g >= |W - x|.
+// g: the CG solution of A g = 2 |r| (the factor 2 is slack for that solve's own error), clipped at 0; where A g
+// still falls short of |r| the node's g is raised until it does (its neighbours checked again), and c = max
+// |r| / A g (at most 1 once repaired) scales g into the bound. Every |r| and A g carries its rounding (see kTiny).
+bool certify(MultigridSolver& solver, const std::vector<double>& values, std::vector<double>& x, double tolerance,
+             Certificate& out) {
+  const std::vector<std::uint8_t>& dirichlet = solver.dirichlet();
+  const std::int64_t n = static_cast<std::int64_t>(x.size());
+  // Rounding: 16 eps of the row's magnitude (a row is at most 13 operations, each off by half an ulp), and where a
+  // result falls below the normal range, at most half the smallest subnormal an operation: 16 of them. A row of
+  // exact zeros has no rounding at all.
+  constexpr double kEps = std::numeric_limits<double>::epsilon(),
+                   kTiny = 16.0 * std::numeric_limits<double>::denorm_min();
+  for (std::int64_t i = 0; i < n; ++i)
+    if (dirichlet[i]) x[i] = values[i];
+  std::vector<double> lv, mag;
+  solver.apply(x, lv, mag);
+  std::vector<double> r(static_cast<std::size_t>(n), 0.0), source(static_cast<std::size_t>(n), 0.0);
+  for (std::int64_t i = 0; i < n; ++i)
+    if (!dirichlet[i]) {
+      r[i] = mag[i] > 0.0 ? std::abs(lv[i]) + 16.0 * kEps * mag[i] + kTiny : 0.0;
+      source[i] = 2.0 * r[i];
+    }
+  MultigridReport report;
+  std::vector<double> g = solver.solve_source(source, tolerance, report);
+  out.iterations = report.iterations;
+  for (std::int64_t i = 0; i < n; ++i) g[i] = dirichlet[i] ? 0.0 : std::max(g[i], 0.0);
+  // A g's lower bound at node i, and the repair: raise g_i until A g >= 2 r_i (its neighbours' rows then fall by
+  // w_ij times the rise; those that fall short of r are visited in turn).
+  auto lower = [&](std::int64_t i, double& diag) {
+    double m = 0.0;
+    const double a = solver.apply_row(g, i, m, diag);
+    return m > 0.0 ? a - 16.0 * kEps * m - kTiny : 0.0;
+  };
+  std::vector<std::int64_t> work;
+  std::vector<std::uint8_t> queued(static_cast<std::size_t>(n), 0);
+  for (std::int64_t i = 0; i < n; ++i) {
+    double diag = 0.0;
+    if (!dirichlet[i] && lower(i, diag) < r[i]) {
+      work.push_back(i);
+      queued[i] = 1;
+    }
+  }
+  // A g that must be raised over a whole region (its values below what double precision holds, a deep maze) has
+  // no certificate: the budget ends the search after a few passes' worth of rows.
+  const std::int64_t budget = std::min<std::int64_t>(50 * static_cast<std::int64_t>(work.size()), 4 * n) + 100000;
+  std::int64_t visits = 0;
+  std::int64_t nb[6];
+  while (!work.empty()) {
+    if (++visits > budget) return false;
+    const std::int64_t i = work.back();
+    work.pop_back();
+    queued[i] = 0;
+    double diag = 0.0;
+    const double a = lower(i, diag);
+    if (a >= r[i]) continue;
+    if (!(diag > 0.0)) return false;
+    g[i] += (2.0 * r[i] - a) / diag * (1.0 + 64.0 * kEps) + kTiny;
+    ++out.repaired;
+    if (lower(i, diag) < r[i]) {  // rounding at a value far above its residual: raise once more
+      g[i] += (2.0 * r[i] - lower(i, diag)) / diag + std::abs(g[i]) * 64.0 * kEps;
+      if (lower(i, diag) < r[i]) return false;
+    }
+    const int count = solver.neighbours(i, nb);
+    for (int q = 0; q < count; ++q) {
+      const std::int64_t j = nb[q];
+      double dj = 0.0;
+      if (!dirichlet[j] && !queued[j] && lower(j, dj) < r[j]) {
+        work.push_back(j);
+        queued[j] = 1;
+      }
+    }
+  }
+  double c = 0.0;
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (dirichlet[i]) continue;
+    double diag = 0.0;
+    const double a = lower(i, diag);
+    if (r[i] == 0.0 ? !(a >= 0.0) : !(a > 0.0)) return false;
+    if (r[i] > 0.0) c = std::max(c, r[i] / a);
+  }
+  if (!std::isfinite(c)) return false;
+  out.scale = c;
+  out.bound.assign(static_cast<std::size_t>(n), 0.0);
+  for (std::int64_t i = 0; i < n; ++i) out.bound[i] = c * g[i];
+  return true;
+}
+
+std::vector<std::uint8_t> certified_nodes(const MultigridSolver& solver, const std::vector<double>& x,
+                                          const std::vector<double>& bound, double accuracy) {
+  const std::vector<std::uint8_t>& dirichlet = solver.dirichlet();
+  const std::int64_t n = static_cast<std::int64_t>(x.size());
+  std::vector<std::uint8_t> ok(static_cast<std::size_t>(n), 0);
+  std::int64_t nb[6];
+  for (std::int64_t i = 0; i < n; ++i) {
+    if (dirichlet[i] || !(x[i] > 0.0) || !(bound[i] <= accuracy * x[i])) continue;
+    const int count = solver.neighbours(i, nb);
+    for (int q = 0; q < count && !ok[i]; ++q) {
+      const std::int64_t j = nb[q];
+      if (x[j] - x[i] >= 2.0 * (bound[i] + bound[j])) ok[i] = 1;
+    }
+  }
+  return ok;
+}
+
+// The certificate at how.certificate_tolerance, and once more at 1e-6 where that one fails (a rougher g needs
+// more repair than the budget allows); its CG iterations counted in res. None where no free node lies below the
+// floor (safety x tolerance of the largest Dirichlet value): the floor leaves no remainder, and a certificate
+// could only add one.
+bool certify_twice(MultigridSolver& solver, const std::vector<double>& values, std::vector<double>& x,
+                   const DeepSolve& how, Certificate& cert, PlanResult& res) {
+  const std::vector<std::uint8_t>& dirichlet = solver.dirichlet();
+  double scale = 0.0;
+  for (std::size_t i = 0; i < values.size(); ++i)
+    if (dirichlet[i]) scale = std::max(scale, values[i]);
+  const double floor = how.safety * how.multigrid_tolerance * scale;
+  bool below = false;
+  for (std::size_t i = 0; i < x.size() && !below; ++i) below = !dirichlet[i] && !(x[i] >= floor);
+  if (!below) return false;
+  bool ok = certify(solver, values, x, how.certificate_tolerance, cert);
+  res.solver.iterations += cert.iterations;
+  res.solver.certificate_iterations += cert.iterations;
+  if (!ok && how.certificate_tolerance > 1e-6) {
+    cert = Certificate{};
+    ok = certify(solver, values, x, 1e-6, cert);
+    res.solver.iterations += cert.iterations;
+    res.solver.certificate_iterations += cert.iterations;
+  }
+  return ok;
+}
+
 // W on a region is fixed by its boundary values alone, so the peeled solves are the same discrete solution.
 // Level 0 (the global solve) resolves W >= 1e-200 (the goal holds W = 1); each further level solves the
 // unresolved nodes with the resolved values around them as boundary data, rescaled to O(1) by the largest
 // exponent among them.
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how) {
+                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how,
+                          const std::vector<std::uint8_t>* given) {
   const std::int64_t n = g.size();
   // The level counts describe this solve: when plan() iterates (eq. 3, drift) the final field's, each iterate's
   // replacing the last one's, so that deep_multigrid_levels is always a part of levels. CG iterations add up.
@@ -136,7 +270,7 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
   std::int64_t count = 0;
   const XFloat floor_value = XFloat::from_double(std::exp(log_floor));  // W below it: no logarithm per node
   for (std::int64_t i = 0; i < n; ++i)
-    if (kind[i] == kFree && (w[i].m == 0.0 || w[i].less_than(floor_value))) {
+    if (kind[i] == kFree && (given ? (*given)[i] != 0 : (w[i].m == 0.0 || w[i].less_than(floor_value)))) {
       deep[i] = 1;
       ++count;
     }
@@ -174,12 +308,17 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
     const std::vector<std::uint8_t> box_dirichlet = box.take(dirichlet);
     const std::vector<double> box_values = box.take(values), box_conductivity = box.take_conductivity(conductivity);
     std::vector<XFloat> x;
+    std::vector<std::uint8_t> certified;  // a multigrid level's certified nodes (empty: its floor decides)
     if (by_multigrid) {
       MultigridSolver sub(box.grid, how.multigrid_tolerance, how.max_iterations);
       sub.set_operator(box_dirichlet, open, box_conductivity);
       MultigridReport report;
-      const std::vector<double> v = box.put(sub.solve(box_values, report), n);
+      std::vector<double> bv = sub.solve(box_values, report);
       res.solver.iterations += report.iterations;
+      Certificate cert;
+      if (how.certify && certify_twice(sub, box_values, bv, how, cert, res))
+        certified = box.put(certified_nodes(sub, bv, cert.bound, how.accuracy), n);
+      const std::vector<double> v = box.put(bv, n);
       ++res.solver.deep_multigrid_levels;
       x.resize(n);
       for (std::int64_t i = 0; i < n; ++i) x[i] = XFloat::from_double(deep[i] ? std::max(v[i], 0.0) : 0.0);
@@ -201,7 +340,7 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
       XFloat v = x[i];
       if (v.m != 0.0) v.e += emax;
       w[i] = v;
-      if (v.m != 0.0 && v.log() >= level_floor) {
+      if (certified.empty() ? v.m != 0.0 && v.log() >= level_floor : certified[i] != 0) {
         deep[i] = 0;
       } else {
         ++left;
@@ -248,7 +387,13 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     MultigridSolver solver(g, st.tolerance, st.max_iterations);
     res.solver.ranks = solver.ranks();
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
-    const DeepSolve how = DeepSolve::after_multigrid(g, st.tolerance, st.max_iterations);
+    DeepSolve how = DeepSolve::after_multigrid(g, st.tolerance, st.max_iterations);
+    how.certify = st.certify;
+    how.accuracy = st.certified_accuracy;
+    how.certificate_tolerance = st.certificate_tolerance;
+    if (!(how.accuracy > 0.0 && how.accuracy < 1.0)) throw SettingError("certified_accuracy", "must lie in (0, 1)");
+    if (!(how.certificate_tolerance > 0.0 && how.certificate_tolerance < 1.0))
+      throw SettingError("certificate_tolerance", "must lie in (0, 1)");
     bool first = true;
     // One multigrid solve (from `initial`), its deep remainders re-solved: eq. (1) rewritten for W = 1 - V.
     auto solve = [&](const std::vector<double>& sigma, const std::vector<double>& initial) {
@@ -258,14 +403,23 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
       res.timings.factor += seconds_since(t_setup);
       const auto t_solve = Clock::now();
       MultigridReport report;
-      const std::vector<double> v = solver.solve(values, report, initial);
+      std::vector<double> v = solver.solve(values, report, initial);
       res.solver.iterations += report.iterations;
       if (first) res.solver.relative_residual = report.relative_residual;
       first = false;
+      // The nodes the certificate does not resolve are the deep remainder (the floor decides without one).
+      Certificate cert;
+      std::vector<std::uint8_t> deep;
+      res.solver.certified = how.certify && certify_twice(solver, values, v, how, cert, res);
+      if (res.solver.certified) {
+        deep = certified_nodes(solver, v, cert.bound, how.accuracy);
+        for (std::int64_t i = 0; i < n; ++i) deep[i] = kind[i] == kFree && !deep[i];
+      }
       std::vector<XFloat> out(n);
       for (std::int64_t i = 0; i < n; ++i)
         out[i] = XFloat::from_double(kind[i] == kGoal ? 1.0 : (dirichlet[i] ? 0.0 : std::max(v[i], 0.0)));
-      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how);  // sets the level counts
+      // sets the level counts
+      resolve_deep_regions(g, kind, problem.zero_flux(), out, res, sigma, how, res.solver.certified ? &deep : nullptr);
       res.timings.triangular += seconds_since(t_solve);
       return out;
     };
@@ -320,6 +474,9 @@ PotentialResolver::PotentialResolver(const PlannerSettings& st, SolverMethod met
       open_(st.open_boundary),
       tolerance_(st.tolerance),
       max_iterations_(st.max_iterations),
+      certify_(st.certify),
+      accuracy_(st.certified_accuracy),
+      certificate_tolerance_(st.certificate_tolerance),
       static_kind_(kind) {
   const Grid& g = grid_;
   std::vector<std::uint8_t> dirichlet(g.size());
@@ -378,10 +535,21 @@ std::vector<XFloat> PotentialResolver::solve(const std::vector<std::uint8_t>& ki
     iterations_ += report.iterations;
     for (std::int64_t i = 0; i < n; ++i)
       if (kind[i] == kFree) w[i] = XFloat::from_double(std::max(v[i], 0.0));
-    previous_ = std::move(v);
     PlanResult scratch;
-    const DeepSolve how = DeepSolve::after_multigrid(g, tolerance_, max_iterations_);
-    resolve_deep_regions(g, kind, open_, w, scratch, {}, how);
+    DeepSolve how = DeepSolve::after_multigrid(g, tolerance_, max_iterations_);
+    how.certify = certify_;
+    how.accuracy = accuracy_;
+    how.certificate_tolerance = certificate_tolerance_;
+    // As plan(): the deep remainder is what the certificate leaves (the floor without one).
+    Certificate cert;
+    std::vector<std::uint8_t> deep;
+    const bool certified = how.certify && certify_twice(*multigrid_, values, v, how, cert, scratch);
+    if (certified) {
+      deep = certified_nodes(*multigrid_, v, cert.bound, how.accuracy);
+      for (std::int64_t i = 0; i < n; ++i) deep[i] = kind[i] == kFree && !deep[i];
+    }
+    previous_ = std::move(v);
+    resolve_deep_regions(g, kind, open_, w, scratch, {}, how, certified ? &deep : nullptr);
     iterations_ += scratch.solver.iterations;
   } else {
     const LaplacianSystem& sys = solver_->system();

@@ -421,6 +421,7 @@ class PlannerSettings:
     """
     Defaults are the C++ constructor's.
     """
+    certify: bool
     compute_path: bool
     drift: bool
     formulation: Formulation
@@ -432,6 +433,18 @@ class PlannerSettings:
     def __copy__(self) -> PlannerSettings:
         ...
     def __init__(self) -> None:
+        ...
+    @property
+    def certificate_tolerance(self) -> float:
+        ...
+    @certificate_tolerance.setter
+    def certificate_tolerance(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
+        ...
+    @property
+    def certified_accuracy(self) -> float:
+        ...
+    @certified_accuracy.setter
+    def certified_accuracy(self, arg0: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
     @property
     def drift_gain(self) -> float:
@@ -637,6 +650,12 @@ class NodeCounts:
         ...
 class SolverReport:
     @property
+    def certificate_iterations(self) -> int:
+        ...
+    @property
+    def certified(self) -> bool:
+        ...
+    @property
     def deep_multigrid_levels(self) -> int:
         ...
     @property
@@ -813,6 +832,14 @@ class MultigridSolver:
     """
     def __init__(self, grid: hpfvva._core.geometry.Grid, tolerance: typing.SupportsFloat | typing.SupportsIndex = 1e-10, max_iterations: typing.SupportsInt | typing.SupportsIndex = 500) -> None:
         ...
+    def apply(self, v: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> tuple[numpy.typing.NDArray[numpy.float64], numpy.typing.NDArray[numpy.float64]]:
+        """
+        (out, magnitude): the operator's row sums sum_j w_ij (v_i - v_j) at every free node (0 at Dirichlet nodes) and sum_j w_ij (|v_i| + |v_j|), whose 16 eps bounds the rounding of out.
+        """
+    def certify(self, values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], x: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tolerance: typing.SupportsFloat | typing.SupportsIndex = 0.01, accuracy: typing.SupportsFloat | typing.SupportsIndex = 0.001) -> typing.Any:
+        """
+        The certificate of docs/planner.md for a solution x of this operator with the Dirichlet nodes at `values`: {bound (|W - x| <= bound at every node, W the exact solution; None when no certificate was found), resolved (the free nodes with a usable certified direction), iterations, scale, repaired}.
+        """
     def set_operator(self, dirichlet: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], open_boundary: bool = False) -> None:
         """
         The Laplacian with identity rows at the nodes flagged in `dirichlet` (one per node), and its multigrid set-up.
@@ -820,6 +847,15 @@ class MultigridSolver:
     def solve(self, values: typing.Annotated[numpy.typing.ArrayLike, numpy.float64]) -> numpy.typing.NDArray[numpy.float64]:
         """
         The solution with the Dirichlet nodes at `values` (one per node), from zero; RuntimeError when CG does not reach the tolerance.
+        """
+    def solve_source(self, source: typing.Annotated[numpy.typing.ArrayLike, numpy.float64], tolerance: typing.SupportsFloat | typing.SupportsIndex) -> numpy.typing.NDArray[numpy.float64]:
+        """
+        y with (A y) = source at the free nodes and 0 at the Dirichlet nodes, by CG from zero on the same hierarchy, to `tolerance` or the iteration limit (never raises for a CG that stopped short: see converged).
+        """
+    @property
+    def converged(self) -> bool:
+        """
+        whether the last solve reached its tolerance
         """
     @property
     def iterations(self) -> int:

@@ -60,6 +60,9 @@ def plan_summary(p: Any) -> dict[str, Any]:
                    "unknowns": nk.unknowns, "factor_nonzeros": r.solver.factor_nonzeros,
                    "ordering": r.solver.ordering, "levels": r.solver.levels, "deep_unknowns": r.solver.deep_unknowns,
                    "deep_multigrid_levels": r.solver.deep_multigrid_levels,
+                   "certified": r.solver.certified if r.solver.method == "multigrid" else None,
+                   "certificate_iterations":
+                       r.solver.certificate_iterations if r.solver.method == "multigrid" else None,
                    "min_log_attraction": _min_finite(p.field.log_attraction[p.field.kind == NodeKind.free])},
         "directional": None if d.status == "none" else {
             "status": d.status, "iterations": d.iterations, "region_nodes": d.nodes,

@@ -65,6 +65,20 @@ class MultigridSolver {
   // iteration limit.
   std::vector<double> solve(const std::vector<double>& values, MultigridReport& report,
                             const std::vector<double>& initial = {});
+  // y with (A y)_i = source[i] at the free nodes and y = 0 at the Dirichlet nodes (by node, the whole grid), by
+  // CG from zero on the same hierarchy, to the relative residual `tolerance` or until the iteration limit:
+  // it never throws for a CG that stopped short (report.converged says so); its callers check what it returns.
+  std::vector<double> solve_source(const std::vector<double>& source, double tolerance, MultigridReport& report);
+  // The operator in its row-sum form at every free node i, out[i] = sum_j w_ij (v_i - v_j) over the stencil's
+  // neighbours j (Dirichlet ones included, at their entries of v): b - A x is -out for v = x with the Dirichlet
+  // nodes at their values. magnitude[i] = sum_j w_ij (|v_i| + |v_j|), so that the rounding of out[i] is at most
+  // 16 eps magnitude[i]. Both 0 at Dirichlet nodes. Computed on every rank over the whole grid (no collective).
+  void apply(const std::vector<double>& v, std::vector<double>& out, std::vector<double>& magnitude) const;
+  // One free node's row of apply(): returns out[i]; magnitude and diagonal (sum_j w_ij) through the references.
+  double apply_row(const std::vector<double>& v, std::int64_t i, double& magnitude, double& diagonal) const;
+  // The stencil's neighbours of node i: up to 2 dims node indices written to `out`, their count returned.
+  int neighbours(std::int64_t i, std::int64_t out[6]) const;
+  const std::vector<std::uint8_t>& dirichlet() const;
   int ranks() const;
 
  private:

@@ -57,6 +57,11 @@ struct PlannerSettings {
   bool sensed = false;  // the field is replanned on what a sensor sees (chooses_multigrid)
   double tolerance = 1e-10;  // multigrid: relative residual of the CG iteration
   int max_iterations = 500;  // multigrid: CG iterations per solve
+  // multigrid: the deep remainder from the certificate of docs/planner.md ("Certified depth"), its relative
+  // accuracy and its CG solve's tolerance; certify = false: every free node below 10^3 x tolerance instead
+  bool certify = true;
+  double certified_accuracy = 1e-3;
+  double certificate_tolerance = 1e-2;  // a failed certificate is tried once more at 1e-6
   double margin = -1.0;      // obstacle inflation for node marking; < 0: half a cell diagonal
   double flat_tolerance = 1e-12;
   bool compute_path = true;
@@ -96,6 +101,10 @@ struct SolverReport {
   int levels = 0;                              // solves of the final field: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;              // unknowns of those extra solves
   int deep_multigrid_levels = 0;               // of those solves, the ones by multigrid (on their bounding box)
+  // multigrid: whether the first solve's resolution was certified (docs/planner.md, "Certified depth"; 0: the
+  // floor safety x tolerance decided), and the CG iterations of the certificates' solves (part of iterations)
+  bool certified = false;
+  int certificate_iterations = 0;
   double factor_nonzeros = 0.0;
   std::string ordering;
 };

@@ -26,6 +26,12 @@ struct DeepSolve {
   std::int64_t direct_limit = 200000;
   int max_iterations = 500;
   bool cost_model_3d = false;  // 3-D: direct_limit_for() weighs the direct factor against multigrid levels
+  // After a multigrid solve: a node is resolved where certify() bounds its error by `accuracy` times its value
+  // and its steepest rise to a neighbour by twice the two bounds (docs/planner.md, "Certified depth"); the
+  // certificate's CG solve runs to certificate_tolerance. certify = false: the floor safety x tolerance instead.
+  bool certify = false;
+  double accuracy = 1e-3;
+  double certificate_tolerance = 1e-2;
   // After a multigrid solve on this grid. 2-D: the direct solve takes every remainder whose factor fits (up to
   // 2,000,000 unknowns, ~2 GB), since it gains 200 orders of magnitude a level against multigrid's ~7 (a deep
   // 2-D maze would need hundreds of multigrid levels), and a 2-D factor costs little more than its size. 3-D:
@@ -36,6 +42,7 @@ struct DeepSolve {
     how.max_iterations = max_iterations;
     how.direct_limit = grid.dims == 2 ? 2000000 : 200000;
     how.cost_model_3d = grid.dims == 3;
+    how.certify = true;
     return how;
   }
   // The largest remainder the direct solve takes, for a remainder whose bounding box has box_nodes nodes. 3-D:
@@ -49,10 +56,30 @@ struct DeepSolve {
   }
 };
 
-// Deep mazes: nodes whose W the solve could not resolve (below the floor of `how`, or 0) solved again as their
-// own Dirichlet problems, rescaled, until every connected free node is resolved.
+// Deep mazes: nodes whose W the solve could not resolve (below the floor of `how`, or 0; or, when `deep` is
+// given, the free nodes it flags) solved again as their own Dirichlet problems, rescaled, until every connected
+// free node is resolved.
 void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, bool open, std::vector<XFloat>& w,
-                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how = {});
+                          PlanResult& res, const std::vector<double>& conductivity, const DeepSolve& how = {},
+                          const std::vector<std::uint8_t>* deep = nullptr);
+
+// The certificate of docs/planner.md ("Certified depth"). For x, a solution by `solver` of its operator with
+// the Dirichlet nodes at `values` (x by node, its Dirichlet entries set to `values` here): bound[i] >= |W_i - x_i|
+// at every node, W the exact solution of the discrete problem, from one CG solve on the solver's hierarchy
+// (A g = 2 |r|, r the residual of x with its rounding), g made a supersolution node by node where that solve
+// left it short, and the discrete maximum principle. False (bound empty) where no certificate was found.
+struct Certificate {
+  std::vector<double> bound;
+  int iterations = 0;   // of the certificate's CG solve
+  double scale = 0.0;   // c: bound = c g
+  std::int64_t repaired = 0;  // nodes of g raised after the solve
+};
+bool certify(MultigridSolver& solver, const std::vector<double>& values, std::vector<double>& x, double tolerance,
+             Certificate& out);
+// The free nodes (flag 1) whose certified value resolves W for a direction: x_i > 0, bound_i <= accuracy x_i, and
+// a neighbour j with x_j - x_i >= 2 (bound_i + bound_j) (a true rise: the steepest-ascent direction exists).
+std::vector<std::uint8_t> certified_nodes(const MultigridSolver& solver, const std::vector<double>& x,
+                                          const std::vector<double>& bound, double accuracy);
 
 
 // Stage 3 of plan(): the problem's potential on its classified nodes (and its own iteration: eq. (3), drift),
@@ -81,6 +108,8 @@ class PotentialResolver {
   const bool open_;
   const double tolerance_;
   const int max_iterations_;
+  const bool certify_;
+  const double accuracy_, certificate_tolerance_;
   std::vector<std::uint8_t> static_kind_;
   std::unique_ptr<HarmonicSolver> solver_;
   std::unique_ptr<MultigridSolver> multigrid_;
