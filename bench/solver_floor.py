@@ -167,16 +167,33 @@ def fmt(v, spec=".2f") -> str:
     return "-" if v is None else format(v, spec)
 
 
-def measure(timeout: float) -> tuple[list[str], dict]:
+def fastest(runs: list[dict]) -> dict:
+    timed = [r for r in runs if r.get("seconds")]
+    if not timed:
+        return runs[0]
+    best = dict(min(timed, key=lambda r: r["seconds"]))
+    best["all_seconds"] = [r["seconds"] for r in timed]
+    return best
+
+
+def measure(timeout: float, repeats: int = 2) -> tuple[list[str], dict]:
     work = Path(tempfile.mkdtemp(prefix="hpfvva-floor-"))
     out: dict = {}
     try:
         # 129^3: the certified plan, the floor plan, two ranks, pyamg, HYPRE alone
-        cert = child(["plan", str(scenario(0.5, "multigrid", True, work)), str(work), "certified"], timeout)
-        floor = child(["plan", str(scenario(0.5, "multigrid", False, work)), str(work), "floor"], timeout)
-        two = child(["plan", str(scenario(0.5, "multigrid", True, work)), str(work), "mpi2"], timeout, mpi=2)
-        amg = child(["pyamg", str(work), "0.5"], timeout)
-        bare = child(["hypre", str(work), "0.5"], timeout)
+        # each measured `repeats` times, alternating, and its fastest run kept (the least disturbed by the
+        # machine's other load)
+        runs: dict[str, list[dict]] = {k: [] for k in ("certified", "floor", "mpi2", "pyamg", "hypre")}
+        for _ in range(repeats):
+            runs["certified"].append(child(["plan", str(scenario(0.5, "multigrid", True, work)), str(work),
+                                            "certified"], timeout))
+            runs["floor"].append(child(["plan", str(scenario(0.5, "multigrid", False, work)), str(work), "floor"],
+                                       timeout))
+            runs["mpi2"].append(child(["plan", str(scenario(0.5, "multigrid", True, work)), str(work), "mpi2"],
+                                      timeout, mpi=2))
+            runs["pyamg"].append(child(["pyamg", str(work), "0.5"], timeout))
+            runs["hypre"].append(child(["hypre", str(work), "0.5"], timeout))
+        cert, floor, two, amg, bare = (fastest(runs[k]) for k in ("certified", "floor", "mpi2", "pyamg", "hypre"))
         gap_floor = path_gap(np.load(work / "path-certified.npy"), np.load(work / "path-floor.npy"))
         gap_mpi = path_gap(np.load(work / "path-certified.npy"), np.load(work / "path-mpi2.npy"))
         out["129"] = {"certified": cert, "floor": floor, "mpi2": two, "pyamg": amg, "hypre": bare,
@@ -209,7 +226,8 @@ def measure(timeout: float) -> tuple[list[str], dict]:
         return x["seconds"] / y["seconds"] if x.get("seconds") and y.get("seconds") else None
 
     lines = [f"129^3 city (seed {CITY_SEED}, {fmt(c.get('unknowns'), ',')} unknowns), one run "
-             f"({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores):", "",
+             f"({time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores; seconds: the fastest of {repeats} alternating "
+             "runs):", "",
              "| solve | seconds | CG iterations | levels | deep unknowns | peak MiB | flat cells | pyamg / this |",
              "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for name, r in (("hpfvva, certified (default)", c), ("hpfvva, certify = false (the floor)", f),
@@ -251,6 +269,7 @@ def main() -> None:
     ap.add_argument("--doc", action="store_true", help="write the table into docs/benchmarks.md")
     ap.add_argument("--json", type=Path)
     ap.add_argument("--timeout", type=float, default=900.0)
+    ap.add_argument("--repeats", type=int, default=2, help="runs of each 129^3 measurement (the fastest kept)")
     args = ap.parse_args()
     if args.one:
         kind, rest = args.one[0], args.one[1:]
@@ -263,7 +282,7 @@ def main() -> None:
         if r.get("rank", 0) == 0:
             print(json.dumps(r))
         return
-    lines, out = measure(args.timeout)
+    lines, out = measure(args.timeout, args.repeats)
     table = "\n".join(lines)
     print(table)
     if args.json:

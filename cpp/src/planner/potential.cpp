@@ -152,15 +152,19 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
     const double a = solver.apply_row(g, i, m, diag);
     return m > 0.0 ? a - 16.0 * kEps * m - kTiny : 0.0;
   };
+  // A g's lower bound at every node, kept up to date through the repair (one pass over the grid, then the rows
+  // the repair touches).
+  std::vector<double> low;
+  solver.apply(g, low, mag);
+  for (std::int64_t i = 0; i < n; ++i)
+    if (!dirichlet[i]) low[i] = mag[i] > 0.0 ? low[i] - 16.0 * kEps * mag[i] - kTiny : 0.0;
   std::vector<std::int64_t> work;
   std::vector<std::uint8_t> queued(static_cast<std::size_t>(n), 0);
-  for (std::int64_t i = 0; i < n; ++i) {
-    double diag = 0.0;
-    if (!dirichlet[i] && lower(i, diag) < r[i]) {
+  for (std::int64_t i = 0; i < n; ++i)
+    if (!dirichlet[i] && low[i] < r[i]) {
       work.push_back(i);
       queued[i] = 1;
     }
-  }
   // A g that must be raised over a whole region (its values below what double precision holds, a deep maze) has
   // no certificate: the budget ends the search after a few passes' worth of rows.
   const std::int64_t budget = std::min<std::int64_t>(50 * static_cast<std::int64_t>(work.size()), 4 * n) + 100000;
@@ -173,19 +177,24 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
     queued[i] = 0;
     double diag = 0.0;
     const double a = lower(i, diag);
+    low[i] = a;
     if (a >= r[i]) continue;
     if (!(diag > 0.0)) return false;
     g[i] += (2.0 * r[i] - a) / diag * (1.0 + 64.0 * kEps) + kTiny;
     ++out.repaired;
-    if (lower(i, diag) < r[i]) {  // rounding at a value far above its residual: raise once more
-      g[i] += (2.0 * r[i] - lower(i, diag)) / diag + std::abs(g[i]) * 64.0 * kEps;
-      if (lower(i, diag) < r[i]) return false;
+    low[i] = lower(i, diag);
+    if (low[i] < r[i]) {  // rounding at a value far above its residual: raise once more
+      g[i] += (2.0 * r[i] - low[i]) / diag + std::abs(g[i]) * 64.0 * kEps;
+      low[i] = lower(i, diag);
+      if (low[i] < r[i]) return false;
     }
     const int count = solver.neighbours(i, nb);
     for (int q = 0; q < count; ++q) {
       const std::int64_t j = nb[q];
+      if (dirichlet[j]) continue;
       double dj = 0.0;
-      if (!dirichlet[j] && !queued[j] && lower(j, dj) < r[j]) {
+      low[j] = lower(j, dj);
+      if (!queued[j] && low[j] < r[j]) {
         work.push_back(j);
         queued[j] = 1;
       }
@@ -194,8 +203,7 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
   double c = 0.0;
   for (std::int64_t i = 0; i < n; ++i) {
     if (dirichlet[i]) continue;
-    double diag = 0.0;
-    const double a = lower(i, diag);
+    const double a = low[i];
     if (r[i] == 0.0 ? !(a >= 0.0) : !(a > 0.0)) return false;
     if (r[i] > 0.0) c = std::max(c, r[i] / a);
   }
