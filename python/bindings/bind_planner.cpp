@@ -122,6 +122,7 @@ void bind_settings(py::module_& m) {
       .def_readwrite("tolerance", &PlannerSettings::tolerance)
       .def_readwrite("max_iterations", &PlannerSettings::max_iterations)
       .def_readwrite("certify", &PlannerSettings::certify)
+      .def_readwrite("certify_always", &PlannerSettings::certify_always)
       .def_readwrite("certified_accuracy", &PlannerSettings::certified_accuracy)
       .def_readwrite("certificate_tolerance", &PlannerSettings::certificate_tolerance)
       .def_readwrite("formulation", &PlannerSettings::formulation)

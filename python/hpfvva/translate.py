@@ -541,7 +541,8 @@ def planner_settings(sc: Scenario, flight: Flight, g: Any = None, known: Any = N
     st.method = solver_method(sc)
     if sc.solver.tolerance is not None:
         st.tolerance = sc.solver.tolerance
-    st.certify = sc.solver.certify
+    st.certify = sc.solver.certify is not False
+    st.certify_always = sc.solver.certify == "always"
     if spec.type == "directional":
         st.regions = [planner.DirectionalRegion(shp, _pad3(r.direction / np.linalg.norm(r.direction)))
                       for shp, r in zip(shapes(world, spec.regions), spec.regions, strict=True)]

@@ -101,11 +101,12 @@ def test_a_wrong_iterate_is_not_certified_as_right():
     assert cert["resolved"][kind == 0].mean() > 0.5  # the rest still resolved
 
 
-def _plans(name: str):
+def _plans(name: str, certify: bool | str = True):
     sc = hpfvva.load_scenario(SCENARIOS / name)
     sc.solver.method = "direct"
     direct = hpfvva.plan(sc)
     sc.solver.method = "multigrid"
+    sc.solver.certify = certify
     certified = hpfvva.plan(sc)
     sc.solver.certify = False
     floor = hpfvva.plan(sc)
@@ -114,7 +115,7 @@ def _plans(name: str):
 
 @pytest.mark.parametrize("name", ["room-3d.toml", "weighted-detour.toml"])
 def test_a_certified_plan_is_the_direct_plan_to_the_stated_accuracy(name):
-    direct, certified, floor = _plans(name)
+    direct, certified, floor = _plans(name, "always")
     sd, sc_, sf = direct.summary(), certified.summary(), floor.summary()
     assert sf["solver"]["certified"] is False and sf["solver"]["certificate_iterations"] == 0
     if sf["solver"]["deep_unknowns"] == 0:  # nothing below the floor: no certificate is made
@@ -151,6 +152,7 @@ def test_the_bench_city_at_2_m_is_the_direct_plan_with_a_remainder_under_half_th
     sc = hpfvva.load_scenario(path)
     direct = hpfvva.plan(sc)
     sc.solver.method = "multigrid"
+    sc.solver.certify = "always"  # its floor remainder is one the direct solve takes: auto would not certify
     certified = hpfvva.plan(sc)
     sc.solver.certify = False
     floor = hpfvva.plan(sc)
@@ -164,10 +166,19 @@ def test_the_bench_city_at_2_m_is_the_direct_plan_with_a_remainder_under_half_th
     assert s["path_length"] == pytest.approx(direct.summary()["path_length"], rel=1e-3)
 
 
+def test_by_default_a_remainder_the_direct_solve_takes_gets_no_certificate(tmp_path):
+    # The certificate costs a CG solve; a floor remainder small enough for the direct solve costs less, so the
+    # default certifies only where the floor would need a multigrid level (the 33^3 city's does not).
+    direct, certified, floor = _plans("room-3d.toml")
+    s, f = certified.summary()["solver"], floor.summary()["solver"]
+    assert s["certified"] is False and s["certificate_iterations"] == 0
+    assert s["deep_unknowns"] == f["deep_unknowns"] and s["iterations"] == f["iterations"]
+
+
 def test_a_maze_deeper_than_double_precision_has_no_certificate_and_falls_back_to_the_floor():
     # maze-2d's W falls to 1e-114: g, which bounds the error, would have to be positive over the whole maze, far
     # below what one solve (or a double) holds. No certificate is claimed, and the floor decides as before.
-    direct, certified, floor = _plans("maze-2d.toml")
+    direct, certified, floor = _plans("maze-2d.toml", "always")
     s = certified.summary()["solver"]
     assert s["certified"] is False and s["certificate_iterations"] > 0
     assert s["deep_unknowns"] == floor.summary()["solver"]["deep_unknowns"]
@@ -178,7 +189,7 @@ def test_a_maze_deeper_than_double_precision_has_no_certificate_and_falls_back_t
 
 
 def test_certify_must_be_a_boolean(tmp_path, cli):
-    text = (SCENARIOS / "room-3d.toml").read_text() + '\n[solver]\nmethod = "multigrid"\ncertify = "yes"\n'
+    text = (SCENARIOS / "room-3d.toml").read_text() + '\n[solver]\nmethod = "multigrid"\ncertify = "sometimes"\n'
     path = tmp_path / "bad.toml"
     path.write_text(text)
     r = cli("plan", str(path), "-o", str(tmp_path / "out"))

@@ -234,17 +234,29 @@ std::vector<std::uint8_t> certified_nodes(const MultigridSolver& solver, const s
 // The certificate at how.certificate_tolerance, and once more at 1e-6 where that one fails (a rougher g needs
 // more repair than the budget allows); its CG iterations counted in res. None where no free node lies below the
 // floor (safety x tolerance of the largest Dirichlet value): the floor leaves no remainder, and a certificate
-// could only add one.
-bool certify_twice(MultigridSolver& solver, const std::vector<double>& values, std::vector<double>& x,
-                   const DeepSolve& how, Certificate& cert, PlanResult& res) {
+// could only add one. Unless how.certify_always, none either where the floor's remainder is one the direct solve
+// takes (DeepSolve::direct_limit_for its bounding box): that costs less than the certificate's solve.
+bool certify_twice(const Grid& grid, MultigridSolver& solver, const std::vector<double>& values,
+                   std::vector<double>& x, const DeepSolve& how, Certificate& cert, PlanResult& res) {
   const std::vector<std::uint8_t>& dirichlet = solver.dirichlet();
   double scale = 0.0;
   for (std::size_t i = 0; i < values.size(); ++i)
     if (dirichlet[i]) scale = std::max(scale, values[i]);
   const double floor = how.safety * how.multigrid_tolerance * scale;
-  bool below = false;
-  for (std::size_t i = 0; i < x.size() && !below; ++i) below = !dirichlet[i] && !(x[i] >= floor);
-  if (!below) return false;
+  std::vector<std::uint8_t> below(x.size(), 0);
+  std::int64_t count = 0;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (!dirichlet[i] && !(x[i] >= floor)) {
+      below[i] = 1;
+      ++count;
+    }
+  if (count == 0) return false;
+  if (!how.certify_always) {
+    const Box b = deep_box(grid, below);
+    std::int64_t box_nodes = 1;
+    for (int k = 0; k < 3; ++k) box_nodes *= b.hi[k] - b.lo[k] + 1;
+    if (count <= how.direct_limit_for(grid.dims, box_nodes)) return false;
+  }
   bool ok = certify(solver, values, x, how.certificate_tolerance, cert);
   res.solver.iterations += cert.iterations;
   res.solver.certificate_iterations += cert.iterations;
@@ -324,7 +336,7 @@ void resolve_deep_regions(const Grid& g, const std::vector<std::uint8_t>& kind, 
       std::vector<double> bv = sub.solve(box_values, report);
       res.solver.iterations += report.iterations;
       Certificate cert;
-      if (how.certify && certify_twice(sub, box_values, bv, how, cert, res))
+      if (how.certify && certify_twice(box.grid, sub, box_values, bv, how, cert, res))
         certified = box.put(certified_nodes(sub, bv, cert.bound, how.accuracy), n);
       const std::vector<double> v = box.put(bv, n);
       ++res.solver.deep_multigrid_levels;
@@ -397,6 +409,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
     for (std::int64_t i = 0; i < n; ++i) values[i] = kind[i] == kGoal ? 1.0 : 0.0;
     DeepSolve how = DeepSolve::after_multigrid(g, st.tolerance, st.max_iterations);
     how.certify = st.certify;
+    how.certify_always = st.certify_always;
     how.accuracy = st.certified_accuracy;
     how.certificate_tolerance = st.certificate_tolerance;
     if (!(how.accuracy > 0.0 && how.accuracy < 1.0)) throw SettingError("certified_accuracy", "must lie in (0, 1)");
@@ -418,7 +431,7 @@ std::vector<XFloat> solve_potential(const PlannerSettings& st, const Problem& pr
       // The nodes the certificate does not resolve are the deep remainder (the floor decides without one).
       Certificate cert;
       std::vector<std::uint8_t> deep;
-      res.solver.certified = how.certify && certify_twice(solver, values, v, how, cert, res);
+      res.solver.certified = how.certify && certify_twice(g, solver, values, v, how, cert, res);
       if (res.solver.certified) {
         deep = certified_nodes(solver, v, cert.bound, how.accuracy);
         for (std::int64_t i = 0; i < n; ++i) deep[i] = kind[i] == kFree && !deep[i];
@@ -483,6 +496,7 @@ PotentialResolver::PotentialResolver(const PlannerSettings& st, SolverMethod met
       tolerance_(st.tolerance),
       max_iterations_(st.max_iterations),
       certify_(st.certify),
+      certify_always_(st.certify_always),
       accuracy_(st.certified_accuracy),
       certificate_tolerance_(st.certificate_tolerance),
       static_kind_(kind) {
@@ -546,12 +560,13 @@ std::vector<XFloat> PotentialResolver::solve(const std::vector<std::uint8_t>& ki
     PlanResult scratch;
     DeepSolve how = DeepSolve::after_multigrid(g, tolerance_, max_iterations_);
     how.certify = certify_;
+    how.certify_always = certify_always_;
     how.accuracy = accuracy_;
     how.certificate_tolerance = certificate_tolerance_;
     // As plan(): the deep remainder is what the certificate leaves (the floor without one).
     Certificate cert;
     std::vector<std::uint8_t> deep;
-    const bool certified = how.certify && certify_twice(*multigrid_, values, v, how, cert, scratch);
+    const bool certified = how.certify && certify_twice(g, *multigrid_, values, v, how, cert, scratch);
     if (certified) {
       deep = certified_nodes(*multigrid_, v, cert.bound, how.accuracy);
       for (std::int64_t i = 0; i < n; ++i) deep[i] = kind[i] == kFree && !deep[i];

@@ -422,6 +422,7 @@ class PlannerSettings:
     Defaults are the C++ constructor's.
     """
     certify: bool
+    certify_always: bool
     compute_path: bool
     drift: bool
     formulation: Formulation

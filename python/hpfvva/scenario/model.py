@@ -786,10 +786,12 @@ class Solver(Table):
         "auto")
     tolerance: Annotated[float, Field(gt=0, lt=1e-3)] | None = key("multigrid: the relative residual of the CG "
                                                                    "iteration", None)
-    certify: bool = key(
+    certify: bool | Literal["always"] = key(
         "multigrid: the deep remainder is the nodes whose own error a certificate does not bound to 0.1% "
-        "(one more CG solve on the same hierarchy); false: every node below 10^3 x tolerance "
-        "([planner.md](planner.md#the-linear-solver-direct-or-multigrid-solver))", True)
+        "(one more CG solve on the same hierarchy), made where the floor's remainder would need a multigrid "
+        "level (`\"always\"`: also where the direct solve would take it); false: every node below 10^3 x "
+        "tolerance ([planner.md](planner.md#the-linear-solver-direct-or-multigrid-solver))", True,
+        type='true, false or "always"', hpfvva=True)
 
 
 class Scenario(Table):

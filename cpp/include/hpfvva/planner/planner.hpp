@@ -60,6 +60,7 @@ struct PlannerSettings {
   // multigrid: the deep remainder from the certificate of docs/planner.md ("Certified depth"), its relative
   // accuracy and its CG solve's tolerance; certify = false: every free node below 10^3 x tolerance instead
   bool certify = true;
+  bool certify_always = false;  // also where the floor's remainder is small enough for the direct solve
   double certified_accuracy = 1e-3;
   double certificate_tolerance = 1e-2;  // a failed certificate is tried once more at 1e-6
   double margin = -1.0;      // obstacle inflation for node marking; < 0: half a cell diagonal

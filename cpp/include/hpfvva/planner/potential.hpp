@@ -30,6 +30,7 @@ struct DeepSolve {
   // and its steepest rise to a neighbour by twice the two bounds (docs/planner.md, "Certified depth"); the
   // certificate's CG solve runs to certificate_tolerance. certify = false: the floor safety x tolerance instead.
   bool certify = false;
+  bool certify_always = false;  // also where the floor's remainder is small enough for the direct solve
   double accuracy = 1e-3;
   double certificate_tolerance = 1e-2;
   // After a multigrid solve on this grid. 2-D: the direct solve takes every remainder whose factor fits (up to
@@ -108,7 +109,7 @@ class PotentialResolver {
   const bool open_;
   const double tolerance_;
   const int max_iterations_;
-  const bool certify_;
+  const bool certify_, certify_always_;
   const double accuracy_, certificate_tolerance_;
   std::vector<std::uint8_t> static_kind_;
   std::unique_ptr<HarmonicSolver> solver_;
