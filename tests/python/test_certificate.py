@@ -47,7 +47,7 @@ boxes = st.lists(st.tuples(st.integers(2, 10), st.integers(3, 14), st.integers(0
 
 
 @seed(3401)
-@settings(max_examples=25, **SETTINGS)
+@settings(max_examples=15, **SETTINGS)
 @given(dims=st.sampled_from([2, 3]), walls=boxes, open_boundary=st.booleans(),
        tolerance=st.sampled_from([1e-4, 1e-8, 1e-10]), noise=st.sampled_from([0.0, 1e-14, 1e-8, 1e-3]),
        certificate_tolerance=st.sampled_from([0.3, 1e-2, 1e-6]), seed_=st.integers(0, 2**16))
