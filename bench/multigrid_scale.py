@@ -152,7 +152,13 @@ def run_hypre(dims: int, n: int, save: str) -> dict:
 
 
 def child(args: list[str], timeout: float, mpi: int = 0) -> dict:
-    cmd = [sys.executable, str(Path(__file__)), "--one", *args]
+    return child_of(Path(__file__), args, timeout, mpi)
+
+
+def child_of(script: Path, args: list[str], timeout: float, mpi: int = 0) -> dict:
+    """`python SCRIPT --one ARGS` (under `mpiexec -n MPI` when given) in a process of its own: the JSON line it
+    prints, or {"seconds": None, "note": why} when it timed out or failed."""
+    cmd = [sys.executable, str(script), "--one", *args]
     env = dict(os.environ)
     if mpi:  # each rank its share of the cores for its threads (OpenBLAS), as the CLI sets it under mpiexec
         cmd = ["mpiexec", "-n", str(mpi), *cmd]

@@ -140,13 +140,9 @@ def main() -> None:
     table = "\n".join(lines)
     print(table)
     if args.doc:
-        text = DOC.read_text()
-        a, b = "<!-- ompl_compare -->", "<!-- /ompl_compare -->"
-        if a in text and b in text:
-            text = text[: text.index(a) + len(a)] + "\n" + table + "\n" + text[text.index(b):]
-        else:
-            text += f"\n{a}\n{table}\n{b}\n"
-        DOC.write_text(text)
+        from doc_table import write_between  # bench/ is on the path when a script of it runs
+
+        write_between(("<!-- ompl_compare -->", "<!-- /ompl_compare -->"), table, DOC)
 
 
 if __name__ == "__main__":

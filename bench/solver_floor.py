@@ -39,7 +39,8 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from multigrid_scale import MPI_ENV  # noqa: E402
+from doc_table import write_between  # noqa: E402
+from multigrid_scale import child_of  # noqa: E402
 from worlds import CITY_SEED, city  # noqa: E402
 
 DOC = HERE.parent / "docs" / "benchmarks.md"
@@ -132,19 +133,7 @@ def one_hypre(save: Path, spacing: float) -> dict:
 
 
 def child(args: list[str], timeout: float, mpi: int = 0) -> dict:
-    cmd = [sys.executable, str(Path(__file__)), "--one", *args]
-    env = dict(os.environ)
-    if mpi:
-        cmd = ["mpiexec", "-n", str(mpi), *cmd]
-        env.update(MPI_ENV)
-        env.setdefault("OMP_NUM_THREADS", str(max(1, (os.cpu_count() or 1) // mpi)))
-    try:
-        res = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, env=env)
-    except subprocess.TimeoutExpired:
-        return {"note": f"timeout {timeout:.0f} s"}
-    if res.returncode != 0:
-        return {"note": (res.stderr.strip().splitlines() or ["failed"])[-1][:160]}
-    return json.loads([ln for ln in res.stdout.splitlines() if ln.startswith("{")][0])
+    return child_of(Path(__file__), args, timeout, mpi)
 
 
 def path_gap(a: np.ndarray, b: np.ndarray) -> float:
@@ -288,13 +277,7 @@ def main() -> None:
     if args.json:
         args.json.write_text(json.dumps(out, indent=1))
     if args.doc:
-        text = DOC.read_text()
-        a, b = MARKS
-        if a in text and b in text:
-            text = text[: text.index(a) + len(a)] + "\n" + table + "\n" + text[text.index(b):]
-        else:
-            text += f"\n{a}\n{table}\n{b}\n"
-        DOC.write_text(text)
+        write_between(MARKS, table, DOC)
 
 
 if __name__ == "__main__":
