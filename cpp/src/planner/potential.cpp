@@ -208,9 +208,11 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
     if (r[i] > 0.0) c = std::max(c, r[i] / a);
   }
   if (!std::isfinite(c)) return false;
+  // c and c g rounded up: c (A g)_i >= |r_i| must hold for the numbers as stored, not only as computed.
+  c *= 1.0 + 8.0 * kEps;
   out.scale = c;
   out.bound.assign(static_cast<std::size_t>(n), 0.0);
-  for (std::int64_t i = 0; i < n; ++i) out.bound[i] = c * g[i];
+  for (std::int64_t i = 0; i < n; ++i) out.bound[i] = c * g[i] * (1.0 + 2.0 * kEps);
   return true;
 }
 
