@@ -188,10 +188,12 @@ def test_a_maze_deeper_than_double_precision_has_no_certificate_and_falls_back_t
     assert np.max(np.abs(a[ok] - b[ok])) < 1e-4
 
 
-def test_certify_must_be_a_boolean(tmp_path, cli):
-    text = (SCENARIOS / "room-3d.toml").read_text() + '\n[solver]\nmethod = "multigrid"\ncertify = "sometimes"\n'
+@pytest.mark.parametrize(("value", "got"), [('"sometimes"', "'sometimes'"), ("1", "1"), ('"true"', "'true'")])
+def test_certify_is_true_false_or_always(tmp_path, cli, value, got):
+    text = (SCENARIOS / "room-3d.toml").read_text() + f'\n[solver]\nmethod = "multigrid"\ncertify = {value}\n'
     path = tmp_path / "bad.toml"
     path.write_text(text)
     r = cli("plan", str(path), "-o", str(tmp_path / "out"))
-    assert r.returncode == 2 and "[solver] certify" in r.stderr and len(r.stderr.strip().splitlines()) == 1
-    assert not (tmp_path / "out").exists()
+    assert r.returncode == 2
+    assert r.stderr.strip() == f'hpfvva: {path}: [solver] certify: must be true, false or "always", got {got}'
+    assert not (tmp_path / "out").exists() and list(tmp_path.iterdir()) == [path]

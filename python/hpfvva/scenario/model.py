@@ -81,6 +81,16 @@ def _file_name(value: Any) -> Any:
 
 
 PathName = Annotated[str, AfterValidator(_file_name)]  # a path: no NUL (open() refuses it with a traceback)
+
+
+def _certify(value: Any) -> Any:
+    if value is True or value is False or (isinstance(value, str) and value == "always"):
+        return value
+    raise PydanticCustomError("certify", 'must be true, false or "always", got {got}', {"got": _describe(value)})
+
+
+# [solver] certify: one message for the three choices (a bool | Literal union would report its first member's)
+Certify = Annotated[bool | Literal["always"], BeforeValidator(_certify)]
 Positive = Annotated[float, Field(gt=0)]
 NonNegative = Annotated[float, Field(ge=0)]
 Fraction = Annotated[float, Field(ge=0, le=1)]
@@ -786,7 +796,7 @@ class Solver(Table):
         "auto")
     tolerance: Annotated[float, Field(gt=0, lt=1e-3)] | None = key("multigrid: the relative residual of the CG "
                                                                    "iteration", None)
-    certify: bool | Literal["always"] = key(
+    certify: Certify = key(
         "multigrid: the deep remainder is the nodes whose own error a certificate does not bound to 0.1% "
         "(one more CG solve on the same hierarchy), made where the floor's remainder would need a multigrid "
         "level (`\"always\"`: also where the direct solve would take it); false: every node below 10^3 x "
