@@ -234,15 +234,17 @@ def scale(grids: list[tuple[int, int]], timeout: float) -> list[dict]:
     return rows
 
 
-def run_replans(count: int) -> dict:
+def run_replans(count: int, tolerance: float = 1e-10) -> dict:
     """20 replans of a 65^3 world (a box obstacle, a sphere of radius 0.1 moving across) by the Replanner against
-    a cold plan of each of the same worlds."""
+    a cold plan of each of the same worlds. `tolerance`: the replans' CG tolerance (the cold plans keep 1e-10),
+    a cheaper stopping rule whose field the certificate still guards."""
     import numpy as np
     from hpfvva import _core
 
     st = settings(3, 65, "multigrid")
     st.obstacles = [_core.geometry.BoxShape(3, [0.3, 0.3, 0.0], [0.45, 0.7, 0.6])]
     st.margin = -1.0
+    st.tolerance = tolerance
     t = time.perf_counter()
     rp = _core.planner.Replanner(st)
     build = time.perf_counter() - t
@@ -322,7 +324,7 @@ def main() -> None:
         elif kind == "pyamg":
             print(json.dumps(run_pyamg(int(rest[0]), int(rest[1]), rest[2])))
         else:
-            print(json.dumps(run_replans(int(rest[0]))))
+            print(json.dumps(run_replans(int(rest[0]), *(float(t) for t in rest[1:2]))))
         return
     if args.maze:
         print(json.dumps(deep_maze()))
