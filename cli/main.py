@@ -344,7 +344,7 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
     import hpfvva
     from hpfvva.errors import OutputError
     from hpfvva.outputs import check_target
-    from hpfvva.sweeps import parse_values, sweep, write_sweep
+    from hpfvva.sweeps import SweepRuns, parse_values, stream_sweep
 
     values: dict = {}
     for item in vary:
@@ -374,9 +374,8 @@ def sweep_cmd(scenario: Path, vary: tuple[str, ...], seeds: int | None, out: str
             except ImportError:
                 _fail("--dask needs Dask: pip install 'hpfvva[dask]'")
             client = _dask_client(Client, dask_address)
-        df = sweep(sc, values, range(seeds) if seeds else None, jobs=jobs, client=client,
-                   progress=not no_progress)
-        write_sweep(df, target, plots=not no_plots)
+        runs = SweepRuns(sc, values, range(seeds) if seeds else None)
+        df = stream_sweep(runs, target, jobs=jobs, client=client, progress=not no_progress, plots=not no_plots)
         return sc, df, target
 
     try:

@@ -18,7 +18,7 @@ import pickle
 import re
 import time
 import uuid
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -241,21 +241,19 @@ def _progress(total: int, enabled: bool | None):
     return tqdm(total=total, desc="sweep", unit="run", disable=(enabled is False), leave=False, dynamic_ncols=True)
 
 
-def _run_local(blob: bytes, tasks: list, jobs: int, bar) -> list[dict]:
-    """The runs in this process (jobs 1) or in `jobs` forked worker processes, at most one run in flight per
-    worker: when a worker dies and takes the pool down, the runs in flight are exactly the ones that may have
-    killed it. Each is flown again alone in a fresh worker (a run that kills that one too is a failed row), and
-    the rest go on in a new pool."""
+def _run_local(blob: bytes, tasks: list, jobs: int) -> Iterator[tuple[int, dict]]:
+    """(index, row) of each run as it finishes, in this process (jobs 1) or in `jobs` forked worker processes,
+    at most one run in flight per worker: when a worker dies and takes the pool down, the runs in flight are
+    exactly the ones that may have killed it. Each is flown again alone in a fresh worker (a run that kills that
+    one too is a failed row), and the rest go on in a new pool."""
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
 
-    rows: dict[int, dict] = {}
     if jobs <= 1:
         for t in tasks:
-            rows[t[0]] = run_one(blob, t)
-            bar.update(1)
-        return [rows[t[0]] for t in tasks]
+            yield t[0], run_one(blob, t)
+        return
     # forked workers start at once and inherit the loaded module; each receives the scenario once
     ctx = mp.get_context("fork" if "fork" in mp.get_all_start_methods() else "spawn")
 
@@ -274,102 +272,160 @@ def _run_local(blob: bytes, tasks: list, jobs: int, bar) -> list[dict]:
                 done, _ = wait(running, return_when=FIRST_COMPLETED)
                 try:
                     for fut in done:
-                        rows[running[fut][0]] = fut.result()
+                        row = fut.result()
                         del running[fut]
-                        bar.update(1)
+                        yield row["_index"], row
                 except BrokenProcessPool:
                     suspects = list(running.values())
                     break
         for t in suspects:
             with pool(1) as solo:
                 try:
-                    rows[t[0]] = solo.submit(_local_task, t).result()
+                    row = solo.submit(_local_task, t).result()
                 except BrokenProcessPool:
-                    rows[t[0]] = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
-                                  "message": "the worker process died (killed, or out of memory) during this run"}
-            bar.update(1)
-    return [rows[t[0]] for t in tasks]
+                    row = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
+                           "message": "the worker process died (killed, or out of memory) during this run"}
+            yield t[0], row
 
 
-def _run_dask(blob: bytes, tasks: list, client: Any, bar) -> list[dict]:
+def _run_dask(blob: bytes, tasks: list, client: Any) -> Iterator[tuple[int, dict]]:
+    """(index, row) of each run as it finishes on the cluster. The runs are submitted as earlier ones finish, at
+    most IN_FLIGHT_PER_THREAD per worker thread at a time (at least 64): a sweep of many runs never holds all of
+    them on the scheduler."""
     from distributed import as_completed
 
     shared = client.scatter(blob, broadcast=True)
-    futures = client.map(run_one, [shared] * len(tasks), tasks, pure=False, key=[f"hpfvva-run-{t[0]}" for t in tasks])
-    index = {f.key: t for f, t in zip(futures, tasks, strict=True)}
-    rows: dict[int, dict] = {}
-    for fut in as_completed(futures):
-        t = index[fut.key]
+    threads = sum(client.nthreads().values()) or 1
+    window = max(64, IN_FLIGHT_PER_THREAD * threads)
+    pending = iter(tasks)
+    index: dict[str, tuple] = {}
+
+    def submit() -> Any:
+        t = next(pending, None)
+        if t is None:
+            return None
+        fut = client.submit(run_one, shared, t, pure=False, key=f"hpfvva-run-{t[0]}-{t[4][:8]}")
+        index[fut.key] = t
+        return fut
+
+    first = [f for f in (submit() for _ in range(window)) if f is not None]
+    queue = as_completed(first)
+    for fut in queue:
+        t = index.pop(fut.key)
         try:
-            rows[t[0]] = fut.result()
+            row = fut.result()
         except Exception as exc:  # noqa: BLE001 - e.g. KilledWorker: the run's worker died (crash, memory)
-            rows[t[0]] = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
-                          "message": f"{type(exc).__name__}: {exc}"}
+            row = {"status": "failed", "_index": t[0], "wall_seconds": float("nan"),
+                   "message": f"{type(exc).__name__}: {exc}"}
+        fut.release()
+        nxt = submit()
+        if nxt is not None:
+            queue.add(nxt)
+        yield t[0], row
+
+
+IN_FLIGHT_PER_THREAD = 4
+
+
+def _in_order(pairs: Iterable[tuple[int, dict]]) -> Iterator[tuple[int, dict]]:
+    """The (index, row) pairs in index order, each as soon as every earlier one has come."""
+    waiting: dict[int, dict] = {}
+    nxt = 0
+    for i, row in pairs:
+        waiting[i] = row
+        while nxt in waiting:
+            yield nxt, waiting.pop(nxt)
+            nxt += 1
+    assert not waiting, "a run's row never came"
+
+
+class SweepRuns:
+    """The runs of a sweep, prepared: the count checked against memory, every value set once on a copy and
+    checked, and each distinct field solved here, once. `records()` flies them and yields one record per run in
+    the order of the product as soon as it and every earlier one have finished; `columns` names a record's
+    columns (the varied keys, seed, the outcomes, message; with several vehicles theirs)."""
+
+    def __init__(self, scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None,
+                 seeds: Iterable[int] | None = None) -> None:
+        vary = dict(vary or {})
+        if seeds is not None and not hasattr(seeds, "__len__"):
+            seeds = list(seeds)
+        check_run_count(scenario, vary, seeds)
+        seed_list = [int(s) for s in seeds] if seeds is not None else None
+        for key, values in vary.items():
+            if not len(values):
+                raise _bad_key(scenario, key, "no values")
+        translate.check(scenario)
+        base = pickle.loads(pickle.dumps(scenario))  # the caller's scenario is never changed
+        self.keys = list(vary)
+        combos = itertools.product(*(list(vary[k]) for k in self.keys)) if self.keys else [()]
+        seed_iter: list[int | None] = seed_list if seed_list is not None else [None]
+        plans: dict[str, dict[int, Any]] = {}
+        self.tasks: list[tuple] = []
+        token = uuid.uuid4().hex
+        trial = pickle.loads(pickle.dumps(base))  # every combination sets every varied key: one copy serves all
+        for combo in combos:
+            values = dict(zip(self.keys, combo, strict=True))
+            for key, value in values.items():
+                set_key(trial, key, value)
+            translate.check(trial)
+            fkey = None
+            planned = [f.index for f in trial.flights if f.field.type in PLANNER_FIELDS]
+            if planned:
+                fkey = json.dumps([_field_key(trial, i) for i in planned])
+                if fkey not in plans:
+                    prepared = translate.prepare(trial)
+                    plans[fkey] = {i: planning.ShippedPlan(planning.solve(prepared, i)) for i in planned}
+            for seed in seed_iter:
+                self.tasks.append((len(self.tasks), values, seed, fkey, token))
+        self.fields_solved = len(plans)
+        self._blob = pickle.dumps((pickle.dumps(base), plans))
+        fleet = []
+        if base.multi:
+            fleet = ["min_separation"] + [f"{v.name}.{c}" for v in base.vehicles for c in ("status", "final_distance")]
+        self.columns = [*self.keys, "seed", *COLUMNS, "control_effort", "message", *fleet]
+
+    def __len__(self) -> int:
+        return len(self.tasks)
+
+    def records(self, jobs: int | None = None, client: Any = None, progress: bool | None = None
+                ) -> Iterator[dict[str, Any]]:
+        jobs = (os.cpu_count() or 1) if jobs is None else max(1, int(jobs))
+        pairs = _run_dask(self._blob, self.tasks, client) if client is not None else \
+            _run_local(self._blob, self.tasks, jobs)
+        with _progress(len(self.tasks), progress) as bar:
+            for i, row in _in_order(_counted(pairs, bar)):
+                t = self.tasks[i]
+                rec: dict[str, Any] = dict(t[1])
+                rec["seed"] = t[2]
+                for c in self.columns[len(self.keys) + 1:]:
+                    rec[c] = row.get(c)
+                yield rec
+
+
+def _counted(pairs: Iterable[tuple[int, dict]], bar) -> Iterator[tuple[int, dict]]:
+    for pair in pairs:
         bar.update(1)
-    return [rows[t[0]] for t in tasks]
+        yield pair
 
 
 def sweep(scenario: Scenario, vary: Mapping[str, Sequence[Any]] | None = None, seeds: Iterable[int] | None = None,
           jobs: int | None = None, client: Any = None, progress: bool | None = None):
     """Fly `scenario` once per combination of the varied values (the cartesian product, keys in the order given)
     and seeds. Returns a pandas DataFrame, one row per run in that order: a column per varied key (its dotted
-    name), seed, status, final_distance, t_final, arrival_time, control_effort, min_clearance, max_abs_control (the
-    largest over every control), wall_seconds and message (the reason, for a failed run); with several vehicles also
-    min_separation and <vehicle>.status, <vehicle>.final_distance.
+    name), seed, status, final_distance, t_final, arrival_time, min_clearance, max_abs_control (the largest over
+    every control), wall_seconds, control_effort and message (the reason, for a failed run); with several vehicles
+    also min_separation and <vehicle>.status, <vehicle>.final_distance.
 
     jobs: worker processes (default: every core; 1 runs in this process). client: a dask.distributed.Client,
-    the runs then go to its cluster. progress: a tqdm bar (None or True: shown; False: not)."""
+    the runs then go to its cluster. progress: a tqdm bar (None or True: shown; False: not). SweepRuns gives the
+    same records one at a time, as they finish (stream_sweep writes them so)."""
     import pandas as pd
 
-    vary = dict(vary or {})
-    if seeds is not None and not hasattr(seeds, "__len__"):
-        seeds = list(seeds)
-    check_run_count(scenario, vary, seeds)
-    seed_list = [int(s) for s in seeds] if seeds is not None else None
-    for key, values in vary.items():
-        if not len(values):
-            raise _bad_key(scenario, key, "no values")
-    translate.check(scenario)
-    base = pickle.loads(pickle.dumps(scenario))  # the caller's scenario is never changed
-    keys = list(vary)
-    combos = list(itertools.product(*(list(vary[k]) for k in keys))) if keys else [()]
-    seed_iter: list[int | None] = seed_list if seed_list is not None else [None]
-    # check every value and find each run's fields, solving each distinct one once, here
-    plans: dict[str, dict[int, Any]] = {}
-    tasks = []
-    token = uuid.uuid4().hex
-    trial = pickle.loads(pickle.dumps(base))  # every combination sets every varied key: one copy serves all
-    for combo in combos:
-        values = dict(zip(keys, combo, strict=True))
-        for key, value in values.items():
-            set_key(trial, key, value)
-        translate.check(trial)
-        fkey = None
-        planned = [f.index for f in trial.flights if f.field.type in PLANNER_FIELDS]
-        if planned:
-            fkey = json.dumps([_field_key(trial, i) for i in planned])
-            if fkey not in plans:
-                prepared = translate.prepare(trial)
-                plans[fkey] = {i: planning.ShippedPlan(planning.solve(prepared, i)) for i in planned}
-        for seed in seed_iter:
-            tasks.append((len(tasks), values, seed, fkey, token))
-    blob = pickle.dumps((pickle.dumps(base), plans))
-    jobs = (os.cpu_count() or 1) if jobs is None else max(1, int(jobs))
-    with _progress(len(tasks), progress) as bar:
-        rows = _run_dask(blob, tasks, client, bar) if client is not None else _run_local(blob, tasks, jobs, bar)
-    records = []
-    for t, row in zip(tasks, rows, strict=True):
-        rec: dict[str, Any] = dict(t[1])
-        rec["seed"] = t[2]
-        for c in COLUMNS:
-            rec[c] = row.get(c)
-        for c, v in row.items():
-            if c not in rec and not c.startswith("_"):
-                rec[c] = v
-        records.append(rec)
-    df = pd.DataFrame.from_records(records)
-    df.attrs["varied"] = keys
-    df.attrs["fields_solved"] = len(plans)
+    runs = SweepRuns(scenario, vary, seeds)
+    df = pd.DataFrame.from_records(list(runs.records(jobs, client, progress)), columns=runs.columns)
+    df.attrs["varied"] = runs.keys
+    df.attrs["fields_solved"] = runs.fields_solved
     return df
 
 
@@ -521,3 +577,49 @@ def write_sweep(df, out: Path, plots: bool = True) -> Path:
         write_figures(tmp, figs)
         write_json(tmp / "sweep.json", summary)
     return Path(out)
+
+
+# What sweep.json and the figures read of each run (summarize, figures): stream_sweep keeps only these.
+KEPT = ["status", "final_distance", "t_final", "arrival_time", "control_effort", "min_clearance", "max_abs_control"]
+
+
+def _cell(v: Any) -> Any:
+    """A sweep.csv cell as pandas' to_csv(na_rep="") writes it: None and NaN empty."""
+    if v is None or (isinstance(v, float) and math.isnan(v)):
+        return ""
+    return v
+
+
+def stream_sweep(runs: SweepRuns, out: Path, jobs: int | None = None, client: Any = None,
+                 progress: bool | None = None, plots: bool = True):
+    """Fly `runs` and write OUT/sweep.csv as the runs finish: each row, in the order of the product, as soon as it
+    and every earlier one are done (the folder being written is OUT's temporary sibling, .NAME.tmp-*, swapped in
+    at the end). Only the columns sweep.json and the figures read are kept in memory (KEPT, the varied keys and
+    seed); they are written at the end. The file is the one write_sweep writes of sweep()'s DataFrame. Returns
+    that smaller DataFrame."""
+    import csv
+
+    import pandas as pd
+
+    from .outputs.files import write_json
+    from .outputs.folder import output_folder
+    from .outputs.write import write_figures
+
+    keep = [*runs.keys, "seed", *KEPT]
+    kept: dict[str, list] = {c: [] for c in keep}
+    with output_folder(Path(out)) as tmp:
+        with open(tmp / "sweep.csv", "w", newline="", encoding="utf-8") as f:
+            writer = csv.writer(f, lineterminator="\n")
+            writer.writerow(runs.columns)
+            for rec in runs.records(jobs, client, progress):
+                writer.writerow([_cell(rec[c]) for c in runs.columns])
+                f.flush()
+                for c in keep:
+                    kept[c].append(rec[c])
+        df = pd.DataFrame(kept, columns=keep)
+        df.attrs["varied"] = runs.keys
+        df.attrs["fields_solved"] = runs.fields_solved
+        figs = figures(df, runs.keys) if plots else []
+        write_figures(tmp, figs)
+        write_json(tmp / "sweep.json", summarize(df, runs.keys))
+    return df

@@ -118,7 +118,9 @@ def shapes(world: World, items: list | None = None) -> list:
             out.append(geometry.CylinderShape(ob.center[0], ob.center[1], ob.radius, ob.z_min, ob.z_max))
         else:  # image (it spans the world's x-y box) or map (its own extent)
             lo, hi = map_extent(ob, world)
-            out.append(geometry.ImageShape(d, ob.occupied.astype(np.uint8), lo[0], hi[0], lo[1], hi[1], lo[2], hi[2]))
+            yaw = ob.data.yaw if ob.shape == "map" else 0.0  # a ROS map turned about its origin (lo's x, y)
+            out.append(geometry.ImageShape(d, ob.occupied.astype(np.uint8), lo[0], hi[0], lo[1], hi[1], lo[2], hi[2],
+                                           yaw=yaw))
     return out
 
 
@@ -209,8 +211,9 @@ def _inside(world: Any, point: np.ndarray) -> str:
             state = data.state[cell[2], rows - 1 - cell[1], cell[0]]
         else:
             rows, cols = data.state.shape
-            c = int(np.floor((p[0] - data.lower[0]) / data.resolution))
-            r = rows - 1 - int(np.floor((p[1] - data.lower[1]) / data.resolution))
+            q = data.to_map(p[:2])
+            c = int(np.floor((q[0] - data.lower[0]) / data.resolution))
+            r = rows - 1 - int(np.floor((q[1] - data.lower[1]) / data.resolution))
             if not (0 <= c < cols and 0 <= r < rows):
                 continue
             state = data.state[r, c]
@@ -895,6 +898,7 @@ def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None, know
     ss.output_dt = min(ss.output_dt, ss.t_end)
     if sim.jacobian is not None:
         ss.exact_jacobian = sim.jacobian == "exact"
+    ss.max_steps = int(sim.max_steps)
     if sim.stop_on_arrival and not sc.multi:  # several vehicles: the loop ends when every one has arrived
         ss.arrival_distance = sim.goal_tolerance
     # Contract v3, "Outcomes, round three": the run ends left_world outside the world's box (the planner's grid;
@@ -922,4 +926,20 @@ def simulation_settings(sc: Scenario, m: Any, flight: Flight | None = None, know
             raise error(sc.path, "simulation.noise", key,
                         f"t_end x rate = {ss.t_end:g} s x {ss.noise_rate:g} Hz asks for {segments:.3g} noise segments, "
                         f"more than the {MAX_NOISE_SEGMENTS:.0e} a run can integrate (as the gusts' samples)")
+    _check_least_steps(sc, ss)
     return ss
+
+
+def _check_least_steps(sc: Scenario, ss: Any) -> None:
+    """Refuse, before it starts, a run whose least number of CVODE steps exceeds [simulation] max_steps: with
+    obstacles a step is at most output_dt long (cpp/src/control/stepper.cpp), and each noise segment is a step."""
+    least, why = 0.0, ""
+    if sc.world is not None and sc.world.obstacles and ss.output_dt > 0:
+        least, why = ss.t_end / ss.output_dt, f"t_end / output_dt = {ss.t_end:g} s / {ss.output_dt:g} s, and near " \
+                                                 "obstacles a step is at most output_dt long"
+    if len(ss.noise_std) and any(abs(float(x)) > 0 for x in ss.noise_std) and ss.t_end * ss.noise_rate > least:
+        least, why = ss.t_end * ss.noise_rate, f"t_end x noise rate = {ss.t_end:g} s x {ss.noise_rate:g} Hz, and " \
+                                               "every noise segment is a step"
+    if least > ss.max_steps:
+        raise error(sc.path, "simulation", "max_steps", f"the run needs at least {least:.3g} CVODE steps, more than "
+                    f"its budget of {ss.max_steps:,}: {why}")

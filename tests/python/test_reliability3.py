@@ -4,6 +4,7 @@ is exit 2 with one line naming the file, the table and the key, no traceback, no
 from __future__ import annotations
 
 import json
+import re
 import shutil
 
 import hpfvva
@@ -305,3 +306,57 @@ def test_export_of_a_run_that_did_not_reach_its_goal_is_refused_unless_allowed(c
     assert f"{s['final_distance']:.4g} from its goal" in lines[0] and not (tmp_path / "w.csv").exists()
     r = cli("export", str(out), "--format", "csv", "-o", str(tmp_path / "w.csv"), "--allow-failed")
     assert r.returncode == 0 and (tmp_path / "w.csv").is_file(), r.stderr
+
+
+# ---- the step budget ([simulation] max_steps): a run's work bounded, estimated, and said ---------------------------
+
+BUDGET_END = re.compile(r"the integration would need about ([0-9.e+]+) CVODE steps to reach t_end = 30 s at its rate "
+                        r"so far \((\d+) steps for the first ([0-9.e+-]+) s\), more than 4 times its budget of 20000 "
+                        r"\(\[simulation\] max_steps\), at t = ([0-9.e+-]+), P = \(")
+
+
+def _quickstart(**changes):
+    sc = hpfvva.load_scenario(hpfvva.quickstart_scenario())
+    for dotted, value in changes.items():
+        table, key = dotted.split(".")
+        setattr(getattr(sc, table), key, value)
+    return sc
+
+
+def test_a_run_that_cannot_finish_in_its_step_budget_ends_early_with_the_estimate():
+    stiff = {"controller.k_u": 1e6, "controller.k_lambda": 1e6}  # the largest gains the keys take
+    s = hpfvva.run(_quickstart(**stiff, **{"simulation.max_steps": 20000})).summary()
+    assert s["status"] == "failed", s
+    m = BUDGET_END.search(s["message"])
+    assert m, s["message"]
+    needed, taken, t = float(m.group(1)), int(m.group(2)), float(m.group(3))
+    assert taken == s["integrator"]["steps"] and 2000 <= taken < 20000  # ended once a tenth was spent
+    assert t == pytest.approx(s["t_final"], rel=1e-2) and float(m.group(4)) == pytest.approx(s["t_final"], rel=1e-5)
+    assert needed == pytest.approx(taken * 30.0 / s["t_final"], rel=1e-2) and needed > 4 * 20000
+    # the claim, against the run itself: without a budget it takes more than 4 times 20000 steps (and fails
+    # before t_end, CVODE's error test failing again and again)
+    free = hpfvva.run(_quickstart(**stiff, **{"simulation.max_steps": 10**12})).summary()
+    assert free["integrator"]["steps"] > 4 * 20000, free
+    for summary in (s, free):
+        assert "nan" not in json.dumps(summary).lower()
+
+
+def test_a_run_within_its_step_budget_is_the_run_without_one():
+    free = hpfvva.run(_quickstart()).summary()
+    n = free["integrator"]["steps"]
+    exact = hpfvva.run(_quickstart(**{"simulation.max_steps": n})).summary()  # every step it takes, no more
+    assert exact["status"] == free["status"] == "converged"
+    assert exact["final_distance"] == free["final_distance"] and exact["integrator"]["steps"] == n
+    short = hpfvva.run(_quickstart(**{"simulation.max_steps": n - 1})).summary()
+    assert short["status"] == "failed" and f"used its budget of {n - 1} CVODE steps" in short["message"]
+    assert short["integrator"]["steps"] == n - 1
+
+
+@pytest.mark.parametrize(("src", "budget", "why"), [
+    (ROOT / "python" / "hpfvva" / "data" / "quickstart.toml", 1000, "t_end / output_dt = 30 s / 0.02 s"),
+    (ROOT / "scenarios" / "paper" / "fig38-42-spiral-noise.toml", 1000, "every noise segment is a step"),
+])
+def test_a_run_whose_least_steps_exceed_its_budget_is_refused_before_it_starts(cli, tmp_path, src, budget, why):
+    line, took = bad(cli, tmp_path, edited(tmp_path, src, {"simulation.max_steps": budget}),
+                     "[simulation] max_steps", "CVODE steps, more than its budget of 1,000", why)
+    assert took < 20

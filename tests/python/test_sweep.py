@@ -163,6 +163,51 @@ def test_cli_sweep_writes_csv_json_and_plots(cli, tmp_path, scenarios_dir):
     assert "nan" not in (out / "sweep.csv").read_text().lower()
 
 
+def test_records_come_as_runs_finish_not_after_the_last(quickstart, monkeypatch):
+    # issue 32: a sweep streams its rows. The first record is handed over when one run has been flown, not all.
+    flown = []
+    real = sweep_mod.simulation.run
+
+    def counted(sc, plans=None):
+        flown.append(sc.controller.k_u)
+        return real(sc, plans)
+
+    monkeypatch.setattr(sweep_mod.simulation, "run", counted)
+    runs = sweep_mod.SweepRuns(quickstart, {"controller.k_u": [2.0, 4.0, 8.0]})
+    records = runs.records(jobs=1, progress=False)
+    first = next(records)
+    assert first["controller.k_u"] == 2.0 and flown == [2.0]
+    assert [r["controller.k_u"] for r in records] == [4.0, 8.0] and flown == [2.0, 4.0, 8.0]
+
+
+def test_rows_finished_out_of_order_are_handed_over_in_the_product_order():
+    pairs = [(2, {"v": 2}), (0, {"v": 0}), (3, {"v": 3}), (1, {"v": 1}), (4, {"v": 4})]
+    seen = []
+    for i, row in sweep_mod._in_order(iter(pairs)):
+        seen.append((i, row["v"]))
+    assert seen == [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)]
+    # each as soon as every earlier one has come: 0 at the second pair, 1 to 3 at the fourth
+    gen = sweep_mod._in_order(iter(pairs))
+    assert next(gen)[0] == 0
+
+
+def test_the_streamed_sweep_csv_is_what_the_dataframe_writes(cli, tmp_path, quickstart):
+    src = tmp_path / "q.toml"
+    src.write_text(quickstart.path.read_text().replace("t_end = 30.0", "t_end = 15.0"))
+    out = tmp_path / "sw"
+    res = cli("sweep", str(src), "--vary", "controller.k_u=2,8", "--vary", "field.speed=0.4,0.5", "-o", str(out),
+              "--jobs", "2", "--no-progress", "--no-plots")
+    assert res.returncode == 0, res.stderr
+    df = sweep(hpfvva.load_scenario(src), {"controller.k_u": [2, 8], "field.speed": [0.4, 0.5]}, jobs=1,
+               progress=False)
+    streamed = pd.read_csv(out / "sweep.csv", keep_default_na=False)
+    written = pd.read_csv(__import__("io").StringIO(df.to_csv(index=False, na_rep="")), keep_default_na=False)
+    assert list(streamed.columns) == list(written.columns)
+    pd.testing.assert_frame_equal(streamed.drop(columns="wall_seconds"), written.drop(columns="wall_seconds"))
+    summary = json.loads((out / "sweep.json").read_text())
+    assert summary == json.loads(json.dumps(sweep_mod.summarize(df, ["controller.k_u", "field.speed"])))
+
+
 @pytest.mark.parametrize(("args", "says"), [
     (["--vary", "controller.nope=1,2"], "--vary controller.nope: unknown key 'controller.nope'"),
     (["--vary", "controller.k_u"], "expected KEY=VALUES"),

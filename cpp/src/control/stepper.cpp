@@ -185,6 +185,7 @@ Stepper::Stepper(std::shared_ptr<const VehicleModel> model, std::shared_ptr<cons
   sundials_check(CVodeSStolerances(mem, s.rtol, s.atol), "CVodeSStolerances");
   sundials_check(CVodeSetLinearSolver(mem, cv_->ls, cv_->a), "CVodeSetLinearSolver");
   if (s.exact_jacobian) sundials_check(CVodeSetJacFn(mem, cvode_jacobian), "CVodeSetJacFn");
+  if (s.max_steps < 1) throw SettingError("max_steps", "must be at least 1");
   sundials_check(CVodeSetMaxNumSteps(mem, s.max_steps), "CVodeSetMaxNumSteps");
   if (!(s.max_step >= 0.0)) throw SettingError("max_step", "must not be negative");
   const double h_max = s.max_step > 0.0 ? s.max_step : (obstacles_.empty() ? 0.0 : s.output_dt);
@@ -326,6 +327,7 @@ bool Stepper::step_to(double target) {
       record(times_[next_], cv_->dense.data());
       ++next_;
     }
+    if (over_budget()) return false;
     if (flag == CV_ROOT_RETURN) {
       std::vector<int> info(system_->n_roots(), 0);
       sundials_check(CVodeGetRootInfo(mem, info.data()), "CVodeGetRootInfo");
@@ -394,6 +396,36 @@ bool Stepper::step_to(double target) {
       reinit();
     }
   }
+  return true;
+}
+
+// The run's step budget (SimulationSettings::max_steps): reached, or, once a tenth of it is spent, more than
+// kHopeless times it needed at the rate so far to reach t_end (a run's first seconds are often its busiest: the
+// quick start's rate there is 1.6 times its average). Either ends the run failed, with the estimate and where.
+bool Stepper::over_budget() {
+  if (next_ >= times_.size()) return false;  // the last row is written: the run is done, whatever it took
+  long nst = 0;
+  sundials_check(CVodeGetNumSteps(cv_->mem.get(), &nst), "CVodeGetNumSteps");
+  const long taken = done_.steps + nst;
+  const long budget = sim_.max_steps;
+  if (taken < budget / 10 || !(t_ > 0.0)) return false;
+  const double needed = static_cast<double>(taken) * (sim_.t_end / t_);
+  constexpr double kHopeless = 4.0;
+  if (taken < budget && needed <= kHopeless * static_cast<double>(budget)) return false;
+  std::ostringstream why;
+  why.precision(3);
+  if (taken >= budget)
+    why << "the integration used its budget of " << budget << " CVODE steps ([simulation] max_steps) by t = " << t_
+        << " s of t_end = " << sim_.t_end << " s (at that rate the run would need about " << needed << ")";
+  else
+    why << "the integration would need about " << needed << " CVODE steps to reach t_end = " << sim_.t_end
+        << " s at its rate so far (" << taken << " steps for the first " << t_ << " s), more than " << kHopeless
+        << " times its budget of " << budget << " ([simulation] max_steps)";
+  why << ", at " << where(t_, cv_->y.data());
+  res_.end = SimulationEnd::failed;
+  res_.message = why.str();
+  if (res_.t.back() < t_) record(t_, cv_->y.data());
+  ended_ = true;
   return true;
 }
 

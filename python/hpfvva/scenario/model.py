@@ -663,6 +663,11 @@ class Simulation(Table):
     max_speed_factor: Positive = key(
         "a vehicle whose speed exceeds this times the largest reference speed of its field (the field's `speed`, "
         "or the stall speed if higher, plus the fastest known wind) ends `diverged`, where and when it happened", 5.0)
+    max_steps: Annotated[int, Field(ge=1, le=10**12)] = key(
+        "the run's budget of CVODE steps per vehicle: a run that uses it, or that at its rate so far would need more "
+        "than 4 times it to reach `t_end` (tested once a tenth of it is spent), ends `failed` with the estimate and "
+        "where it was; one whose least number of steps (`t_end / output_dt` near obstacles, one per noise segment) "
+        "exceeds it is refused before it starts ([controller.md](controller.md#status))", 10_000_000, hpfvva=True)
 
 
 class Export(Table):

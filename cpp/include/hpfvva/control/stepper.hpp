@@ -21,7 +21,9 @@ struct SimulationSettings {
   VectorXd noise_std;  // additive Gaussian control noise, one entry per control (empty: none)
   std::uint64_t noise_seed = 0;
   double noise_rate = 20.0;  // the noise is held constant over 1 / rate
-  long max_steps = 2000000;
+  // The whole run's budget of CVODE steps. A run that reaches it, or that at its rate so far would need more than
+  // 4 times it to reach t_end (tested once a tenth of it is spent), ends failed with the estimate and where.
+  long max_steps = 10000000;
   // CVODE's largest step. 0: output_dt when there are obstacles (a step is checked for contact only at its ends,
   // so a longer one can fly through an obstacle thinner than the distance it covers), else none.
   double max_step = 0.0;
@@ -138,6 +140,7 @@ class Stepper {
   std::vector<double> wind_rows_;   // row-major, with wind only
   std::vector<double> ref_rows_;    // row-major: the field's P_r_dot at each row
   SimulationResult res_;
+  bool over_budget();
   IntegratorStats done_;  // counters of the integrator instances before the last reinit
   std::mt19937_64 rng_;
   std::normal_distribution<double> normal_{0.0, 1.0};
