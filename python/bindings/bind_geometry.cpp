@@ -45,19 +45,20 @@ void bind_geometry(py::module_& m) {
            py::arg("z_min"), py::arg("z_max"));
   py::class_<ImageShape, Shape, std::shared_ptr<ImageShape>>(m, "ImageShape")
       .def(py::init([](int dims, py::array_t<std::uint8_t, py::array::c_style | py::array::forcecast> occ, double x0,
-                       double x1, double y0, double y1, double z0, double z1) {
+                       double x1, double y0, double y1, double z0, double z1, double yaw) {
              if (occ.ndim() != 2 && occ.ndim() != 3)
                throw std::invalid_argument("occupancy must be a 2-D (rows, cols) or 3-D (layers, rows, cols) array");
              std::vector<std::uint8_t> data(occ.data(), occ.data() + occ.size());
              const py::ssize_t layers = occ.ndim() == 3 ? occ.shape(0) : 1;
              const int a = occ.ndim() == 3 ? 1 : 0;
              return std::make_shared<ImageShape>(dims, layers, occ.shape(a), occ.shape(a + 1), std::move(data), x0, x1,
-                                                 y0, y1, z0, z1);
+                                                 y0, y1, z0, z1, yaw);
            }),
            py::arg("dims"), py::arg("occupied"), py::arg("x_min"), py::arg("x_max"), py::arg("y_min"), py::arg("y_max"),
-           py::arg("z_min") = 0.0, py::arg("z_max") = 0.0,
+           py::arg("z_min") = 0.0, py::arg("z_max") = 0.0, py::kw_only(), py::arg("yaw") = 0.0,
            "An occupancy map: occupied[row, col] (row 0 at y = y_max; in 3-D extruded between z_min and z_max) or "
-           "occupied[layer, row, col] (3-D; layer 0 at z = z_min).");
+           "occupied[layer, row, col] (3-D; layer 0 at z = z_min). yaw (one layer): the map turned counterclockwise "
+           "about (x_min, y_min), as a ROS map's origin yaw; the extent is the map's own, before the turn.");
 
   m.def(
       "read_octomap",

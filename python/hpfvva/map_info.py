@@ -23,7 +23,7 @@ def cell_centres(data: MapData, index: np.ndarray) -> np.ndarray:
         rows = data.state.shape[0]
         x = data.lower[0] + (index[:, 1] + 0.5) * r
         y = data.lower[1] + (rows - 1 - index[:, 0] + 0.5) * r
-        return np.column_stack([x, y])
+        return data.to_world(np.column_stack([x, y]))
     rows = data.state.shape[1]
     x = data.lower[0] + (index[:, 2] + 0.5) * r
     y = data.lower[1] + (rows - 1 - index[:, 1] + 0.5) * r
@@ -68,7 +68,7 @@ def info(file: Path, resolution_map: float | None = None) -> dict[str, Any]:
     return {"file": str(file), "format": data.format, "dims": data.dims, "resolution": data.resolution,
             "cells": list(data.state.shape[::-1]) if data.dims == 2 else
             [data.state.shape[2], data.state.shape[1], data.state.shape[0]],
-            "lower": data.lower.tolist(), "upper": data.upper.tolist(),
+            "lower": data.bounds()[0].tolist(), "upper": data.bounds()[1].tolist(), "yaw": data.yaw,
             "counts": counts, "areas": {k: v * cell for k, v in counts.items()},
             "free_points": points.tolist(), "free_point_clearance": clear.tolist(), "notes": data.notes or []}
 
@@ -79,7 +79,8 @@ def format_info(d: dict[str, Any]) -> str:
     size = " x ".join(str(n) for n in d["cells"])
     bounds = ", ".join(f"{a} {lo:.6g} .. {hi:.6g}" for a, lo, hi in zip(axes, d["lower"], d["upper"], strict=True))
     lines = [f"{d['file']}: {FORMATS[d['format']]}, {size} cells of {d['resolution']:.6g} m",
-             f"  bounds: {bounds}"]
+             f"  bounds: {bounds}" + (f" (the box around the map, turned by its origin yaw {d['yaw']:.6g} rad)"
+                                      if d.get("yaw") else "")]
     for k in ("free", "occupied", "unknown"):
         lines.append(f"  {k + ':':10s}{d['counts'][k]:>12,} cells  {d['areas'][k]:.6g} {unit}")
     if d["free_points"]:

@@ -155,7 +155,13 @@ def _draw_obstacles_2d(ax, world, z: float | None = None) -> None:
                 continue
             rgba = np.zeros(occ.shape + (4,))
             rgba[occ] = (0.35, 0.35, 0.35, 0.9)
-            ax.imshow(rgba, extent=(lo[0], hi[0], lo[1], hi[1]), origin="upper", zorder=3, interpolation="nearest")
+            im = ax.imshow(rgba, extent=(lo[0], hi[0], lo[1], hi[1]), origin="upper", zorder=3,
+                           interpolation="nearest")
+            yaw = ob.data.yaw if ob.shape == "map" else 0.0
+            if yaw:  # a ROS map turned by its origin yaw about its origin
+                from matplotlib.transforms import Affine2D
+
+                im.set_transform(Affine2D().rotate_around(lo[0], lo[1], yaw) + ax.transData)
 
 
 def _potential_panel(ax, plan, field_slice: np.ndarray, kind_slice: np.ndarray, xs, ys, title: str,

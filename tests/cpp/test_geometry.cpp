@@ -1,6 +1,8 @@
 // Obstacle geometry: signed distances against closed forms and brute force; conservative node marking.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -79,6 +81,86 @@ TEST(Geometry, VoxelDistanceMatchesBruteForce) {
     }
   }
   EXPECT_THROW(ImageShape(2, 2, 1, 1, {0, 0}, 0, 1, 0, 1, 0, 1), std::invalid_argument);  // layers need 3-D
+}
+
+// A map turned by a ROS origin yaw: every distance equals the brute-force distance to the occupied cells turned
+// about the origin, each a convex quadrilateral whose corners are turned here (its edges' distances, zero inside),
+// and the nodes marked are exactly those nearer than the margin.
+TEST(Geometry, TurnedMapDistanceMatchesBruteForceOnTurnedCells) {
+  std::mt19937 rng(23);
+  std::bernoulli_distribution dark(0.05);
+  const std::int64_t rows = 19, cols = 27;
+  std::vector<std::uint8_t> occ(rows * cols);
+  for (auto& o : occ) o = dark(rng);
+  const double x0 = 1.3, y0 = -0.4, h = 0.1, yaw = 0.7;
+  const ImageShape img(2, rows, cols, occ, x0, x0 + cols * h, y0, y0 + rows * h, 0, 0, yaw);
+  auto turn = [&](double u, double v) {  // a map-frame point, about (x0, y0)
+    return std::array<double, 2>{x0 + std::cos(yaw) * (u - x0) - std::sin(yaw) * (v - y0),
+                                 y0 + std::sin(yaw) * (u - x0) + std::cos(yaw) * (v - y0)};
+  };
+  auto brute = [&](double x, double y) {
+    double best = 1e300;
+    for (std::int64_t r = 0; r < rows; ++r)
+      for (std::int64_t c = 0; c < cols; ++c) {
+        if (!occ[r * cols + c]) continue;
+        const double u0 = x0 + c * h, v0 = y0 + (rows - 1 - r) * h;
+        const std::array<std::array<double, 2>, 4> q{turn(u0, v0), turn(u0 + h, v0), turn(u0 + h, v0 + h),
+                                                     turn(u0, v0 + h)};
+        bool inside = true;
+        double d = 1e300;
+        for (int k = 0; k < 4; ++k) {
+          const auto& a = q[k];
+          const auto& b = q[(k + 1) % 4];
+          const double ex = b[0] - a[0], ey = b[1] - a[1], px = x - a[0], py = y - a[1];
+          inside = inside && ex * py - ey * px >= 0.0;  // counterclockwise corners
+          const double t = std::clamp((px * ex + py * ey) / (ex * ex + ey * ey), 0.0, 1.0);
+          d = std::min(d, std::hypot(px - t * ex, py - t * ey));
+        }
+        best = std::min(best, inside ? 0.0 : d);
+      }
+    return best;
+  };
+  std::uniform_real_distribution<double> ux(-1.0, 4.5), uy(-1.0, 3.5);
+  for (int t = 0; t < 300; ++t) {
+    const double x = ux(rng), y = uy(rng);
+    ASSERT_NEAR(img.signed_distance({x, y, 0}), brute(x, y), 1e-12) << x << ", " << y;
+  }
+  const Grid g = Grid::from_box(2, {-1.0, -1.0, 0}, {4.5, 3.5, 0}, 0.05);
+  const double margin = 0.5 * 0.05 * std::sqrt(2.0);
+  const auto mask = mark_nodes(g, {std::make_shared<ImageShape>(img)}, margin);
+  std::int64_t marked = 0;
+  for (std::int64_t i = 0; i < g.size(); ++i) {
+    const Vec3 p = g.node(i);
+    const double d = brute(p[0], p[1]);
+    if (std::abs(d - margin) > 1e-9) EXPECT_EQ(mask[i] != 0, d < margin) << i;
+    marked += mask[i];
+  }
+  EXPECT_GT(marked, 100);
+  const Bounds b = img.bounds();  // the box around the turned map's corners
+  EXPECT_NEAR(b.lo[0], turn(x0, y0 + rows * h)[0], 1e-12);
+  EXPECT_NEAR(b.hi[0], turn(x0 + cols * h, y0)[0], 1e-12);
+  EXPECT_NEAR(b.lo[1], y0, 1e-12);
+  EXPECT_NEAR(b.hi[1], turn(x0 + cols * h, y0 + rows * h)[1], 1e-12);
+  EXPECT_THROW(ImageShape(3, 2, 1, 1, {0, 0}, 0, 1, 0, 1, 0, 1, 0.5), std::invalid_argument);  // voxels: no yaw
+}
+
+// A quarter turn is exact: the map turned by pi/2 is the axis-aligned map of its array turned (numpy's rot90).
+TEST(Geometry, QuarterTurnedMapIsItsTurnedArray) {
+  std::mt19937 rng(29);
+  std::bernoulli_distribution dark(0.08);
+  const std::int64_t rows = 11, cols = 16;
+  std::vector<std::uint8_t> occ(rows * cols), turned(rows * cols);
+  for (auto& o : occ) o = dark(rng);
+  for (std::int64_t r = 0; r < rows; ++r)
+    for (std::int64_t c = 0; c < cols; ++c) turned[(cols - 1 - c) * rows + r] = occ[r * cols + c];
+  const double x0 = 0.5, y0 = 0.25, h = 0.2;
+  const ImageShape img(2, rows, cols, occ, x0, x0 + cols * h, y0, y0 + rows * h, 0, 0, M_PI / 2);
+  const ImageShape axis(2, cols, rows, turned, x0 - rows * h, x0, y0, y0 + cols * h, 0, 0);
+  std::uniform_real_distribution<double> ux(-2.5, 1.5), uy(-0.5, 4.0);
+  for (int t = 0; t < 300; ++t) {
+    const Vec3 p{ux(rng), uy(rng), 0};
+    ASSERT_NEAR(img.signed_distance(p), axis.signed_distance(p), 1e-12) << p[0] << ", " << p[1];
+  }
 }
 
 TEST(Geometry, NodeMarkingIsConservative) {

@@ -171,7 +171,6 @@ def _yaml_map(tmp_path: Path, text: str, image: bool = True) -> Path:
 
 
 @pytest.mark.parametrize(("text", "image", "says"), [
-    ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0.3]\n", True, "origin yaw 0.3 rad is not supported"),
     ("image: m.pgm\norigin: [0, 0, 0]\n", True, "missing required key 'resolution'"),
     ("image: gone.pgm\nresolution: 0.5\norigin: [0, 0, 0]\n", True, "not found"),
     ("image: m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nmode: binary\n", True, "mode must be one of"),
@@ -193,6 +192,107 @@ def test_bad_ros_maps_are_one_line_exit_2_naming_file_table_and_key(cli, tmp_pat
     assert len(lines) == 1 and "Traceback" not in res.stderr
     assert f"{toml}: [world.obstacles.0] file:" in lines[0] and says in lines[0]
     assert not (tmp_path / "out").exists()
+
+
+# ---- a nonzero origin yaw (issue 33): the map turned about its origin, exactly -------------------------------------
+
+
+def _turned_tb3(tmp_path: Path, yaw: str, origin=(9.2, -10.0), pixels=None, name="t") -> Path:
+    """The TurtleBot3 map (or `pixels`) with origin [x, y, yaw] as map_server reads it."""
+    image = tmp_path / f"{name}.pgm"
+    Image.fromarray((tb3_pixels() if pixels is None else pixels).astype(np.uint8)).save(image)
+    text = TB3.read_text().replace("turtlebot3_world.pgm", image.name)
+    text = text.replace("origin: [-10.000000, -10.000000, 0.000000]", f"origin: [{origin[0]}, {origin[1]}, {yaw}]")
+    (tmp_path / f"{name}.yaml").write_text(text)
+    return tmp_path / f"{name}.yaml"
+
+
+def _turn(points, origin, yaw: float) -> np.ndarray:
+    """Map-frame points (relative to nothing: absolute, the map placed at `origin`) turned about it."""
+    p = np.asarray(points, dtype=float) - origin
+    c, s = math.cos(yaw), math.sin(yaw)
+    return np.column_stack([origin[0] + c * p[:, 0] - s * p[:, 1], origin[1] + s * p[:, 0] + c * p[:, 1]])
+
+
+def test_a_quarter_turned_map_plans_as_its_image_turned_with_numpy(tmp_path):
+    # map_server's origin yaw pi/2 about (9.2, -10) against the pixels turned by numpy.rot90 at yaw 0: the box the
+    # turned map covers is x -10 .. 9.2, y -10 .. 9.2, the same for both, and so is the world's grid
+    turned = _turned_tb3(tmp_path, "1.5707963267948966")
+    rot90 = _turned_tb3(tmp_path, "0.0", origin=(9.2 - 19.2, -10.0), pixels=np.rot90(tb3_pixels()), name="r")
+    # TB3's start and goal (map frame, origin -10, -10), placed where the turn puts them
+    start, goal = _turn(np.array([[-2.0, -0.5], [1.5, 0.5]]) - TB3_ORIGIN + [9.2, -10.0], [9.2, -10.0], math.pi / 2)
+    plans = []
+    for yaml in (turned, rot90):
+        world = {"dims": 2, "resolution": 0.05, "obstacles": [{"shape": "map", "file": str(yaml)}]}
+        sc = scenario(tmp_path, world, [*start, 0.0], goal, name=yaml.stem)
+        assert np.allclose(sc.world.lower, [-10.0, -10.0], atol=1e-9) and np.allclose(sc.world.upper, [9.2, 9.2])
+        plans.append(hpfvva.plan(sc))
+    a, b = plans
+    assert a.summary()["status"] == b.summary()["status"] == "reached"
+    assert np.array_equal(np.asarray(a.field.kind), np.asarray(b.field.kind))
+    assert np.array_equal(np.asarray(a.field.potential), np.asarray(b.field.potential))  # the same W, bit for bit
+    # the paths to the path integrator's tolerance (its steps see the map's distances, equal to rounding)
+    assert len(a.path) == len(b.path) and np.allclose(a.path, b.path, atol=1e-4, rtol=0)
+    assert a.result.path.length == pytest.approx(b.result.path.length, rel=1e-5)
+
+
+def test_a_turned_map_keeps_the_path_out_of_its_turned_cells_and_says_where_it_lies(tmp_path, cli):
+    rng = np.random.default_rng(4)
+    pixels = np.full((40, 60), 254.0)
+    for _ in range(14):  # blocks of occupied pixels
+        r, c = rng.integers(0, 36), rng.integers(0, 54)
+        pixels[r:r + 4, c:c + 6] = 0.0
+    origin, yaw = np.array([1.0, -2.0]), 0.5
+    yaml = _turned_tb3(tmp_path, repr(yaw), origin=tuple(origin), pixels=pixels)
+    # hpfvva map info: the box around the turned corners, the yaw, and free points in free turned cells
+    res = cli("map", "info", str(yaml))
+    assert res.returncode == 0, res.stderr
+    corners = _turn(origin + np.array([[0, 0], [3.0, 0], [3.0, 2.0], [0, 2.0]]), origin, yaw)
+    lo, hi = corners.min(axis=0), corners.max(axis=0)
+    assert f"x {lo[0]:.6g} .. {hi[0]:.6g}, y {lo[1]:.6g} .. {hi[1]:.6g}" in res.stdout, res.stdout
+    assert "turned by its origin yaw 0.5 rad" in res.stdout
+    from hpfvva.map_info import info
+
+    d = info(yaml)
+
+    def state_at(points):  # the pixel under each point, found by turning it back here
+        q = _turn(points, origin, -yaw)
+        row, col = pixel_of(q, origin, 0.05, 40)
+        inside = (row >= 0) & (row < 40) & (col >= 0) & (col < 60)
+        return np.where(inside, pixels[np.clip(row, 0, 39), np.clip(col, 0, 59)], -1.0)
+
+    free = np.array(d["free_points"])
+    assert len(free) >= 2 and np.all(state_at(free) == 254.0)
+    # a plan between two of them stays out of every turned occupied pixel
+    world = {"dims": 2, "resolution": 0.025, "obstacles": [{"shape": "map", "file": str(yaml)}]}
+    p = hpfvva.plan(scenario(tmp_path, world, [*free[0], 0.0], free[1]))
+    assert p.summary()["status"] == "reached"
+    pts = dense(p.path[:, :2], 0.005)
+    got = state_at(pts)  # free pixels, or the free world outside the turned map (its box's corners)
+    assert np.all(got != 0.0) and np.any(got == 254.0), np.unique(got, return_counts=True)
+    # a start in an occupied pixel, or in the map's box but outside the turned map (no map there: free world)
+    r, c = np.argwhere(pixels == 0.0)[0]
+    inside = _turn(origin + [[(c + 0.5) * 0.05, (39 - r + 0.5) * 0.05]], origin, yaw)[0]
+    with pytest.raises(hpfvva.ScenarioError, match="lies inside an obstacle"):
+        hpfvva.plan(scenario(tmp_path, world, [*inside, 0.0], free[1]))
+
+
+def test_the_bundled_turned_turtlebot3_plan_is_the_plan_turned(scenarios_dir):
+    # scenarios/turtlebot3-turned.toml: the TurtleBot3 map turned by 0.5 rad about its origin, start and goal with
+    # it. The grid does not turn, so the plans agree to about a grid cell, not to rounding.
+    turned = hpfvva.plan(hpfvva.load_scenario(scenarios_dir / "turtlebot3-turned.toml"))
+    plain = hpfvva.plan(hpfvva.load_scenario(scenarios_dir / "turtlebot3-world.toml"))
+    back = _turn(turned.path[:, :2], TB3_ORIGIN, -0.5)
+    gaps = np.min(np.linalg.norm(back[:, None, :] - dense(plain.path[:, :2], 0.005)[None, :, :], axis=2), axis=1)
+    assert turned.summary()["status"] == "reached" and gaps.max() < 0.05, gaps.max()
+    assert turned.result.path.length == pytest.approx(plain.result.path.length, rel=0.01)
+
+
+def test_a_yaw_of_a_whole_turn_is_no_turn(tmp_path):
+    sc = scenario(tmp_path, {"dims": 2, "resolution": 0.05, "obstacles": [
+        {"shape": "map", "file": str(_turned_tb3(tmp_path, repr(2 * math.pi), origin=(-10.0, -10.0)))}]},
+        [-2.0, -0.5, 0.0], [1.5, 0.5])
+    assert sc.world.obstacles[0].data.yaw == 0.0 and np.allclose(sc.world.lower, [-10.0, -10.0])
 
 
 def test_world_bounds_are_required_without_a_map(tmp_path):

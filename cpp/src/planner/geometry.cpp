@@ -122,7 +122,7 @@ Bounds CylinderShape::bounds() const {
 
 ImageShape::ImageShape(int d, std::int64_t layers, std::int64_t rows, std::int64_t cols,
                        std::vector<std::uint8_t> occupied, double x0, double x1, double y0, double y1, double z0,
-                       double z1)
+                       double z1, double yaw)
     : layers_(layers),
       rows_(rows),
       cols_(cols),
@@ -132,8 +132,14 @@ ImageShape::ImageShape(int d, std::int64_t layers, std::int64_t rows, std::int64
       y_min_(y0),
       y_max_(y1),
       z_min_(z0),
-      z_max_(z1) {
+      z_max_(z1),
+      yaw_(yaw),
+      cos_(std::cos(yaw)),
+      sin_(std::sin(yaw)) {
   dims = d;
+  if (!std::isfinite(yaw)) throw std::invalid_argument("image yaw must be finite");
+  if (yaw != 0.0 && layers > 1) throw std::invalid_argument("a voxel map cannot be turned (yaw applies to 2-D maps)");
+  if (yaw == 0.0) cos_ = 1.0, sin_ = 0.0;
   if (layers < 1 || rows < 1 || cols < 1 || static_cast<std::int64_t>(occ_.size()) != layers * rows * cols)
     throw std::invalid_argument("image size does not match its occupancy data");
   if (layers > 1 && d != 3) throw std::invalid_argument("a map with several layers needs a 3-D world");
@@ -170,7 +176,33 @@ Bounds ImageShape::cell_bounds(std::int64_t l, std::int64_t r, std::int64_t c) c
   return {{x, y, z}, {x + px_, y + py_, z + pz_}};
 }
 
-double ImageShape::signed_distance(const Vec3& p) const {
+Vec3 ImageShape::to_map(const Vec3& p) const {
+  if (yaw_ == 0.0) return p;
+  const double dx = p[0] - x_min_, dy = p[1] - y_min_;
+  return {x_min_ + cos_ * dx + sin_ * dy, y_min_ - sin_ * dx + cos_ * dy, p[2]};
+}
+
+Vec3 ImageShape::to_world(const Vec3& q) const {
+  if (yaw_ == 0.0) return q;
+  const double dx = q[0] - x_min_, dy = q[1] - y_min_;
+  return {x_min_ + cos_ * dx - sin_ * dy, y_min_ + sin_ * dx + cos_ * dy, q[2]};
+}
+
+Bounds ImageShape::world_bounds(const Bounds& b) const {
+  if (yaw_ == 0.0) return b;
+  Bounds out{{kInf, kInf, b.lo[2]}, {-kInf, -kInf, b.hi[2]}};
+  for (int corner = 0; corner < 4; ++corner) {
+    const Vec3 w = to_world({corner & 1 ? b.hi[0] : b.lo[0], corner & 2 ? b.hi[1] : b.lo[1], b.lo[2]});
+    for (int k = 0; k < 2; ++k) {
+      out.lo[k] = std::min(out.lo[k], w[k]);
+      out.hi[k] = std::max(out.hi[k], w[k]);
+    }
+  }
+  return out;
+}
+
+double ImageShape::signed_distance(const Vec3& world_p) const {
+  const Vec3 p = to_map(world_p);  // a turn about (x_min, y_min): distances are the map frame's
   // Outside-only distance (0 inside an occupied cell): enough for collision tests and clearance. The cell holding
   // p (clamped to the map) gives, by its centre's EDT value, a bound on the nearest occupied cell; every cell that
   // could be nearer has its centre within `radius` of that cell's centre.
@@ -203,7 +235,7 @@ double ImageShape::signed_distance(const Vec3& p) const {
   return std::sqrt(best2);
 }
 
-Bounds ImageShape::bounds() const { return {{x_min_, y_min_, z_min_}, {x_max_, y_max_, z_max_}}; }
+Bounds ImageShape::bounds() const { return world_bounds({{x_min_, y_min_, z_min_}, {x_max_, y_max_, z_max_}}); }
 
 double signed_distance(const ShapeList& shapes, const Vec3& p) {
   double d = kInf;
@@ -241,9 +273,11 @@ std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, 
         for (std::int64_t r = 0; r < img->rows_; ++r)
           for (std::int64_t c = 0; c < img->cols_; ++c) {
             if (!img->occupied(l, r, c)) continue;
-            const Bounds b = img->cell_bounds(l, r, c);
-            for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
+            const Bounds b = img->cell_bounds(l, r, c);  // in the map's frame
+            const Bounds w = img->world_bounds(b);
+            for_nodes_in(grid, w.lo, w.hi, inflation, [&](std::int64_t n, const Vec3& node) {
               if (mask[n]) return;
+              const Vec3 p = img->to_map(node);
               double q[3];
               for (int k = 0; k < grid.dims; ++k)
                 q[k] = std::abs(p[k] - 0.5 * (b.lo[k] + b.hi[k])) - 0.5 * (b.hi[k] - b.lo[k]);

@@ -56,9 +56,9 @@ class CylinderShape(Shape):
     def __init__(self, cx: typing.SupportsFloat | typing.SupportsIndex, cy: typing.SupportsFloat | typing.SupportsIndex, radius: typing.SupportsFloat | typing.SupportsIndex, z_min: typing.SupportsFloat | typing.SupportsIndex, z_max: typing.SupportsFloat | typing.SupportsIndex) -> None:
         ...
 class ImageShape(Shape):
-    def __init__(self, dims: typing.SupportsInt | typing.SupportsIndex, occupied: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], x_min: typing.SupportsFloat | typing.SupportsIndex, x_max: typing.SupportsFloat | typing.SupportsIndex, y_min: typing.SupportsFloat | typing.SupportsIndex, y_max: typing.SupportsFloat | typing.SupportsIndex, z_min: typing.SupportsFloat | typing.SupportsIndex = 0.0, z_max: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
+    def __init__(self, dims: typing.SupportsInt | typing.SupportsIndex, occupied: typing.Annotated[numpy.typing.ArrayLike, numpy.uint8], x_min: typing.SupportsFloat | typing.SupportsIndex, x_max: typing.SupportsFloat | typing.SupportsIndex, y_min: typing.SupportsFloat | typing.SupportsIndex, y_max: typing.SupportsFloat | typing.SupportsIndex, z_min: typing.SupportsFloat | typing.SupportsIndex = 0.0, z_max: typing.SupportsFloat | typing.SupportsIndex = 0.0, *, yaw: typing.SupportsFloat | typing.SupportsIndex = 0.0) -> None:
         """
-        An occupancy map: occupied[row, col] (row 0 at y = y_max; in 3-D extruded between z_min and z_max) or occupied[layer, row, col] (3-D; layer 0 at z = z_min).
+        An occupancy map: occupied[row, col] (row 0 at y = y_max; in 3-D extruded between z_min and z_max) or occupied[layer, row, col] (3-D; layer 0 at z = z_min). yaw (one layer): the map turned counterclockwise about (x_min, y_min), as a ROS map's origin yaw; the extent is the map's own, before the turn.
         """
 def estimate_plan_memory(dims: typing.SupportsInt | typing.SupportsIndex, shape: typing.Annotated[collections.abc.Sequence[typing.SupportsInt | typing.SupportsIndex], "FixedSize(3)"], multigrid: bool = False) -> float:
     """

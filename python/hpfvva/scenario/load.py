@@ -248,7 +248,7 @@ def _world_bounds(path: Path, world: Any, maps: list) -> None:
             continue
         values = []
         for ob in maps:
-            lo, hi = ob.data.lower, ob.data.upper
+            lo, hi = ob.data.bounds()  # a map turned by its yaw: the box around it
             v = np.full(d, np.nan)
             m = min(d, ob.data.dims)
             v[:m] = (lo if key == "lower" else hi)[:m]

@@ -37,6 +37,39 @@ class MapData:
         return self.state.ndim
 
     notes: list[str] | None = None  # what the reader must say though the map is valid (warnings)
+    # ROS: the origin's yaw, the map's counterclockwise rotation about its origin (its lower-left pixel's corner,
+    # `lower`): a cell's map-frame position, given by lower, upper and resolution as for yaw 0, is turned by it
+    yaw: float = 0.0
+
+    def to_world(self, q: np.ndarray) -> np.ndarray:
+        """Map-frame points (x, y[, z]: rows) to the world: turned by yaw about lower."""
+        q = np.array(q, dtype=float)
+        if self.yaw == 0.0:
+            return q
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        d = q[..., :2] - self.lower[:2]
+        q[..., 0] = self.lower[0] + c * d[..., 0] - s * d[..., 1]
+        q[..., 1] = self.lower[1] + s * d[..., 0] + c * d[..., 1]
+        return q
+
+    def to_map(self, p: np.ndarray) -> np.ndarray:
+        """World points to the map frame (the inverse of to_world)."""
+        p = np.array(p, dtype=float)
+        if self.yaw == 0.0:
+            return p
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        d = p[..., :2] - self.lower[:2]
+        p[..., 0] = self.lower[0] + c * d[..., 0] + s * d[..., 1]
+        p[..., 1] = self.lower[1] - s * d[..., 0] + c * d[..., 1]
+        return p
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """The box the map covers in the world: lower and upper, or, turned by yaw, the box around its corners."""
+        if self.yaw == 0.0:
+            return self.lower.copy(), self.upper.copy()
+        lo, hi = self.lower, self.upper
+        corners = self.to_world(np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]]))
+        return corners.min(axis=0), corners.max(axis=0)
 
     def counts(self) -> dict[str, int]:
         c = np.bincount(self.state.ravel(), minlength=3)
@@ -128,9 +161,6 @@ def read_ros(file: Path) -> MapData:
     if (not isinstance(origin, list) or len(origin) != 3
             or any(isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) for v in origin)):
         raise MapError(f"map {file}: origin must be [x, y, yaw], three finite numbers, got {origin!r}")
-    if origin[2] != 0:
-        raise MapError(f"map {file}: origin yaw {origin[2]:g} rad is not supported: hpfvva places maps axis-aligned "
-                       "(rotate the image and set yaw 0)")
     occ_th = _number(doc, "occupied_thresh", file, 0.65)
     free_th = _number(doc, "free_thresh", file, 0.196)
     for key, v in (("occupied_thresh", occ_th), ("free_thresh", free_th)):
@@ -161,7 +191,9 @@ def read_ros(file: Path) -> MapData:
     rows, cols = state.shape
     lower = np.array([float(origin[0]), float(origin[1])])
     upper = lower + np.array([cols, rows]) * resolution
-    return MapData("ros", state, lower, upper, resolution, notes)
+    # the yaw as map_server gives it (a turn of exactly 0 keeps the map axis-aligned, bit for bit)
+    yaw = math.remainder(float(origin[2]), 2.0 * math.pi)
+    return MapData("ros", state, lower, upper, resolution, notes, yaw if yaw != 0.0 else 0.0)
 
 
 def _read_pixels(image: Path, file: Path) -> tuple[np.ndarray, np.ndarray | None]:
