@@ -11,7 +11,9 @@ at the corner, so no corner is cut, as the 8-connected optimum of the .scen does
 minimise path length. hpfvva plans the same instances (one field per goal, the route shortened within the path's
 homotopy class: hpfvva bench movingai).
 Reported per planner: success, the median and largest length over the .scen optimum, seconds per query (one
-instance per goal here, so each hpfvva query includes its field's solve). --doc writes the table into
+instance per goal here, so each hpfvva query includes its field's solve), and for hpfvva its two parts: the
+field's solve (per goal) and the trace and shortening on it (per query: what every further start of the same
+goal costs, one field serving every start). --doc writes the table into
 docs/benchmarks.md between its markers.
 """
 
@@ -114,6 +116,7 @@ def main() -> None:
     for i, s in chosen:  # one instance per goal here: each row's seconds include its field
         ours += plan_goal(args.map, 0.25, height, s["goal"], [(i, s)])
     results["hpfvva (shortened route)"] = [(r["ratio"], r["seconds"]) for r in ours]
+    parts = (float(np.mean([r["field_seconds"] for r in ours])), float(np.mean([r["trace_seconds"] for r in ours])))
     print(f"hpfvva: {time.perf_counter() - t0:.1f} s for {len(chosen)} instances", file=sys.stderr)
     for planner in PLANNERS:
         for budget in times:
@@ -130,13 +133,19 @@ def main() -> None:
              f"`python bench/ompl_compare.py {args.map.relative_to(ROOT) if args.map.is_absolute() else args.map} "
              f"{args.scen.relative_to(ROOT) if args.scen.is_absolute() else args.scen} --every {args.every} "
              f"--times {args.times} --doc`:",
-             "", "| planner | solved | length / optimal, median | largest | seconds per query |",
-             "| --- | --- | --- | --- | --- |"]
+             "", "| planner | solved | length / optimal, median | largest | seconds per query | of which: field per "
+             "goal | trace per query on the goal's field |", "| --- | --- | --- | --- | --- | --- | --- |"]
     for name, got in results.items():
         ratios = np.array([r for r, _ in got if r is not None], dtype=float)
         med = f"{np.median(ratios):.3f}" if len(ratios) else "-"
         mx = f"{ratios.max():.3f}" if len(ratios) else "-"
-        lines.append(f"| {name} | {len(ratios)} of {len(got)} | {med} | {mx} | {np.mean([t for _, t in got]):.3f} |")
+        split = f"{parts[0]:.3f} | {parts[1]:.4f}" if name.startswith("hpfvva") else "- | -"
+        lines.append(f"| {name} | {len(ratios)} of {len(got)} | {med} | {mx} | {np.mean([t for _, t in got]):.3f} | "
+                     f"{split} |")
+    lines += ["", f"One field serves every start of its goal: a further start of the same goal costs the trace alone, "
+              f"{parts[1]:.4f} s here, against {parts[0] + parts[1]:.3f} s for a query that solves its own field; OMPL "
+              "plans every query afresh. `tests/python/test_docs_numbers.py` plans hpfvva's instances again and "
+              "checks its row."]
     table = "\n".join(lines)
     print(table)
     if args.doc:

@@ -16,7 +16,10 @@ from typing import Any
 
 import numpy as np
 
-COLUMNS = ["instance", "bucket", "optimal", "path_length", "route_length", "ratio", "status", "seconds"]
+# seconds: the instance's own trace and shortening, plus its goal's field solve on the goal's first instance;
+# field_seconds: the goal's field solve (the same on every instance of the goal); trace_seconds: the instance's own
+COLUMNS = ["instance", "bucket", "optimal", "path_length", "route_length", "ratio", "status", "seconds",
+           "field_seconds", "trace_seconds"]
 
 
 def cell_centre(cell: tuple[int, int], height: int) -> list[float]:
@@ -67,7 +70,10 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
             row["route_length"] = length(route) + rest
             row["ratio"] = row["route_length"] / inst["optimal"] if inst["optimal"] > 0 else None
         # the field's solve counted once, with the goal's first instance
-        row["seconds"] = time.perf_counter() - t1 + (field_seconds if k == 0 else 0.0)
+        row["trace_seconds"] = time.perf_counter() - t1
+        row["field_seconds"] = field_seconds
+        row["seconds"] = row["trace_seconds"] + (field_seconds if k == 0 else 0.0)
+        row["goal"] = goal
         rows.append(row)
     return rows
 
@@ -116,7 +122,9 @@ def run(map_file: Path, scen_file: Path, buckets: tuple[int, int] | None = None,
 
 
 def by_bucket(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """Per bucket: instances, reached, the median and largest route/optimal ratio, seconds per query."""
+    """Per bucket: instances, reached, the median and largest route/optimal ratio, seconds per query (each
+    goal's field counted once), per goal (the field's solve, over the bucket's distinct goals) and per query on a
+    goal's field (the trace and the shortening alone)."""
     out = []
     for b in sorted({r["bucket"] for r in rows}):
         sub = [r for r in rows if r["bucket"] == b]
@@ -124,18 +132,21 @@ def by_bucket(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
         out.append({"bucket": b, "instances": len(sub), "reached": sum(r["status"] == "reached" for r in sub),
                     "ratio_median": float(np.median(ratios)) if len(ratios) else None,
                     "ratio_max": float(ratios.max()) if len(ratios) else None,
-                    "seconds_per_query": float(np.mean([r["seconds"] for r in sub]))})
+                    "seconds_per_query": float(np.mean([r["seconds"] for r in sub])),
+                    "seconds_per_goal": float(np.mean([*{tuple(r["goal"]): r["field_seconds"] for r in sub}.values()])),
+                    "seconds_per_trace": float(np.mean([r["trace_seconds"] for r in sub]))})
     return out
 
 
 def format_table(buckets: list[dict[str, Any]]) -> str:
-    head = f"{'bucket':>6} {'instances':>9} {'reached':>7} {'ratio median':>12} {'ratio max':>9} {'s/query':>8}"
+    head = (f"{'bucket':>6} {'instances':>9} {'reached':>7} {'ratio median':>12} {'ratio max':>9} {'s/query':>8} "
+            f"{'s/goal':>8} {'s/trace':>8}")
     lines = [head, "-" * len(head)]
     for b in buckets:
         med = "-" if b["ratio_median"] is None else f"{b['ratio_median']:.3f}"
         mx = "-" if b["ratio_max"] is None else f"{b['ratio_max']:.3f}"
         lines.append(f"{b['bucket']:>6} {b['instances']:>9} {b['reached']:>7} {med:>12} {mx:>9} "
-                     f"{b['seconds_per_query']:>8.3f}")
+                     f"{b['seconds_per_query']:>8.3f} {b['seconds_per_goal']:>8.3f} {b['seconds_per_trace']:>8.4f}")
     return "\n".join(lines)
 
 

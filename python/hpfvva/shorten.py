@@ -88,7 +88,8 @@ class FreeSpace:
             return True
         d = d[near] - np.outer(d[near] @ n, n)
         g11, g12, g22 = e1 @ e1, e1 @ e2, e2 @ e2
-        den = g11 * g22 - g12 * g12
+        den = nn * nn  # = g11 g22 - g12^2 (Lagrange's identity), without its cancellation: that difference can
+        # round to 0 for a thin triangle whose cross product does not (seen on a 257^3 city: NaN barycentrics)
         r1, r2 = d @ e1, d @ e2
         u = (g22 * r1 - g12 * r2) / den
         v = (g11 * r2 - g12 * r1) / den

@@ -142,3 +142,29 @@ def test_the_solver_floor_table_is_a_fresh_run(tmp_path):
     c, f = summary(1.0, True)["solver"], summary(1.0, False)["solver"]
     assert (c["levels"], c["deep_unknowns"], f["deep_unknowns"]) == (
         int(line[1]), int(line[2].replace(",", "")), int(line[3].replace(",", "")))
+
+
+def test_the_ompl_table_s_hpfvva_row_is_a_fresh_run():
+    """docs/benchmarks.md's table from bench/ompl_compare.py: hpfvva's row (instances solved, the median and largest
+    route over the optimum) is what planning the same instances gives now, to the table's three decimals. OMPL's
+    rows depend on their time budgets (RRT* and PRM* use all of it) and stay the run's; their instance counts are
+    checked."""
+    import numpy as np
+    from hpfvva.movingai_bench import plan_goal
+    from hpfvva.scenario.maps import read_movingai, read_scen
+
+    text = (ROOT / "docs" / "benchmarks.md").read_text()
+    block = text[text.index("<!-- ompl_compare -->"): text.index("<!-- /ompl_compare -->")]
+    cmd = re.search(r"`python bench/ompl_compare.py (\S+) (\S+) --every (\d+) ", block)
+    row = re.search(r"\| hpfvva \(shortened route\) \| (\d+) of (\d+) \| ([\d.]+) \| ([\d.]+) \| [\d.]+ \| [\d.]+ \| "
+                    r"[\d.]+ \|", block)
+    assert cmd and row, "the table is not bench/ompl_compare.py's"
+    map_file, scen_file, every = ROOT / cmd[1], ROOT / cmd[2], int(cmd[3])
+    chosen = list(enumerate(read_scen(scen_file)))[::every]
+    height = read_movingai(map_file, 1.0).state.shape[0]
+    rows = [r for i, s in chosen for r in plan_goal(map_file, 0.25, height, s["goal"], [(i, s)])]
+    ratios = np.array([r["ratio"] for r in rows if r["ratio"] is not None])
+    assert (int(row[1]), int(row[2])) == (len(ratios), len(chosen))
+    assert (row[3], row[4]) == (f"{np.median(ratios):.3f}", f"{ratios.max():.3f}")
+    ompl = re.findall(r"\| OMPL [^|]+ \| (\d+) of (\d+) \|", block)
+    assert len(ompl) == 6 and all(int(m) == len(chosen) and int(n) <= int(m) for n, m in ompl)

@@ -103,3 +103,24 @@ def test_export_writes_the_shortened_route_and_plan_reports_its_length(cli, tmp_
     assert r.returncode == 0 and "shortened plan points" in r.stdout, r.stderr
     w = np.loadtxt(tmp_path / "w.csv", delimiter=",", skiprows=1)
     assert float(np.sum(np.linalg.norm(np.diff(w[:, :2], axis=0), axis=1))) == pytest.approx(s["route_length"])
+
+
+def test_a_thin_3d_triangle_is_answered_without_nan():
+    # Its Gram determinant g11 g22 - g12^2 rounds to 0 though its cross product does not: the barycentrics used to
+    # come out inf and NaN (numpy's "invalid value" on a 257^3 city) and the NaN test passed for free.
+    from hpfvva.shorten import FreeSpace
+
+    blocked = np.zeros((40, 8, 8), dtype=bool)
+    blocked[20, 4, 4] = True  # a node on the triangle's long edge, inside its thin sliver
+    space = FreeSpace(blocked, np.zeros(3), 0.25, 3)
+    a = np.array([0.25, 1.0, 1.0])
+    b = a + np.array([9.0, 0.0, 0.0])
+    c = a + np.array([9.0, 1e-8, 0.0])
+    e1, e2 = b - a, c - a
+    assert (e1 @ e1) * (e2 @ e2) - (e1 @ e2) ** 2 <= 0.0 < np.linalg.norm(np.cross(e1, e2))
+    with np.errstate(all="raise"):
+        assert space.triangle_free(a, b, c, edges=False) is False  # (5, 1, 1) lies on ab: in the triangle
+    far = np.zeros_like(blocked)
+    far[20, 1, 1] = True  # 0.75 off the plane of the triangle: nowhere near it
+    with np.errstate(all="raise"):
+        assert FreeSpace(far, np.zeros(3), 0.25, 3).triangle_free(a, b, c, edges=False) is True
