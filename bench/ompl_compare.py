@@ -9,7 +9,9 @@ free map cell; a motion is valid when every map cell the segment meets is free, 
 (the export's Amanatides and Woo walk, hpfvva.export.segment_blocked; a segment through a corner meets every cell
 at the corner, so no corner is cut, as the 8-connected optimum of the .scen does not cut one). RRT* and PRM*
 minimise path length. hpfvva plans the same instances (one field per goal, the route shortened within the path's
-homotopy class: hpfvva bench movingai).
+homotopy class: hpfvva bench movingai). Two lower bounds beside them, over every homotopy class: the shortest path
+that keeps no clearance (what OMPL's planners approach) and the shortest that keeps the planner's margin, which
+hpfvva's route keeps (shortest_any_class: a visibility graph with shapely).
 Reported per planner: success, the median and largest length over the .scen optimum, seconds per query (one
 instance per goal here, so each hpfvva query includes its field's solve), and for hpfvva its two parts: the
 field's solve (per goal) and the trace and shortening on it (per query: what every further start of the same
@@ -30,6 +32,11 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "benchmarks.md"
 PLANNERS = ("RRTConnect+simplify", "RRT*", "PRM*")
+# Lower bounds of every planner's length, over every homotopy class (shortest_any_class): with the clearance OMPL's
+# validity allows (none: the infimum its planners approach) and with the planner's own margin (half a diagonal of
+# the 0.25-cell grid), which hpfvva's route keeps.
+BOUNDS = (("shortest route, any class, clearance 0 (a bound)", 1e-4),
+          ("shortest route, any class, keeping the margin 0.177 (a bound)", 0.5 * 0.25 * math.sqrt(2.0)))
 
 
 def cell_walk_free(free: np.ndarray, a: tuple[float, float], b: tuple[float, float]) -> bool:
@@ -43,6 +50,102 @@ def cell_walk_free(free: np.ndarray, a: tuple[float, float], b: tuple[float, flo
         return False
     grid = {"obstacle": ~free[::-1].T, "lower": np.array([0.5, 0.5]), "spacing": 1.0}  # index order x, y
     return segment_blocked(grid, 2, np.asarray(a, float), np.asarray(b, float)) is None
+
+
+def shortest_any_class(free: np.ndarray, pairs: list, clearance: float, paths: bool = False) -> list:
+    """The length of the shortest path from each (start, goal) that keeps `clearance` from every occupied cell and
+    the map's edge, over every homotopy class: Dijkstra on the visibility graph of the free space's polygon (shapely:
+    the occupied cells' union buffered by the clearance, its arcs as chords, so the polygon lies inside the true
+    buffer and each length is a lower bound, to the chords' sagitta of 2% of the clearance). A segment is
+    visible when it misses the polygon shrunk by 3e-6 (segments along an edge of it are free). paths: (length,
+    polyline) pairs instead of lengths."""
+    import heapq
+    import itertools
+
+    from shapely import prepared
+    from shapely.geometry import LineString, Point, box
+    from shapely.ops import unary_union
+
+    h, w = free.shape
+    cells = unary_union([box(c, h - 1 - r, c + 1, h - r) for r, c in np.argwhere(~free)])
+    edge = box(0, 0, w, h).exterior
+
+    def region(m: float):
+        return unary_union([cells.buffer(m, quad_segs=4), edge.buffer(m, quad_segs=4)])
+
+    shape = region(clearance)
+    test = prepared.prep(region(clearance - 3e-6))
+    vertices = []
+    for g in getattr(shape, "geoms", [shape]):
+        for ring in [g.exterior, *g.interiors]:
+            for p in list(ring.coords)[:-1]:
+                v = np.array(p)
+                for d in ((1, 1), (1, -1), (-1, 1), (-1, -1), (1, 0), (-1, 0), (0, 1), (0, -1)):
+                    q = v + 1e-6 * np.array(d)
+                    if 0 < q[0] < w and 0 < q[1] < h and not test.contains(Point(q)):
+                        vertices.append(q)
+                        break
+
+    def visible(a, b) -> bool:
+        return not test.intersects(LineString([a, b]))
+
+    adj: dict[int, list] = {i: [] for i in range(len(vertices))}
+    for i, j in itertools.combinations(range(len(vertices)), 2):
+        if visible(vertices[i], vertices[j]):
+            d = float(np.linalg.norm(vertices[i] - vertices[j]))
+            adj[i].append((j, d))
+            adj[j].append((i, d))
+    out = []
+    for s, g in pairs:
+        s, g = np.asarray(s, float), np.asarray(g, float)
+        if visible(s, g):
+            out.append((float(np.linalg.norm(s - g)), np.array([s, g])) if paths else float(np.linalg.norm(s - g)))
+            continue
+        to_goal = {k: float(np.linalg.norm(g - v)) for k, v in enumerate(vertices) if visible(g, v)}
+        dist = {k: float(np.linalg.norm(s - v)) for k, v in enumerate(vertices) if visible(s, v)}
+        came = {k: -1 for k in dist}
+        queue = [(d, k) for k, d in dist.items()]
+        heapq.heapify(queue)
+        best, last = math.inf, -1
+        while queue:
+            d, u = heapq.heappop(queue)
+            if d > dist.get(u, math.inf) or d >= best:
+                continue
+            if u in to_goal and d + to_goal[u] < best:
+                best, last = d + to_goal[u], u
+            for v, wt in adj[u]:
+                if d + wt < dist.get(v, math.inf):
+                    dist[v] = d + wt
+                    came[v] = u
+                    heapq.heappush(queue, (d + wt, v))
+        if not paths:
+            out.append(best)
+            continue
+        chain = [g]
+        while last != -1:
+            chain.append(vertices[last])
+            last = came[last]
+        out.append((best, np.array([*chain, s][::-1])))
+    return out
+
+
+def winding(loop: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """The winding number of the closed polygon `loop` around each point (angle sums)."""
+    total = np.zeros(len(points))
+    for a, b in zip(loop, np.roll(loop, -1, axis=0), strict=True):
+        u, v = a - points, b - points
+        total += np.arctan2(u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0], np.sum(u * v, axis=1))
+    return np.rint(total / (2 * math.pi)).astype(int)
+
+
+def route_clearance(free: np.ndarray, route: np.ndarray) -> float:
+    """The least distance from the polyline to an occupied cell (shapely)."""
+    from shapely.geometry import LineString, box
+    from shapely.ops import unary_union
+
+    h, _ = free.shape
+    cells = unary_union([box(c, h - 1 - r, c + 1, h - r) for r, c in np.argwhere(~free)])
+    return float(LineString(route).distance(cells))
 
 
 def ompl_plan(free: np.ndarray, start, goal, planner: str, seconds: float) -> float | None:
@@ -118,6 +221,25 @@ def main() -> None:
     results["hpfvva (shortened route)"] = [(r["ratio"], r["seconds"]) for r in ours]
     parts = (float(np.mean([r["field_seconds"] for r in ours])), float(np.mean([r["trace_seconds"] for r in ours])))
     print(f"hpfvva: {time.perf_counter() - t0:.1f} s for {len(chosen)} instances", file=sys.stderr)
+    pairs = [((s["start"][0] + 0.5, height - s["start"][1] - 0.5), (s["goal"][0] + 0.5, height - s["goal"][1] - 0.5))
+             for _, s in chosen]
+    bounds = {}
+    for label, clearance in BOUNDS:
+        t1 = time.perf_counter()
+        found = shortest_any_class(free, pairs, clearance, paths=True)
+        each = (time.perf_counter() - t1) / len(chosen)
+        bounds[label] = [(length / s["optimal"], each) for (length, _), (_, s) in zip(found, chosen, strict=True)]
+        bound_paths = [path for _, path in found]
+    results.update(bounds)
+    margin_bound = [r for r, _ in bounds[BOUNDS[1][0]]]
+    close = sum(r["ratio"] is not None and r["ratio"] <= 1.01 * b for r, b in zip(ours, margin_bound, strict=True))
+    # of the others, those whose route and the bound's path (the last bound's: the margin's) enclose an occupied
+    # cell between them: another homotopy class
+    centres = np.array([(c + 0.5, height - r - 0.5) for r, c in np.argwhere(~free)])
+    other_class = sum(r["ratio"] is not None and r["ratio"] > 1.01 * b and "route" in r
+                      and bool(np.any(winding(np.concatenate([r["route"], q[::-1]]), centres)))
+                      for r, b, q in zip(ours, margin_bound, bound_paths, strict=True))
+    clear = np.array([route_clearance(free, r["route"]) for r in ours if "route" in r])
     for planner in PLANNERS:
         for budget in times:
             got = []
@@ -142,7 +264,14 @@ def main() -> None:
         split = f"{parts[0]:.3f} | {parts[1]:.4f}" if name.startswith("hpfvva") else "- | -"
         lines.append(f"| {name} | {len(ratios)} of {len(got)} | {med} | {mx} | {np.mean([t for _, t in got]):.3f} | "
                      f"{split} |")
-    lines += ["", f"One field serves every start of its goal: a further start of the same goal costs the trace alone, "
+    lines += ["", f"hpfvva's route is within 1% of the shortest route that keeps the margin on {close} of the "
+              f"{len(chosen)} instances. Of the other {len(chosen) - close}, {other_class} take another homotopy class "
+              "than that shortest route (an occupied cell lies between the two): the harmonic path's class, which the "
+              "route keeps, as the vehicle flying the field does. Its least distance from an occupied cell "
+              f"is {np.median(clear):.3f} cells in the median route and {clear.min():.3f} in the closest (every point "
+              "of it has a free nearest node of the 0.25-cell grid: a guarantee of clearance 0 with the default "
+              "margin, not of the margin itself).",
+              "", f"One field serves every start of its goal: a further start of the same goal costs the trace alone, "
               f"{parts[1]:.4f} s here, against {parts[0] + parts[1]:.3f} s for a query that solves its own field; OMPL "
               "plans every query afresh. `tests/python/test_docs_numbers.py` plans hpfvva's instances again and "
               "checks its row."]

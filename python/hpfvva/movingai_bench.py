@@ -4,8 +4,9 @@ traced on it, eq. (2)), the path shortened within its homotopy class (hpfvva.sho
 with the instance's optimal 8-connected length, by bucket.
 
 A cell (column x, row y) of the .scen is the world point (x + 0.5, H - y - 0.5). The lengths reported end at the
-goal: the path (and the route) stop in the goal region, and the straight remainder to the goal's cell centre is
-added, as bench/movingai.py does."""
+goal: the path stops in the goal region and the straight remainder to the goal's cell centre is added, as
+bench/movingai.py does; the route is the shortened path with that remainder (when it is free), so that it bends
+toward the goal before the goal region rather than at its edge."""
 
 from __future__ import annotations
 
@@ -64,7 +65,12 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
         row = {"instance": index, "bucket": inst["bucket"], "optimal": inst["optimal"], "path_length": None,
                "route_length": None, "ratio": None, "status": status}
         if status == "reached":
+            # the .scen's optimum ends at the goal's cell centre: the path's straight step there (inside the goal
+            # region) is part of what is shortened when it is free, so that no kink is left where the path ends
+            if space.segment_free(pts[-1], g):
+                pts = np.vstack([pts, g])
             route = shorten(pts, space)
+            row["route"] = route  # not a column: for the callers that measure it (bench/ompl_compare.py)
             rest = float(np.linalg.norm(route[-1] - g))
             row["path_length"] = plen + float(np.linalg.norm(pts[-1] - g))
             row["route_length"] = length(route) + rest

@@ -168,3 +168,51 @@ def test_the_ompl_table_s_hpfvva_row_is_a_fresh_run():
     assert (row[3], row[4]) == (f"{np.median(ratios):.3f}", f"{ratios.max():.3f}")
     ompl = re.findall(r"\| OMPL [^|]+ \| (\d+) of (\d+) \|", block)
     assert len(ompl) == 6 and all(int(m) == len(chosen) and int(n) <= int(m) for n, m in ompl)
+    # the bound that keeps the margin, computed again (a visibility graph: deterministic)
+    sys.path.insert(0, str(ROOT / "bench"))
+    import ompl_compare
+
+    pairs = [((s["start"][0] + 0.5, height - s["start"][1] - 0.5), (s["goal"][0] + 0.5, height - s["goal"][1] - 0.5))
+             for _, s in chosen]
+    free = read_movingai(map_file, 1.0).state != 1
+    for k, (label, clearance) in enumerate(ompl_compare.BOUNDS):
+        bound = re.search(re.escape(f"| {label} | ") + r"(\d+) of (\d+) \| ([\d.]+) \| ([\d.]+) \|", block)
+        assert bound, label
+        b = np.array([length / s["optimal"] for length, (_, s) in
+                      zip(ompl_compare.shortest_any_class(free, pairs, clearance), chosen, strict=True)])
+        assert (bound[3], bound[4]) == (f"{np.median(b):.3f}", f"{b.max():.3f}"), label
+        if k == 0:  # no valid route is shorter than the bound without clearance: hpfvva's neither
+            assert np.all(np.array([r["ratio"] for r in rows]) >= b - 1e-9)
+
+
+def test_the_route_maps_table_s_hpfvva_medians_are_a_fresh_run():
+    """docs/benchmarks.md's table from bench/route_maps.py: the instances are drawn again (the same seed, map after
+    map) and hpfvva's median is planned again on the small maps (at most 64 x 64 cells; the large ones take
+    seconds a plan), to the table's three decimals. PRM*'s column depends on its time budget and stays the run's."""
+    import numpy as np
+    from hpfvva.movingai_bench import plan_goal
+    from hpfvva.scenario.maps import read_movingai
+
+    sys.path.insert(0, str(ROOT / "bench"))
+    import route_maps
+
+    text = (ROOT / "docs" / "benchmarks.md").read_text()
+    a, b = route_maps.MARKS
+    block = text[text.index(a) + len(a): text.index(b)]
+    per_map = re.search(r"--per-map (\d+)", block)
+    assert per_map, "the table is not bench/route_maps.py's"
+    rows = dict(re.findall(r"^\| ([\w-]+) \| [^|]+ \| \d+ x \d+ \| \d+ \| ([\d.]+)", block, re.M))
+    names = [route_maps.OFFICIAL[0], *route_maps.THEIRS, *route_maps.MORE]
+    assert sorted(rows) == sorted(n.removesuffix(".map") for n in names)
+    rng = np.random.default_rng(33)
+    checked = 0
+    for name in names:
+        insts = route_maps.instances(name, int(per_map[1]), rng)  # every map's draws, in order: the rng's state
+        state = read_movingai(route_maps.MAPS / name, 1.0).state
+        if state.size > 64 * 64:
+            continue
+        got = [plan_goal(route_maps.MAPS / name, 0.25, state.shape[0], s["goal"], [(k, s)])[0]["ratio"]
+               for k, s in enumerate(insts)]
+        assert rows[name.removesuffix(".map")] == f"{np.median(got):.3f}", name
+        checked += 1
+    assert checked >= 4

@@ -288,6 +288,23 @@ def test_the_bundled_turned_turtlebot3_plan_is_the_plan_turned(scenarios_dir):
     assert turned.result.path.length == pytest.approx(plain.result.path.length, rel=0.01)
 
 
+@settings(max_examples=60, deadline=None)
+@given(yaw=st.floats(-20.0, 20.0), x0=st.floats(-50, 50), y0=st.floats(-50, 50), rows=st.integers(1, 40),
+       cols=st.integers(1, 40), res=st.floats(0.01, 2.0))
+def test_any_yaw_turns_the_map_about_its_origin_and_its_box_holds_it(yaw, x0, y0, rows, cols, res):
+    from hpfvva.scenario.maps import MapData
+
+    lower = np.array([x0, y0])
+    d = MapData("ros", np.zeros((rows, cols), np.uint8), lower, lower + [cols * res, rows * res], res, [],
+                math.remainder(yaw, 2 * math.pi))
+    corners = lower + np.array([[0, 0], [cols, 0], [cols, rows], [0, rows]]) * res
+    turned = _turn(corners, lower, yaw)  # the test's own rotation
+    assert np.allclose(d.to_world(corners), turned, atol=1e-9)
+    assert np.allclose(d.to_map(turned), corners, atol=1e-9)
+    lo, hi = d.bounds()
+    assert np.allclose(lo, turned.min(axis=0), atol=1e-9) and np.allclose(hi, turned.max(axis=0), atol=1e-9)
+
+
 def test_a_yaw_of_a_whole_turn_is_no_turn(tmp_path):
     sc = scenario(tmp_path, {"dims": 2, "resolution": 0.05, "obstacles": [
         {"shape": "map", "file": str(_turned_tb3(tmp_path, repr(2 * math.pi), origin=(-10.0, -10.0)))}]},
