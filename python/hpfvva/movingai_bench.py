@@ -67,12 +67,12 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
         if status == "reached":
             # the .scen's optimum ends at the goal's cell centre: the path's straight step there (inside the goal
             # region) is part of what is shortened when it is free, so that no kink is left where the path ends
+            row["path_length"] = plen + float(np.linalg.norm(pts[-1] - g))
             if space.segment_free(pts[-1], g):
                 pts = np.vstack([pts, g])
             route = shorten(pts, space)
             row["route"] = route  # not a column: for the callers that measure it (bench/ompl_compare.py)
             rest = float(np.linalg.norm(route[-1] - g))
-            row["path_length"] = plen + float(np.linalg.norm(pts[-1] - g))
             row["route_length"] = length(route) + rest
             row["ratio"] = row["route_length"] / inst["optimal"] if inst["optimal"] > 0 else None
         # the field's solve counted once, with the goal's first instance
