@@ -139,7 +139,7 @@ def winding(loop: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def route_clearance(free: np.ndarray, route: np.ndarray) -> float:
-    """The least distance from the polyline to an occupied cell (shapely)."""
+    """The least distance from the polyline to an occupied cell (shapely; the map must have one)."""
     from shapely.geometry import LineString, box
     from shapely.ops import unary_union
 
@@ -240,6 +240,7 @@ def main() -> None:
                       and bool(np.any(winding(np.concatenate([r["route"], q[::-1]]), centres)))
                       for r, b, q in zip(ours, margin_bound, bound_paths, strict=True))
     clear = np.array([route_clearance(free, r["route"]) for r in ours if "route" in r])
+    geometric = sum(bool(r.get("route_geometric")) for r in ours)
     for planner in PLANNERS:
         for budget in times:
             got = []
@@ -267,10 +268,10 @@ def main() -> None:
     lines += ["", f"hpfvva's route is within 1% of the shortest route that keeps the margin on {close} of the "
               f"{len(chosen)} instances. Of the other {len(chosen) - close}, {other_class} take another homotopy class "
               "than that shortest route (an occupied cell lies between the two): the harmonic path's class, which the "
-              "route keeps, as the vehicle flying the field does. Its least distance from an occupied cell "
-              f"is {np.median(clear):.3f} cells in the median route and {clear.min():.3f} in the closest (every point "
-              "of it has a free nearest node of the 0.25-cell grid: a guarantee of clearance 0 with the default "
-              "margin, not of the margin itself).",
+              "route keeps, as the vehicle flying the field does. "
+              f"{geometric} of the {len(ours)} routes are the geometric route (at least the margin from every "
+              f"occupied cell); the least distance of a route from an occupied cell, measured here by this script "
+              f"(shapely, the cells of the map file): {clear.min():.4f} cells, against the margin {BOUNDS[1][1]:.4f}.",
               "", f"One field serves every start of its goal: a further start of the same goal costs the trace alone, "
               f"{parts[1]:.4f} s here, against {parts[0] + parts[1]:.3f} s for a query that solves its own field; OMPL "
               "plans every query afresh. `tests/python/test_docs_numbers.py` plans hpfvva's instances again and "

@@ -54,7 +54,7 @@ def main() -> None:
     sys.path.insert(0, str(ROOT / "bench"))
     from hpfvva.movingai_bench import plan_goal
     from hpfvva.scenario.maps import OCCUPIED, read_movingai
-    from ompl_compare import ompl_plan
+    from ompl_compare import ompl_plan, route_clearance
 
     rng = np.random.default_rng(33)
     rows = []
@@ -62,12 +62,14 @@ def main() -> None:
         insts = instances(name, args.per_map, rng)
         free = read_movingai(MAPS / name, 1.0).state != OCCUPIED
         height = free.shape[0]
-        ours, prm, t_ours, t_prm = [], [], 0.0, 0.0
+        ours, prm, t_ours, t_prm, clear = [], [], 0.0, 0.0, []
         for k, inst in enumerate(insts):
             t = time.perf_counter()
             r = plan_goal(MAPS / name, 0.25, height, inst["goal"], [(k, inst)])[0]
             t_ours += time.perf_counter() - t
             ours.append(r["ratio"])
+            if "route" in r and (~free).any():  # measured here, on the map file's cells, not by the route's report
+                clear.append(route_clearance(free, r["route"]))
             st = (inst["start"][0] + 0.5, height - inst["start"][1] - 0.5)
             gl = (inst["goal"][0] + 0.5, height - inst["goal"][1] - 0.5)
             t = time.perf_counter()
@@ -79,7 +81,8 @@ def main() -> None:
         rows.append({"map": name, "kind": KIND[name], "size": f"{free.shape[1]} x {free.shape[0]}", "n": len(insts),
                      "ours_solved": len(a), "ours_median": float(np.median(a)) if len(a) else None,
                      "prm_solved": len(b), "prm_median": float(np.median(b)) if len(b) else None,
-                     "ours_s": t_ours / len(insts), "prm_s": t_prm / len(insts)})
+                     "ours_s": t_ours / len(insts), "prm_s": t_prm / len(insts),
+                     "clearance": min(clear) if clear else None})
         print(f"{name}: hpfvva {rows[-1]['ours_median']}, PRM* {rows[-1]['prm_median']}", file=sys.stderr)
     medians = [(r["ours_median"], r["prm_median"]) for r in rows if r["ours_median"] and r["prm_median"]]
     at_most = sum(o <= p for o, p in medians)
@@ -88,15 +91,19 @@ def main() -> None:
              f"(instances: every {OFFICIAL[2]}th official one of random-32-32-10, {args.per_map} drawn on each other "
              "map with default_rng(33)):", "",
              "| map | kind | cells | instances | hpfvva route / optimal, median | PRM* " + f"{args.seconds:g}"
-             + " s, median | hpfvva s per query | PRM* s per query |",
-             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+             + " s, median | hpfvva s per query | PRM* s per query | route's least clearance, cells |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     for r in every_ours:
         def med(v, n, m):
             return f"none of {m} solved" if v is None else f"{v:.3f}" + ("" if n == m else f" ({n} of {m} solved)")
         lines.append(f"| {r['map'].removesuffix('.map')} | {r['kind']} | {r['size']} | {r['n']} | "
                      f"{med(r['ours_median'], r['ours_solved'], r['n'])} | "
-                     f"{med(r['prm_median'], r['prm_solved'], r['n'])} | {r['ours_s']:.3f} | {r['prm_s']:.2f} |")
-    lines += ["", f"hpfvva's median is at most PRM*'s on {at_most} of the {len(medians)} maps."]
+                     f"{med(r['prm_median'], r['prm_solved'], r['n'])} | {r['ours_s']:.3f} | {r['prm_s']:.2f} | "
+                     f"{'-' if r['clearance'] is None else format(r['clearance'], '.4f')} |")
+    least = min(r["clearance"] for r in rows if r["clearance"] is not None)
+    lines += ["", f"hpfvva's median is at most PRM*'s on {at_most} of the {len(medians)} maps. The least clearance "
+              f"of any route: {least:.4f} cells, against the margin {0.125 * 2 ** 0.5:.4f} (half a diagonal of the "
+              "0.25-cell grid)."]
     table = "\n".join(lines)
     print(table)
     if args.doc:

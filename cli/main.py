@@ -420,6 +420,9 @@ def export_cmd(out: Path, fmt: str, file: Path | None, tolerance: float | None, 
     who = f" ({done['vehicle']})" if done["vehicle"] else ""
     click.echo(f"{out}{who}: {done['waypoints']} waypoints from {done['route_points']} {done['source']} points "
                f"(tolerance {done['tolerance']:.4g}) -> {done['file']}")
+    if done.get("route_note"):
+        click.echo(f"  the route keeps the margin in the grid's sense only (every point's nearest node free): "
+                   f"{done['route_note']}")
     if not done["checked"]:
         click.echo("  segments not checked against obstacles: the folder has no planner grid (field.npz); the "
                    "field is not a planner field")

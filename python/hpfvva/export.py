@@ -48,6 +48,9 @@ class Route:
     speed: float | None = None  # the field's speed (m/s): the mission's cruise and hover speed
     loiter_radius: float | None = None  # a fixed wing's loiter radius (params.loiter_radius), where given
     settings: dict[str, Any] | None = None  # the scenario's [export] table
+    # the geometric shortened route's obstacles (hpfvva.route2d.Obstacles2D): its waypoints keep the margin from
+    # them as geometry, checked so, rather than the grid's nearest-node sense
+    keep_clear: Any = None
 
 
 # ---- reading an output folder --------------------------------------------------------------------------------
@@ -128,6 +131,10 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
         # the file opened here: numpy leaves its own handle open when a damaged archive fails to load
         with open(grid_file, "rb") as fh, np.load(fh, allow_pickle=False) as z:
             grid = {k: z[k] for k in ("obstacle", "lower", "upper", "spacing")}
+            if dims == 2:
+                from .route2d import from_arrays
+
+                grid["obstacles2d"] = from_arrays(z, grid["lower"], grid["upper"])
     fld = flight.get("field") or {}
     goal = fld.get("goal") or fld.get("target")
     goal3 = None
@@ -244,6 +251,57 @@ def segment_blocked(grid: dict[str, np.ndarray], dims: int, p: np.ndarray, q: np
     return None
 
 
+def _blocked(route: Route, p: np.ndarray, q: np.ndarray) -> np.ndarray | None:
+    """Where the segment pq fails the route's check (None: it passes): the grid's cell walk, or for the geometric
+    route (keep_clear) its least distance from the obstacles against the margin."""
+    obs = route.keep_clear
+    if obs is None:
+        return segment_blocked(route.grid, route.dims, p, q)
+    seg = np.array([p[:2], q[:2]])
+    if obs.clearance(seg) >= obs.margin * (1 - 1e-9) - 1e-12:
+        return None
+    from shapely.geometry import LineString
+    from shapely.ops import nearest_points
+
+    near = np.array(nearest_points(LineString(seg), obs.cores)[0].coords[0])
+    return np.array([*near, p[2]]) if len(p) > 2 else near
+
+
+def _outer_corners(pts: np.ndarray, obs: Any, tolerance: float) -> np.ndarray:
+    """The geometric route's bends about one corner (its buffer's chords, a few millimetres apart) as one waypoint:
+    where the incoming and outgoing segments' lines meet, outside the arc, so that the margin is kept (checked),
+    when that point is within `tolerance` of the arc and the bends turn one way by at most a right angle."""
+    out = [pts[0]]
+    i, n = 1, len(pts)
+    while i < n - 1:
+        a, first = out[-1], pts[i]
+        best = None
+        for j in range(i + 1, n - 1):
+            c, d = pts[j], pts[j + 1]
+            u, v = first[:2] - a[:2], d[:2] - c[:2]
+            den = u[0] * v[1] - u[1] * v[0]
+            turn = math.atan2(den, float(u @ v))
+            if abs(den) <= 1e-15 or abs(turn) > math.pi / 2:
+                break
+            w = c[:2] - a[:2]
+            t = (w[0] * v[1] - w[1] * v[0]) / den
+            q = a.copy()
+            q[:2] = a[:2] + t * u
+            if t < 1.0 or np.linalg.norm(q[:2] - first[:2]) > tolerance:
+                break
+            if obs.clearance(np.array([a[:2], q[:2], d[:2]])) < obs.margin * (1 - 1e-9) - 1e-12:
+                break
+            best = (q, j)
+        if best is None:
+            out.append(first)
+            i += 1
+        else:
+            out.append(best[0])
+            i = best[1] + 1
+    out.append(pts[-1])
+    return np.array(out)
+
+
 def waypoints(route: Route, tolerance: float | None = None) -> tuple[np.ndarray, float]:
     """The simplified route (M x 3) and the tolerance used: within tolerance of the route (default: the grid
     spacing), no segment entering an obstacle cell. ExportError (exit 1) if the route itself enters one."""
@@ -255,13 +313,15 @@ def waypoints(route: Route, tolerance: float | None = None) -> tuple[np.ndarray,
         tolerance = float(route.grid["spacing"]) if route.grid is not None else 0.0
     if len(pts) == 1:
         return pts.copy(), tolerance
+    if route.keep_clear is not None and tolerance > 0 and len(pts) > 2:
+        pts = _outer_corners(pts, route.keep_clear, tolerance)
     idx = _rdp(pts, tolerance) if tolerance > 0 else list(range(len(pts)))
     if route.grid is not None:
         out = [idx[0]]
         pending = list(reversed(list(zip(idx[:-1], idx[1:], strict=True))))
         while pending:
             a, b = pending.pop()
-            hit = segment_blocked(route.grid, route.dims, pts[a], pts[b])
+            hit = _blocked(route, pts[a], pts[b])
             if hit is None:
                 out.append(b)
                 continue
@@ -530,15 +590,20 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         far = f", {dist:.4g} from its goal at the end" if dist is not None and route.goal is not None else ""
         raise ExportError(f"{out}: the {route.source} did not reach its goal ({what}{far}): its route is no mission "
                           "(--allow-failed exports it anyway)", bad_input=False)
+    made = None
     if route_kind == "shortened":
         if route.grid is None:
             raise ExportError(f"{out}: --route shortened needs the planner's grid (field.npz): the field is not a "
                               "planner field")
-        from .shorten import FreeSpace, shorten
+        from .route2d import shortened
+        from .shorten import FreeSpace
 
         g = route.grid
-        short = shorten(route.points[:, : route.dims], FreeSpace(g["obstacle"], g["lower"], float(g["spacing"]),
-                                                                  route.dims))
+        made = shortened(route.points[:, : route.dims], FreeSpace(g["obstacle"], g["lower"], float(g["spacing"]),
+                                                                   route.dims), g.get("obstacles2d"),
+                         "" if route.dims == 3 or g.get("obstacles2d") else "field.npz holds no obstacle polygons")
+        short = made.points
+        route.keep_clear = g.get("obstacles2d") if made.exact else None
         pts3 = np.zeros((len(short), 3))
         pts3[:, : route.dims] = short
         if route.dims == 2:
@@ -560,4 +625,6 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         raise ExportError(f"-o {target}: cannot write: {exc.strerror or exc}",
                           bad_input=isinstance(exc, (PermissionError, NotADirectoryError, FileNotFoundError))) from None
     return {"file": target, "waypoints": len(pts), "route_points": len(route.points), "tolerance": tol,
-            "source": route.source, "vehicle": route.vehicle, "checked": route.grid is not None}
+            "source": route.source, "vehicle": route.vehicle, "checked": route.grid is not None,
+            "route_note": made.why if route_kind == "shortened" and not made.exact else None,
+            "route_clearance": made.clearance if route_kind == "shortened" else None}

@@ -1,7 +1,7 @@
 """`hpfvva bench movingai MAP.map SCEN.scen` (contract v3): the MovingAI grid benchmark as the planning field
 reports it. Every instance of the .scen is planned: one harmonic field per goal (every start of that goal is
-traced on it, eq. (2)), the path shortened within its homotopy class (hpfvva.shorten), and its length compared
-with the instance's optimal 8-connected length, by bucket.
+traced on it, eq. (2)), the path shortened within its homotopy class at the margin (hpfvva.route2d), and its
+length compared with the instance's optimal 8-connected length, by bucket.
 
 A cell (column x, row y) of the .scen is the world point (x + 0.5, H - y - 0.5). The lengths reported end at the
 goal: the path stops in the goal region and the straight remainder to the goal's cell centre is added, as
@@ -10,6 +10,7 @@ toward the goal before the goal region rather than at its edge."""
 
 from __future__ import annotations
 
+import math
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -19,8 +20,9 @@ import numpy as np
 
 # seconds: the instance's own trace and shortening, plus its goal's field solve on the goal's first instance;
 # field_seconds: the goal's field solve (the same on every instance of the goal); trace_seconds: the instance's own
+# route_clearance: the route's least distance from an occupied cell, in map cells (empty: no occupied cell)
 COLUMNS = ["instance", "bucket", "optimal", "path_length", "route_length", "ratio", "status", "seconds",
-           "field_seconds", "trace_seconds"]
+           "field_seconds", "trace_seconds", "route_clearance"]
 
 
 def cell_centre(cell: tuple[int, int], height: int) -> list[float]:
@@ -40,19 +42,35 @@ def scenario(map_file: Path, resolution: float, start: list[float], goal: list[f
     return parse_scenario(raw, Path(map_file).resolve().with_suffix(".toml"))
 
 
+_OBSTACLES: dict[tuple, Any] = {}
+
+
+def _obstacles(p: Any) -> Any:
+    """The plan's obstacle polygons (hpfvva.route2d), built once per map file, resolution and margin: every goal
+    of a map shares them."""
+    ob = p.scenario.world.obstacles[0]
+    key = (str(ob.path), p.scenario.world.resolution, p.result.margin)
+    if key not in _OBSTACLES:
+        _OBSTACLES.clear()
+        _OBSTACLES[key] = p.obstacles2d
+    return _OBSTACLES[key]
+
+
 def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, int],
               instances: list[tuple[int, dict]]) -> list[dict[str, Any]]:
     """The rows of every instance of one goal, on that goal's field."""
     import hpfvva
 
     from ._core import planner
-    from .shorten import FreeSpace, length, shorten
+    from .route2d import shortened
+    from .shorten import FreeSpace, length
 
     g = np.array(cell_centre(goal, height))
     t0 = time.perf_counter()
     p = hpfvva.plan(scenario(map_file, resolution, cell_centre(instances[0][1]["start"], height), list(g)))
     field_seconds = time.perf_counter() - t0
     space = FreeSpace(p.field.obstacle, p.field.lower, p.field.spacing, 2)
+    obs = _obstacles(p)
     rows = []
     for k, (index, inst) in enumerate(instances):
         t1 = time.perf_counter()
@@ -63,15 +81,19 @@ def plan_goal(map_file: Path, resolution: float, height: int, goal: tuple[int, i
             status = "reached" if kp.status.name == "reached" else "not_reached"
             pts, plen = np.asarray(kp.points)[:, :2], kp.length
         row = {"instance": index, "bucket": inst["bucket"], "optimal": inst["optimal"], "path_length": None,
-               "route_length": None, "ratio": None, "status": status}
+               "route_length": None, "ratio": None, "status": status, "route_clearance": None}
         if status == "reached":
             # the .scen's optimum ends at the goal's cell centre: the path's straight step there (inside the goal
             # region) is part of what is shortened when it is free, so that no kink is left where the path ends
             row["path_length"] = plen + float(np.linalg.norm(pts[-1] - g))
             if space.segment_free(pts[-1], g):
                 pts = np.vstack([pts, g])
-            route = shorten(pts, space)
-            row["route"] = route  # not a column: for the callers that measure it (bench/ompl_compare.py)
+            made = shortened(pts, space, obs)
+            route = made.points
+            row["route"] = route  # not columns: for the callers that measure them (bench/ompl_compare.py)
+            row["route_geometric"] = made.exact
+            if made.clearance is not None and math.isfinite(made.clearance):
+                row["route_clearance"] = made.clearance
             rest = float(np.linalg.norm(route[-1] - g))
             row["route_length"] = length(route) + rest
             row["ratio"] = row["route_length"] / inst["optimal"] if inst["optimal"] > 0 else None

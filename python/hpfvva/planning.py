@@ -109,16 +109,37 @@ class Plan:
         return self.result.status
 
     @property
-    def route(self) -> np.ndarray:
-        """The shortened route (M x dims, contract v3): the shortest polyline in the path's homotopy class whose
-        points all have a free nearest grid node (hpfvva.shorten), computed once."""
+    def obstacles2d(self) -> Any:
+        """A 2-D world's obstacles as polygons (hpfvva.route2d.Obstacles2D), or None: a 3-D world, or a field with
+        forbidden regions (weighted), built once."""
+        if "_obstacles2d" not in self.__dict__:
+            from .route2d import Obstacles2D
+
+            w = self.scenario.world
+            self.__dict__["_obstacles2d"] = (Obstacles2D.from_world(w, self.result.margin)
+                                             if w is not None and w.dims == 2 and not self.forbidden else None)
+        return self.__dict__["_obstacles2d"]
+
+    @property
+    def route_report(self) -> Any:
+        """The shortened route with how it was made (hpfvva.route2d.Route: points, clearance, exact, why),
+        computed once. 2-D: the shortest path in the path's homotopy class at least the world's margin from every
+        obstacle as given (hpfvva.route2d); where there is none, or in 3-D, the grid's shortening (hpfvva.shorten:
+        every point's nearest grid node free)."""
         cached = self.__dict__.get("_route")
         if cached is None:
-            from .shorten import FreeSpace, shorten
+            from .route2d import shortened
+            from .shorten import FreeSpace
 
             space = FreeSpace(self.field.obstacle, self.field.lower, self.field.spacing, self.field.dims)
-            cached = self.__dict__["_route"] = shorten(self.path, space)
+            why = "a field with forbidden regions" if self.forbidden else ""
+            cached = self.__dict__["_route"] = shortened(self.path, space, self.obstacles2d, why)
         return cached
+
+    @property
+    def route(self) -> np.ndarray:
+        """The shortened route (M x dims, contract v3): route_report's points."""
+        return self.route_report.points
 
     @property
     def route_length(self) -> float:

@@ -1,5 +1,6 @@
-"""The shortened route (contract v3, "Missions and maps, round two"): the shortest path in the harmonic path's
-homotopy class that keeps the world's margin of clearance, for missions.
+"""The grid's shortened route (contract v3, "Missions and maps, round two"): the path shortened within its homotopy
+class through points whose nearest grid node is free. It is the route in 3-D, and in 2-D where the geometric route
+(hpfvva.route2d: the shortest path of the class at the margin from the obstacles as given) does not exist.
 
 The harmonic path bows through open space, far from every obstacle; a mission wants the taut string through the
 same corridors. The route starts as the path and is only ever deformed continuously through free space, so it

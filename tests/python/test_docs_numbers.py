@@ -204,6 +204,10 @@ def test_the_route_maps_table_s_hpfvva_medians_are_a_fresh_run():
     rows = dict(re.findall(r"^\| ([\w-]+) \| [^|]+ \| \d+ x \d+ \| \d+ \| ([\d.]+)", block, re.M))
     names = [route_maps.OFFICIAL[0], *route_maps.THEIRS, *route_maps.MORE]
     assert sorted(rows) == sorted(n.removesuffix(".map") for n in names)
+    # the last column, every route's least clearance from the map's cells: the margin held on every map
+    clear = re.findall(r"^\| [\w-]+ \| .* \| ([\d.]+|-) \|$", block, re.M)  # -: a map with no occupied cell
+    assert len(clear) == len(names) and all(float(c) >= 0.1767 for c in clear if c != "-"), clear
+    assert sum(c != "-" for c in clear) >= len(names) - 1
     rng = np.random.default_rng(33)
     checked = 0
     for name in names:

@@ -39,6 +39,9 @@ def test_bench_movingai_plans_every_instance_of_the_buckets_asked(cli, tmp_path)
         assert float(row["route_length"]) >= math.hypot(gx - sx, gy - sy) - 1e-9
         assert float(row["route_length"]) <= float(row["path_length"]) + 1e-9
         assert float(row["ratio"]) == pytest.approx(float(row["route_length"]) / inst["optimal"])
+        # the route keeps the planner's default margin (half a diagonal of the 0.25-cell grid) from every occupied
+        # cell, as geometry
+        assert float(row["route_clearance"]) >= 0.125 * math.sqrt(2.0) * (1 - 1e-9)
     summary = json.loads((out / "movingai.json").read_text())
     assert [b["bucket"] for b in summary["buckets"]] == [0, 1]
     assert summary["buckets"][0]["instances"] == sum(s["bucket"] == 0 for s in scen)

@@ -22,6 +22,17 @@ def peak_memory_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+def _route_keys(p: Any, reached: bool) -> dict[str, Any]:
+    """route_geometric: the route is the geometric one (at least the margin from every obstacle as given);
+    route_clearance: its least distance from an obstacle as given (2-D; None in 3-D); route_note: why it is the
+    grid's shortening instead."""
+    if not reached:
+        return {"route_geometric": None, "route_clearance": None}
+    rr = p.route_report
+    clear = rr.clearance if rr.clearance is not None and np.isfinite(rr.clearance) else None
+    return {"route_geometric": rr.exact, "route_clearance": clear, **({} if rr.exact else {"route_note": rr.why})}
+
+
 def plan_summary(p: Any) -> dict[str, Any]:
     r = p.result
     world = p.scenario.world
@@ -37,6 +48,7 @@ def plan_summary(p: Any) -> dict[str, Any]:
         "path_status": r.path.status,
         "path_length": r.path.length,
         "route_length": p.route_length if r.status == "reached" else None,
+        **_route_keys(p, r.status == "reached"),
         "final_distance": float(np.linalg.norm(final - spec.goal)),
         "min_clearance": r.path.min_clearance if has_obstacles else None,
         "min_boundary_clearance": r.path.min_boundary_clearance,

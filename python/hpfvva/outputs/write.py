@@ -33,11 +33,14 @@ def write_figures(out: Path, figs: list, audit: list | None = None) -> None:
 
 
 def field_arrays(p: Any) -> dict[str, np.ndarray]:
-    """What field.npz holds: the potential, the node kinds and the grid of a plan."""
+    """What field.npz holds: the potential, the node kinds and the grid of a plan; in 2-D, the obstacles as
+    polygons and the margin, for `export --route shortened` (hpfvva.route2d.to_arrays)."""
+    from ..route2d import to_arrays
+
     f = p.field
     return {"potential": f.potential, "obstacle": f.obstacle, "lower": f.lower, "upper": f.upper,
             "spacing": np.float64(f.spacing), "kind": f.kind, "log_attraction": f.log_attraction,
-            "goal": f.spec.goal, "start": p.path[0]}
+            "goal": f.spec.goal, "start": p.path[0], **to_arrays(p.obstacles2d)}
 
 
 def resolved_scenario(sc: Any) -> dict:

@@ -1,0 +1,185 @@
+"""The geometric route of a 2-D world (hpfvva.route2d): against the closed-form taut string about a disk (once
+round and twice round: the class kept, not only the side), a path that dips into the margin, a gap narrower than
+twice the margin refused with its reason, random worlds of disks (hypothesis) checked by closed-form distances
+and winding numbers, and MovingAI instances against the visibility graph of bench/ompl_compare.py (an independent
+algorithm)."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+import numpy as np
+import pytest
+import shapely
+from conftest import ROOT
+from hpfvva.route2d import _CHORD, Obstacles2D, geometric_route
+from hypothesis import HealthCheck, assume, event, given, settings
+from hypothesis import strategies as st
+
+LOWER, UPPER = np.array([0.0, 0.0]), np.array([10.0, 6.0])
+
+
+def disks(*items, margin=0.1):
+    """Obstacles2D of exact disks (centre x, y, radius): each a polygon circumscribing its circle, as the loader's."""
+    n = 64
+    t = (np.arange(n) + 0.5) * 2 * math.pi / n
+    k = 1 / math.cos(math.pi / n)
+    polys = [shapely.Polygon(np.c_[x + k * r * np.cos(t), y + k * r * np.sin(t)]) for x, y, r in items]
+    return Obstacles2D(shapely.union_all(polys), LOWER, UPPER, margin)
+
+
+def winding(loop: np.ndarray, q: np.ndarray) -> np.ndarray | int:
+    """The winding number of the closed polyline about q (one point: an int; an array of points: one each)."""
+    q = np.asarray(q, float)
+    a = loop[None, :, :] - np.atleast_2d(q)[:, None, :]
+    b = np.roll(a, -1, axis=1)
+    turn = np.arctan2(a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0], np.sum(a * b, axis=2)).sum(axis=1)
+    w = np.rint(turn / (2 * math.pi)).astype(int)
+    return int(w[0]) if q.ndim == 1 else w
+
+
+def length(p):
+    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
+
+
+def disk_clearance(route, x, y, r):
+    """The least distance of the polyline from the disk, in closed form (point to segment)."""
+    c = np.array([x, y])
+    best = math.inf
+    for a, b in zip(route[:-1], route[1:], strict=True):
+        d = b - a
+        t = np.clip((c - a) @ d / (d @ d), 0, 1) if d @ d > 0 else 0.0
+        best = min(best, float(np.linalg.norm(c - (a + t * d))) - r)
+    return best
+
+
+def arc_path(centre, radius, a0, a1, s, g, n=200):
+    """A polyline from s to g by the circle about centre, from angle a0 to a1 (radians, either way)."""
+    t = np.linspace(a0, a1, n)
+    return np.vstack([s, centre + radius * np.c_[np.cos(t), np.sin(t)], g])
+
+
+def taut_about_disk(d, big_r, turns):
+    """The shortest path from a point to its mirror image d from a circle's centre on both sides, wrapping the
+    circle of radius big_r: two tangents and the arc between them, plus `turns` full turns."""
+    return 2 * math.sqrt(d * d - big_r * big_r) + big_r * (math.pi - 2 * math.acos(big_r / d) + 2 * math.pi * turns)
+
+
+@pytest.mark.parametrize("side", [1.0, -1.0])
+def test_the_route_about_a_disk_is_the_closed_form_taut_string_on_the_paths_side(side):
+    obs = disks((5.0, 3.0, 1.0), margin=0.1)
+    s, g = np.array([1.0, 3.0]), np.array([9.0, 3.0])
+    path = arc_path(np.array([5.0, 3.0]), 2.0, math.pi, 0.0 if side > 0 else 2 * math.pi, s, g)  # over or under
+    r = geometric_route(path, obs)
+    assert r.exact, r.why
+    big = 1.0 + 0.1
+    exact = taut_about_disk(4.0, big, 0)
+    # the buffer's chords lie outside the true circles, by at most 1 / cos(pi / 64)^2 - 1 of the radius
+    assert exact - 1e-9 <= length(r.points) <= taut_about_disk(4.0, big / _CHORD**2, 0) + 1e-9
+    assert np.all(side * (r.points[:, 1] - 3.0) >= -1e-9)
+    assert disk_clearance(r.points, 5.0, 3.0, 1.0) >= 0.1 * (1 - 1e-9)
+    assert r.clearance == pytest.approx(disk_clearance(r.points, 5.0, 3.0, 1.0), abs=2e-3)
+
+
+def test_a_path_that_winds_once_round_the_disk_keeps_its_turn():
+    # start left, go over the top, all the way round underneath and over again, then on to the right: the
+    # shortest path of that class wraps the circle once more than the plain one (a walk reduced too far would lose
+    # the turn and give the plain taut string)
+    obs = disks((5.0, 3.0, 1.0), margin=0.1)
+    s, g = np.array([1.0, 3.0]), np.array([9.0, 3.0])
+    path = arc_path(np.array([5.0, 3.0]), 2.0, math.pi, -2 * math.pi, s, g, n=600)  # clockwise, one and a half
+    r = geometric_route(path, obs)
+    assert r.exact, r.why
+    big = 1.1
+    assert taut_about_disk(4.0, big, 1) - 1e-9 <= length(r.points) <= taut_about_disk(4.0, big / _CHORD**2, 1) + 1e-9
+    loop = np.concatenate([path, r.points[::-1]])
+    assert winding(loop, np.array([5.0, 3.0])) == 0  # the same class: path and route enclose the disk 0 times
+
+
+def test_a_path_that_dips_into_the_margin_gives_the_route_of_its_class():
+    obs = disks((5.0, 3.0, 1.0), margin=0.3)
+    s, g = np.array([1.0, 3.0]), np.array([9.0, 3.0])
+    path = arc_path(np.array([5.0, 3.0]), 1.15, math.pi, 0.0, s, g)  # 0.15 from the disk: inside the margin 0.3
+    r = geometric_route(path, obs)
+    assert r.exact, r.why
+    assert disk_clearance(r.points, 5.0, 3.0, 1.0) >= 0.3 * (1 - 1e-9)
+    assert np.all(r.points[:, 1] >= 3.0 - 1e-9)
+    assert length(r.points) >= taut_about_disk(4.0, 1.3, 0) - 1e-9
+
+
+def test_a_gap_narrower_than_twice_the_margin_is_refused_with_its_reason():
+    # two disks 0.4 apart with a margin of 0.3: the path between them has no route of its class at the margin
+    obs = disks((5.0, 2.0, 0.8), (5.0, 4.2, 1.0), margin=0.3)
+    s, g = np.array([1.0, 3.0]), np.array([9.0, 3.0])
+    path = np.array([s, [5.0, 3.0], g])
+    assert disk_clearance(path, 5.0, 2.0, 0.8) > 0 and disk_clearance(path, 5.0, 4.2, 1.0) > 0
+    r = geometric_route(path, obs)
+    assert not r.exact and "twice the margin" in r.why
+    assert len(r.points) == 0
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.filter_too_much])
+@given(items=st.lists(st.tuples(st.floats(2.0, 8.0), st.floats(1.0, 5.0), st.floats(0.2, 0.9)), min_size=1,
+                      max_size=6),
+       via=st.lists(st.tuples(st.floats(0.5, 9.5), st.floats(0.5, 5.5)), min_size=1, max_size=5),
+       margin=st.floats(0.0, 0.25))
+def test_on_any_world_of_disks_the_route_keeps_the_margin_the_class_and_is_taut(items, via, margin):
+    s, g = np.array([0.3, 3.0]), np.array([9.7, 3.0])
+    path = np.vstack([s, np.array(via), g])
+    path = np.vstack([np.linspace(a, b, 20, endpoint=False) for a, b in zip(path[:-1], path[1:], strict=True)]
+                     + [g[None]])
+    for x, y, r in items:  # the path itself clear of every disk by at least a hair
+        assume(disk_clearance(path, x, y, r) > 1e-3)
+        assume(min(np.linalg.norm(q - [x, y]) - r for q in (s, g)) > margin + 0.05)
+    obs = disks(*items, margin=margin)
+    r = geometric_route(path, obs)
+    event("geometric" if r.exact else "refused")
+    if not r.exact:
+        assert r.why and len(r.points) == 0
+        return
+    route = r.points
+    assert np.allclose(route[0], s) and np.allclose(route[-1], g)
+    for x, y, rad in items:  # the margin from every disk, in closed form
+        assert disk_clearance(route, x, y, rad) >= margin * (1 - 1e-9) - 1e-9
+    for x, y, _ in items:  # the class: path and route enclose no disk
+        assert winding(np.concatenate([path, route[::-1]]), np.array([x, y])) == 0
+    assert np.all((route >= LOWER - 1e-9) & (route <= UPPER + 1e-9))
+    # taut: every bend lies on the buffer's edge (within its chords' tolerance), at about the margin from a disk
+    for q in route[1:-1]:
+        near = min(float(np.linalg.norm(q - [x, y])) - rad for x, y, rad in items)
+        assert margin * (1 - 1e-9) - 1e-9 <= near <= margin / _CHORD**3 + 2e-3, (q, near)
+
+
+def test_on_movingai_instances_the_route_is_the_visibility_graphs_shortest_path_where_the_class_is_the_same():
+    # bench/ompl_compare.py's visibility graph over the cells buffered by the margin (arcs as inscribed chords: a
+    # lower bound) finds the shortest path over every class; where it lies in the route's class (no occupied cell
+    # between the two), the route may be longer only by the chords' difference
+    sys.path.insert(0, str(ROOT / "bench"))
+    from hpfvva.movingai_bench import plan_goal
+    from hpfvva.scenario.maps import OCCUPIED, read_movingai, read_scen
+    from ompl_compare import shortest_any_class
+
+    maps = ROOT / "scenarios" / "maps"
+    free = read_movingai(maps / "random-32-32-10.map", 1.0).state != OCCUPIED
+    height = free.shape[0]
+    scen = read_scen(maps / "random-32-32-10-random-1.scen")[::60]
+    centres = np.array([(c + 0.5, height - r - 0.5) for r, c in np.argwhere(~free)])
+    margin = 0.125 * math.sqrt(2.0)
+    rows, pairs = [], []
+    for k, inst in enumerate(scen):
+        row = plan_goal(maps / "random-32-32-10.map", 0.25, height, inst["goal"], [(k, inst)])[0]
+        assert row["status"] == "reached" and row["route_geometric"]
+        assert row["route_clearance"] >= margin * (1 - 1e-9)
+        goal = np.array([inst["goal"][0] + 0.5, height - inst["goal"][1] - 0.5])
+        rows.append(row["route"] if np.allclose(row["route"][-1], goal) else np.vstack([row["route"], goal]))
+        pairs.append((row["route"][0], goal))
+    same = 0
+    for k, (route, (bound, path)) in enumerate(zip(rows, shortest_any_class(free, pairs, margin, paths=True),
+                                                   strict=True)):
+        assert length(route) >= bound * (1 - 1e-9)
+        loop = np.concatenate([route, path[::-1]])
+        if not np.any(winding(loop, centres)):
+            same += 1
+            assert length(route) <= bound * (1 + 3e-3), (k, length(route), bound)
+    assert same >= len(scen) // 2
