@@ -178,11 +178,26 @@ def test_the_ompl_table_s_hpfvva_row_is_a_fresh_run():
     for k, (label, clearance) in enumerate(ompl_compare.BOUNDS):
         bound = re.search(re.escape(f"| {label} | ") + r"(\d+) of (\d+) \| ([\d.]+) \| ([\d.]+) \|", block)
         assert bound, label
-        b = np.array([length / s["optimal"] for length, (_, s) in
-                      zip(ompl_compare.shortest_any_class(free, pairs, clearance), chosen, strict=True)])
+        found = ompl_compare.shortest_any_class(free, pairs, clearance, paths=True)
+        b = np.array([length / s["optimal"] for (length, _), (_, s) in zip(found, chosen, strict=True)])
         assert (bound[3], bound[4]) == (f"{np.median(b):.3f}", f"{b.max():.3f}"), label
+        ratios = np.array([r["ratio"] for r in rows])
         if k == 0:  # no valid route is shorter than the bound without clearance: hpfvva's neither
-            assert np.all(np.array([r["ratio"] for r in rows]) >= b - 1e-9)
+            assert np.all(ratios >= b - 1e-9)
+        else:  # the margin's bound (an independent algorithm, over every class): the geometric route (at the
+            # margin, in the path's class) is never shorter, and equals it to the buffer's chords where the bound's
+            # path lies in the route's class (no occupied cell between the two)
+            assert np.all(ratios >= b * (1 - 1e-9))
+            centres = np.array([(c + 0.5, height - r - 0.5) for r, c in np.argwhere(~free)])
+            same = 0
+            for row, (length, path), (_, s) in zip(rows, found, chosen, strict=True):
+                goal = path[-1]
+                route = row["route"] if np.allclose(row["route"][-1], goal) else np.vstack([row["route"], goal])
+                assert row["route_geometric"] and row["route_clearance"] >= clearance * (1 - 1e-9)
+                if not np.any(ompl_compare.winding(np.concatenate([route, path[::-1]]), centres)):
+                    same += 1
+                    assert row["ratio"] <= length / s["optimal"] * (1 + 3e-3), (row["instance"], row["ratio"])
+            assert same >= len(rows) // 2
 
 
 def test_the_route_maps_table_s_hpfvva_medians_are_a_fresh_run():

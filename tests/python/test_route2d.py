@@ -7,12 +7,10 @@ algorithm)."""
 from __future__ import annotations
 
 import math
-import sys
 
 import numpy as np
 import pytest
 import shapely
-from conftest import ROOT
 from hpfvva.route2d import _CHORD, Obstacles2D, geometric_route
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
@@ -149,37 +147,3 @@ def test_on_any_world_of_disks_the_route_keeps_the_margin_the_class_and_is_taut(
     for q in route[1:-1]:
         near = min(float(np.linalg.norm(q - [x, y])) - rad for x, y, rad in items)
         assert margin * (1 - 1e-9) - 1e-9 <= near <= margin / _CHORD**3 + 2e-3, (q, near)
-
-
-def test_on_movingai_instances_the_route_is_the_visibility_graphs_shortest_path_where_the_class_is_the_same():
-    # bench/ompl_compare.py's visibility graph over the cells buffered by the margin (arcs as inscribed chords: a
-    # lower bound) finds the shortest path over every class; where it lies in the route's class (no occupied cell
-    # between the two), the route may be longer only by the chords' difference
-    sys.path.insert(0, str(ROOT / "bench"))
-    from hpfvva.movingai_bench import plan_goal
-    from hpfvva.scenario.maps import OCCUPIED, read_movingai, read_scen
-    from ompl_compare import shortest_any_class
-
-    maps = ROOT / "scenarios" / "maps"
-    free = read_movingai(maps / "random-32-32-10.map", 1.0).state != OCCUPIED
-    height = free.shape[0]
-    scen = read_scen(maps / "random-32-32-10-random-1.scen")[::60]
-    centres = np.array([(c + 0.5, height - r - 0.5) for r, c in np.argwhere(~free)])
-    margin = 0.125 * math.sqrt(2.0)
-    rows, pairs = [], []
-    for k, inst in enumerate(scen):
-        row = plan_goal(maps / "random-32-32-10.map", 0.25, height, inst["goal"], [(k, inst)])[0]
-        assert row["status"] == "reached" and row["route_geometric"]
-        assert row["route_clearance"] >= margin * (1 - 1e-9)
-        goal = np.array([inst["goal"][0] + 0.5, height - inst["goal"][1] - 0.5])
-        rows.append(row["route"] if np.allclose(row["route"][-1], goal) else np.vstack([row["route"], goal]))
-        pairs.append((row["route"][0], goal))
-    same = 0
-    for k, (route, (bound, path)) in enumerate(zip(rows, shortest_any_class(free, pairs, margin, paths=True),
-                                                   strict=True)):
-        assert length(route) >= bound * (1 - 1e-9)
-        loop = np.concatenate([route, path[::-1]])
-        if not np.any(winding(loop, centres)):
-            same += 1
-            assert length(route) <= bound * (1 + 3e-3), (k, length(route), bound)
-    assert same >= len(scen) // 2
