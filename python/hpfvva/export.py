@@ -131,10 +131,8 @@ def read_route(out: Path, vehicle: str | None = None) -> Route:
         # the file opened here: numpy leaves its own handle open when a damaged archive fails to load
         with open(grid_file, "rb") as fh, np.load(fh, allow_pickle=False) as z:
             grid = {k: z[k] for k in ("obstacle", "lower", "upper", "spacing")}
-            if dims == 2:
-                from .route2d import from_arrays
-
-                grid["obstacles2d"] = from_arrays(z, grid["lower"], grid["upper"])
+            # 2-D: the obstacle polygons for --route shortened (read as they are; built only when asked for)
+            grid.update({k: z[k] for k in ("obstacles_wkb", "margin") if dims == 2 and k in z})
     fld = flight.get("field") or {}
     goal = fld.get("goal") or fld.get("target")
     goal3 = None
@@ -598,12 +596,15 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         from .route2d import shortened
         from .shorten import FreeSpace
 
+        from .route2d import from_arrays
+
         g = route.grid
+        obs = from_arrays(g, g["lower"], g["upper"]) if route.dims == 2 else None  # ValueError: a damaged file
         made = shortened(route.points[:, : route.dims], FreeSpace(g["obstacle"], g["lower"], float(g["spacing"]),
-                                                                   route.dims), g.get("obstacles2d"),
-                         "" if route.dims == 3 or g.get("obstacles2d") else "field.npz holds no obstacle polygons")
+                                                                   route.dims), obs,
+                         "" if route.dims == 3 or obs is not None else "field.npz holds no obstacle polygons")
         short = made.points
-        route.keep_clear = g.get("obstacles2d") if made.exact else None
+        route.keep_clear = obs if made.exact else None
         pts3 = np.zeros((len(short), 3))
         pts3[:, : route.dims] = short
         if route.dims == 2:

@@ -411,10 +411,15 @@ def _winding(loop: np.ndarray, q: np.ndarray) -> np.ndarray:
 def shortened(path: np.ndarray, space: Any, obs: Obstacles2D | None, why: str = "") -> Route:
     """The shortened route of `path`: the geometric route where the world's obstacles are known as geometry and it
     exists (2-D), else the grid's shortening (hpfvva.shorten: every point's nearest node free), with the reason."""
+    import shapely
+
     from .shorten import shorten
 
     if obs is not None:
-        r = geometric_route(path, obs)
+        try:
+            r = geometric_route(path, obs)
+        except shapely.errors.GEOSException as exc:  # GEOS refusing a degenerate polygon: the grid's route, said so
+            r = Route(np.zeros((0, 2)), None, False, f"GEOS could not triangulate the free region ({exc})")
         if r.exact:
             return r
         why = r.why
@@ -431,9 +436,18 @@ def to_arrays(obs: Obstacles2D | None) -> dict[str, np.ndarray]:
 
 
 def from_arrays(z: Any, lower: np.ndarray, upper: np.ndarray) -> Obstacles2D | None:
+    """The obstacles to_arrays kept (None: a file written without them). ValueError when they are damaged."""
     import shapely
 
     if "obstacles_wkb" not in z or "margin" not in z:
         return None
-    cores = shapely.from_wkb(np.asarray(z["obstacles_wkb"], np.uint8).tobytes())
-    return Obstacles2D(cores, lower, upper, float(z["margin"]))
+    try:
+        cores = shapely.from_wkb(np.asarray(z["obstacles_wkb"], np.uint8).tobytes())
+        margin = float(z["margin"])
+    except (shapely.errors.GEOSException, TypeError, ValueError) as exc:
+        raise ValueError(f"field.npz: obstacles_wkb is not a polygon's WKB ({exc})") from None
+    if cores is None or cores.geom_type not in ("Polygon", "MultiPolygon") or not cores.is_valid:
+        raise ValueError("field.npz: obstacles_wkb is not a valid polygon")
+    if not (math.isfinite(margin) and margin >= 0):
+        raise ValueError(f"field.npz: margin must be a finite number >= 0, got {margin}")
+    return Obstacles2D(cores, lower, upper, margin)

@@ -163,7 +163,7 @@ def exported_folders(tmp_path_factory) -> dict[str, Path]:
     return out
 
 
-DAMAGE = ["delete", "truncate", "garbage", "json-key", "empty"]
+DAMAGE = ["delete", "truncate", "garbage", "json-key", "empty", "npz-key"]
 
 
 @pytest.mark.parametrize("shard", range(2))
@@ -175,8 +175,9 @@ def test_export_of_any_damaged_folder_keeps_the_exit_status_contract(tmp_path_fa
                                                        "trajectory.csv"]),
                                       st.sampled_from(DAMAGE), st.sampled_from(EXTREMES), st.integers(0, 400)),
                             max_size=3),
-           tolerance=st.sampled_from([None, "0", "-1", "nan", "1e308", "0.5"]))
-    def check(which, fmt, damages, tolerance):
+           tolerance=st.sampled_from([None, "0", "-1", "nan", "1e308", "0.5"]),
+           route=st.sampled_from(["path", "shortened"]))
+    def check(which, fmt, damages, tolerance, route):
         work = tmp_path_factory.mktemp("exp")
         folder = work / "o"
         shutil.copytree(exported_folders[which], folder)
@@ -192,6 +193,17 @@ def test_export_of_any_damaged_folder_keeps_the_exit_status_contract(tmp_path_fa
                 p.write_bytes(os.urandom(cut))
             elif how == "empty":
                 p.write_bytes(b"")
+            elif how == "npz-key" and name.endswith(".npz"):  # one array of field.npz (obstacles_wkb, margin, ...)
+                try:
+                    with np.load(p) as z:
+                        arrays = dict(z)
+                except (OSError, ValueError):
+                    continue
+                key = sorted(arrays)[cut % len(arrays)]
+                arrays[key] = (np.frombuffer(os.urandom(cut % 64 + 1), np.uint8) if cut % 2
+                               else np.asarray(value if isinstance(value, float) else np.nan))
+                np.savez(p.with_suffix(".tmp.npz"), **arrays)
+                p.with_suffix(".tmp.npz").replace(p)
             elif name.endswith(".json"):
                 try:
                     doc = json.loads(p.read_text())
@@ -202,7 +214,7 @@ def test_export_of_any_damaged_folder_keeps_the_exit_status_contract(tmp_path_fa
                     doc[key] = value
                     p.write_text(json.dumps(doc))
         target = work / "mission.out"
-        args = ["export", str(folder), "--format", fmt, "-o", str(target), "--allow-failed"]
+        args = ["export", str(folder), "--format", fmt, "-o", str(target), "--allow-failed", "--route", route]
         if tolerance is not None:
             args += ["--tolerance", tolerance]
         res = _invoke(args, work)

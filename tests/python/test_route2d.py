@@ -147,3 +147,38 @@ def test_on_any_world_of_disks_the_route_keeps_the_margin_the_class_and_is_taut(
     for q in route[1:-1]:
         near = min(float(np.linalg.norm(q - [x, y])) - rad for x, y, rad in items)
         assert margin * (1 - 1e-9) - 1e-9 <= near <= margin / _CHORD**3 + 2e-3, (q, near)
+
+
+def test_on_a_turned_ros_map_the_route_keeps_the_margin_from_the_turned_pixels():
+    # TurtleBot3's map with origin yaw 0.5 rad: every route point, taken into the map's frame by the inverse turn
+    # (done here, by hand), lies at least the margin from every obstacle pixel's square
+    import hpfvva
+    from conftest import SCENARIOS
+
+    sc = hpfvva.load_scenario(SCENARIOS / "turtlebot3-turned.toml")
+    p = hpfvva.plan(sc)
+    made = p.route_report
+    assert p.status == "reached" and made.exact, made.why
+    ob = sc.world.obstacles[0]
+    occ = np.asarray(ob.occupied, bool)
+    res, (ox, oy), yaw = 0.05, (-10.0, -10.0), 0.5
+    rows, cols = occ.shape
+    r, c = np.nonzero(occ)
+    lo = np.c_[c * res, (rows - 1 - r) * res]  # each pixel's square in the map's frame, row 0 at the top
+    hi = lo + res
+    route = made.points
+    steps = [np.linspace(a, b, max(2, int(np.ceil(np.linalg.norm(b - a) / (res / 10))) + 1))
+             for a, b in zip(route[:-1], route[1:], strict=True)]
+    pts = np.vstack(steps) - [ox, oy]
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    local = np.c_[cy * pts[:, 0] + sy * pts[:, 1], -sy * pts[:, 0] + cy * pts[:, 1]]
+    # the pixels within 1 m of the route's box (the nearest is closer: the least found is below 1 m)
+    near = np.all((hi >= local.min(axis=0) - 1.0) & (lo <= local.max(axis=0) + 1.0), axis=1)
+    lo, hi = lo[near], hi[near]
+    least = math.inf
+    for k in range(0, len(local), 200):
+        q = local[k: k + 200, None, :]
+        d = np.linalg.norm(np.maximum(np.maximum(lo - q, q - hi), 0.0), axis=2)
+        least = min(least, float(d.min()))
+    assert p.result.margin * (1 - 1e-9) <= least < 1.0
+    assert least == pytest.approx(made.clearance, abs=res / 10)  # samples: at most a tenth of a cell apart

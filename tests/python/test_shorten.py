@@ -178,3 +178,22 @@ def test_a_thin_3d_triangle_is_answered_without_nan():
     far[20, 1, 1] = True  # 0.75 off the plane of the triangle: nowhere near it
     with np.errstate(all="raise"):
         assert FreeSpace(far, np.zeros(3), 0.25, 3).triangle_free(a, b, c, edges=False) is True
+
+
+@pytest.mark.parametrize("key, value", [("obstacles_wkb", np.frombuffer(b"not a polygon's wkb", np.uint8)),
+                                        ("margin", np.float64("nan")), ("margin", np.float64(-1.0))])
+def test_export_of_a_field_with_damaged_obstacle_polygons_is_one_line_and_exit_2(cli, tmp_path, key, value):
+    from conftest import SCENARIOS
+
+    out = tmp_path / "o"
+    assert cli("plan", str(SCENARIOS / "maze-2d.toml"), "-o", str(out), "--no-plots", "--no-view").returncode == 0
+    with np.load(out / "field.npz") as z:
+        arrays = dict(z)
+    assert {"obstacles_wkb", "margin"} <= set(arrays)
+    arrays[key] = value
+    np.savez(out / "field.npz", **arrays)
+    r = cli("export", str(out), "--format", "csv", "--route", "shortened", "-o", str(tmp_path / "w.csv"))
+    assert r.returncode == 2 and not (tmp_path / "w.csv").exists()
+    assert len(r.stderr.strip().splitlines()) == 1 and "field.npz" in r.stderr and "Traceback" not in r.stderr
+    # the path itself does not need the polygons: its export is unaffected
+    assert cli("export", str(out), "--format", "csv", "-o", str(tmp_path / "p.csv")).returncode == 0
