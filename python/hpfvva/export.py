@@ -593,10 +593,8 @@ def _export(out: Path, fmt: str, file: Path | None, tolerance: float | None, veh
         if route.grid is None:
             raise ExportError(f"{out}: --route shortened needs the planner's grid (field.npz): the field is not a "
                               "planner field")
-        from .route2d import shortened
+        from .route2d import from_arrays, shortened
         from .shorten import FreeSpace
-
-        from .route2d import from_arrays
 
         g = route.grid
         obs = from_arrays(g, g["lower"], g["upper"]) if route.dims == 2 else None  # ValueError: a damaged file
