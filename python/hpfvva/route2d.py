@@ -307,6 +307,13 @@ def geometric_route(path: np.ndarray, obs: Obstacles2D) -> Route:
     sleeve = mesh.walk(lifted)
     if sleeve is None:
         return Route(none, None, False, "the path leaves the region the margin leaves free")
+    # an end on an edge or a vertex of the triangulation (a cell centre often is) lies in the next triangles too:
+    # the sleeve starts at the last triangle that holds the start and ends at the first that holds the goal, so
+    # that no portal passes through an end (the funnel's opening would reach 180 degrees, its sides' order lost)
+    while len(sleeve) > 1 and mesh._holds(sleeve[1], start):
+        sleeve.pop(0)
+    while len(sleeve) > 1 and mesh._holds(sleeve[-2], goal):
+        sleeve.pop()
     route = funnel(start, goal, mesh.portals(sleeve))
     clear = obs.clearance(route)
     if clear < obs.margin * (1 - 1e-9) - 1e-12:  # the construction guarantees it: a failure here is a defect

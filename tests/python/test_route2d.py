@@ -7,10 +7,12 @@ algorithm)."""
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
 import shapely
+from conftest import ROOT
 from hpfvva.route2d import _CHORD, Obstacles2D, geometric_route
 from hypothesis import HealthCheck, assume, event, given, settings
 from hypothesis import strategies as st
@@ -182,3 +184,54 @@ def test_on_a_turned_ros_map_the_route_keeps_the_margin_from_the_turned_pixels()
         least = min(least, float(d.min()))
     assert p.result.margin * (1 - 1e-9) <= least < 1.0
     assert least == pytest.approx(made.clearance, abs=res / 10)  # samples: at most a tenth of a cell apart
+
+
+def test_an_end_on_an_edge_of_the_triangulation_gives_the_same_route_as_one_beside_it():
+    # a start exactly on an edge of the free region's triangulation lies in two triangles: the funnel must not
+    # open from a portal through the start (found on room-32-32-4, a cell centre on an edge: the route went back
+    # to a corner behind the start, 7% longer). Every interior edge's midpoint near the start, against the same
+    # start moved 1e-9 into a triangle
+    obs = disks((5.0, 3.0, 1.0), (2.5, 4.6, 0.5), (7.0, 1.2, 0.6), margin=0.1)
+    goal = np.array([9.0, 3.0])
+    mesh = obs.mesh(goal)
+    tried = 0
+    for t in range(len(mesh.tri)):
+        for k in range(3):
+            if mesh.neighbour[t, k] < 0:
+                continue
+            mid = 0.5 * (mesh.corner[t, (k + 1) % 3] + mesh.corner[t, (k + 2) % 3])
+            if not (0.5 < mid[0] < 3.0):
+                continue
+            inside = mesh.corner[t].mean(axis=0)
+            beside = mid + 1e-9 * (inside - mid) / np.linalg.norm(inside - mid)
+            for s in (mid, beside):
+                assert mesh.locate(s) >= 0
+            over = np.array([[5.0, 5.5]])  # both over the big disk, the same class
+            a = geometric_route(np.vstack([mid, over, goal]), obs)
+            b = geometric_route(np.vstack([beside, over, goal]), obs)
+            if not (a.exact and b.exact):
+                continue
+            assert length(a.points) == pytest.approx(length(b.points), abs=1e-6), mid
+            tried += 1
+    assert tried >= 10
+
+
+def test_the_route_of_a_room_map_instance_whose_start_lies_on_an_edge_is_the_visibility_graphs():
+    # room-32-32-4, start (13, 3), goal (13, 13): the harmonic path's class holds the shortest route, which the
+    # visibility graph of bench/ompl_compare.py (an independent algorithm) finds
+    sys.path.insert(0, str(ROOT / "bench"))
+    from hpfvva.movingai_bench import plan_goal
+    from hpfvva.scenario.maps import OCCUPIED, read_movingai
+    from ompl_compare import shortest_any_class
+
+    maps = ROOT / "scenarios" / "maps"
+    free = read_movingai(maps / "room-32-32-4.map", 1.0).state != OCCUPIED
+    inst = {"start": (13, 3), "goal": (13, 13), "optimal": 20.242640687119287, "bucket": 5}
+    row = plan_goal(maps / "room-32-32-4.map", 0.25, 32, inst["goal"], [(0, inst)])[0]
+    assert row["route_geometric"]
+    # the graph on the map's window x 8..22, y 10..32 (rows 0..21, columns 8..21), which holds both routes well
+    # inside its edges: its coordinates are the map's less (8, 10)
+    bound, path = shortest_any_class(free[:22, 8:22], [((5.5, 18.5), (5.5, 8.5))], 0.125 * math.sqrt(2.0),
+                                     paths=True)[0]
+    assert np.all((path[:, 0] > 2.0) & (path[:, 0] < 12.0) & (path[:, 1] > 2.0))
+    assert bound <= row["route_length"] <= bound * (1 + 3e-3)
