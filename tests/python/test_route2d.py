@@ -235,3 +235,36 @@ def test_the_route_of_a_room_map_instance_whose_start_lies_on_an_edge_is_the_vis
                                      paths=True)[0]
     assert np.all((path[:, 0] > 2.0) & (path[:, 0] < 12.0) & (path[:, 1] > 2.0))
     assert bound <= row["route_length"] <= bound * (1 + 3e-3)
+
+
+def test_on_an_image_map_the_route_threads_its_walls_at_the_margin(tmp_path):
+    # two walls of dark pixels, the first hanging from the top, the second standing on the bottom: the route goes
+    # under the first and over the second, at least the margin from both (a closed-form segment-to-box distance),
+    # no shorter than the string through their four corners and no longer than the one through the corners moved
+    # out diagonally by the margin's diagonal
+    import hpfvva
+    from PIL import Image
+    from test_shorten import segment_box_distance
+
+    img = np.full((60, 100), 255, np.uint8)
+    img[0:42, 30:36] = 0  # x 3.0..3.6, y 1.8..6.0
+    img[18:60, 62:68] = 0  # x 6.2..6.8, y 0.0..4.2
+    Image.fromarray(img).save(tmp_path / "map.png")
+    (tmp_path / "img.toml").write_text('[world]\ndims = 2\nlower = [0.0, 0.0]\nupper = [10.0, 6.0]\nresolution = 0.05\n'
+                                       '[[world.obstacles]]\nshape = "image"\nfile = "map.png"\n[field]\n'
+                                       'type = "harmonic"\ngoal = [9.0, 3.0]\n[vehicle]\nmodel = "spherical"\n'
+                                       'position = [1.0, 3.0, 0.0]\n')
+    p = hpfvva.plan(hpfvva.load_scenario(tmp_path / "img.toml"))
+    made = p.route_report
+    assert p.status == "reached" and made.exact, made.why
+    walls = [(np.array([3.0, 1.8]), np.array([3.6, 6.0])), (np.array([6.2, 0.0]), np.array([6.8, 4.2]))]
+    m = p.result.margin
+    least = min(segment_box_distance(a, b, lo, hi) for a, b in zip(made.points[:-1], made.points[1:], strict=True)
+                for lo, hi in walls)
+    assert least >= m * (1 - 1e-9)
+    assert least == pytest.approx(made.clearance, abs=1e-9)
+    s, e = made.points[0], made.points[-1]
+    d = m  # each corner moved out by m on both axes: m sqrt(2) from it, a string that keeps the margin
+    corners = [np.array(c) for c in ((3.0, 1.8), (3.6, 1.8), (6.2, 4.2), (6.8, 4.2))]
+    moved = [corners[0] + [-d, -d], corners[1] + [d, -d], corners[2] + [-d, d], corners[3] + [d, d]]
+    assert length(np.array([s, *corners, e])) <= length(made.points) <= length(np.array([s, *moved, e]))
