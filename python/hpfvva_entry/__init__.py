@@ -19,6 +19,26 @@ def main() -> int | None:
 
         return cli()
     except KeyboardInterrupt:  # before any output folder is begun (the runs' own Ctrl-C is answered in the CLI)
-        sys.stderr.write("hpfvva: interrupted; no output was written\n")
-        sys.stderr.flush()
-        raise SystemExit(1) from None
+        _interrupted()
+    except ImportError as exc:
+        # a Ctrl-C while a compiled module initialises (hpfvva._core, numpy's) reaches here as that module's
+        # "initialization failed", the KeyboardInterrupt as its cause
+        if _from_interrupt(exc):
+            _interrupted()
+        raise
+
+
+def _from_interrupt(exc: BaseException) -> bool:
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return False
+
+
+def _interrupted() -> None:
+    sys.stderr.write("hpfvva: interrupted; no output was written\n")
+    sys.stderr.flush()
+    raise SystemExit(1) from None

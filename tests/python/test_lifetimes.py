@@ -10,6 +10,7 @@ import subprocess
 import time
 from pathlib import Path
 
+import pytest
 from conftest import ROOT, SCENARIOS, hpfvva_exe
 from test_reliability import edited
 
@@ -194,3 +195,32 @@ def test_an_interrupt_while_the_work_thread_writes_leaves_no_temporary_folder(tm
         assert len(errors) == 2 and isinstance(errors[1], KeyboardInterrupt), errors
     finally:
         folder._cancelled.clear()  # this process's later tests write folders
+
+
+def test_a_ctrl_c_inside_a_compiled_module_s_initialisation_is_the_same_one_line(monkeypatch, capsys):
+    # pybind11 turns a KeyboardInterrupt raised while hpfvva._core initialises into "ImportError: initialization
+    # failed" with the interrupt as its cause (seen once in a fresh clone's run of the test above): the entry point
+    # answers it as the Ctrl-C it is; any other ImportError still propagates
+    import builtins
+
+    import hpfvva_entry
+
+    real = builtins.__import__
+
+    def failing(cause):
+        def imp(name, *args, **kwargs):
+            if name == "hpfvva.cli.main":
+                if cause is None:
+                    raise ImportError("no module")
+                raise ImportError("initialization failed") from cause
+            return real(name, *args, **kwargs)
+        return imp
+
+    monkeypatch.setattr(builtins, "__import__", failing(KeyboardInterrupt()))
+    with pytest.raises(SystemExit) as exc:
+        hpfvva_entry.main()
+    assert exc.value.code == 1
+    assert capsys.readouterr().err.strip().splitlines() == ["hpfvva: interrupted; no output was written"]
+    monkeypatch.setattr(builtins, "__import__", failing(None))
+    with pytest.raises(ImportError, match="no module"):
+        hpfvva_entry.main()
