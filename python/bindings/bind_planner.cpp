@@ -272,6 +272,7 @@ void bind_plan_result(py::module_& m) {
       .def_readonly("iterations", &SolverReport::iterations)
       .def_readonly("relative_residual", &SolverReport::relative_residual)
       .def_readonly("ranks", &SolverReport::ranks)
+      .def_readonly("classification_ranks", &SolverReport::classification_ranks)
       .def_readonly("levels", &SolverReport::levels)
       .def_readonly("deep_unknowns", &SolverReport::deep_unknowns)
       .def_readonly("deep_multigrid_levels", &SolverReport::deep_multigrid_levels)

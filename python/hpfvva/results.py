@@ -152,6 +152,7 @@ class SolverReport:
     deep_multigrid_levels: int
     certified: bool = False
     certificate_iterations: int = 0
+    classification_ranks: int = 1
 
 
 @dataclass(frozen=True)

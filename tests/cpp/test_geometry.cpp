@@ -187,3 +187,30 @@ TEST(Geometry, NodeMarkingIsConservative) {
       }
     }
 }
+
+TEST(Geometry, SlabMarkingIsTheWholeMasksSlab) {
+  // A rank's slab of first-axis indices [first, last): the whole grid's mask there and nothing outside, for
+  // analytic shapes and image cells (turned by a yaw) that cross the slab's edges.
+  const Grid g = Grid::from_box(2, {0, 0, 0}, {4, 4, 0}, 0.1);
+  std::mt19937 rng(11);
+  std::bernoulli_distribution dark(0.1);
+  const std::int64_t rows = 9, cols = 13;
+  std::vector<std::uint8_t> occ(rows * cols);
+  for (auto& o : occ) o = dark(rng);
+  ShapeList shapes{
+      std::make_shared<SphereShape>(2, Vec3{2.03, 1.97, 0}, 0.61),
+      std::make_shared<BoxShape>(2, Vec3{0.52, 2.71, 0}, Vec3{1.33, 3.14, 0}),
+      std::make_shared<ImageShape>(2, rows, cols, occ, 1.1, 1.1 + cols * 0.17, 0.4, 0.4 + rows * 0.17, 0, 0, 0.4)};
+  const double margin = 0.5 * 0.1 * std::sqrt(2.0);
+  const auto whole = mark_nodes(g, shapes, margin);
+  std::int64_t marked = 0;
+  for (auto m : whole) marked += m;
+  ASSERT_GT(marked, 0);
+  for (const auto& [first, last] : std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 20}, {20, 41}, {13, 27}}) {
+    const auto part = mark_nodes(g, shapes, margin, first, last);
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      const std::int64_t i0 = g.unravel(i)[0];
+      ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole[i] : 0) << i;
+    }
+  }
+}

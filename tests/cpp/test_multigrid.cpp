@@ -59,6 +59,75 @@ double max_difference(const Case& c) {
 }
 }  // namespace
 
+TEST(Multigrid, SlabsCoverThePlanesOnceWithTwoAtLeastEach) {
+  for (std::int64_t planes : {1, 2, 3, 4, 5, 17, 65}) {
+    for (int size : {1, 2, 3, 4, 7}) {
+      std::int64_t covered = 0, previous = 0;
+      int ranks = 0;
+      for (int rank = 0; rank < size; ++rank) {
+        const Slabs s = Slabs::of(planes, MpiWorld{rank, size});
+        ranks = s.size;
+        if (!s.distributed()) {  // one slab: the whole grid, on every rank
+          EXPECT_EQ(s.lo[0], 0);
+          EXPECT_EQ(s.hi[0], planes);
+          continue;
+        }
+        EXPECT_EQ(s.rank, rank);
+        EXPECT_EQ(s.lo[rank], previous);  // in rank order, contiguous
+        const std::int64_t mine = s.hi[rank] - s.lo[rank];
+        EXPECT_TRUE(mine == 0 || mine >= 2) << planes << " planes, " << size << " ranks";
+        covered += mine;
+        previous = s.hi[rank];
+      }
+      if (ranks > 1) {
+        EXPECT_EQ(covered, planes);
+        EXPECT_EQ(previous, planes);
+      } else {
+        EXPECT_TRUE(size == 1 || planes < 4) << planes << " planes, " << size << " ranks";
+      }
+    }
+  }
+}
+
+TEST(Multigrid, ApplyIsEveryRowOfApplyRowToTheBit) {
+  // The certificate takes A g's lower bound from apply_split() over the grid and from apply_row() in its repair:
+  // both must be the same numbers. 2-D and 3-D, open and closed boundaries, a rough conductivity per node and per
+  // node and axis.
+  for (const Case c : {Case{2, false, false}, Case{2, true, true}, Case{3, false, true}, Case{3, true, false}}) {
+    const Grid g = Grid::from_box(c.dims, {0, 0, 0}, {1, 1, 1}, c.dims == 3 ? 1.0 / 12 : 1.0 / 24);
+    std::mt19937 rng(9);
+    std::uniform_real_distribution<double> u(-1.0, 1.0), s(0.05, 2.0);
+    std::bernoulli_distribution wall(0.15);
+    std::vector<std::uint8_t> d(g.size(), 0);
+    std::vector<double> v(g.size()), sigma;
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      d[i] = wall(rng) || (!c.open && g.on_boundary(i));
+      v[i] = u(rng) * std::pow(10.0, 6.0 * u(rng));
+    }
+    if (c.conductivity) {
+      sigma.resize(static_cast<std::size_t>(c.dims == 3 ? 3 : 1) * g.size());
+      for (auto& x : sigma) x = s(rng);
+    }
+    MultigridSolver mg(g, 1e-10, 100);
+    mg.set_operator(d, c.open, sigma);
+    std::vector<double> out, mag, out2, mag2;
+    mg.apply(v, out, mag);
+    mg.apply_split(v, out2, mag2);
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      ASSERT_EQ(out[i], out2[i]);
+      ASSERT_EQ(mag[i], mag2[i]);
+      if (d[i]) {
+        ASSERT_EQ(out[i], 0.0);
+        continue;
+      }
+      double m = 0.0, diag = 0.0;
+      ASSERT_EQ(mg.apply_row(v, i, m, diag), out[i]) << i;
+      ASSERT_EQ(m, mag[i]) << i;
+      ASSERT_GT(diag, 0.0);
+    }
+  }
+}
+
 TEST(Multigrid, MatchesTheDirectSolveOnTheSameSystem) {
   for (const Case c :
        {Case{2, false, false}, Case{2, true, false}, Case{2, true, true}, Case{3, false, false}, Case{3, true, true}})
@@ -249,4 +318,34 @@ TEST(MultigridMpi, TwoRanksGiveTheDirectSolution) {
   PlannerSettings fresh = room3d(SolverMethod::direct);
   fresh.obstacles.push_back(std::make_shared<SphereShape>(3, Vec3{2.6, 2.0, 1.0}, 0.4));
   EXPECT_LT(max_log_difference(*field, *plan(fresh).field), 1e-5) << "rank " << world.rank;
+}
+
+// Classification: the grid's faces are obstacles (a closed boundary), the goal is every free node within its
+// radius, and nothing else is marked in a world without obstacles; 2-D and 3-D. Each node checked on its own
+// (Grid::on_boundary, the distance to the goal) against the faces-only and goal-box loops of plan().
+TEST(Multigrid, ClassificationMarksTheFacesAndTheGoalBall) {
+  for (int dims : {2, 3}) {
+    PlannerSettings st;
+    st.grid = Grid::from_box(dims, {0, 0, 0}, {2.0, 1.5, dims == 3 ? 1.25 : 0.0}, 0.125);
+    st.start = {0.3, 0.3, dims == 3 ? 0.3 : 0.0};
+    st.goal = {1.61, 1.07, dims == 3 ? 0.83 : 0.0};
+    st.goal_radius = 0.27;
+    st.method = SolverMethod::direct;
+    st.compute_path = false;
+    const PlanResult r = plan(st);
+    const Grid& g = st.grid;
+    const auto& kind = r.field->kind();
+    std::int64_t goal = 0;
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      const Vec3 x = g.node(i);
+      double d2 = 0.0;
+      for (int k = 0; k < dims; ++k) d2 += (x[k] - st.goal[k]) * (x[k] - st.goal[k]);
+      const std::uint8_t expect =
+          g.on_boundary(i) ? kObstacle : (std::sqrt(d2) <= st.goal_radius + g.tie() ? kGoal : kFree);
+      ASSERT_EQ(kind[i], expect) << dims << "-D node " << i;
+      goal += expect == kGoal;
+    }
+    EXPECT_GT(goal, 4);
+    EXPECT_EQ(r.nodes.goal_cells, goal);
+  }
 }

@@ -108,12 +108,33 @@ def test_mpiexec_splits_the_plan_over_two_ranks_and_only_rank_0_writes(tmp_path,
     assert sorted(p.name for p in (tmp_path / "two").iterdir()) == sorted(p.name for p in (tmp_path / "one").iterdir())
     s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
     assert s1["solver"]["ranks"] == 1 and s2["solver"]["ranks"] == 2
+    # each rank classified its own slab only, and the gathered node kinds are the whole grid's
+    assert s1["solver"]["classification_ranks"] == 1 and s2["solver"]["classification_ranks"] == 2
     assert s2["status"] == s1["status"] == "reached" and s2["flat_cells"] == 0
     assert s2["path_length"] == pytest.approx(s1["path_length"], rel=1e-5)
     f1, f2 = (np.load(tmp_path / d / "field.npz") for d in ("one", "two"))
+    assert np.array_equal(f1["kind"], f2["kind"])
     a, b = f1["log_attraction"], f2["log_attraction"]
     ok = np.isfinite(a)
     assert np.array_equal(ok, np.isfinite(b)) and np.max(np.abs(a[ok] - b[ok])) < 1e-5
+
+
+@pytest.mark.parametrize("name", ["turtlebot3-turned", "geb079-octomap"])
+def test_a_map_classified_in_slabs_over_two_ranks_is_the_whole_maps(tmp_path, cli, name):
+    # A ROS map turned by its yaw (2-D image cells) and an OctoMap (3-D leaves): each rank marks the nodes of its
+    # own slab, cells that cross the slabs' seam included; the kinds gathered are one process's, node for node.
+    text = (SCENARIOS / f"{name}.toml").read_text().replace('file = "maps/', f'file = "{SCENARIOS}/maps/')
+    path = tmp_path / f"{name}.toml"
+    path.write_text(text + '\n[solver]\nmethod = "multigrid"\n')
+    one = cli("plan", str(path), "-o", str(tmp_path / "one"), "--no-plots")
+    two = _mpiexec(2, "plan", str(path), "-o", str(tmp_path / "two"), "--no-plots")
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert (s1["solver"]["classification_ranks"], s2["solver"]["classification_ranks"]) == (1, 2)
+    f1, f2 = (np.load(tmp_path / d / "field.npz") for d in ("one", "two"))
+    assert np.array_equal(f1["kind"], f2["kind"]) and (f1["kind"] == 1).any()
+    assert [s1[k] for k in ("cells", "free_cells", "reachable_cells", "goal_cells")] == \
+        [s2[k] for k in ("cells", "free_cells", "reachable_cells", "goal_cells")]
 
 
 def test_mpiexec_runs_the_replanning_flight_on_two_ranks(tmp_path, cli):

@@ -246,7 +246,8 @@ double signed_distance(const ShapeList& shapes, const Vec3& p) {
 namespace {
 // Visit the node index range covering [lo - pad, hi + pad] on each axis.
 template <class F>
-void for_nodes_in(const Grid& g, const Vec3& lo, const Vec3& hi, double pad, F&& f) {
+void for_nodes_in(const Grid& g, const Vec3& lo, const Vec3& hi, double pad, std::int64_t first, std::int64_t last,
+                  F&& f) {
   std::int64_t a[3], b[3];
   for (int k = 0; k < 3; ++k) {
     if (k >= g.dims) {
@@ -258,14 +259,18 @@ void for_nodes_in(const Grid& g, const Vec3& lo, const Vec3& hi, double pad, F&&
     b[k] = std::min<std::int64_t>(g.shape[k] - 1,
                                   static_cast<std::int64_t>(std::ceil((hi[k] + pad - g.lower[k]) / g.spacing)));
   }
+  a[0] = std::max(a[0], first);
+  b[0] = std::min(b[0], last - 1);
   for (std::int64_t i = a[0]; i <= b[0]; ++i)
     for (std::int64_t j = a[1]; j <= b[1]; ++j)
       for (std::int64_t k = a[2]; k <= b[2]; ++k) f(g.index(i, j, k), g.node(i, j, k));
 }
 }  // namespace
 
-std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation) {
+std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation, std::int64_t first,
+                                     std::int64_t last) {
   std::vector<std::uint8_t> mask(grid.size(), 0);
+  if (last < 0) last = grid.shape[0];
   for (const auto& s : shapes) {
     if (const auto* img = dynamic_cast<const ImageShape*>(s.get())) {
       // Per occupied cell: nodes within `inflation` of its box.
@@ -275,7 +280,7 @@ std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, 
             if (!img->occupied(l, r, c)) continue;
             const Bounds b = img->cell_bounds(l, r, c);  // in the map's frame
             const Bounds w = img->world_bounds(b);
-            for_nodes_in(grid, w.lo, w.hi, inflation, [&](std::int64_t n, const Vec3& node) {
+            for_nodes_in(grid, w.lo, w.hi, inflation, first, last, [&](std::int64_t n, const Vec3& node) {
               if (mask[n]) return;
               const Vec3 p = img->to_map(node);
               double q[3];
@@ -287,7 +292,7 @@ std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, 
       continue;
     }
     const Bounds b = s->bounds();
-    for_nodes_in(grid, b.lo, b.hi, inflation, [&](std::int64_t n, const Vec3& p) {
+    for_nodes_in(grid, b.lo, b.hi, inflation, first, last, [&](std::int64_t n, const Vec3& p) {
       if (!mask[n] && s->signed_distance(p) < inflation - grid.tie()) mask[n] = 1;  // on the margin: free
     });
   }

@@ -87,6 +87,54 @@ MpiRefusal mpi_first_refusal(bool refused, const std::string& message) {
   return out;
 }
 
+Slabs Slabs::of(std::int64_t planes, const MpiWorld& world) {
+  Slabs s;
+  // Distributed only over a world of several ranks (mpiexec -n N); slabs of at least two planes each.
+  const int usable = static_cast<int>(std::min<std::int64_t>(world.size, std::max<std::int64_t>(1, planes / 2)));
+  if (world.size > 1 && usable > 1) {
+    s.rank = world.rank;
+    s.size = world.size;
+  }
+  s.lo.assign(s.size, planes);
+  s.hi.assign(s.size, planes);
+  for (int r = 0; r < s.size && r < usable; ++r) {  // rank r >= usable holds an empty slab
+    s.lo[r] = planes * r / usable;
+    s.hi[r] = planes * (r + 1) / usable;
+  }
+  if (s.size == 1) s.lo[0] = 0, s.hi[0] = planes;
+  return s;
+}
+
+Slabs Slabs::running(std::int64_t planes) {
+  int running = 0, finalized = 0;
+  MPI_Initialized(&running);
+  MPI_Finalized(&finalized);
+  if (!running || finalized) return of(planes, MpiWorld{});
+  return of(planes, mpi_world());
+}
+
+namespace {
+template <class T>
+void gather_slabs_of(std::vector<T>& v, const Slabs& s, std::int64_t plane, MPI_Datatype type) {
+  if (!s.distributed()) return;
+  std::vector<int> counts(s.size), displs(s.size);
+  for (int r = 0; r < s.size; ++r) {
+    counts[r] = static_cast<int>((s.hi[r] - s.lo[r]) * plane);
+    displs[r] = static_cast<int>(s.lo[r] * plane);
+  }
+  check_mpi(
+      MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, v.data(), counts.data(), displs.data(), type, MPI_COMM_WORLD),
+      "MPI_Allgatherv");
+}
+}  // namespace
+
+void gather_slabs(std::vector<std::uint8_t>& v, const Slabs& s, std::int64_t plane) {
+  gather_slabs_of(v, s, plane, MPI_UINT8_T);
+}
+void gather_slabs(std::vector<double>& v, const Slabs& s, std::int64_t plane) {
+  gather_slabs_of(v, s, plane, MPI_DOUBLE);
+}
+
 struct MultigridSolver::Impl {
   Grid g;
   double tolerance;
@@ -97,6 +145,7 @@ struct MultigridSolver::Impl {
   std::int64_t plane = 1;            // nodes per index of the grid's first axis
   std::int64_t first = 0, last = 0;  // this rank's slab: first-axis indices [first, last)
   std::vector<int> counts, displs;   // per rank: nodes and offsets of its slab (the all-gather)
+  Slabs slabs;                       // the split over the ranks
   std::vector<std::uint8_t> dirichlet;
   bool open = false;
   std::vector<double> conductivity;
@@ -225,8 +274,8 @@ struct MultigridSolver::Impl {
       check(HYPRE_StructVectorGetBoxValues(x.h, lower, upper, out.data() + begin), "HYPRE_StructVectorGetBoxValues");
     }
     if (size > 1)
-      check_mpi(MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, out.data(), counts.data(), displs.data(),
-                               MPI_DOUBLE, comm),
+      check_mpi(MPI_Allgatherv(MPI_IN_PLACE, 0, MPI_DATATYPE_NULL, out.data(), counts.data(), displs.data(), MPI_DOUBLE,
+                               comm),
                 "MPI_Allgatherv");
     return out;
   }
@@ -267,24 +316,20 @@ MultigridSolver::MultigridSolver(const Grid& grid, double tolerance, int max_ite
   m.dims = grid.dims;
   m.entries = 1 + grid.dims;
   m.plane = grid.shape[1] * grid.shape[2];
-  const MpiWorld world = mpi_world();
-  // Distributed only over a world of several ranks (mpiexec -n N); slabs of at least two planes each.
-  const std::int64_t n0 = grid.shape[0];
-  const int usable = static_cast<int>(std::min<std::int64_t>(world.size, std::max<std::int64_t>(1, n0 / 2)));
-  if (world.size > 1 && usable > 1) {
+  m.slabs = Slabs::of(grid.shape[0], mpi_world());
+  if (m.slabs.distributed()) {
     m.comm = MPI_COMM_WORLD;
-    m.rank = world.rank;
-    m.size = world.size;
+    m.rank = m.slabs.rank;
+    m.size = m.slabs.size;
   }
   m.counts.assign(m.size, 0);
   m.displs.assign(m.size, 0);
   for (int r = 0; r < m.size; ++r) {
-    // Rank r >= usable holds an empty slab (a world larger than the grid's planes allow).
-    const std::int64_t lo = r < usable ? n0 * r / usable : n0, hi = r < usable ? n0 * (r + 1) / usable : n0;
-    if (r == m.rank) m.first = lo, m.last = hi;
-    m.counts[r] = static_cast<int>((hi - lo) * m.plane);
-    m.displs[r] = static_cast<int>(lo * m.plane);
+    m.counts[r] = static_cast<int>((m.slabs.hi[r] - m.slabs.lo[r]) * m.plane);
+    m.displs[r] = static_cast<int>(m.slabs.lo[r] * m.plane);
   }
+  m.first = m.slabs.lo[m.rank];
+  m.last = m.slabs.hi[m.rank];
   check(HYPRE_StructGridCreate(m.comm, m.dims, &m.grid.h), "HYPRE_StructGridCreate");
   if (m.last > m.first) {
     int lower[3], upper[3];
@@ -409,6 +454,37 @@ std::vector<double> MultigridSolver::solve_source(const std::vector<double>& sou
   return m.run(rhs, x0, tolerance, false, report);
 }
 
+namespace {
+// The rows of apply() at the free nodes of first-axis indices [a0, a1): node by node in the grid's order, its
+// index and position kept by the loops (no division per node).
+template <class Weight>
+void apply_rows(const Grid& g, int dims, const std::vector<std::uint8_t>& dirichlet, const std::vector<double>& v,
+                std::int64_t a0, std::int64_t a1, const Weight& weight, std::vector<double>& out,
+                std::vector<double>& magnitude) {
+  const std::int64_t stride[3] = {g.shape[1] * g.shape[2], g.shape[2], 1};
+  for (std::int64_t i0 = a0; i0 < a1; ++i0)
+    for (std::int64_t i1 = 0; i1 < g.shape[1]; ++i1) {
+      std::int64_t i = i0 * stride[0] + i1 * stride[1];
+      for (std::int64_t i2 = 0; i2 < g.shape[2]; ++i2, ++i) {
+        if (dirichlet[i]) continue;
+        const Index3 ia{i0, i1, i2};
+        double sum = 0.0, mag = 0.0;
+        for (int k = 0; k < dims; ++k)
+          for (int side = 0; side < 2; ++side) {
+            const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
+            if (!inside) continue;
+            const std::int64_t nb = side == 0 ? i - stride[k] : i + stride[k];
+            const double w = weight(i, nb, k, ia);
+            sum += w * (v[i] - v[nb]);
+            mag += w * (std::abs(v[i]) + std::abs(v[nb]));
+          }
+        out[i] = sum;
+        magnitude[i] = mag;
+      }
+    }
+}
+}  // namespace
+
 void MultigridSolver::apply(const std::vector<double>& v, std::vector<double>& out,
                             std::vector<double>& magnitude) const {
   const Impl& m = *impl_;
@@ -418,10 +494,32 @@ void MultigridSolver::apply(const std::vector<double>& v, std::vector<double>& o
     throw std::invalid_argument("MultigridSolver::apply: one value per node expected");
   out.assign(static_cast<std::size_t>(n), 0.0);
   magnitude.assign(static_cast<std::size_t>(n), 0.0);
-  double diagonal = 0.0;
-  for (std::int64_t i = 0; i < n; ++i)
-    if (!m.dirichlet[i]) out[i] = apply_row(v, i, magnitude[i], diagonal);
+  apply_rows(
+      g, m.dims, m.dirichlet, v, 0, g.shape[0],
+      [&m](std::int64_t a, std::int64_t nb, int axis, const Index3& ia) { return m.edge_weight(a, nb, axis, ia); }, out,
+      magnitude);
 }
+
+void MultigridSolver::apply_split(const std::vector<double>& v, std::vector<double>& out,
+                                  std::vector<double>& magnitude) const {
+  const Impl& m = *impl_;
+  const Grid& g = m.g;
+  const std::int64_t n = g.size();
+  if (static_cast<std::int64_t>(v.size()) != n)
+    throw std::invalid_argument("MultigridSolver::apply_split: one value per node expected");
+  out.assign(static_cast<std::size_t>(n), 0.0);
+  magnitude.assign(static_cast<std::size_t>(n), 0.0);
+  apply_rows(
+      g, m.dims, m.dirichlet, v, m.first, m.last,
+      [&m](std::int64_t a, std::int64_t nb, int axis, const Index3& ia) { return m.edge_weight(a, nb, axis, ia); }, out,
+      magnitude);
+  gather_slabs(out, m.slabs, m.plane);
+  gather_slabs(magnitude, m.slabs, m.plane);
+}
+
+const Slabs& MultigridSolver::slabs() const { return impl_->slabs; }
+
+const Grid& MultigridSolver::grid() const { return impl_->g; }
 
 double MultigridSolver::apply_row(const std::vector<double>& v, std::int64_t i, double& magnitude,
                                   double& diagonal) const {

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "hpfvva/errors.hpp"
+#include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/potential.hpp"
 #include "hpfvva/planner/problem.hpp"
 
@@ -98,20 +99,49 @@ void check_endpoints(const PlannerSettings& st) {
 // Stage 1, node classification: obstacles (inflated by the margin), the problem's own kinds, the goal region,
 // the goal's connected component (breadth-first over the stencil's neighbours; the rest is cut off) and
 // whether the start belongs to it.
+// The ranks a plan's classification is split over: those its multigrid solve will be split over (every rank of
+// a world of several calls plan() then, as that solve needs), else one. A plan that may take the direct solve
+// (`auto` below its threshold of unknowns, eq. (1) as printed) classifies the whole grid on each rank, as before.
+Slabs classification_slabs(const PlannerSettings& st) {
+  const Grid& g = st.grid;
+  if (st.formulation != Formulation::scaled) return Slabs::of(g.shape[0], MpiWorld{});
+  const std::int64_t threshold = g.dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
+  const bool possible = st.method == SolverMethod::multigrid ||
+                        (st.method == SolverMethod::automatic && (st.sensed || g.size() > threshold));
+  return possible ? Slabs::running(g.shape[0]) : Slabs::of(g.shape[0], MpiWorld{});
+}
+
 std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Problem& problem, PlanResult& res) {
   const Grid& g = st.grid;
   const std::int64_t n = g.size();
-  std::vector<std::uint8_t> kind = mark_nodes(g, st.obstacles, res.margin);
+  // The obstacles: each rank marks its own slab (MultigridSolver's split), then all of them are gathered.
+  const Slabs slabs = classification_slabs(st);
+  std::vector<std::uint8_t> kind = mark_nodes(g, st.obstacles, res.margin, slabs.lo[slabs.rank], slabs.hi[slabs.rank]);
+  gather_slabs(kind, slabs, g.shape[1] * g.shape[2]);
+  res.solver.classification_ranks = slabs.size;
   problem.mark(kind);
   res.nodes.cells = n;
   for (std::int64_t i = 0; i < n; ++i) res.nodes.free_cells += (kind[i] == kFree);
 
+  // The goal: the free nodes within its radius (the rim included), searched in its bounding box only.
   std::deque<std::int64_t> queue;
-  for (std::int64_t i = 0; i < n; ++i)
-    if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= res.goal_radius + g.tie()) {  // rim: goal
-      kind[i] = kGoal;
-      queue.push_back(i);
-    }
+  std::int64_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
+  const double reach = res.goal_radius + g.tie();
+  for (int k = 0; k < g.dims; ++k) {
+    lo[k] = std::clamp<std::int64_t>(
+        static_cast<std::int64_t>(std::floor((st.goal[k] - reach - g.lower[k]) / g.spacing)) - 1, 0, g.shape[k] - 1);
+    hi[k] = std::clamp<std::int64_t>(
+        static_cast<std::int64_t>(std::ceil((st.goal[k] + reach - g.lower[k]) / g.spacing)) + 1, 0, g.shape[k] - 1);
+  }
+  for (std::int64_t i0 = lo[0]; i0 <= hi[0]; ++i0)
+    for (std::int64_t i1 = lo[1]; i1 <= hi[1]; ++i1)
+      for (std::int64_t i2 = lo[2]; i2 <= hi[2]; ++i2) {
+        const std::int64_t i = g.index(i0, i1, i2);
+        if (kind[i] == kFree && distance(g.node(i), st.goal, g.dims) <= reach) {  // rim: goal
+          kind[i] = kGoal;
+          queue.push_back(i);
+        }
+      }
   res.nodes.goal_cells = static_cast<std::int64_t>(queue.size());
   if (queue.empty()) {
     std::ostringstream msg;

@@ -134,7 +134,7 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
   for (std::int64_t i = 0; i < n; ++i)
     if (dirichlet[i]) x[i] = values[i];
   std::vector<double> lv, mag;
-  solver.apply(x, lv, mag);
+  solver.apply_split(x, lv, mag);  // each rank its slab's rows
   std::vector<double> r(static_cast<std::size_t>(n), 0.0), source(static_cast<std::size_t>(n), 0.0);
   for (std::int64_t i = 0; i < n; ++i)
     if (!dirichlet[i]) {
@@ -155,7 +155,7 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
   // A g's lower bound at every node, kept up to date through the repair (one pass over the grid, then the rows
   // the repair touches).
   std::vector<double> low;
-  solver.apply(g, low, mag);
+  solver.apply_split(g, low, mag);
   for (std::int64_t i = 0; i < n; ++i)
     if (!dirichlet[i]) low[i] = mag[i] > 0.0 ? low[i] - 16.0 * kEps * mag[i] - kTiny : 0.0;
   std::vector<std::int64_t> work;
@@ -219,17 +219,28 @@ bool certify(MultigridSolver& solver, const std::vector<double>& values, std::ve
 std::vector<std::uint8_t> certified_nodes(const MultigridSolver& solver, const std::vector<double>& x,
                                           const std::vector<double>& bound, double accuracy) {
   const std::vector<std::uint8_t>& dirichlet = solver.dirichlet();
+  const Grid& g = solver.grid();
   const std::int64_t n = static_cast<std::int64_t>(x.size());
   std::vector<std::uint8_t> ok(static_cast<std::size_t>(n), 0);
-  std::int64_t nb[6];
-  for (std::int64_t i = 0; i < n; ++i) {
-    if (dirichlet[i] || !(x[i] > 0.0) || !(bound[i] <= accuracy * x[i])) continue;
-    const int count = solver.neighbours(i, nb);
-    for (int q = 0; q < count && !ok[i]; ++q) {
-      const std::int64_t j = nb[q];
-      if (x[j] - x[i] >= 2.0 * (bound[i] + bound[j])) ok[i] = 1;
+  const auto stride = strides(g);
+  const Slabs& slabs = solver.slabs();
+  // Each rank its own slab's nodes (the loops keep each node's position), then the all-gather.
+  for (std::int64_t i0 = slabs.lo[slabs.rank]; i0 < slabs.hi[slabs.rank]; ++i0)
+    for (std::int64_t i1 = 0; i1 < g.shape[1]; ++i1) {
+      std::int64_t i = i0 * stride[0] + i1 * stride[1];
+      for (std::int64_t i2 = 0; i2 < g.shape[2]; ++i2, ++i) {
+        if (dirichlet[i] || !(x[i] > 0.0) || !(bound[i] <= accuracy * x[i])) continue;
+        const Index3 ia{i0, i1, i2};
+        for (int k = 0; k < g.dims && !ok[i]; ++k)
+          for (int side = 0; side < 2 && !ok[i]; ++side) {
+            const bool inside = side == 0 ? ia[k] > 0 : ia[k] + 1 < g.shape[k];
+            if (!inside) continue;
+            const std::int64_t j = side == 0 ? i - stride[k] : i + stride[k];
+            if (x[j] - x[i] >= 2.0 * (bound[i] + bound[j])) ok[i] = 1;
+          }
+      }
     }
-  }
+  gather_slabs(ok, slabs, stride[0]);
   return ok;
 }
 

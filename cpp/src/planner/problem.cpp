@@ -28,9 +28,20 @@ class HarmonicProblem : public Problem {
   ProblemType type() const override { return ProblemType::harmonic; }
   void mark(std::vector<std::uint8_t>& kind) const override {
     const Grid& g = st_.grid;
-    if (!st_.open_boundary)
-      for (std::int64_t i = 0; i < g.size(); ++i)
-        if (g.on_boundary(i)) kind[i] = kObstacle;
+    if (st_.open_boundary) return;
+    // The grid's faces only: a row of the last axis lies on the boundary whole when its first two indices do,
+    // else only its two ends do (3-D).
+    for (std::int64_t i0 = 0; i0 < g.shape[0]; ++i0)
+      for (std::int64_t i1 = 0; i1 < g.shape[1]; ++i1) {
+        const bool edge = i0 == 0 || i0 == g.shape[0] - 1 || i1 == 0 || i1 == g.shape[1] - 1;
+        const std::int64_t row = g.index(i0, i1, 0), last = g.shape[2] - 1;
+        if (edge || g.dims < 3) {
+          if (edge)
+            for (std::int64_t i2 = 0; i2 <= last; ++i2) kind[row + i2] = kObstacle;
+          continue;
+        }
+        kind[row] = kind[row + last] = kObstacle;
+      }
   }
   std::vector<double> conductivity(const std::vector<std::uint8_t>&, PlanResult&) const override { return {}; }
 };

@@ -657,6 +657,9 @@ class SolverReport:
     def certified(self) -> bool:
         ...
     @property
+    def classification_ranks(self) -> int:
+        ...
+    @property
     def deep_multigrid_levels(self) -> int:
         ...
     @property

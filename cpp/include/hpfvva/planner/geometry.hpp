@@ -85,7 +85,9 @@ using ShapeList = std::vector<std::shared_ptr<const Shape>>;
 // min over shapes of the signed distance (+inf without shapes).
 double signed_distance(const ShapeList& shapes, const Vec3& p);
 
-// Node mask: 1 where a node lies within `inflation` of any shape (closed test: sd < inflation).
-std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation);
+// Node mask: 1 where a node lies within `inflation` of any shape (closed test: sd < inflation). Only the nodes of
+// first-axis indices [first, last) are marked when a range is given (a rank's slab; last < 0: the whole grid).
+std::vector<std::uint8_t> mark_nodes(const Grid& grid, const ShapeList& shapes, double inflation,
+                                     std::int64_t first = 0, std::int64_t last = -1);
 
 }  // namespace hpfvva

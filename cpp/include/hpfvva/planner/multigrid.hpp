@@ -39,6 +39,23 @@ struct MpiRefusal {
 };
 MpiRefusal mpi_first_refusal(bool refused, const std::string& message);
 
+// A grid split into slabs of its first axis over the ranks of a world, as MultigridSolver splits it: slabs of
+// at least two planes each, ranks beyond what the planes allow holding none. Rank r owns the first-axis indices
+// [lo[r], hi[r]). `size` 1 (one process, or a grid of fewer than four planes): the whole grid, no collective.
+struct Slabs {
+  int rank = 0, size = 1;
+  std::vector<std::int64_t> lo, hi;
+  static Slabs of(std::int64_t planes, const MpiWorld& world);
+  // The split a collective plan of this grid uses: MPI_COMM_WORLD's when MPI runs with several ranks, else one.
+  // Never starts MPI.
+  static Slabs running(std::int64_t planes);
+  bool distributed() const { return size > 1; }
+};
+// Each rank filled its own slab's part of v (plane: nodes per first-axis index); afterwards every rank holds all
+// of it (MPI_Allgatherv over MPI_COMM_WORLD; nothing when not distributed).
+void gather_slabs(std::vector<std::uint8_t>& v, const Slabs& slabs, std::int64_t plane);
+void gather_slabs(std::vector<double>& v, const Slabs& slabs, std::int64_t plane);
+
 // One HYPRE Struct system on the grid, kept across solves: the grid, stencil, matrix, vectors and solver
 // objects are created once; set_operator() replaces the matrix values (new Dirichlet nodes, new
 // conductivities) and redoes the multigrid set-up, solve() may be called for many right-hand sides and warm
@@ -74,6 +91,12 @@ class MultigridSolver {
   // nodes at their values. magnitude[i] = sum_j w_ij (|v_i| + |v_j|), so that the rounding of out[i] is at most
   // 16 eps magnitude[i]. Both 0 at Dirichlet nodes. Computed on every rank over the whole grid (no collective).
   void apply(const std::vector<double>& v, std::vector<double>& out, std::vector<double>& magnitude) const;
+  // apply() split over the ranks: each computes its own slab's rows and all-gathers them (collective when
+  // distributed). The same numbers as apply(), row by row.
+  void apply_split(const std::vector<double>& v, std::vector<double>& out, std::vector<double>& magnitude) const;
+  // The slabs the solver's grid is split into (one, in one process).
+  const Slabs& slabs() const;
+  const Grid& grid() const;
   // One free node's row of apply(): returns out[i]; magnitude and diagonal (sum_j w_ij) through the references.
   double apply_row(const std::vector<double>& v, std::int64_t i, double& magnitude, double& diagonal) const;
   // The stencil's neighbours of node i: up to 2 dims node indices written to `out`, their count returned.

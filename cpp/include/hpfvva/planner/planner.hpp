@@ -99,6 +99,7 @@ struct SolverReport {
   int iterations = 0;                          // multigrid: CG iterations over every solve (0: direct)
   double relative_residual = 0.0;              // multigrid: of the first solve
   int ranks = 1;                               // MPI ranks the multigrid solve was split over
+  int classification_ranks = 1;                // MPI ranks the node classification was split over
   int levels = 0;                              // solves of the final field: 1 + the deep-maze levels re-solved
   std::int64_t deep_unknowns = 0;              // unknowns of those extra solves
   int deep_multigrid_levels = 0;               // of those solves, the ones by multigrid (on their bounding box)
