@@ -276,6 +276,12 @@ def main() -> None:
     print(table)
     if args.json:
         args.json.write_text(json.dumps(out, indent=1))
+    missing = [k for k in ("certified", "floor", "mpi2", "pyamg", "hypre") if not out["129"][k].get("seconds")]
+    if args.doc and missing:
+        # a docs table without its baselines would carry ratios of nothing
+        notes = "; ".join(f"{k}: {out['129'][k].get('note', 'no time')}" for k in missing)
+        sys.exit(f"solver_floor: not written into {DOC.name}, these did not run: {notes} "
+                 "(pyamg is the `bench` extra: pip install '.[bench]')")
     if args.doc:
         write_between(MARKS, table, DOC)
 

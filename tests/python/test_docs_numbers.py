@@ -144,6 +144,21 @@ def test_the_solver_floor_table_is_a_fresh_run(tmp_path):
         int(line[1]), int(line[2].replace(",", "")), int(line[3].replace(",", "")))
 
 
+def test_the_replans_first_iterates_are_a_fresh_run():
+    """docs/benchmarks.md's CG iterations from three first iterates of a replan (bench/replan_first_iterates.py):
+    counts of iterations, the same on any machine."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    import replan_first_iterates
+
+    text = " ".join((ROOT / "docs" / "benchmarks.md").read_text().split())
+    m = re.search(r"from the last field (\d+\.\d+), extrapolated in time (\d+\.\d+), the last change moved "
+                  r"with the sphere (\d+\.\d+)", text)
+    assert m, "the first-iterate sentence is not in docs/benchmarks.md"
+    got = replan_first_iterates.measure()
+    assert [round(got[k]["mean"], 2) for k in ("previous", "extrapolated", "shifted")] == [float(x) for x in m.groups()]
+    assert got["shifted"]["mean"] < got["previous"]["mean"]
+
+
 def test_the_ompl_table_s_hpfvva_row_is_a_fresh_run():
     """docs/benchmarks.md's table from bench/ompl_compare.py: hpfvva's row (instances solved, the median and largest
     route over the optimum) is what planning the same instances gives now, to the table's three decimals. OMPL's
