@@ -250,3 +250,23 @@ def test_the_route_maps_table_s_hpfvva_medians_are_a_fresh_run():
         assert rows[name.removesuffix(".map")] == f"{np.median(got):.3f}", name
         checked += 1
     assert checked >= 4
+    # the bound over every class keeping the margin: no route of hpfvva's median lies below it, and where it is
+    # quick to compute (the maze's and the empty room's few vertices) it is computed again
+    from hpfvva.scenario.maps import OCCUPIED
+    from ompl_compare import shortest_any_class
+
+    bounds = dict(re.findall(r"^\| ([\w-]+) \| (?:[^|]+\|){5} ([\d.]+) \|", block, re.M))
+    assert {"random-32-32-10", "maze-32-32-2", "room-32-32-4", "empty-48-48"} <= set(bounds), bounds
+    assert all(float(rows[k]) >= float(v) - 5e-4 for k, v in bounds.items()), (rows, bounds)
+    rng = np.random.default_rng(33)
+    for name in names:
+        insts = route_maps.instances(name, int(per_map[1]), rng)
+        if name.removesuffix(".map") not in ("maze-32-32-2", "empty-48-48"):
+            continue
+        free = read_movingai(route_maps.MAPS / name, 1.0).state != OCCUPIED
+        h = free.shape[0]
+        pairs = [((i["start"][0] + 0.5, h - i["start"][1] - 0.5), (i["goal"][0] + 0.5, h - i["goal"][1] - 0.5))
+                 for i in insts]
+        got = shortest_any_class(free, pairs, route_maps.MARGIN)
+        ratios = [x / i["optimal"] for x, i in zip(got, insts, strict=True)]
+        assert bounds[name.removesuffix(".map")] == f"{np.median(ratios):.3f}", name
