@@ -62,6 +62,7 @@ def shortest_any_class(free: np.ndarray, pairs: list, clearance: float, paths: b
     import heapq
     import itertools
 
+    import shapely
     from shapely import prepared
     from shapely.geometry import LineString, Point, box
     from shapely.ops import unary_union
@@ -74,7 +75,9 @@ def shortest_any_class(free: np.ndarray, pairs: list, clearance: float, paths: b
         return unary_union([cells.buffer(m, quad_segs=4), edge.buffer(m, quad_segs=4)])
 
     shape = region(clearance)
-    test = prepared.prep(region(clearance - 3e-6))
+    blocked = region(clearance - 3e-6)
+    shapely.prepare(blocked)
+    test = prepared.prep(blocked)
     vertices = []
     for g in getattr(shape, "geoms", [shape]):
         for ring in [g.exterior, *g.interiors]:
@@ -90,19 +93,31 @@ def shortest_any_class(free: np.ndarray, pairs: list, clearance: float, paths: b
         return not test.intersects(LineString([a, b]))
 
     adj: dict[int, list] = {i: [] for i in range(len(vertices))}
-    for i, j in itertools.combinations(range(len(vertices)), 2):
-        if visible(vertices[i], vertices[j]):
+    pairs_ij = np.array(list(itertools.combinations(range(len(vertices)), 2)), dtype=np.int64).reshape(-1, 2)
+    if len(pairs_ij):
+        # every pair's segment tested in one vectorised call (shapely 2: GEOS's loop, the prepared region)
+        pts = np.asarray(vertices)
+        lines = shapely.linestrings(np.stack([pts[pairs_ij[:, 0]], pts[pairs_ij[:, 1]]], axis=1))
+        seen = ~shapely.intersects(blocked, lines)
+        for (i, j) in pairs_ij[seen]:
             d = float(np.linalg.norm(vertices[i] - vertices[j]))
-            adj[i].append((j, d))
-            adj[j].append((i, d))
+            adj[int(i)].append((int(j), d))
+            adj[int(j)].append((int(i), d))
+    pts = np.asarray(vertices).reshape(-1, 2)
+
+    def seen_from(p: np.ndarray) -> dict:
+        """The vertices p sees, with their distances (one vectorised intersects call)."""
+        lines = shapely.linestrings(np.stack([np.broadcast_to(p, pts.shape), pts], axis=1))
+        ok = ~shapely.intersects(blocked, lines)
+        return {int(k): float(np.linalg.norm(pts[k] - p)) for k in np.flatnonzero(ok)}
+
     out = []
     for s, g in pairs:
         s, g = np.asarray(s, float), np.asarray(g, float)
         if visible(s, g):
             out.append((float(np.linalg.norm(s - g)), np.array([s, g])) if paths else float(np.linalg.norm(s - g)))
             continue
-        to_goal = {k: float(np.linalg.norm(g - v)) for k, v in enumerate(vertices) if visible(g, v)}
-        dist = {k: float(np.linalg.norm(s - v)) for k, v in enumerate(vertices) if visible(s, v)}
+        to_goal, dist = seen_from(g), seen_from(s)
         came = {k: -1 for k in dist}
         queue = [(d, k) for k, d in dist.items()]
         heapq.heapify(queue)

@@ -1,9 +1,9 @@
 """Benchmark (issue 34): how many CG iterations a replan's first iterate saves, on the moving sphere of
 bench/multigrid_scale.py (65^3, a box obstacle, a sphere of radius 0.1 moved 20 times by 1.68 cells).
 
-Each world is solved to 1e-12 on its own; then, for each step k >= 2, CG on the new operator (the same PFMG-CG as
-the planner's, `_core.planner.MultigridSolver`) is started from three first iterates and run to the planner's
-relative residual 1e-10 of the cold right-hand side:
+Each world is replanned by the Replanner (its node kinds and its field, solved to the planner's 1e-10); then, for
+each step k >= 2, CG on the new operator (the same PFMG-CG as the planner's, `_core.planner.MultigridSolver`) is
+started from three first iterates and run to the planner's relative residual 1e-10 of the cold right-hand side:
 
 - `previous`: the last field (what the Replanner does);
 - `extrapolated`: the last field plus the last change (linear in time);
@@ -29,14 +29,14 @@ N = 65
 COUNT = 20
 
 
-def kind_for(centre: list[float]) -> np.ndarray:
+def world():
+    """The static world (the box) as the Replanner takes it."""
     from hpfvva import _core
 
     st = settings(3, N, "multigrid")
-    st.obstacles = [_core.geometry.BoxShape(3, [0.3, 0.3, 0.0], [0.45, 0.7, 0.6]),
-                    _core.geometry.SphereShape(3, centre, 0.1)]
+    st.obstacles = [_core.geometry.BoxShape(3, [0.3, 0.3, 0.0], [0.45, 0.7, 0.6])]
     st.margin = -1.0
-    return np.asarray(_core.planner.plan(st).field.kind()).reshape(N, N, N)
+    return st
 
 
 def cg_from(mg, dirichlet: np.ndarray, values: np.ndarray, b_norm: float, x0: np.ndarray) -> int:
@@ -62,16 +62,18 @@ def measure() -> dict:
     step = 0.5 / (COUNT - 1) / h  # the sphere's displacement a replan, in cells
     fields: list[np.ndarray] = []
     iterations: dict[str, list[int]] = {"previous": [], "extrapolated": [], "shifted": []}
+    rp = _core.planner.Replanner(world())
     for k, c in enumerate(centres):
-        kind = kind_for(c)
+        f = rp.replan([c], [0.1])
+        kind = np.asarray(f.kind()).reshape(N, N, N)
         dirichlet = (kind != 0).astype(np.uint8)
         values = (kind == 2).astype(float)
-        mg = _core.planner.MultigridSolver(g, 1e-12, 500)
-        mg.set_operator(dirichlet)
-        x = np.asarray(mg.solve(values)).reshape(kind.shape)
-        b_norm = float(np.linalg.norm(mg.apply(values.ravel())[0]))
-
+        w = np.exp(np.asarray(f.log_attraction()).reshape(kind.shape))  # W at the free nodes (0 where -inf)
+        x = np.where(kind == 0, w, values)
         if k >= 2:
+            mg = _core.planner.MultigridSolver(g, 1e-10, 500)
+            mg.set_operator(dirichlet)
+            b_norm = float(np.linalg.norm(mg.apply(values.ravel())[0]))
             change = fields[-1] - fields[-2]
             moved = ndimage.shift(change, (step, 0.0, 0.0), order=1, mode="nearest")
             for name, x0 in (("previous", fields[-1]), ("extrapolated", fields[-1] + change),

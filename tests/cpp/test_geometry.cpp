@@ -213,4 +213,24 @@ TEST(Geometry, SlabMarkingIsTheWholeMasksSlab) {
       ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole[i] : 0) << i;
     }
   }
+  // 3-D: a voxel map (layers of cells, as an OctoMap's leaves become) and a sphere, slabs of the first axis.
+  const Grid g3 = Grid::from_box(3, {0, 0, 0}, {2, 2, 1.5}, 0.1);
+  const std::int64_t layers = 5, r3 = 7, c3 = 8;
+  std::vector<std::uint8_t> vox(layers * r3 * c3);
+  for (auto& o : vox) o = dark(rng);
+  ShapeList shapes3{std::make_shared<SphereShape>(3, Vec3{1.02, 0.97, 0.71}, 0.33),
+                    std::make_shared<ImageShape>(3, layers, r3, c3, vox, 0.23, 0.23 + c3 * 0.19, 0.31, 0.31 + r3 * 0.19,
+                                                 0.1, 1.3, 0.0)};
+  const double margin3 = 0.5 * 0.1 * std::sqrt(3.0);
+  const auto whole3 = mark_nodes(g3, shapes3, margin3);
+  std::int64_t marked3 = 0;
+  for (auto m : whole3) marked3 += m;
+  ASSERT_GT(marked3, 0);
+  for (const auto& [first, last] : std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 10}, {10, 21}, {7, 12}}) {
+    const auto part = mark_nodes(g3, shapes3, margin3, first, last);
+    for (std::int64_t i = 0; i < g3.size(); ++i) {
+      const std::int64_t i0 = g3.unravel(i)[0];
+      ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole3[i] : 0) << i;
+    }
+  }
 }

@@ -119,10 +119,11 @@ def test_mpiexec_splits_the_plan_over_two_ranks_and_only_rank_0_writes(tmp_path,
     assert np.array_equal(ok, np.isfinite(b)) and np.max(np.abs(a[ok] - b[ok])) < 1e-5
 
 
-@pytest.mark.parametrize("name", ["turtlebot3-turned", "geb079-octomap"])
+@pytest.mark.parametrize("name", ["turtlebot3-turned"])
 def test_a_map_classified_in_slabs_over_two_ranks_is_the_whole_maps(tmp_path, cli, name):
-    # A ROS map turned by its yaw (2-D image cells) and an OctoMap (3-D leaves): each rank marks the nodes of its
-    # own slab, cells that cross the slabs' seam included; the kinds gathered are one process's, node for node.
+    # A ROS map turned by its yaw (2-D image cells): each rank marks the nodes of its own slab, cells that cross the
+    # slabs' seam included; the kinds gathered are one process's, node for node. (Voxel maps, as an OctoMap's
+    # leaves become: the C++ test Geometry.SlabMarkingIsTheWholeMasksSlab.)
     text = (SCENARIOS / f"{name}.toml").read_text().replace('file = "maps/', f'file = "{SCENARIOS}/maps/')
     path = tmp_path / f"{name}.toml"
     path.write_text(text + '\n[solver]\nmethod = "multigrid"\n')
