@@ -188,49 +188,45 @@ TEST(Geometry, NodeMarkingIsConservative) {
     }
 }
 
+namespace {
+// mark_nodes on each slab [first, last) of the first axis: the whole grid's mask there and 0 outside.
+void expect_slabs_of_the_whole_mask(const Grid& g, const ShapeList& shapes, double margin,
+                                    const std::vector<std::pair<std::int64_t, std::int64_t>>& slabs) {
+  const auto whole = mark_nodes(g, shapes, margin);
+  std::int64_t marked = 0;
+  for (auto m : whole) marked += m;
+  ASSERT_GT(marked, 0);
+  for (const auto& [first, last] : slabs) {
+    const auto part = mark_nodes(g, shapes, margin, first, last);
+    for (std::int64_t i = 0; i < g.size(); ++i) {
+      const std::int64_t i0 = g.unravel(i)[0];
+      ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole[i] : 0) << g.dims << "-D node " << i;
+    }
+  }
+}
+}  // namespace
+
 TEST(Geometry, SlabMarkingIsTheWholeMasksSlab) {
-  // A rank's slab of first-axis indices [first, last): the whole grid's mask there and nothing outside, for
-  // analytic shapes and image cells (turned by a yaw) that cross the slab's edges.
-  const Grid g = Grid::from_box(2, {0, 0, 0}, {4, 4, 0}, 0.1);
+  // A rank's slab of first-axis indices [first, last): analytic shapes and image cells (turned by a yaw) that
+  // cross the slabs' edges, in 2-D; a voxel map (layers of cells, as an OctoMap's leaves become) and a sphere in
+  // 3-D.
   std::mt19937 rng(11);
   std::bernoulli_distribution dark(0.1);
   const std::int64_t rows = 9, cols = 13;
   std::vector<std::uint8_t> occ(rows * cols);
   for (auto& o : occ) o = dark(rng);
-  ShapeList shapes{
-      std::make_shared<SphereShape>(2, Vec3{2.03, 1.97, 0}, 0.61),
-      std::make_shared<BoxShape>(2, Vec3{0.52, 2.71, 0}, Vec3{1.33, 3.14, 0}),
-      std::make_shared<ImageShape>(2, rows, cols, occ, 1.1, 1.1 + cols * 0.17, 0.4, 0.4 + rows * 0.17, 0, 0, 0.4)};
-  const double margin = 0.5 * 0.1 * std::sqrt(2.0);
-  const auto whole = mark_nodes(g, shapes, margin);
-  std::int64_t marked = 0;
-  for (auto m : whole) marked += m;
-  ASSERT_GT(marked, 0);
-  for (const auto& [first, last] : std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 20}, {20, 41}, {13, 27}}) {
-    const auto part = mark_nodes(g, shapes, margin, first, last);
-    for (std::int64_t i = 0; i < g.size(); ++i) {
-      const std::int64_t i0 = g.unravel(i)[0];
-      ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole[i] : 0) << i;
-    }
-  }
-  // 3-D: a voxel map (layers of cells, as an OctoMap's leaves become) and a sphere, slabs of the first axis.
-  const Grid g3 = Grid::from_box(3, {0, 0, 0}, {2, 2, 1.5}, 0.1);
+  expect_slabs_of_the_whole_mask(
+      Grid::from_box(2, {0, 0, 0}, {4, 4, 0}, 0.1),
+      {std::make_shared<SphereShape>(2, Vec3{2.03, 1.97, 0}, 0.61),
+       std::make_shared<BoxShape>(2, Vec3{0.52, 2.71, 0}, Vec3{1.33, 3.14, 0}),
+       std::make_shared<ImageShape>(2, rows, cols, occ, 1.1, 1.1 + cols * 0.17, 0.4, 0.4 + rows * 0.17, 0, 0, 0.4)},
+      0.5 * 0.1 * std::sqrt(2.0), {{0, 20}, {20, 41}, {13, 27}});
   const std::int64_t layers = 5, r3 = 7, c3 = 8;
   std::vector<std::uint8_t> vox(layers * r3 * c3);
   for (auto& o : vox) o = dark(rng);
-  ShapeList shapes3{std::make_shared<SphereShape>(3, Vec3{1.02, 0.97, 0.71}, 0.33),
-                    std::make_shared<ImageShape>(3, layers, r3, c3, vox, 0.23, 0.23 + c3 * 0.19, 0.31, 0.31 + r3 * 0.19,
-                                                 0.1, 1.3, 0.0)};
-  const double margin3 = 0.5 * 0.1 * std::sqrt(3.0);
-  const auto whole3 = mark_nodes(g3, shapes3, margin3);
-  std::int64_t marked3 = 0;
-  for (auto m : whole3) marked3 += m;
-  ASSERT_GT(marked3, 0);
-  for (const auto& [first, last] : std::vector<std::pair<std::int64_t, std::int64_t>>{{0, 10}, {10, 21}, {7, 12}}) {
-    const auto part = mark_nodes(g3, shapes3, margin3, first, last);
-    for (std::int64_t i = 0; i < g3.size(); ++i) {
-      const std::int64_t i0 = g3.unravel(i)[0];
-      ASSERT_EQ(part[i], i0 >= first && i0 < last ? whole3[i] : 0) << i;
-    }
-  }
+  expect_slabs_of_the_whole_mask(Grid::from_box(3, {0, 0, 0}, {2, 2, 1.5}, 0.1),
+                                 {std::make_shared<SphereShape>(3, Vec3{1.02, 0.97, 0.71}, 0.33),
+                                  std::make_shared<ImageShape>(3, layers, r3, c3, vox, 0.23, 0.23 + c3 * 0.19, 0.31,
+                                                               0.31 + r3 * 0.19, 0.1, 1.3, 0.0)},
+                                 0.5 * 0.1 * std::sqrt(3.0), {{0, 10}, {10, 21}, {7, 12}});
 }

@@ -280,6 +280,10 @@ struct MultigridSolver::Impl {
     return out;
   }
 
+  // apply()'s rows over the first-axis indices [a0, a1), the rest of out and magnitude 0.
+  void apply_range(const std::vector<double>& v, std::int64_t a0, std::int64_t a1, std::vector<double>& out,
+                   std::vector<double>& magnitude, const char* function) const;
+
   void create_solver() {
     pcg.reset();
     pfmg.reset();
@@ -485,34 +489,30 @@ void apply_rows(const Grid& g, int dims, const std::vector<std::uint8_t>& dirich
 }
 }  // namespace
 
-void MultigridSolver::apply(const std::vector<double>& v, std::vector<double>& out,
-                            std::vector<double>& magnitude) const {
-  const Impl& m = *impl_;
-  const Grid& g = m.g;
-  const std::int64_t n = g.size();
+void MultigridSolver::Impl::apply_range(const std::vector<double>& v, std::int64_t a0, std::int64_t a1,
+                                        std::vector<double>& out, std::vector<double>& magnitude,
+                                        const char* function) const {
+  const Impl& m = *this;
+  const std::int64_t n = m.g.size();
   if (static_cast<std::int64_t>(v.size()) != n)
-    throw std::invalid_argument("MultigridSolver::apply: one value per node expected");
+    throw std::invalid_argument(std::string(function) + ": one value per node expected");
   out.assign(static_cast<std::size_t>(n), 0.0);
   magnitude.assign(static_cast<std::size_t>(n), 0.0);
   apply_rows(
-      g, m.dims, m.dirichlet, v, 0, g.shape[0],
+      m.g, m.dims, m.dirichlet, v, a0, a1,
       [&m](std::int64_t a, std::int64_t nb, int axis, const Index3& ia) { return m.edge_weight(a, nb, axis, ia); }, out,
       magnitude);
+}
+
+void MultigridSolver::apply(const std::vector<double>& v, std::vector<double>& out,
+                            std::vector<double>& magnitude) const {
+  impl_->apply_range(v, 0, impl_->g.shape[0], out, magnitude, "MultigridSolver::apply");
 }
 
 void MultigridSolver::apply_split(const std::vector<double>& v, std::vector<double>& out,
                                   std::vector<double>& magnitude) const {
   const Impl& m = *impl_;
-  const Grid& g = m.g;
-  const std::int64_t n = g.size();
-  if (static_cast<std::int64_t>(v.size()) != n)
-    throw std::invalid_argument("MultigridSolver::apply_split: one value per node expected");
-  out.assign(static_cast<std::size_t>(n), 0.0);
-  magnitude.assign(static_cast<std::size_t>(n), 0.0);
-  apply_rows(
-      g, m.dims, m.dirichlet, v, m.first, m.last,
-      [&m](std::int64_t a, std::int64_t nb, int axis, const Index3& ia) { return m.edge_weight(a, nb, axis, ia); }, out,
-      magnitude);
+  m.apply_range(v, m.first, m.last, out, magnitude, "MultigridSolver::apply_split");
   gather_slabs(out, m.slabs, m.plane);
   gather_slabs(magnitude, m.slabs, m.plane);
 }
