@@ -6,6 +6,7 @@
 #include <random>
 
 #include "boundary_problem.hpp"
+#include "hpfvva/errors.hpp"
 #include "hpfvva/planner/multigrid.hpp"
 #include "hpfvva/planner/planner.hpp"
 #include "hpfvva/planner/potential.hpp"
@@ -347,5 +348,23 @@ TEST(Multigrid, ClassificationMarksTheFacesAndTheGoalBall) {
     }
     EXPECT_GT(goal, 4);
     EXPECT_EQ(r.nodes.goal_cells, goal);
+  }
+}
+
+// A start or goal with a NaN coordinate lies outside the world (Grid::contains), before any node is classified.
+TEST(Multigrid, ANanEndpointIsOutsideTheWorld) {
+  for (int which : {0, 1}) {
+    PlannerSettings st;
+    st.grid = Grid::from_box(2, {0, 0, 0}, {1, 1, 0}, 0.125);
+    st.start = {0.2, 0.2, 0};
+    st.goal = {0.8, 0.8, 0};
+    (which == 0 ? st.goal : st.start)[1] = std::nan("");
+    st.method = SolverMethod::multigrid;
+    try {
+      plan(st);
+      FAIL() << "a NaN endpoint was planned";
+    } catch (const SettingError& e) {
+      EXPECT_EQ(std::string(e.what()).find("outside the world") != std::string::npos, true) << e.what();
+    }
   }
 }

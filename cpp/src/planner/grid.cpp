@@ -56,7 +56,7 @@ bool Grid::on_boundary(std::int64_t n) const {
 
 bool Grid::contains(const Vec3& p, double slack) const {
   for (int k = 0; k < dims; ++k)
-    if (p[k] < lower[k] - slack || p[k] > upper[k] + slack) return false;
+    if (!(p[k] >= lower[k] - slack && p[k] <= upper[k] + slack)) return false;  // a NaN lies outside
   return true;
 }
 

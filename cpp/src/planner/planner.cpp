@@ -58,8 +58,7 @@ const char* to_string(SolverMethod m) {
 bool chooses_multigrid(SolverMethod method, Formulation formulation, int dims, std::int64_t unknowns, bool sensed) {
   if (formulation != Formulation::scaled) return false;  // eq. (1) as printed: always the direct solve
   const std::int64_t threshold = dims == 3 ? kMultigridUnknowns3d : kMultigridUnknowns2d;
-  return method == SolverMethod::multigrid ||
-         (method == SolverMethod::automatic && (sensed || unknowns > threshold));
+  return method == SolverMethod::multigrid || (method == SolverMethod::automatic && (sensed || unknowns > threshold));
 }
 
 namespace {
@@ -96,9 +95,6 @@ void check_endpoints(const PlannerSettings& st) {
     throw SettingError("start", "start lies inside an obstacle");
 }
 
-// Stage 1, node classification: obstacles (inflated by the margin), the problem's own kinds, the goal region,
-// the goal's connected component (breadth-first over the stencil's neighbours; the rest is cut off) and
-// whether the start belongs to it.
 // The ranks a plan's classification is split over: those its multigrid solve will be split over (every rank of
 // a world of several calls plan() then, as that solve needs), else one. A plan that may take the direct solve
 // (`auto` below its threshold of unknowns, eq. (1) as printed) classifies the whole grid on each rank, as before.
@@ -111,6 +107,9 @@ Slabs classification_slabs(const PlannerSettings& st) {
   return possible ? Slabs::running(g.shape[0]) : Slabs::of(g.shape[0], MpiWorld{});
 }
 
+// Stage 1, node classification: obstacles (inflated by the margin), the problem's own kinds, the goal region,
+// the goal's connected component (breadth-first over the stencil's neighbours; the rest is cut off) and
+// whether the start belongs to it.
 std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Problem& problem, PlanResult& res) {
   const Grid& g = st.grid;
   const std::int64_t n = g.size();
@@ -127,11 +126,12 @@ std::vector<std::uint8_t> classify_nodes(const PlannerSettings& st, const Proble
   std::deque<std::int64_t> queue;
   std::int64_t lo[3] = {0, 0, 0}, hi[3] = {0, 0, 0};
   const double reach = res.goal_radius + g.tie();
-  for (int k = 0; k < g.dims; ++k) {
-    lo[k] = std::clamp<std::int64_t>(
-        static_cast<std::int64_t>(std::floor((st.goal[k] - reach - g.lower[k]) / g.spacing)) - 1, 0, g.shape[k] - 1);
-    hi[k] = std::clamp<std::int64_t>(
-        static_cast<std::int64_t>(std::ceil((st.goal[k] + reach - g.lower[k]) / g.spacing)) + 1, 0, g.shape[k] - 1);
+  for (int k = 0; k < g.dims; ++k) {  // clamped as doubles first: no cast of a value beyond the grid's range
+    const double top = static_cast<double>(g.shape[k] - 1);
+    lo[k] =
+        static_cast<std::int64_t>(std::clamp(std::floor((st.goal[k] - reach - g.lower[k]) / g.spacing) - 1, 0.0, top));
+    hi[k] =
+        static_cast<std::int64_t>(std::clamp(std::ceil((st.goal[k] + reach - g.lower[k]) / g.spacing) + 1, 0.0, top));
   }
   for (std::int64_t i0 = lo[0]; i0 <= hi[0]; ++i0)
     for (std::int64_t i1 = lo[1]; i1 <= hi[1]; ++i1)
